@@ -1,0 +1,22 @@
+// surfmap: simulated sensor-based surface following, mapping and reconstruction.
+#include <exception>
+#include <iostream>
+
+#include "commands.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"surfmap: sensor-based surface following, mapping and reconstruction"};
+  app.require_subcommand(1);
+  surfmap::app::addMeshCommand(app);
+  surfmap::app::addRunCommand(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  } catch (const std::exception& e) {
+    // Every user error (file, config key, value, option) ends here as one line.
+    std::cerr << "surfmap: error: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,34 @@
+// Triangle meshes: import and export through assimp, and the built-in ground-truth shapes.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+namespace surfmap::scene {
+
+// An indexed triangle mesh in metres. Faces are counter-clockwise seen from outside, so the
+// face normal (v1 - v0) x (v2 - v0) points away from the material.
+struct TriangleMesh {
+  std::vector<Eigen::Vector3d> vertices;
+  std::vector<Eigen::Vector3i> faces;
+};
+
+// Loads any mesh format assimp reads (OBJ, STL, PLY, OFF, glTF/GLB, ...), all meshes of the file
+// merged, triangulated, identical vertices joined. Throws std::runtime_error with a message
+// naming the file when it is missing, empty, unreadable or holds no triangles.
+TriangleMesh loadMesh(const std::string& path);
+
+// Writes the mesh with assimp; the format follows the extension (.ply, .obj, .stl, .glb, .gltf,
+// .off). Written to a temporary name and renamed, so a failure leaves no partial file.
+// Throws std::runtime_error on an unknown extension or a write failure.
+void saveMesh(const TriangleMesh& mesh, const std::string& path);
+
+// Applies p' = T * (scale * p) to every vertex.
+TriangleMesh transformed(const TriangleMesh& mesh, double scale, const Eigen::Isometry3d& T);
+
+// Axis-aligned bounds of the vertices.
+Eigen::AlignedBox3d bounds(const TriangleMesh& mesh);
+
+}  // namespace surfmap::scene
