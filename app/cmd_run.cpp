@@ -1,0 +1,96 @@
+// `surfmap run`: one surface-following session into a run folder.
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <stdexcept>
+
+#include "commands.hpp"
+#include "surfmap/io/run_folder.hpp"
+#include "surfmap/io/scenario.hpp"
+#include "surfmap/session/session.hpp"
+
+namespace surfmap::app {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct RunOptions {
+  std::string scenario;
+  std::vector<std::string> set;
+  std::string out;
+  long long seed = -1;
+  bool force = false;
+  bool list_keys = false;
+};
+
+// The paper's barrel experiment: from the working directory, else from the source tree.
+std::string defaultScenario() {
+  const fs::path rel = "datasets/scenarios/paper_barrel.yaml";
+  if (fs::exists(rel)) return rel.string();
+  return (fs::path(SURFMAP_SOURCE_DIR) / rel).string();
+}
+
+// A progress bar on stderr, shown only on a terminal and only once a run has taken a second.
+class ProgressBar {
+ public:
+  ProgressBar() : tty_(::isatty(STDERR_FILENO) == 1), start_(std::chrono::steady_clock::now()) {}
+  ~ProgressBar() {
+    if (shown_) std::fprintf(stderr, "\r%60s\r", "");
+  }
+  void operator()(double f) {
+    if (!tty_) return;
+    const double elapsed =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+    if (elapsed < 1.0) return;
+    shown_ = true;
+    const int width = 40, filled = static_cast<int>(f * width);
+    std::fprintf(stderr, "\r[%.*s%*s] %3.0f%%  %.0f s", filled,
+                 "########################################", width - filled, "", 100.0 * f, elapsed);
+    std::fflush(stderr);
+  }
+
+ private:
+  bool tty_, shown_ = false;
+  std::chrono::steady_clock::time_point start_;
+};
+
+void runCommand(const RunOptions& o) {
+  if (o.list_keys) {
+    for (const auto& k : io::scenarioKeys()) std::cout << k << "\n";
+    return;
+  }
+  io::ScenarioConfig cfg = io::loadScenario(o.scenario.empty() ? defaultScenario() : o.scenario);
+  io::applyOverrides(cfg, o.set);
+  if (o.seed >= 0) cfg.seed = static_cast<std::uint64_t>(o.seed);
+  io::validate(cfg);
+  const std::string out =
+      o.out.empty() ? io::uniqueFolder("runs/" + cfg.name + "-seed" + std::to_string(cfg.seed))
+                    : o.out;
+  auto bar = std::make_shared<ProgressBar>();
+  const std::string text = session::run(cfg, out, o.force, [bar](double f) { (*bar)(f); });
+  bar.reset();
+  std::cout << text;
+}
+
+}  // namespace
+
+void addRunCommand(CLI::App& app) {
+  auto o = std::make_shared<RunOptions>();
+  CLI::App* cmd = app.add_subcommand("run", "Run a surface-following session into a run folder");
+  cmd->add_option("scenario", o->scenario,
+                  "Scenario YAML (default: datasets/scenarios/paper_barrel.yaml)");
+  cmd->add_option("--set", o->set, "Override a scenario key, e.g. --set controller.mu=0.2")
+      ->take_all();
+  cmd->add_option("--out", o->out, "Run folder (default: runs/<name>-seed<N>, made unique)");
+  cmd->add_option("--seed", o->seed, "Random seed (overrides the scenario's)")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_flag("--force", o->force, "Replace an existing --out folder");
+  cmd->add_flag("--list-keys", o->list_keys, "List every scenario key and exit");
+  cmd->callback([o] { runCommand(*o); });
+}
+
+}  // namespace surfmap::app

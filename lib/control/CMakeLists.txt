@@ -1,0 +1,3 @@
+surfmap_library(control
+  SOURCES src/clock.cpp src/trajectory.cpp src/platform_controller.cpp src/paper_controller.cpp
+  PUBLIC surfmap::geometry Eigen3::Eigen)

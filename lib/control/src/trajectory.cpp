@@ -1,0 +1,74 @@
+#include "surfmap/control/trajectory.hpp"
+
+#include <cmath>
+#include <stdexcept>
+
+namespace surfmap::control {
+
+ArcTrajectory::ArcTrajectory(const ArcTrajectoryConfig& c, const Pose2& start)
+    : config_(c), start_(start) {
+  radius_ = std::hypot(start.x - c.center_m.x(), start.y - c.center_m.y());
+  if (radius_ < 1e-6) throw std::invalid_argument("trajectory.center_m is the start position");
+  if (!(c.speed_mps > 0.0)) throw std::invalid_argument("trajectory.speed_mps must be positive");
+  if (!(c.accel_mps2 > 0.0)) throw std::invalid_argument("trajectory.accel_mps2 must be positive");
+  if (c.start_delay_s < 0.0 || c.end_dwell_s < 0.0)
+    throw std::invalid_argument("trajectory delays must not be negative");
+  sweep_ = deg2rad(c.sweep_deg);
+  rate_max_ = c.speed_mps / radius_;
+  accel_ = c.accel_mps2 / radius_;
+  const double total = std::abs(sweep_);
+  // Trapezoidal rate profile, triangular when the sweep is too short to reach the peak rate.
+  t_ramp_ = rate_max_ / accel_;
+  if (accel_ * t_ramp_ * t_ramp_ > total) {
+    t_ramp_ = std::sqrt(total / accel_);
+    rate_max_ = accel_ * t_ramp_;
+  }
+  const double cruise = total > 0.0 ? (total - accel_ * t_ramp_ * t_ramp_) / rate_max_ : 0.0;
+  t_leg_ = total > 0.0 ? 2.0 * t_ramp_ + cruise : 0.0;
+  duration_ = c.start_delay_s + t_leg_ * (c.return_to_start ? 2.0 : 1.0) + c.end_dwell_s;
+}
+
+void ArcTrajectory::leg(double s, double& angle, double& rate) const {
+  const double total = std::abs(sweep_);
+  if (s <= 0.0) {
+    angle = 0.0, rate = 0.0;
+  } else if (s < t_ramp_) {
+    angle = 0.5 * accel_ * s * s, rate = accel_ * s;
+  } else if (s < t_leg_ - t_ramp_) {
+    angle = 0.5 * accel_ * t_ramp_ * t_ramp_ + rate_max_ * (s - t_ramp_), rate = rate_max_;
+  } else if (s < t_leg_) {
+    const double r = t_leg_ - s;
+    angle = total - 0.5 * accel_ * r * r, rate = accel_ * r;
+  } else {
+    angle = total, rate = 0.0;
+  }
+}
+
+TrajectoryPoint ArcTrajectory::at(double t) const {
+  double angle = 0.0, rate = 0.0;
+  const double s = t - config_.start_delay_s;
+  if (s < t_leg_ || !config_.return_to_start) {
+    leg(s, angle, rate);
+  } else {
+    leg(s - t_leg_, angle, rate);
+    angle = std::abs(sweep_) - angle;
+    rate = -rate;
+  }
+  const double sign = sweep_ < 0.0 ? -1.0 : 1.0;
+  angle *= sign;
+  rate *= sign;
+  // Rigid rotation of the start pose about the centre.
+  const double c = std::cos(angle), sn = std::sin(angle);
+  const Eigen::Vector2d r0(start_.x - config_.center_m.x(), start_.y - config_.center_m.y());
+  const Eigen::Vector2d r(c * r0.x() - sn * r0.y(), sn * r0.x() + c * r0.y());
+  TrajectoryPoint p;
+  p.pose_world = {config_.center_m.x() + r.x(), config_.center_m.y() + r.y(),
+                  wrapAngle(start_.theta + angle)};
+  // Velocity of the origin: rate * z x r, in the world; then into the body frame.
+  const Eigen::Vector2d v_world(-rate * r.y(), rate * r.x());
+  const double ch = std::cos(p.pose_world.theta), sh = std::sin(p.pose_world.theta);
+  p.twist_body = {ch * v_world.x() + sh * v_world.y(), -sh * v_world.x() + ch * v_world.y(), rate};
+  return p;
+}
+
+}  // namespace surfmap::control

@@ -1,0 +1,38 @@
+// A run's output folder, built under a temporary name and renamed only when complete, so a
+// failed or interrupted run leaves nothing half-written.
+#pragma once
+
+#include <string>
+
+namespace surfmap::io {
+
+class RunFolder {
+ public:
+  // Refuses (std::runtime_error) a final path that exists and is not an empty folder, unless
+  // overwrite is set; creates the temporary folder beside it.
+  RunFolder(const std::string& final_path, bool overwrite);
+  // Removes the temporary folder unless commit() succeeded.
+  ~RunFolder();
+  RunFolder(const RunFolder&) = delete;
+  RunFolder& operator=(const RunFolder&) = delete;
+
+  // Writes a file inside the folder (name relative to it).
+  void write(const std::string& name, const std::string& contents) const;
+  // Path of a file inside the temporary folder, for writers that take a path.
+  std::string path(const std::string& name) const;
+  // Renames the temporary folder to the final path.
+  void commit();
+  const std::string& finalPath() const { return final_; }
+
+ private:
+  std::string final_, temp_;
+  bool overwrite_ = false, committed_ = false;
+};
+
+// The first of base, base-2, base-3, ... that does not exist yet.
+std::string uniqueFolder(const std::string& base);
+
+// Writes a file through a temporary name and a rename.
+void writeFileAtomic(const std::string& path, const std::string& contents);
+
+}  // namespace surfmap::io

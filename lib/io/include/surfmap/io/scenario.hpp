@@ -1,0 +1,91 @@
+// Scenario files: every setting of a run, parsed strictly from YAML (unknown keys are errors).
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "surfmap/control/paper_controller.hpp"
+#include "surfmap/control/platform_controller.hpp"
+#include "surfmap/control/trajectory.hpp"
+#include "surfmap/geometry/types.hpp"
+#include "surfmap/robot/arm.hpp"
+#include "surfmap/robot/platform.hpp"
+#include "surfmap/robot/range_sensor.hpp"
+
+namespace surfmap::io {
+
+struct ObjectConfig {
+  std::string mesh = "meshes/barrel.ply";  // relative paths are relative to the scenario file
+  double scale = 1.0;
+  Eigen::Vector3d position_m{0.0, 0.0, 0.0};
+  Eigen::Vector3d rpy_deg{0.0, 0.0, 0.0};
+};
+
+struct RobotConfig {
+  std::string urdf = "datasets/robots/hermies3.urdf";
+  Pose2 start_world{-1.904, -0.356, 0.0};  // platform start (x_m, y_m, heading; heading in rad)
+  double arm_base_height_m = 0.75;         // arm base above the floor
+  Pose2 home_arm{-0.880, -0.356, kPi / 2};  // the paper's (x_b, y_b, theta_b)
+  double home_z_m = -0.30;                 // hand height in the arm frame
+};
+
+// Which error sources are on; off multiplies the matching magnitude by zero.
+struct NoiseSwitches {
+  bool sensor = true;      // range noise
+  bool slip = true;        // wheel contact wander and rolling-radius error
+  bool backlash = true;    // wrist gear backlash
+  bool compliance = true;  // cable compliance
+  bool servo = true;       // servo lag and transport delay (off: ideal joint servos)
+};
+
+struct RatesConfig {
+  double clock_hz = 300.0;
+  double fk_hz = 150.0;
+  double odometry_hz = 20.0;
+  double log_hz = 10.0;
+};
+
+struct ScenarioConfig {
+  std::string name = "scenario";
+  std::uint64_t seed = 1;
+  double duration_s = 0.0;  // 0: the trajectory's own duration
+  ObjectConfig object;
+  RobotConfig robot;
+  robot::PlatformConfig platform;
+  robot::ArmIkConfig ik;
+  robot::ArmDriveConfig arm;
+  robot::RangeSensorConfig sensor;
+  control::ArcTrajectoryConfig trajectory;
+  control::PlatformControllerConfig platform_control;
+  std::string mode = "paper";
+  control::PaperControllerConfig controller;
+  NoiseSwitches noise;
+  RatesConfig rates;
+  std::string source_path;  // where it was read from (empty: built-in defaults)
+};
+
+// Reads a scenario file. Throws std::runtime_error naming the file and the key for a missing or
+// malformed file, an unknown key, a value of the wrong type or out of range.
+ScenarioConfig loadScenario(const std::string& path);
+
+// Applies `key=value` overrides (YAML values, dotted keys as in the file).
+void applyOverrides(ScenarioConfig& config, const std::vector<std::string>& assignments);
+
+// Checks every value's range; throws std::runtime_error naming the key.
+void validate(const ScenarioConfig& config);
+
+// The effective configuration as YAML that loadScenario reads back to the same values, with
+// paths made absolute so the file runs from anywhere.
+std::string toYaml(const ScenarioConfig& config);
+
+// All keys a scenario may set, in file order.
+std::vector<std::string> scenarioKeys();
+
+// A relative path in the scenario resolved against the scenario file's folder.
+std::string resolvePath(const ScenarioConfig& config, const std::string& path);
+
+}  // namespace surfmap::io

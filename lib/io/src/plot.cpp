@@ -1,0 +1,87 @@
+#include "surfmap/io/plot.hpp"
+
+#include <fmt/format.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+
+namespace surfmap::io {
+namespace fs = std::filesystem;
+
+namespace {
+
+const char* kPreamble =
+    "set datafile separator comma\n"
+    "set datafile missing 'nan'\n"
+    "set grid\n"
+    "set key top right\n";
+
+bool haveGnuplot() { return std::system("command -v gnuplot >/dev/null 2>&1") == 0; }
+
+std::string quoted(const std::string& s) { return "'" + s + "'"; }
+
+}  // namespace
+
+PlotResult renderFigures(const std::string& folder, const std::vector<Figure>& figures) {
+  PlotResult result;
+  fs::create_directories(fs::path(folder) / "plots");
+  for (const auto& f : figures) {
+    std::ofstream gp(fs::path(folder) / "plots" / (f.name + ".gp"));
+    gp << "set terminal svg size 900,500 dynamic font 'sans,12'\n"
+       << "set output '" << f.name << ".svg'\n"
+       << kPreamble << f.script;
+  }
+  if (!haveGnuplot()) {
+    result.warning = "figures not rendered: gnuplot not found (scripts are in plots/)";
+    return result;
+  }
+  for (const auto& f : figures) {
+    const std::string cmd = "cd " + quoted(folder) + " && gnuplot " +
+                            quoted("plots/" + f.name + ".gp") + " >/dev/null 2>&1";
+    if (std::system(cmd.c_str()) == 0 && fs::exists(fs::path(folder) / (f.name + ".svg")))
+      result.written.push_back(f.name + ".svg");
+    else
+      result.warning = "gnuplot failed on plots/" + f.name + ".gp";
+  }
+  return result;
+}
+
+std::vector<Figure> paperFigures(double D_g_m) {
+  std::vector<Figure> figs;
+  figs.push_back({"fig3_theta_s",
+                  "set title 'Fig. 3: surface normal estimate theta_s (platform frame)'\n"
+                  "set xlabel 'time (s)'\nset ylabel 'angle (deg)'\n"
+                  "plot 'log.csv' using 't_s':(column('theta_s_rad')*180/pi) with lines lw 1 "
+                  "title 'theta_s (raw)', \\\n"
+                  "     '' using 't_s':(column('theta_c_rad')*180/pi) with lines lw 2 "
+                  "title 'theta_c (filtered target)', \\\n"
+                  "     '' using 't_s':(column('true_theta_s_rad')*180/pi) with lines dt 2 "
+                  "title 'true normal'\n"});
+  figs.push_back({"fig5_distance",
+                  fmt::format("set title 'Fig. 5: measured distance D'\n"
+                              "set xlabel 'time (s)'\nset ylabel 'D (m)'\n"
+                              "Dg = {0:.6f}\n"
+                              "plot 'log.csv' using 't_s':'D_m' with lines lw 1.5 title 'D', \\\n"
+                              "     Dg with lines lc rgb 'black' title 'D_g', \\\n"
+                              "     1.2*Dg with lines dt 2 lc rgb 'gray40' title '+/-20 %', \\\n"
+                              "     0.8*Dg with lines dt 2 lc rgb 'gray40' notitle\n",
+                              D_g_m)});
+  figs.push_back({"fig6_yaw",
+                  "set title 'Fig. 6: end-effector yaw, target vs measured (arm frame)'\n"
+                  "set xlabel 'time (s)'\nset ylabel 'yaw (deg)'\n"
+                  "plot 'log.csv' using 't_s':((column('theta_c_rad')+pi/2)*180/pi) with lines "
+                  "lw 2 title 'target theta_c + pi/2', \\\n"
+                  "     '' using 't_s':(column('arm_theta_b_rad')*180/pi) with lines lw 1 "
+                  "title 'measured theta_b'\n"});
+  figs.push_back({"fig7_world_points",
+                  "set title 'Fig. 7: world surface points over the true section'\n"
+                  "set xlabel 'x (m)'\nset ylabel 'y (m)'\nset size ratio -1\n"
+                  "plot 'section.csv' using 'x_m':'y_m' with lines lc rgb 'black' "
+                  "title 'true section', \\\n"
+                  "     'log.csv' using 'xs_m':'ys_m' with points pt 7 ps 0.3 "
+                  "title 'estimated (x_s, y_s)'\n"});
+  return figs;
+}
+
+}  // namespace surfmap::io

@@ -1,0 +1,81 @@
+#include "surfmap/io/run_folder.hpp"
+
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <stdexcept>
+#include <system_error>
+
+namespace surfmap::io {
+namespace fs = std::filesystem;
+
+RunFolder::RunFolder(const std::string& final_path, bool overwrite)
+    : final_(fs::path(final_path).lexically_normal().string()), overwrite_(overwrite) {
+  if (fs::exists(final_) && !overwrite && !(fs::is_directory(final_) && fs::is_empty(final_)))
+    throw std::runtime_error("output folder '" + final_ +
+                             "' already exists; choose another --out or pass --force");
+  const fs::path parent = fs::absolute(final_).parent_path();
+  std::error_code ec;
+  fs::create_directories(parent, ec);
+  if (ec) throw std::runtime_error("cannot create '" + parent.string() + "': " + ec.message());
+  temp_ = (parent / ("." + fs::path(final_).filename().string() + ".tmp-" +
+                     std::to_string(::getpid())))
+              .string();
+  fs::remove_all(temp_, ec);
+  if (!fs::create_directory(temp_, ec))
+    throw std::runtime_error("cannot create '" + temp_ + "': " + ec.message());
+}
+
+RunFolder::~RunFolder() {
+  if (!committed_) {
+    std::error_code ec;
+    fs::remove_all(temp_, ec);
+  }
+}
+
+std::string RunFolder::path(const std::string& name) const { return (fs::path(temp_) / name).string(); }
+
+void RunFolder::write(const std::string& name, const std::string& contents) const {
+  const fs::path p = fs::path(temp_) / name;
+  fs::create_directories(p.parent_path());
+  std::ofstream f(p, std::ios::binary);
+  f << contents;
+  if (!f.good()) throw std::runtime_error("cannot write '" + p.string() + "'");
+}
+
+void RunFolder::commit() {
+  std::error_code ec;
+  if (fs::exists(final_)) {
+    if (!overwrite_ && !fs::is_empty(final_))
+      throw std::runtime_error("output folder '" + final_ + "' appeared during the run");
+    fs::remove_all(final_, ec);
+  }
+  fs::rename(temp_, final_, ec);
+  if (ec) throw std::runtime_error("cannot move the run to '" + final_ + "': " + ec.message());
+  committed_ = true;
+}
+
+std::string uniqueFolder(const std::string& base) {
+  if (!fs::exists(base)) return base;
+  for (int i = 2;; ++i) {
+    const std::string candidate = base + "-" + std::to_string(i);
+    if (!fs::exists(candidate)) return candidate;
+  }
+}
+
+void writeFileAtomic(const std::string& path, const std::string& contents) {
+  const std::string tmp = path + ".tmp-" + std::to_string(::getpid());
+  {
+    std::ofstream f(tmp, std::ios::binary);
+    f << contents;
+    if (!f.good()) {
+      std::error_code ec;
+      fs::remove(tmp, ec);
+      throw std::runtime_error("cannot write '" + path + "'");
+    }
+  }
+  fs::rename(tmp, path);
+}
+
+}  // namespace surfmap::io

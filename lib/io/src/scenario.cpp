@@ -1,0 +1,298 @@
+#include "surfmap/io/scenario.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <map>
+#include <sstream>
+#include <stdexcept>
+
+namespace surfmap::io {
+namespace fs = std::filesystem;
+namespace {
+
+// One scenario key bound to a field: how to set it from YAML and how to write it back.
+struct Field {
+  std::string key;
+  std::function<void(const YAML::Node&)> set;
+  std::function<YAML::Node()> get;
+};
+
+template <typename T>
+T scalar(const YAML::Node& n, const char* expected) {
+  if (!n.IsScalar()) throw std::runtime_error(std::string("expected ") + expected);
+  try {
+    return n.as<T>();
+  } catch (const YAML::Exception&) {
+    throw std::runtime_error(std::string("expected ") + expected + ", got '" + n.Scalar() + "'");
+  }
+}
+
+template <typename T>
+Field bindScalar(std::string key, T& field, const char* expected) {
+  return {std::move(key), [&field, expected](const YAML::Node& n) { field = scalar<T>(n, expected); },
+          [&field] { return YAML::Node(field); }};
+}
+Field num(std::string key, double& f) { return bindScalar(std::move(key), f, "a number"); }
+Field integer(std::string key, int& f) { return bindScalar(std::move(key), f, "an integer"); }
+Field flag(std::string key, bool& f) { return bindScalar(std::move(key), f, "true or false"); }
+Field text(std::string key, std::string& f) { return bindScalar(std::move(key), f, "a string"); }
+
+// Angles are stored in radians and written in degrees where the key says _deg.
+Field degrees(std::string key, double& rad) {
+  return {std::move(key), [&rad](const YAML::Node& n) { rad = deg2rad(scalar<double>(n, "a number")); },
+          [&rad] { return YAML::Node(rad2deg(rad)); }};
+}
+
+template <int N>
+Field vec(std::string key, Eigen::Matrix<double, N, 1>& v) {
+  return {std::move(key),
+          [&v](const YAML::Node& n) {
+            if (!n.IsSequence() || n.size() != static_cast<size_t>(N))
+              throw std::runtime_error("expected a list of " + std::to_string(N) + " numbers");
+            for (int i = 0; i < N; ++i) v[i] = scalar<double>(n[i], "a number");
+          },
+          [&v] {
+            YAML::Node n(YAML::NodeType::Sequence);
+            for (int i = 0; i < N; ++i) n.push_back(v[i]);
+            n.SetStyle(YAML::EmitterStyle::Flow);
+            return n;
+          }};
+}
+
+std::vector<Field> fields(ScenarioConfig& c) {
+  return {
+      text("name", c.name),
+      bindScalar("seed", c.seed, "a non-negative integer"),
+      num("duration_s", c.duration_s),
+      text("mode", c.mode),
+      text("object.mesh", c.object.mesh),
+      num("object.scale", c.object.scale),
+      vec<3>("object.position_m", c.object.position_m),
+      vec<3>("object.rpy_deg", c.object.rpy_deg),
+      text("robot.urdf", c.robot.urdf),
+      num("robot.start.x_m", c.robot.start_world.x),
+      num("robot.start.y_m", c.robot.start_world.y),
+      degrees("robot.start.heading_deg", c.robot.start_world.theta),
+      num("robot.arm_base_x_m", c.controller.B_m),
+      num("robot.arm_base_height_m", c.robot.arm_base_height_m),
+      num("robot.home.x_b_m", c.robot.home_arm.x),
+      num("robot.home.y_b_m", c.robot.home_arm.y),
+      degrees("robot.home.theta_b_deg", c.robot.home_arm.theta),
+      num("robot.home.z_b_m", c.robot.home_z_m),
+      vec<2>("platform.wheel_left_m", c.platform.wheel_positions_m[0]),
+      vec<2>("platform.wheel_right_m", c.platform.wheel_positions_m[1]),
+      num("platform.wheel_radius_m", c.platform.wheel_radius_m),
+      num("platform.wheel_width_m", c.platform.wheel_width_m),
+      num("platform.max_wheel_speed_mps", c.platform.max_wheel_speed_mps),
+      num("platform.contact_wander_m", c.platform.contact_wander_m),
+      num("platform.rolling_radius_noise", c.platform.rolling_radius_noise),
+      num("platform.slip_correlation_s", c.platform.slip_correlation_s),
+      num("platform_control.rate_hz", c.platform_control.rate_hz),
+      num("platform_control.gain_position_per_s", c.platform_control.gain_position_per_s),
+      num("platform_control.gain_heading_per_s", c.platform_control.gain_heading_per_s),
+      num("ik.rate_hz", c.ik.rate_hz),
+      num("ik.gain", c.ik.gain),
+      num("ik.damping", c.ik.damping),
+      num("ik.max_joint_speed_rad_s", c.ik.max_joint_speed_rad_s),
+      num("arm.servo_time_constant_s", c.arm.servo_time_constant_s),
+      num("arm.servo_delay_s", c.arm.servo_delay_s),
+      num("arm.wrist_backlash_rad", c.arm.wrist_backlash_rad),
+      num("arm.cable_compliance_rad", c.arm.cable_compliance_rad),
+      num("arm.compliance_bandwidth_hz", c.arm.compliance_bandwidth_hz),
+      num("sensor.rate_hz", c.sensor.rate_hz),
+      num("sensor.noise_sigma_m", c.sensor.noise_sigma_m),
+      num("sensor.min_range_m", c.sensor.min_range_m),
+      num("sensor.max_range_m", c.sensor.max_range_m),
+      num("sensor.max_incidence_deg", c.sensor.max_incidence_deg),
+      num("sensor.length_m", c.sensor.length_m),
+      vec<2>("trajectory.center_m", c.trajectory.center_m),
+      num("trajectory.sweep_deg", c.trajectory.sweep_deg),
+      num("trajectory.speed_mps", c.trajectory.speed_mps),
+      num("trajectory.accel_mps2", c.trajectory.accel_mps2),
+      num("trajectory.start_delay_s", c.trajectory.start_delay_s),
+      num("trajectory.end_dwell_s", c.trajectory.end_dwell_s),
+      flag("trajectory.return_to_start", c.trajectory.return_to_start),
+      integer("controller.M", c.controller.M),
+      num("controller.mu", c.controller.mu),
+      num("controller.delta_rad", c.controller.delta_rad),
+      num("controller.min_spread_m", c.controller.min_spread_m),
+      num("controller.D_g_m", c.controller.D_g_m),
+      num("controller.rate_hz", c.controller.rate_hz),
+      flag("noise.sensor", c.noise.sensor),
+      flag("noise.slip", c.noise.slip),
+      flag("noise.backlash", c.noise.backlash),
+      flag("noise.compliance", c.noise.compliance),
+      flag("noise.servo", c.noise.servo),
+      num("rates.clock_hz", c.rates.clock_hz),
+      num("rates.fk_hz", c.rates.fk_hz),
+      num("rates.odometry_hz", c.rates.odometry_hz),
+      num("rates.log_hz", c.rates.log_hz),
+  };
+}
+
+void flatten(const YAML::Node& node, const std::string& prefix,
+             std::vector<std::pair<std::string, YAML::Node>>& out) {
+  for (const auto& kv : node) {
+    const std::string key = prefix + kv.first.as<std::string>();
+    if (kv.second.IsMap())
+      flatten(kv.second, key + ".", out);
+    else
+      out.emplace_back(key, kv.second);
+  }
+}
+
+void setKey(ScenarioConfig& c, const std::string& where, const std::string& key,
+            const YAML::Node& value) {
+  for (auto& f : fields(c)) {
+    if (f.key != key) continue;
+    try {
+      f.set(value);
+    } catch (const std::exception& e) {
+      throw std::runtime_error(where + ": " + key + ": " + e.what());
+    }
+    return;
+  }
+  throw std::runtime_error(where + ": unknown key '" + key + "' (see `surfmap run --list-keys`)");
+}
+
+[[noreturn]] void outOfRange(const std::string& key, double v, const std::string& rule) {
+  std::ostringstream m;
+  m << key << " = " << v << ": " << rule;
+  throw std::runtime_error(m.str());
+}
+
+void positive(const std::string& key, double v) {
+  if (!(v > 0.0)) outOfRange(key, v, "must be positive");
+}
+void nonNegative(const std::string& key, double v) {
+  if (!(v >= 0.0)) outOfRange(key, v, "must not be negative");
+}
+
+}  // namespace
+
+ScenarioConfig loadScenario(const std::string& path) {
+  if (!fs::exists(path)) throw std::runtime_error("scenario file '" + path + "' does not exist");
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(path);
+  } catch (const YAML::Exception& e) {
+    throw std::runtime_error(path + ": not valid YAML: " + e.what());
+  }
+  ScenarioConfig c;
+  c.source_path = fs::absolute(path).lexically_normal().string();
+  if (root.IsNull()) return c;
+  if (!root.IsMap()) throw std::runtime_error(path + ": a scenario must be a YAML mapping");
+  std::vector<std::pair<std::string, YAML::Node>> leaves;
+  flatten(root, "", leaves);
+  for (const auto& [key, value] : leaves) setKey(c, path, key, value);
+  return c;
+}
+
+void applyOverrides(ScenarioConfig& c, const std::vector<std::string>& assignments) {
+  for (const auto& a : assignments) {
+    const auto eq = a.find('=');
+    if (eq == std::string::npos || eq == 0)
+      throw std::runtime_error("--set '" + a + "': expected key=value");
+    YAML::Node value;
+    try {
+      value = YAML::Load(a.substr(eq + 1));
+    } catch (const YAML::Exception& e) {
+      throw std::runtime_error("--set '" + a + "': value is not valid YAML");
+    }
+    setKey(c, "--set", a.substr(0, eq), value);
+  }
+}
+
+void validate(const ScenarioConfig& c) {
+  if (c.mode != "paper")
+    throw std::runtime_error("mode = '" + c.mode + "': unknown controller mode (available: paper)");
+  nonNegative("duration_s", c.duration_s);
+  positive("object.scale", c.object.scale);
+  if (c.object.mesh.empty()) throw std::runtime_error("object.mesh: no mesh file given");
+  positive("robot.arm_base_height_m", c.robot.arm_base_height_m);
+  positive("platform.wheel_radius_m", c.platform.wheel_radius_m);
+  positive("platform.wheel_width_m", c.platform.wheel_width_m);
+  positive("platform.max_wheel_speed_mps", c.platform.max_wheel_speed_mps);
+  nonNegative("platform.contact_wander_m", c.platform.contact_wander_m);
+  nonNegative("platform.rolling_radius_noise", c.platform.rolling_radius_noise);
+  positive("platform.slip_correlation_s", c.platform.slip_correlation_s);
+  if ((c.platform.wheel_positions_m[0] - c.platform.wheel_positions_m[1]).norm() < 1e-3)
+    throw std::runtime_error("platform.wheel_left_m and wheel_right_m must be apart");
+  positive("platform_control.rate_hz", c.platform_control.rate_hz);
+  nonNegative("platform_control.gain_position_per_s", c.platform_control.gain_position_per_s);
+  nonNegative("platform_control.gain_heading_per_s", c.platform_control.gain_heading_per_s);
+  positive("ik.rate_hz", c.ik.rate_hz);
+  if (!(c.ik.gain > 0.0 && c.ik.gain <= 1.0)) outOfRange("ik.gain", c.ik.gain, "must lie in (0, 1]");
+  nonNegative("ik.damping", c.ik.damping);
+  positive("ik.max_joint_speed_rad_s", c.ik.max_joint_speed_rad_s);
+  positive("arm.servo_time_constant_s", c.arm.servo_time_constant_s);
+  nonNegative("arm.servo_delay_s", c.arm.servo_delay_s);
+  nonNegative("arm.wrist_backlash_rad", c.arm.wrist_backlash_rad);
+  nonNegative("arm.cable_compliance_rad", c.arm.cable_compliance_rad);
+  positive("arm.compliance_bandwidth_hz", c.arm.compliance_bandwidth_hz);
+  positive("sensor.rate_hz", c.sensor.rate_hz);
+  nonNegative("sensor.noise_sigma_m", c.sensor.noise_sigma_m);
+  nonNegative("sensor.min_range_m", c.sensor.min_range_m);
+  positive("sensor.max_range_m", c.sensor.max_range_m);
+  if (c.sensor.max_range_m <= c.sensor.min_range_m)
+    outOfRange("sensor.max_range_m", c.sensor.max_range_m, "must exceed sensor.min_range_m");
+  if (!(c.sensor.max_incidence_deg > 0.0 && c.sensor.max_incidence_deg <= 90.0))
+    outOfRange("sensor.max_incidence_deg", c.sensor.max_incidence_deg, "must lie in (0, 90]");
+  nonNegative("sensor.length_m", c.sensor.length_m);
+  positive("trajectory.speed_mps", c.trajectory.speed_mps);
+  positive("trajectory.accel_mps2", c.trajectory.accel_mps2);
+  nonNegative("trajectory.start_delay_s", c.trajectory.start_delay_s);
+  nonNegative("trajectory.end_dwell_s", c.trajectory.end_dwell_s);
+  if (c.controller.D_g_m <= c.sensor.min_range_m || c.controller.D_g_m >= c.sensor.max_range_m)
+    outOfRange("controller.D_g_m", c.controller.D_g_m, "must lie inside the sensor's range window");
+  control::PaperControllerConfig pc = c.controller;
+  pc.L_m = c.sensor.length_m;
+  try {
+    control::validate(pc);
+  } catch (const std::invalid_argument& e) {
+    throw std::runtime_error(e.what());
+  }
+  positive("rates.clock_hz", c.rates.clock_hz);
+  positive("rates.fk_hz", c.rates.fk_hz);
+  positive("rates.odometry_hz", c.rates.odometry_hz);
+  positive("rates.log_hz", c.rates.log_hz);
+}
+
+std::string resolvePath(const ScenarioConfig& c, const std::string& path) {
+  fs::path p(path);
+  if (p.is_absolute() || c.source_path.empty()) return p.lexically_normal().string();
+  return (fs::path(c.source_path).parent_path() / p).lexically_normal().string();
+}
+
+std::string toYaml(const ScenarioConfig& config) {
+  ScenarioConfig c = config;
+  c.object.mesh = fs::absolute(resolvePath(config, config.object.mesh)).lexically_normal().string();
+  c.robot.urdf = fs::absolute(resolvePath(config, config.robot.urdf)).lexically_normal().string();
+  YAML::Node root(YAML::NodeType::Map);
+  for (auto& f : fields(c)) {
+    // Walk down the dotted key, creating the nested maps in file order.
+    std::vector<std::string> parts;
+    std::stringstream ss(f.key);
+    for (std::string part; std::getline(ss, part, '.');) parts.push_back(part);
+    std::vector<YAML::Node> chain{root};
+    for (size_t i = 0; i + 1 < parts.size(); ++i) chain.push_back(chain.back()[parts[i]]);
+    chain.back()[parts.back()] = f.get();
+  }
+  YAML::Emitter out;
+  out.SetDoublePrecision(12);
+  out << YAML::Comment("surfmap effective configuration: run it again with `surfmap run <this file>`")
+      << YAML::Newline << root;
+  return std::string(out.c_str()) + "\n";
+}
+
+std::vector<std::string> scenarioKeys() {
+  ScenarioConfig c;
+  std::vector<std::string> keys;
+  for (const auto& f : fields(c)) keys.push_back(f.key);
+  return keys;
+}
+
+}  // namespace surfmap::io

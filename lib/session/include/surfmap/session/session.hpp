@@ -1,0 +1,58 @@
+// One surface-following run: the only module that wires scene, robot, control and evaluation.
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "surfmap/io/csv.hpp"
+#include "surfmap/io/scenario.hpp"
+
+namespace surfmap::session {
+
+// The run's figures of merit (DESIGN.md §5). Lengths in metres, angles in degrees.
+struct Metrics {
+  // Standoff e = D - D_g over every valid 100 Hz sample.
+  double standoff_mean_m = 0, standoff_rms_m = 0, standoff_max_abs_m = 0;
+  double standoff_within_20pct = 0, standoff_within_1mm = 0;
+  double standoff_lowfreq_peak_m = 0;  // peak |e| of its 1 s centred moving average
+  double standoff_highfreq_std_m = 0;  // std of e minus that average
+  // Angle between the beam and the true mesh normal at the hit (100 Hz).
+  double orientation_mean_deg = 0, orientation_rms_deg = 0, orientation_max_deg = 0;
+  // theta_s and theta_c against the true normal in the true platform frame (10 Hz).
+  double normal_theta_s_rms_deg = 0, normal_theta_c_rms_deg = 0;
+  double theta_s_highfreq_std_deg = 0, theta_c_highfreq_std_deg = 0;  // 1 s high-pass
+  double yaw_lag_cycles = 0;  // measured theta_b behind theta_c + pi/2, in 10 Hz cycles
+  // World points (x_s, y_s, z) against the mesh.
+  double world_error_mean_m = 0, world_error_rms_m = 0, world_error_max_m = 0;
+  double world_error_lowfreq_rms_m = 0, world_error_highfreq_std_m = 0;
+  // Platform: true pose against odometry.
+  double drift_final_m = 0, drift_max_m = 0, drift_heading_final_deg = 0;
+  // Samples.
+  int samples = 0, dropouts = 0, normals_fitted = 0, cycles = 0;
+  double simulated_s = 0, wall_s = 0, real_time_factor = 0;
+};
+
+struct RunResult {
+  io::CsvTable log{{}};
+  std::string section_csv;  // the true section at the beam's height, for Fig. 7
+  Metrics metrics;
+};
+
+using Progress = std::function<void(double fraction)>;
+
+// Simulates the scenario. Throws std::runtime_error for input the run cannot use: a mesh that
+// does not load, an object out of the arm's reach, a surface the sensor never sees.
+RunResult simulate(const io::ScenarioConfig& config, const Progress& progress = {});
+
+// metrics.json for the run.
+std::string metricsJson(const io::ScenarioConfig& config, const Metrics& metrics);
+// The few lines `surfmap run` prints.
+std::string summary(const io::ScenarioConfig& config, const Metrics& metrics);
+
+// Simulates and writes the run folder (config.yaml, log.csv, metrics.json, section.csv,
+// figures) atomically: on any error nothing is left at out_dir. Returns the printed summary.
+std::string run(const io::ScenarioConfig& config, const std::string& out_dir, bool overwrite,
+                const Progress& progress = {});
+
+}  // namespace surfmap::session

@@ -1,0 +1,143 @@
+#include <algorithm>
+#include <cmath>
+#include <random>
+#include <sstream>
+#include <stdexcept>
+
+#include "session_internal.hpp"
+#include "surfmap/evaluation/series.hpp"
+#include "surfmap/io/csv.hpp"
+#include "surfmap/scene/section.hpp"
+
+namespace surfmap::session {
+namespace {
+
+constexpr int kSamplesPerSecond = 100;  // 1 s windows for the low/high-frequency split
+constexpr int kCyclesPerSecond = 10;
+
+std::vector<double> finite(const std::vector<double>& v) {
+  std::vector<double> out;
+  out.reserve(v.size());
+  for (double x : v)
+    if (std::isfinite(x)) out.push_back(x);
+  return out;
+}
+
+std::vector<double> scaled(std::vector<double> v, double k) {
+  for (double& x : v) x *= k;
+  return v;
+}
+
+}  // namespace
+
+void SeriesCollector::addSample(double e, double inc, double werr, double z) {
+  standoff_.push_back(e);
+  incidence_.push_back(inc);
+  world_error_.push_back(werr);
+  hit_z_.push_back(z);
+}
+
+void SeriesCollector::addCycle(const control::PaperControllerOutput& out, double true_theta_s,
+                               double theta_b, const Pose2& truth, const Pose2& odo) {
+  if (out.normal_updated) ++normals_;
+  if (std::isfinite(true_theta_s)) {
+    theta_s_err_.push_back(wrapAngle(out.theta_s - true_theta_s));
+    theta_c_err_.push_back(wrapAngle(out.theta_c - true_theta_s));
+  }
+  theta_s_.push_back(out.theta_s);
+  theta_c_.push_back(out.theta_c);
+  yaw_target_.push_back(out.theta_c + kPi / 2);
+  yaw_meas_.push_back(theta_b);
+  drift_.push_back(std::hypot(truth.x - odo.x, truth.y - odo.y));
+  drift_heading_.push_back(wrapAngle(truth.theta - odo.theta));
+}
+
+double SeriesCollector::meanHitHeight() const {
+  if (hit_z_.empty()) return 0.0;
+  double s = 0.0;
+  for (double z : hit_z_) s += z;
+  return s / static_cast<double>(hit_z_.size());
+}
+
+Metrics SeriesCollector::finish(const io::ScenarioConfig& cfg, double sim_s, double wall_s) const {
+  using namespace evaluation;
+  const double deg = 180.0 / kPi;
+  Metrics m;
+  const ErrorStats e = summarize(standoff_);
+  m.standoff_mean_m = e.mean;
+  m.standoff_rms_m = e.rms;
+  m.standoff_max_abs_m = e.max_abs;
+  m.standoff_within_20pct = fractionWithin(standoff_, 0.2 * cfg.controller.D_g_m);
+  m.standoff_within_1mm = fractionWithin(standoff_, 0.001);
+  m.standoff_lowfreq_peak_m = summarize(movingAverage(standoff_, kSamplesPerSecond)).max_abs;
+  m.standoff_highfreq_std_m = highFrequencyStd(standoff_, kSamplesPerSecond);
+  const ErrorStats inc = summarize(scaled(incidence_, deg));
+  m.orientation_mean_deg = inc.mean;
+  m.orientation_rms_deg = inc.rms;
+  m.orientation_max_deg = inc.max_abs;
+  m.normal_theta_s_rms_deg = summarize(scaled(theta_s_err_, deg)).rms;
+  m.normal_theta_c_rms_deg = summarize(scaled(theta_c_err_, deg)).rms;
+  m.theta_s_highfreq_std_deg = highFrequencyStd(scaled(theta_s_, deg), kCyclesPerSecond);
+  m.theta_c_highfreq_std_deg = highFrequencyStd(scaled(theta_c_, deg), kCyclesPerSecond);
+  m.yaw_lag_cycles = estimateLag(yaw_target_, yaw_meas_, 5.0);
+  const std::vector<double> w = finite(world_error_);
+  const ErrorStats we = summarize(w);
+  m.world_error_mean_m = we.mean;
+  m.world_error_rms_m = we.rms;
+  m.world_error_max_m = we.max_abs;
+  m.world_error_lowfreq_rms_m = summarize(movingAverage(w, kSamplesPerSecond)).rms;
+  m.world_error_highfreq_std_m = highFrequencyStd(w, kSamplesPerSecond);
+  if (!drift_.empty()) {
+    m.drift_final_m = drift_.back();
+    m.drift_max_m = *std::max_element(drift_.begin(), drift_.end());
+    m.drift_heading_final_deg = drift_heading_.back() * deg;
+  }
+  m.samples = static_cast<int>(standoff_.size());
+  m.dropouts = dropouts_;
+  m.normals_fitted = normals_;
+  m.cycles = static_cast<int>(theta_s_.size());
+  m.simulated_s = sim_s;
+  m.wall_s = wall_s;
+  m.real_time_factor = wall_s > 0.0 ? sim_s / wall_s : 0.0;
+  return m;
+}
+
+double ik_reach(const robot::ArmKinematics& kin) {
+  // A fixed local stream: this is a property of the arm, not of the run.
+  std::mt19937_64 rng(12345);
+  const Eigen::VectorXd lo = kin.lowerLimits(), hi = kin.upperLimits();
+  double reach = 0.0;
+  Eigen::VectorXd q(kin.numJoints());
+  for (int k = 0; k < 500; ++k) {
+    for (int j = 0; j < q.size(); ++j)
+      q[j] = std::uniform_real_distribution<double>(lo[j], hi[j])(rng);
+    reach = std::max(reach, kin.fk(q).translation().norm());
+  }
+  return reach;
+}
+
+void checkWheelSpeeds(const io::ScenarioConfig& cfg, const control::ArcTrajectory& traj) {
+  for (const auto& w : cfg.platform.wheel_positions_m) {
+    const Eigen::Vector2d p = transformPoint(cfg.robot.start_world, w);
+    const double speed = traj.peakRate() * (p - cfg.trajectory.center_m).norm();
+    if (speed > cfg.platform.max_wheel_speed_mps * (1.0 + 1e-9)) {
+      std::ostringstream m;
+      m.precision(3);
+      m << "trajectory.speed_mps = " << cfg.trajectory.speed_mps << " drives a wheel at "
+        << speed << " m/s, above platform.max_wheel_speed_mps = "
+        << cfg.platform.max_wheel_speed_mps;
+      throw std::runtime_error(m.str());
+    }
+  }
+}
+
+std::string sectionCsv(const scene::TriangleMesh& mesh, double z) {
+  std::string out = "x_m,y_m\n";
+  for (const auto& [a, b] : scene::sectionAtHeight(mesh, z)) {
+    out += io::formatNumber(a.x()) + "," + io::formatNumber(a.y()) + "\n";
+    out += io::formatNumber(b.x()) + "," + io::formatNumber(b.y()) + "\n\n";
+  }
+  return out;
+}
+
+}  // namespace surfmap::session

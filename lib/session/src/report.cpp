@@ -1,0 +1,74 @@
+#include <fmt/format.h>
+
+#include <nlohmann/json.hpp>
+
+#include "surfmap/session/session.hpp"
+
+namespace surfmap::session {
+
+std::string metricsJson(const io::ScenarioConfig& cfg, const Metrics& m) {
+  nlohmann::ordered_json j;
+  j["scenario"] = cfg.name;
+  j["seed"] = cfg.seed;
+  j["mode"] = cfg.mode;
+  j["standoff"] = {{"D_g_m", cfg.controller.D_g_m},
+                   {"mean_m", m.standoff_mean_m},
+                   {"rms_m", m.standoff_rms_m},
+                   {"max_abs_m", m.standoff_max_abs_m},
+                   {"max_abs_pct_of_D_g", 100.0 * m.standoff_max_abs_m / cfg.controller.D_g_m},
+                   {"lowfreq_peak_m", m.standoff_lowfreq_peak_m},
+                   {"lowfreq_peak_pct_of_D_g",
+                    100.0 * m.standoff_lowfreq_peak_m / cfg.controller.D_g_m},
+                   {"highfreq_std_m", m.standoff_highfreq_std_m},
+                   {"within_20pct", m.standoff_within_20pct},
+                   {"within_1mm", m.standoff_within_1mm}};
+  j["orientation_deg"] = {{"mean", m.orientation_mean_deg},
+                          {"rms", m.orientation_rms_deg},
+                          {"max", m.orientation_max_deg}};
+  j["normal"] = {{"theta_s_rms_error_deg", m.normal_theta_s_rms_deg},
+                 {"theta_c_rms_error_deg", m.normal_theta_c_rms_deg},
+                 {"theta_s_highfreq_std_deg", m.theta_s_highfreq_std_deg},
+                 {"theta_c_highfreq_std_deg", m.theta_c_highfreq_std_deg},
+                 {"fits", m.normals_fitted},
+                 {"cycles", m.cycles}};
+  j["yaw_lag_cycles"] = m.yaw_lag_cycles;
+  j["world_points"] = {{"mean_error_m", m.world_error_mean_m},
+                       {"rms_error_m", m.world_error_rms_m},
+                       {"max_error_m", m.world_error_max_m},
+                       {"lowfreq_rms_m", m.world_error_lowfreq_rms_m},
+                       {"highfreq_std_m", m.world_error_highfreq_std_m}};
+  j["platform_drift"] = {{"final_m", m.drift_final_m},
+                         {"max_m", m.drift_max_m},
+                         {"final_heading_deg", m.drift_heading_final_deg}};
+  j["samples"] = {{"valid", m.samples}, {"dropouts", m.dropouts}};
+  j["time"] = {{"simulated_s", m.simulated_s},
+               {"wall_s", m.wall_s},
+               {"real_time_factor", m.real_time_factor}};
+  return j.dump(2) + "\n";
+}
+
+std::string summary(const io::ScenarioConfig& cfg, const Metrics& m) {
+  const double Dg = cfg.controller.D_g_m;
+  std::string s;
+  s += fmt::format("{} (mode {}, seed {}): {:.1f} s simulated in {:.2f} s ({:.0f}x real time)\n",
+                   cfg.name, cfg.mode, cfg.seed, m.simulated_s, m.wall_s, m.real_time_factor);
+  s += fmt::format(
+      "  standoff D - D_g: RMS {:.1f} mm, peak {:.1f} mm ({:.0f} % of D_g), low-frequency peak "
+      "{:.1f} mm; {:.0f} % within +/-20 %\n",
+      1e3 * m.standoff_rms_m, 1e3 * m.standoff_max_abs_m, 100 * m.standoff_max_abs_m / Dg,
+      1e3 * m.standoff_lowfreq_peak_m, 100 * m.standoff_within_20pct);
+  s += fmt::format(
+      "  normal: theta_s high-frequency {:.2f} deg, theta_c {:.2f} deg; beam off the true normal "
+      "{:.1f} deg RMS; yaw lag {:.2f} cycles of {:.0f} Hz\n",
+      m.theta_s_highfreq_std_deg, m.theta_c_highfreq_std_deg, m.orientation_rms_deg,
+      m.yaw_lag_cycles, cfg.controller.rate_hz);
+  s += fmt::format(
+      "  world points off the mesh: mean {:.2f} mm, max {:.2f} mm; platform drift {:.1f} mm "
+      "(max {:.1f} mm)\n",
+      1e3 * m.world_error_mean_m, 1e3 * m.world_error_max_m, 1e3 * m.drift_final_m,
+      1e3 * m.drift_max_m);
+  s += fmt::format("  samples: {} valid, {} without a return\n", m.samples, m.dropouts);
+  return s;
+}
+
+}  // namespace surfmap::session

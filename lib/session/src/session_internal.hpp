@@ -1,0 +1,43 @@
+// Pieces of a run shared by session.cpp and metrics.cpp; not part of the public interface.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "surfmap/control/paper_controller.hpp"
+#include "surfmap/control/trajectory.hpp"
+#include "surfmap/io/scenario.hpp"
+#include "surfmap/robot/arm.hpp"
+#include "surfmap/scene/mesh.hpp"
+#include "surfmap/session/session.hpp"
+
+namespace surfmap::session {
+
+// Gathers the per-sample and per-cycle series during a run and turns them into Metrics.
+class SeriesCollector {
+ public:
+  void addSample(double standoff_m, double incidence_rad, double world_error_m, double hit_z_m);
+  void addDropout() { ++dropouts_; }
+  void addCycle(const control::PaperControllerOutput& out, double true_theta_s,
+                double theta_b_measured, const Pose2& truth, const Pose2& odometry);
+  int samples() const { return static_cast<int>(standoff_.size()); }
+  double meanHitHeight() const;
+  Metrics finish(const io::ScenarioConfig& cfg, double simulated_s, double wall_s) const;
+
+ private:
+  std::vector<double> standoff_, incidence_, world_error_, hit_z_;
+  std::vector<double> theta_s_err_, theta_c_err_, theta_s_, theta_c_, yaw_target_, yaw_meas_;
+  std::vector<double> drift_, drift_heading_;
+  int dropouts_ = 0, normals_ = 0;
+};
+
+// Largest distance from the arm base the hand reaches (sampled over the joint space).
+double ik_reach(const robot::ArmKinematics& kin);
+
+// Throws when the trajectory would drive a wheel faster than the platform can.
+void checkWheelSpeeds(const io::ScenarioConfig& cfg, const control::ArcTrajectory& trajectory);
+
+// section.csv: the mesh cut at the given height, as gnuplot line segments.
+std::string sectionCsv(const scene::TriangleMesh& mesh, double height_m);
+
+}  // namespace surfmap::session
