@@ -1,0 +1,67 @@
+// `surfmap mesh SHAPE`: writes one of the built-in ground-truth shapes (how meshes/ is made).
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <optional>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+
+#include "commands.hpp"
+#include "surfmap/scene/mesh.hpp"
+#include "surfmap/scene/shapes.hpp"
+
+namespace surfmap::app {
+namespace {
+
+struct MeshOptions {
+  std::string shape;
+  std::string output;
+  std::optional<int> segments;
+  std::optional<int> rings;
+};
+
+std::string describe(const Eigen::Vector3d& v) {
+  std::ostringstream s;
+  s << "[" << v.x() << ", " << v.y() << ", " << v.z() << "]";
+  return s.str();
+}
+
+void runMesh(const MeshOptions& opt) {
+  // Start from the shape's own resolution so that one flag overrides just its own field.
+  scene::ShapeResolution res = scene::defaultResolution(opt.shape);
+  if (opt.segments) res.segments = *opt.segments;
+  if (opt.rings) res.rings = *opt.rings;
+  const scene::TriangleMesh mesh = scene::makeShape(opt.shape, res);
+
+  const std::string out = opt.output.empty() ? "meshes/" + opt.shape + ".ply" : opt.output;
+  const std::filesystem::path parent = std::filesystem::path(out).parent_path();
+  std::error_code ec;
+  if (!parent.empty()) std::filesystem::create_directories(parent, ec);
+  if (ec)
+    throw std::runtime_error("cannot create folder '" + parent.string() + "': " + ec.message());
+  scene::saveMesh(mesh, out);
+
+  const Eigen::AlignedBox3d box = scene::bounds(mesh);
+  std::cout << "wrote " << out << ": " << mesh.vertices.size() << " vertices, " << mesh.faces.size()
+            << " faces, bounds " << describe(box.min()) << " .. " << describe(box.max()) << "\n";
+}
+
+}  // namespace
+
+void addMeshCommand(CLI::App& app) {
+  auto opt = std::make_shared<MeshOptions>();
+  CLI::App* cmd = app.add_subcommand("mesh", "Write a built-in ground-truth shape as a mesh file");
+  cmd->add_option("shape", opt->shape, "Shape to generate")
+      ->required()
+      ->check(CLI::IsMember(scene::shapeNames()));
+  cmd->add_option("-o,--output", opt->output,
+                  "Output file; the format follows the extension (default meshes/<shape>.ply)");
+  cmd->add_option("--segments", opt->segments, "Segments around the axis / across the wall")
+      ->check(CLI::Range(3, 1 << 20));
+  cmd->add_option("--rings", opt->rings, "Rings along z / in latitude")
+      ->check(CLI::Range(1, 1 << 20));
+  cmd->callback([opt] { runMesh(*opt); });
+}
+
+}  // namespace surfmap::app

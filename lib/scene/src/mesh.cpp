@@ -1,0 +1,248 @@
+// Mesh import/export through assimp. OFF is written here: assimp 5.2 reads OFF but has no exporter.
+#include "surfmap/scene/mesh.hpp"
+
+#include <assimp/postprocess.h>
+#include <assimp/scene.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <assimp/Exporter.hpp>
+#include <assimp/Importer.hpp>
+#include <cctype>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <memory>
+#include <stdexcept>
+
+namespace surfmap::scene {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Format {
+  const char* extension;
+  const char* assimp_id;
+};
+constexpr Format kFormats[] = {{".ply", "plyb"}, {".obj", "obj"},    {".stl", "stlb"},
+                               {".glb", "glb2"}, {".gltf", "gltf2"}, {".off", "off"}};
+
+std::string quoted(const std::string& path) { return "'" + path + "'"; }
+
+// assimp error strings may span lines; the app reports every error on one line.
+std::string oneLine(std::string s) {
+  std::replace(s.begin(), s.end(), '\n', ' ');
+  std::replace(s.begin(), s.end(), '\r', ' ');
+  while (!s.empty() && s.back() == ' ') s.pop_back();
+  return s;
+}
+
+const char* formatFor(const std::string& path) {
+  std::string ext = fs::path(path).extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  for (const Format& f : kFormats)
+    if (ext == f.extension) return f.assimp_id;
+  std::string list;
+  for (const Format& f : kFormats) list += std::string(list.empty() ? "" : ", ") + f.extension;
+  throw std::runtime_error("cannot write mesh " + quoted(path) + ": unknown extension '" + ext +
+                           "' (supported: " + list + ")");
+}
+
+// STL stores one normal per facet, which assimp averages from the vertex normals: giving every
+// face its own vertices carrying the face normal makes those facet normals exact.
+std::unique_ptr<aiScene> toAiScene(const TriangleMesh& mesh, bool per_face_vertices) {
+  // aiScene frees everything below it with delete / delete[], so it is allocated that way.
+  auto scene = std::make_unique<aiScene>();
+  scene->mNumMaterials = 1;
+  scene->mMaterials = new aiMaterial*[1];
+  scene->mMaterials[0] = new aiMaterial();  // the mesh names material 0
+  auto* m = new aiMesh();
+  scene->mNumMeshes = 1;
+  scene->mMeshes = new aiMesh*[1];
+  scene->mMeshes[0] = m;
+  scene->mRootNode = new aiNode();
+  scene->mRootNode->mNumMeshes = 1;
+  scene->mRootNode->mMeshes = new unsigned int[1];
+  scene->mRootNode->mMeshes[0] = 0;
+
+  m->mPrimitiveTypes = aiPrimitiveType_TRIANGLE;
+  m->mMaterialIndex = 0;
+  const auto nf = static_cast<unsigned int>(mesh.faces.size());
+  m->mNumVertices = per_face_vertices ? 3 * nf : static_cast<unsigned int>(mesh.vertices.size());
+  m->mVertices = new aiVector3D[m->mNumVertices];
+  if (per_face_vertices) m->mNormals = new aiVector3D[m->mNumVertices];
+  if (!per_face_vertices)
+    for (unsigned int i = 0; i < m->mNumVertices; ++i) {
+      const Eigen::Vector3d& v = mesh.vertices[i];
+      m->mVertices[i] = aiVector3D(ai_real(v.x()), ai_real(v.y()), ai_real(v.z()));
+    }
+  m->mFaces = new aiFace[nf];
+  m->mNumFaces = nf;
+  for (unsigned int f = 0; f < nf; ++f) {
+    aiFace& face = m->mFaces[f];
+    face.mNumIndices = 3;
+    face.mIndices = new unsigned int[3];
+    const Eigen::Vector3i& idx = mesh.faces[f];
+    const Eigen::Vector3d n = (mesh.vertices[idx[1]] - mesh.vertices[idx[0]])
+                                  .cross(mesh.vertices[idx[2]] - mesh.vertices[idx[0]])
+                                  .normalized();
+    for (int k = 0; k < 3; ++k) {
+      if (!per_face_vertices) {
+        face.mIndices[k] = static_cast<unsigned int>(idx[k]);
+        continue;
+      }
+      const unsigned int vi = 3 * f + static_cast<unsigned int>(k);
+      const Eigen::Vector3d& v = mesh.vertices[idx[k]];
+      m->mVertices[vi] = aiVector3D(ai_real(v.x()), ai_real(v.y()), ai_real(v.z()));
+      m->mNormals[vi] = aiVector3D(ai_real(n.x()), ai_real(n.y()), ai_real(n.z()));
+      face.mIndices[k] = vi;
+    }
+  }
+  return scene;
+}
+
+void writeOff(const TriangleMesh& mesh, const fs::path& file) {
+  std::ofstream out(file);
+  out.precision(std::numeric_limits<double>::max_digits10);
+  out << "OFF\n" << mesh.vertices.size() << ' ' << mesh.faces.size() << " 0\n";
+  for (const Eigen::Vector3d& v : mesh.vertices)
+    out << v.x() << ' ' << v.y() << ' ' << v.z() << '\n';
+  for (const Eigen::Vector3i& f : mesh.faces)
+    out << "3 " << f[0] << ' ' << f[1] << ' ' << f[2] << '\n';
+  out.close();
+  if (!out) throw std::runtime_error("write failed");
+}
+
+// assimp 5.2 drops a '\n' right after a binary PLY header (assimp issue #5341), misreading the
+// whole file. The first data byte is the lowest byte of vertex 0's x as a float, so when that is
+// '\n' another vertex takes its place: the same mesh, only two vertices renumbered.
+bool plyMisread(const TriangleMesh& mesh, std::size_t v) {
+  const float x = static_cast<float>(mesh.vertices[v].x());
+  unsigned char first = 0;
+  std::memcpy(&first, &x, 1);  // assimp writes the floats in host byte order
+  return first == '\n';
+}
+
+TriangleMesh plySafe(const TriangleMesh& mesh) {
+  TriangleMesh out = mesh;
+  std::size_t k = 1;
+  while (k < mesh.vertices.size() && plyMisread(mesh, k)) ++k;
+  if (k == mesh.vertices.size()) return out;
+  std::swap(out.vertices[0], out.vertices[k]);
+  const int ki = static_cast<int>(k);
+  for (Eigen::Vector3i& f : out.faces)
+    for (int j = 0; j < 3; ++j) f[j] = f[j] == 0 ? ki : f[j] == ki ? 0 : f[j];
+  return out;
+}
+
+void exportWithAssimp(const TriangleMesh& mesh, const char* id, const fs::path& file) {
+  Assimp::Exporter exporter;
+  const auto scene = toAiScene(mesh, std::string(id) == "stlb");
+  if (exporter.Export(scene.get(), id, file.string()) != AI_SUCCESS)
+    throw std::runtime_error(oneLine(exporter.GetErrorString()));
+}
+
+void writeFile(const TriangleMesh& mesh, const char* id, const fs::path& file) {
+  if (std::string(id) == "off") return writeOff(mesh, file);
+  if (std::string(id) == "plyb" && plyMisread(mesh, 0))
+    return exportWithAssimp(plySafe(mesh), id, file);
+  exportWithAssimp(mesh, id, file);
+}
+
+}  // namespace
+
+TriangleMesh loadMesh(const std::string& path) {
+  std::error_code ec;
+  if (!fs::exists(path, ec))
+    throw std::runtime_error("mesh file " + quoted(path) + " does not exist");
+  if (fs::is_regular_file(path, ec) && fs::file_size(path, ec) == 0)
+    throw std::runtime_error("mesh file " + quoted(path) + " is empty");
+
+  Assimp::Importer importer;
+  // Validation runs first and turns a misparsed file into an error rather than a crash in the
+  // later steps. Only positions matter; dropping normals and texture coordinates lets
+  // JoinIdenticalVertices weld the per-face vertices of STL and OBJ by position alone.
+  importer.SetPropertyInteger(AI_CONFIG_PP_RVC_FLAGS,
+                              aiComponent_NORMALS | aiComponent_TANGENTS_AND_BITANGENTS |
+                                  aiComponent_COLORS | aiComponent_TEXCOORDS |
+                                  aiComponent_BONEWEIGHTS);
+  const aiScene* scene = importer.ReadFile(
+      path, aiProcess_ValidateDataStructure | aiProcess_Triangulate | aiProcess_RemoveComponent |
+                aiProcess_JoinIdenticalVertices | aiProcess_PreTransformVertices);
+  if (!scene)
+    throw std::runtime_error("cannot read mesh " + quoted(path) + ": " +
+                             oneLine(importer.GetErrorString()));
+
+  TriangleMesh mesh;
+  for (unsigned int i = 0; i < scene->mNumMeshes; ++i) {
+    const aiMesh* m = scene->mMeshes[i];
+    const int offset = static_cast<int>(mesh.vertices.size());
+    for (unsigned int v = 0; v < m->mNumVertices; ++v)
+      mesh.vertices.emplace_back(m->mVertices[v].x, m->mVertices[v].y, m->mVertices[v].z);
+    for (unsigned int f = 0; f < m->mNumFaces; ++f) {
+      const aiFace& face = m->mFaces[f];
+      if (face.mNumIndices != 3) continue;  // points and lines survive triangulation
+      mesh.faces.emplace_back(offset + static_cast<int>(face.mIndices[0]),
+                              offset + static_cast<int>(face.mIndices[1]),
+                              offset + static_cast<int>(face.mIndices[2]));
+    }
+  }
+  if (mesh.faces.empty()) throw std::runtime_error("mesh " + quoted(path) + " has no triangles");
+  return mesh;
+}
+
+void saveMesh(const TriangleMesh& mesh, const std::string& path) {
+  const char* id = formatFor(path);
+  const auto fail = [&](const std::string& why) {
+    return std::runtime_error("cannot write mesh " + quoted(path) + ": " + why);
+  };
+  if (mesh.faces.empty()) throw fail("the mesh has no triangles");
+  const int nv = static_cast<int>(mesh.vertices.size());
+  for (const Eigen::Vector3i& f : mesh.faces)
+    if (f.minCoeff() < 0 || f.maxCoeff() >= nv) throw fail("a face indexes a missing vertex");
+
+  // OBJ and glTF also write side files (.mtl, .bin) named after the main file, so everything is
+  // staged under its final name in a scratch folder beside the target and then moved out.
+  const fs::path target(path);
+  const fs::path parent = target.parent_path();
+  const fs::path staging = path + ".tmp-" + std::to_string(::getpid());
+  std::error_code ec;
+  fs::remove_all(staging, ec);
+  if (!fs::create_directory(staging, ec)) throw fail(ec ? ec.message() : "cannot stage");
+  try {
+    const fs::path staged = staging / target.filename();
+    try {
+      writeFile(mesh, id, staged);
+    } catch (const std::exception& e) {
+      throw fail(e.what());
+    }
+    // Side files first, so the main file never names one that is missing.
+    for (const fs::directory_entry& entry : fs::directory_iterator(staging)) {
+      if (entry.path() == staged) continue;
+      fs::rename(entry.path(), parent / entry.path().filename(), ec);
+      if (ec) throw fail(ec.message());
+    }
+    fs::rename(staged, target, ec);
+    if (ec) throw fail(ec.message());
+    fs::remove(staging, ec);
+  } catch (...) {
+    fs::remove_all(staging, ec);
+    throw;
+  }
+}
+
+TriangleMesh transformed(const TriangleMesh& mesh, double scale, const Eigen::Isometry3d& T) {
+  TriangleMesh out = mesh;
+  for (Eigen::Vector3d& v : out.vertices) v = T * (scale * v);
+  return out;
+}
+
+Eigen::AlignedBox3d bounds(const TriangleMesh& mesh) {
+  Eigen::AlignedBox3d box;
+  for (const Eigen::Vector3d& v : mesh.vertices) box.extend(v);
+  return box;
+}
+
+}  // namespace surfmap::scene

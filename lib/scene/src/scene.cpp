@@ -1,0 +1,120 @@
+// Ground-truth queries on a CGAL AABB tree. The tree and its distance-query kd-tree are built in
+// the constructor, so later const queries only read and may run from several threads at once.
+#include "surfmap/scene/scene.hpp"
+
+#include <CGAL/AABB_face_graph_triangle_primitive.h>
+#include <CGAL/AABB_traits.h>
+#include <CGAL/AABB_tree.h>
+#include <CGAL/Simple_cartesian.h>
+#include <CGAL/Surface_mesh.h>
+
+#include <cmath>
+#include <stdexcept>
+
+namespace surfmap::scene {
+namespace {
+
+using Kernel = CGAL::Simple_cartesian<double>;
+using Point = Kernel::Point_3;
+using Surface = CGAL::Surface_mesh<Point>;
+using Primitive = CGAL::AABB_face_graph_triangle_primitive<Surface>;
+using Tree = CGAL::AABB_tree<CGAL::AABB_traits<Kernel, Primitive>>;
+
+Point toPoint(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
+Eigen::Vector3d toEigen(const Point& p) { return {p.x(), p.y(), p.z()}; }
+
+}  // namespace
+
+struct Scene::Impl {
+  TriangleMesh mesh;
+  std::vector<Eigen::Vector3d> normals;  // per input face
+  std::vector<int> input_face;           // Surface face index -> input face index
+  Surface surface;
+  Tree tree;
+
+  int faceOf(Surface::Face_index f) const { return input_face[static_cast<std::size_t>(f)]; }
+};
+
+Scene::Scene(const TriangleMesh& mesh_world) : impl_(std::make_unique<Impl>()) {
+  Impl& s = *impl_;
+  s.mesh = mesh_world;
+  const int nv = static_cast<int>(s.mesh.vertices.size());
+  std::vector<Surface::Vertex_index> vertex;
+  for (const Eigen::Vector3d& v : s.mesh.vertices)
+    vertex.push_back(s.surface.add_vertex(toPoint(v)));
+  s.normals.resize(s.mesh.faces.size(), Eigen::Vector3d::Zero());
+  for (std::size_t i = 0; i < s.mesh.faces.size(); ++i) {
+    const Eigen::Vector3i& f = s.mesh.faces[i];
+    if (f.minCoeff() < 0 || f.maxCoeff() >= nv)
+      throw std::invalid_argument("scene mesh face " + std::to_string(i) + " indexes no vertex");
+    const Eigen::Vector3d n = (s.mesh.vertices[f[1]] - s.mesh.vertices[f[0]])
+                                  .cross(s.mesh.vertices[f[2]] - s.mesh.vertices[f[0]]);
+    if (!(n.norm() > 0.0)) continue;  // a zero-area face can be neither hit nor oriented
+    s.normals[i] = n.normalized();
+    auto added = s.surface.add_face(vertex[f[0]], vertex[f[1]], vertex[f[2]]);
+    // Files need not be manifold or consistently wound; the tree only needs the triangles, so a
+    // face the halfedge structure refuses gets vertices of its own.
+    if (added == Surface::null_face())
+      added = s.surface.add_face(s.surface.add_vertex(toPoint(s.mesh.vertices[f[0]])),
+                                 s.surface.add_vertex(toPoint(s.mesh.vertices[f[1]])),
+                                 s.surface.add_vertex(toPoint(s.mesh.vertices[f[2]])));
+    s.input_face.push_back(static_cast<int>(i));
+  }
+  if (s.input_face.empty()) throw std::invalid_argument("scene mesh has no triangles");
+  s.tree.insert(faces(s.surface).first, faces(s.surface).second, s.surface);
+  s.tree.build();
+  s.tree.accelerate_distance_queries();
+}
+
+Scene::~Scene() = default;
+Scene::Scene(Scene&&) noexcept = default;
+Scene& Scene::operator=(Scene&&) noexcept = default;
+
+std::optional<RayHit> Scene::raycast(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir,
+                                     double max_range_m) const {
+  const double length = dir.norm();
+  if (!(length > 0.0) || !(max_range_m > 0.0)) return std::nullopt;
+  const Eigen::Vector3d unit = dir / length;
+  const Kernel::Ray_3 ray(toPoint(origin), Kernel::Vector_3(unit.x(), unit.y(), unit.z()));
+
+  // A hit is a point, or a segment when the ray runs inside a triangle's plane: its near end.
+  const auto nearest = [&](const auto& intersection) {
+    if (const Point* p = boost::get<Point>(&intersection)) return toEigen(*p);
+    const auto& seg = boost::get<Kernel::Segment_3>(intersection);
+    const Eigen::Vector3d a = toEigen(seg.source()), b = toEigen(seg.target());
+    return (a - origin).squaredNorm() <= (b - origin).squaredNorm() ? a : b;
+  };
+  std::optional<RayHit> best;
+  const auto consider = [&](const Eigen::Vector3d& p, Surface::Face_index f) {
+    const double t = (p - origin).dot(unit);
+    if (!(t > 0.0) || t > max_range_m || (best && best->distance_m <= t)) return;
+    const int face = impl_->faceOf(f);
+    best = RayHit{p, impl_->normals[static_cast<std::size_t>(face)], t, face};
+  };
+  const auto first = impl_->tree.first_intersection(ray);
+  if (!first) return std::nullopt;
+  consider(nearest(first->first), first->second);
+  if (best || (nearest(first->first) - origin).dot(unit) > max_range_m) return best;
+  // The first hit is at t = 0, the origin lying on the surface: the answer is the next one.
+  std::vector<Tree::Intersection_and_primitive_id<Kernel::Ray_3>::Type> hits;
+  impl_->tree.all_intersections(ray, std::back_inserter(hits));
+  for (const auto& h : hits) consider(nearest(h.first), h.second);
+  return best;
+}
+
+ClosestPoint Scene::closest(const Eigen::Vector3d& p) const {
+  const auto [point, f] = impl_->tree.closest_point_and_primitive(toPoint(p));
+  const Eigen::Vector3d q = toEigen(point);
+  const int face = impl_->faceOf(f);
+  return {q, impl_->normals[static_cast<std::size_t>(face)], (q - p).norm(), face};
+}
+
+double Scene::distance(const Eigen::Vector3d& p) const {
+  return std::sqrt(impl_->tree.squared_distance(toPoint(p)));
+}
+
+const TriangleMesh& Scene::mesh() const { return impl_->mesh; }
+
+Eigen::AlignedBox3d Scene::bounds() const { return surfmap::scene::bounds(impl_->mesh); }
+
+}  // namespace surfmap::scene

@@ -1,0 +1,353 @@
+// Scene module: analytic ray casts and closest points, shape validity, mesh file round trips.
+#include <CGAL/Polygon_mesh_processing/measure.h>
+#include <CGAL/Polygon_mesh_processing/orientation.h>
+#include <CGAL/Simple_cartesian.h>
+#include <CGAL/Surface_mesh.h>
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <random>
+#include <thread>
+
+#include "surfmap/geometry/types.hpp"
+#include "surfmap/scene/mesh.hpp"
+#include "surfmap/scene/scene.hpp"
+#include "surfmap/scene/shapes.hpp"
+#include "surfmap/scene/validate.hpp"
+
+namespace fs = std::filesystem;
+using namespace surfmap;
+using namespace surfmap::scene;
+using Eigen::Vector3d;
+
+namespace {
+
+constexpr double kBarrelR = 0.286, kBarrelH = 0.851, kSphereR = 0.3;
+
+double angleDeg(const Vector3d& a, const Vector3d& b) {
+  return rad2deg(std::atan2(a.cross(b).norm(), a.dot(b)));
+}
+
+// Signed volume by the divergence theorem: positive only for outward winding.
+double signedVolume(const TriangleMesh& m) {
+  double v = 0.0;
+  for (const Eigen::Vector3i& f : m.faces)
+    v += m.vertices[f[0]].dot(m.vertices[f[1]].cross(m.vertices[f[2]])) / 6.0;
+  return v;
+}
+
+struct TempDir {
+  fs::path path = fs::temp_directory_path() / ("surfmap_test_scene_" + std::to_string(::getpid()));
+  TempDir() { fs::create_directories(path); }
+  ~TempDir() { fs::remove_all(path); }
+};
+
+std::string errorOf(const std::string& path) {
+  try {
+    loadMesh(path);
+  } catch (const std::runtime_error& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+}  // namespace
+
+TEST(Raycast, BoxFaceIsExact) {
+  const Scene scene(makeBox(0.6, 0.4, 0.8));
+  const auto hit = scene.raycast({-2.0, 0.05, 0.3}, {3.0, 0.0, 0.0}, 10.0);  // dir not unit
+  ASSERT_TRUE(hit);
+  EXPECT_NEAR(hit->distance_m, 1.7, 1e-9);
+  EXPECT_NEAR((hit->point_world - Vector3d(-0.3, 0.05, 0.3)).norm(), 0.0, 1e-9);
+  EXPECT_LT(angleDeg(hit->normal_world, -Vector3d::UnitX()), 1e-6);
+  const auto top = scene.raycast({0.1, -0.1, 5.0}, -Vector3d::UnitZ(), 10.0);
+  ASSERT_TRUE(top);
+  EXPECT_NEAR(top->distance_m, 4.2, 1e-9);
+  EXPECT_LT(angleDeg(top->normal_world, Vector3d::UnitZ()), 1e-6);
+}
+
+TEST(Raycast, ObliqueOntoPlane) {
+  TriangleMesh plane;
+  plane.vertices = {{-5, -5, 0}, {5, -5, 0}, {5, 5, 0}, {-5, 5, 0}};
+  plane.faces = {{0, 1, 2}, {0, 2, 3}};
+  const Scene scene(plane);
+  const auto hit = scene.raycast({0.2, 0.1, 1.0}, {1.0, 1.0, -1.0}, 10.0);
+  ASSERT_TRUE(hit);
+  EXPECT_NEAR(hit->distance_m, std::sqrt(3.0), 1e-9);
+  EXPECT_NEAR((hit->point_world - Vector3d(1.2, 1.1, 0.0)).norm(), 0.0, 1e-9);
+  EXPECT_LT(angleDeg(hit->normal_world, Vector3d::UnitZ()), 1e-6);
+}
+
+TEST(Raycast, MissAndMaxRange) {
+  const Scene scene(makeBox(0.6, 0.4, 0.8));
+  EXPECT_FALSE(scene.raycast({-2.0, 0.0, 0.3}, {-1.0, 0.0, 0.0}, 10.0));  // pointing away
+  EXPECT_FALSE(scene.raycast({-2.0, 0.5, 0.3}, {1.0, 0.0, 0.0}, 10.0));   // passing beside
+  EXPECT_FALSE(scene.raycast({-2.0, 0.0, 0.3}, {1.0, 0.0, 0.0}, 1.69));
+  EXPECT_TRUE(scene.raycast({-2.0, 0.0, 0.3}, {1.0, 0.0, 0.0}, 1.71));
+  EXPECT_FALSE(scene.raycast({-2.0, 0.0, 0.3}, Vector3d::Zero(), 10.0));
+}
+
+TEST(Raycast, FromTheSurfaceFindsTheNextHit) {
+  const Scene scene(makeBox(0.6, 0.4, 0.8));
+  const auto hit = scene.raycast({-0.3, 0.0, 0.3}, {1.0, 0.0, 0.0}, 10.0);
+  ASSERT_TRUE(hit);
+  EXPECT_NEAR(hit->distance_m, 0.6, 1e-9);
+  EXPECT_LT(angleDeg(hit->normal_world, Vector3d::UnitX()), 1e-6);
+}
+
+TEST(Raycast, PerpendicularOntoBarrel) {
+  const Scene scene(makeShape("barrel"));
+  const double sagitta = kBarrelR * (1.0 - std::cos(kPi / 720));
+  const double d = 1.0;
+  for (int i = 0; i < 100; ++i) {
+    const double phi = 2.0 * kPi * (i + 0.37) / 100;
+    const Vector3d radial(std::cos(phi), std::sin(phi), 0.0);
+    const auto hit = scene.raycast(d * radial + Vector3d(0, 0, 0.4), -radial, 5.0);
+    ASSERT_TRUE(hit);
+    EXPECT_GE(hit->distance_m, d - kBarrelR - 1e-12);
+    EXPECT_LE(hit->distance_m, d - kBarrelR + sagitta + 1e-12);
+    EXPECT_LT(angleDeg(hit->normal_world, radial), 0.5);
+  }
+  const auto cap = scene.raycast({0.1, 0.0, 2.0}, -Vector3d::UnitZ(), 5.0);
+  ASSERT_TRUE(cap);
+  EXPECT_NEAR(cap->distance_m, 2.0 - kBarrelH, 1e-9);
+}
+
+TEST(Raycast, NormalsMatchTheAnalyticSurfaces) {
+  // The concave face looks at the axis: from the origin every hit's normal points back to it.
+  const Scene wall(makeShape("concave_wall"));
+  for (double deg = -55.0; deg <= 55.0; deg += 5.5) {
+    const Vector3d dir(-std::cos(deg2rad(deg)), std::sin(deg2rad(deg)), 0.0);
+    const auto hit = wall.raycast({0.0, 0.0, 0.4}, dir, 5.0);
+    ASSERT_TRUE(hit);
+    EXPECT_NEAR(hit->distance_m, 0.6, 0.6 * (1.0 - std::cos(deg2rad(120.0 / 360 / 2))) + 1e-12);
+    EXPECT_LT(angleDeg(hit->normal_world, -dir), 0.5);
+  }
+  // The wavy face x = a sin(k y) seen from -x; its outward normal is (-1, a k cos(k y), 0).
+  const Scene wavy(makeShape("wavy_wall"));
+  const double a = 0.03, k = 2.0 * kPi / 0.4;
+  double worst = 0.0;
+  for (double y = -0.59; y <= 0.59; y += 0.0037) {
+    const auto hit = wavy.raycast({-1.0, y, 0.4}, Vector3d::UnitX(), 5.0);
+    ASSERT_TRUE(hit);
+    worst = std::max(worst, std::abs(hit->point_world.x() - a * std::sin(k * y)));
+    EXPECT_LT(angleDeg(hit->normal_world, Vector3d(-1.0, a * k * std::cos(k * y), 0.0)), 0.5);
+  }
+  EXPECT_LT(worst, 2e-5);
+  std::cout << "wavy_wall max chordal error " << worst * 1e3 << " mm\n";
+}
+
+TEST(Closest, SphereIsRadiusDistance) {
+  const Scene scene(makeShape("sphere"));
+  const Vector3d centre(0, 0, kSphereR);
+  const double chord = kSphereR - scene.distance(centre);
+  std::cout << "sphere max chordal error " << chord * 1e3 << " mm\n";
+  EXPECT_GT(chord, 0.0);
+  EXPECT_LT(chord, 1e-4);
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-1.0, 1.0), radius(0.05, 1.0);
+  for (int i = 0; i < 200; ++i) {
+    const Vector3d dir = Vector3d(u(rng), u(rng), u(rng)).normalized();
+    const double rho = radius(rng);
+    const ClosestPoint c = scene.closest(centre + rho * dir);
+    EXPECT_NEAR(c.distance_m, std::abs(rho - kSphereR), chord + 1e-12);
+    EXPECT_NEAR(c.distance_m, scene.distance(centre + rho * dir), 1e-12);
+    EXPECT_NEAR((c.point_world - centre).norm(), kSphereR, chord + 1e-12);
+    EXPECT_LT(angleDeg(c.normal_world, dir), 2.0 * 360.0 / 192);  // within a facet's size
+  }
+}
+
+TEST(Shapes, ChordalErrorsOfTheCurvedSurfaces) {
+  const double barrel = kBarrelR - Scene(makeShape("barrel")).distance({0, 0, 0.4});
+  const double wall = 0.6 - Scene(makeShape("concave_wall")).distance({0, 0, 0.4});
+  const double bowl = 0.29 - Scene(makeShape("bowl")).distance({0, 0, 0.3});
+  std::cout << "chordal error mm: barrel " << barrel * 1e3 << ", concave_wall " << wall * 1e3
+            << ", bowl (inside) " << bowl * 1e3 << "\n";
+  EXPECT_NEAR(barrel, kBarrelR * (1.0 - std::cos(kPi / 720)), 1e-12);
+  EXPECT_LT(barrel, 2e-5);
+  EXPECT_LT(wall, 2e-5);
+  EXPECT_LT(bowl, 1e-4);
+}
+
+TEST(Shapes, AreClosedOutwardAndFaithful) {
+  using Surface = CGAL::Surface_mesh<CGAL::Simple_cartesian<double>::Point_3>;
+  namespace PMP = CGAL::Polygon_mesh_processing;
+  const double ri = 0.29, t = 0.02;
+  const std::map<std::string, double> volume{
+      {"barrel", kPi * kBarrelR * kBarrelR * kBarrelH},
+      {"box", 0.6 * 0.4 * 0.8},
+      {"concave_wall", deg2rad(120.0) / 2.0 * (0.62 * 0.62 - 0.36) * 0.8},
+      {"wavy_wall", 1.2 * t * 0.8},
+      {"sphere", 4.0 / 3.0 * kPi * std::pow(kSphereR, 3)},
+      {"bowl", 2.0 / 3.0 * kPi * (std::pow(0.3, 3) - std::pow(ri, 3))}};
+  for (const std::string& name : shapeNames()) {
+    SCOPED_TRACE(name);
+    const TriangleMesh m = makeShape(name);
+    Surface sm;
+    for (const Vector3d& v : m.vertices) sm.add_vertex({v.x(), v.y(), v.z()});
+    for (const Eigen::Vector3i& f : m.faces)
+      ASSERT_NE(sm.add_face(Surface::Vertex_index(f[0]), Surface::Vertex_index(f[1]),
+                            Surface::Vertex_index(f[2])),
+                Surface::null_face());
+    EXPECT_TRUE(CGAL::is_closed(sm));
+    EXPECT_TRUE(PMP::is_outward_oriented(sm));
+    EXPECT_NEAR(PMP::volume(sm) / volume.at(name), 1.0, 1e-3);
+    const MeshReport report = inspectMesh(m);  // exact predicates, for the coplanar wall faces
+    EXPECT_TRUE(report.closed && report.outward);
+    EXPECT_FALSE(report.self_intersecting);
+    EXPECT_NEAR(signedVolume(m) / volume.at(name), 1.0, 1e-3);
+    EXPECT_NEAR(bounds(m).min().z(), 0.0, 1e-12);
+  }
+  const Eigen::AlignedBox3d b = bounds(makeShape("barrel"));
+  EXPECT_NEAR((b.min() - Vector3d(-kBarrelR, -kBarrelR, 0)).norm(), 0.0, 1e-12);
+  EXPECT_NEAR((b.max() - Vector3d(kBarrelR, kBarrelR, kBarrelH)).norm(), 0.0, 1e-12);
+  EXPECT_NEAR(bounds(makeShape("sphere")).max().z(), 2 * kSphereR, 1e-12);
+  EXPECT_NEAR(bounds(makeShape("bowl")).max().z(), 0.3, 1e-12);
+  EXPECT_NEAR(bounds(makeShape("concave_wall")).min().x(), -0.62, 1e-12);
+}
+
+TEST(Shapes, ResolutionOverrideAndNames) {
+  const TriangleMesh coarse = makeBarrel(1.0, 1.0, {64, 2});
+  EXPECT_EQ(coarse.vertices.size(), 64u * 3 + 2);
+  EXPECT_EQ(coarse.faces.size(), 64u * 2 * 2 + 2 * 64);
+  EXPECT_EQ(makeShape("barrel").vertices.size(), 720u * 9 + 2);
+  EXPECT_EQ(makeShape("box").faces.size(), 12u);
+  try {
+    makeShape("cone");
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("wavy_wall"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Shapes, InspectFlagsBadMeshes) {
+  TriangleMesh m = makeBox(1, 1, 1);
+  std::swap(m.faces[0][1], m.faces[0][2]);  // one face wound inwards
+  EXPECT_FALSE(inspectMesh(m).manifold);
+  m = makeBox(1, 1, 1);
+  m.faces.pop_back();
+  const MeshReport open = inspectMesh(m);
+  EXPECT_TRUE(open.manifold);
+  EXPECT_FALSE(open.closed);
+  m = makeBox(1, 1, 1);
+  for (Eigen::Vector3i& f : m.faces) std::swap(f[1], f[2]);
+  const MeshReport inside_out = inspectMesh(m);
+  EXPECT_TRUE(inside_out.closed);
+  EXPECT_FALSE(inside_out.outward);
+  EXPECT_NEAR(inspectMesh(makeBox(1, 2, 3)).volume_m3, 6.0, 1e-12);
+}
+
+TEST(Scene, RejectsEmptyAndAcceptsNonManifold) {
+  EXPECT_THROW(Scene(TriangleMesh{}), std::invalid_argument);
+  TriangleMesh fin;  // three triangles on one edge, plus a degenerate one
+  fin.vertices = {{0, -1, 0}, {0, 1, 0}, {1, 0, 0}, {-1, 0, 0}, {0, 0, 1}};
+  fin.faces = {{0, 1, 2}, {0, 1, 3}, {0, 1, 4}, {0, 0, 1}};
+  const Scene scene(fin);
+  const auto hit = scene.raycast({0.5, 0.0, 1.0}, -Vector3d::UnitZ(), 5.0);
+  ASSERT_TRUE(hit);
+  EXPECT_EQ(hit->face, 0);
+  EXPECT_NEAR(hit->distance_m, 1.0, 1e-12);
+}
+
+TEST(Scene, ConstQueriesFromThreads) {
+  const Scene scene(makeShape("sphere"));
+  const auto cast = [&](int i) {
+    const double phi = 0.01 * i;
+    return scene
+        .raycast({2 * std::cos(phi), 2 * std::sin(phi), 0.3 + 0.1 * std::sin(i)},
+                 {-std::cos(phi), -std::sin(phi), 0.0}, 5.0)
+        ->distance_m;
+  };
+  std::vector<double> serial(4000), parallel(4000);
+  for (int i = 0; i < 4000; ++i) serial[i] = cast(i);
+  std::vector<std::thread> pool;
+  for (int t = 0; t < 4; ++t)
+    pool.emplace_back([&, t] {
+      for (int i = t; i < 4000; i += 4) parallel[i] = cast(i);
+    });
+  for (std::thread& th : pool) th.join();
+  EXPECT_EQ(serial, parallel);
+}
+
+TEST(MeshIo, RoundTripEveryFormat) {
+  const TempDir dir;
+  const TriangleMesh m = makeShape("barrel");
+  for (const std::string ext : {"ply", "obj", "stl", "glb", "gltf", "off"}) {
+    SCOPED_TRACE(ext);
+    const std::string path = (dir.path / ("barrel." + ext)).string();
+    saveMesh(m, path);
+    const TriangleMesh back = loadMesh(path);
+    EXPECT_EQ(back.faces.size(), m.faces.size());
+    EXPECT_EQ(back.vertices.size(), m.vertices.size());
+    EXPECT_TRUE(bounds(back).isApprox(bounds(m), 1e-6));
+    EXPECT_NEAR(signedVolume(back) / signedVolume(m), 1.0, 1e-5);  // winding kept
+  }
+  EXPECT_TRUE(fs::exists(dir.path / "barrel.mtl"));
+  EXPECT_TRUE(fs::exists(dir.path / "barrel.bin"));
+  for (const fs::directory_entry& e : fs::directory_iterator(dir.path))
+    EXPECT_EQ(e.path().string().find(".tmp-"), std::string::npos) << e.path();
+}
+
+TEST(MeshIo, BinaryPlyStartingWithANewlineByte) {
+  // The wavy wall's first vertex x = 0.02f has 0x0A as its low byte, which assimp's PLY reader
+  // would skip; saveMesh renumbers a vertex so the file reads back.
+  const TempDir dir;
+  const TriangleMesh m = makeShape("wavy_wall");
+  const std::string path = (dir.path / "wavy.ply").string();
+  saveMesh(m, path);
+  const TriangleMesh back = loadMesh(path);
+  EXPECT_EQ(back.vertices.size(), m.vertices.size());
+  EXPECT_EQ(back.faces.size(), m.faces.size());
+  EXPECT_TRUE(bounds(back).isApprox(bounds(m), 1e-6));
+  EXPECT_NEAR(signedVolume(back) / signedVolume(m), 1.0, 1e-5);
+}
+
+TEST(MeshIo, TransformedAndBounds) {
+  const Eigen::Isometry3d T(Eigen::Translation3d(1, 2, 3) *
+                            Eigen::AngleAxisd(kPi / 2, Vector3d::UnitZ()));
+  const Eigen::AlignedBox3d b = bounds(transformed(makeBox(0.6, 0.4, 0.8), 2.0, T));
+  EXPECT_TRUE(b.min().isApprox(Vector3d(0.6, 1.4, 3.0), 1e-12));
+  EXPECT_TRUE(b.max().isApprox(Vector3d(1.4, 2.6, 4.6), 1e-12));
+}
+
+TEST(MeshIo, ErrorsNameTheFile) {
+  const TempDir dir;
+  const std::string missing = (dir.path / "missing.ply").string();
+  const std::string empty = (dir.path / "empty.ply").string();
+  const std::string corrupt = (dir.path / "corrupt.ply").string();
+  std::ofstream(empty).close();
+  std::ofstream(corrupt) << "\x13\x37garbage\xff\xfe not a mesh \x01\x02\x03";
+  for (const auto& [path, what] :
+       {std::pair{missing, "does not exist"}, {empty, "is empty"}, {corrupt, "cannot read mesh"}}) {
+    const std::string msg = errorOf(path);
+    EXPECT_NE(msg.find(path), std::string::npos) << msg;
+    EXPECT_NE(msg.find(what), std::string::npos) << msg;
+    EXPECT_EQ(msg.find('\n'), std::string::npos) << msg;
+  }
+  try {
+    saveMesh(makeBox(1, 1, 1), (dir.path / "box.xyz").string());
+    FAIL();
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find(".ply"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(saveMesh(makeBox(1, 1, 1), (dir.path / "no" / "box.ply").string()),
+               std::runtime_error);
+}
+
+TEST(MeshIo, CommittedMeshesMatchTheGenerators) {
+  for (const std::string& name : shapeNames()) {
+    SCOPED_TRACE(name);
+    const fs::path file = fs::path(SURFMAP_SOURCE_DIR) / "meshes" / (name + ".ply");
+    ASSERT_TRUE(fs::exists(file)) << "regenerate with: surfmap mesh " << name;
+    EXPECT_LT(fs::file_size(file), 1u << 20);
+    const TriangleMesh committed = loadMesh(file.string());
+    const TriangleMesh generated = makeShape(name);
+    EXPECT_EQ(committed.faces.size(), generated.faces.size());
+    EXPECT_EQ(committed.vertices.size(), generated.vertices.size());
+    EXPECT_TRUE(bounds(committed).isApprox(bounds(generated), 1e-6));
+  }
+}
