@@ -12,7 +12,10 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    // --help and --version print as CLI11 does; a bad option is one line like any other error.
+    if (e.get_exit_code() == 0) return app.exit(e);
+    std::cerr << "surfmap: error: " << e.what() << "\n";
+    return e.get_exit_code();
   } catch (const std::exception& e) {
     // Every user error (file, config key, value, option) ends here as one line.
     std::cerr << "surfmap: error: " << e.what() << "\n";

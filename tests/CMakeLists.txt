@@ -8,7 +8,7 @@ function(surfmap_test name source)
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main)
   target_compile_options(${name} PRIVATE ${SURFMAP_WARNINGS})
   target_compile_definitions(${name} PRIVATE SURFMAP_SOURCE_DIR="${SURFMAP_SOURCE_DIR}"
-                                             $<$<TARGET_EXISTS:surfmap>:SURFMAP_EXE="$<TARGET_FILE:surfmap>">)
+                                             SURFMAP_EXE="$<TARGET_FILE:surfmap>")
   gtest_discover_tests(${name} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
                        DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
 endfunction()
@@ -36,7 +36,8 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/test_session.cpp)
   surfmap_test(test_session test_session.cpp LIBS surfmap::session)
 endif()
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/test_cli.cpp)
-  surfmap_test(test_cli test_cli.cpp LIBS surfmap::io)
+  surfmap_test(test_cli test_cli.cpp LIBS)
+  add_dependencies(test_cli surfmap)
 endif()
 
 if(SURFMAP_BUILD_BENCH AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt)

@@ -28,8 +28,8 @@ PlotResult renderFigures(const std::string& folder, const std::vector<Figure>& f
   fs::create_directories(fs::path(folder) / "plots");
   for (const auto& f : figures) {
     std::ofstream gp(fs::path(folder) / "plots" / (f.name + ".gp"));
-    gp << "set terminal svg size 900,500 dynamic font 'sans,12'\n"
-       << "set output '" << f.name << ".svg'\n"
+    gp << "set terminal pngcairo size 1000,560 font 'sans,11'\n"
+       << "set output '" << f.name << ".png'\n"
        << kPreamble << f.script;
   }
   if (!haveGnuplot()) {
@@ -39,8 +39,8 @@ PlotResult renderFigures(const std::string& folder, const std::vector<Figure>& f
   for (const auto& f : figures) {
     const std::string cmd = "cd " + quoted(folder) + " && gnuplot " +
                             quoted("plots/" + f.name + ".gp") + " >/dev/null 2>&1";
-    if (std::system(cmd.c_str()) == 0 && fs::exists(fs::path(folder) / (f.name + ".svg")))
-      result.written.push_back(f.name + ".svg");
+    if (std::system(cmd.c_str()) == 0 && fs::exists(fs::path(folder) / (f.name + ".png")))
+      result.written.push_back(f.name + ".png");
     else
       result.warning = "gnuplot failed on plots/" + f.name + ".gp";
   }
@@ -77,7 +77,7 @@ std::vector<Figure> paperFigures(double D_g_m) {
   figs.push_back({"fig7_world_points",
                   "set title 'Fig. 7: world surface points over the true section'\n"
                   "set xlabel 'x (m)'\nset ylabel 'y (m)'\nset size ratio -1\n"
-                  "plot 'section.csv' using 'x_m':'y_m' with lines lc rgb 'black' "
+                  "plot 'section.csv' using 'x_m':'y_m' with lines lc rgb 'black' noautoscale "
                   "title 'true section', \\\n"
                   "     'log.csv' using 'xs_m':'ys_m' with points pt 7 ps 0.3 "
                   "title 'estimated (x_s, y_s)'\n"});

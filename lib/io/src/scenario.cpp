@@ -173,6 +173,14 @@ void nonNegative(const std::string& key, double v) {
 
 }  // namespace
 
+ScenarioConfig::ScenarioConfig() {
+  // Calibrated so that paper_barrel shows the paper's Figs. 3, 6 and 7 (README, "Calibration").
+  platform.contact_wander_m = 0.02;     // a quarter of the 8 cm tyre width
+  platform.rolling_radius_noise = 0.01;  // 1.5 mm of a 150 mm radius
+  arm.wrist_backlash_rad = 0.004;       // 0.23 degrees of gear play in each wrist joint
+  arm.cable_compliance_rad = 0.0004;    // cable stretch, per joint
+}
+
 ScenarioConfig loadScenario(const std::string& path) {
   if (!fs::exists(path)) throw std::runtime_error("scenario file '" + path + "' does not exist");
   YAML::Node root;

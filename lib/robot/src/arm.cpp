@@ -4,7 +4,7 @@
 #include <urdf_model/model.h>
 #include <urdf_parser/urdf_parser.h>
 
-#include <Eigen/SVD>
+#include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
 #include <fstream>
@@ -129,12 +129,13 @@ Eigen::Matrix<double, 6, 1> poseError(const Eigen::Isometry3d& T, const Eigen::I
 Eigen::VectorXd weightedDampedSolve(const Eigen::Matrix<double, 6, Eigen::Dynamic>& J,
                                     const Eigen::VectorXd& w, const Eigen::Matrix<double, 6, 1>& dx,
                                     double lambda) {
+  // Jw^T (Jw Jw^T + lambda^2 I)^-1 dx equals the damped SVD solution V S/(S^2+lambda^2) U^T dx
+  // exactly, and a 6x6 Cholesky costs a fraction of a 6x7 SVD in the 50 Hz loop.
   const Eigen::VectorXd sw = w.cwiseSqrt();
-  const Eigen::MatrixXd Jw = J * sw.asDiagonal();
-  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(Jw, Eigen::ComputeThinU | Eigen::ComputeThinV);
-  const Eigen::VectorXd& s = svd.singularValues();
-  const Eigen::VectorXd inv = s.array() / (s.array().square() + lambda * lambda);
-  const Eigen::VectorXd y = svd.matrixV() * (inv.asDiagonal() * (svd.matrixU().transpose() * dx));
+  const Eigen::Matrix<double, 6, Eigen::Dynamic> Jw = J * sw.asDiagonal();
+  Eigen::Matrix<double, 6, 6> A = Jw * Jw.transpose();
+  A.diagonal().array() += lambda * lambda;
+  const Eigen::VectorXd y = Jw.transpose() * A.ldlt().solve(dx);
   return sw.cwiseProduct(y);
 }
 

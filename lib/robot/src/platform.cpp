@@ -8,10 +8,9 @@ namespace {
 
 Eigen::Vector2d unit(double angle) { return {std::cos(angle), std::sin(angle)}; }
 
-// One step of a unit-variance Ornstein-Uhlenbeck process with correlation time tau.
-double ouStep(double x, double dt, double tau, std::normal_distribution<double>& n,
-              std::mt19937_64& rng) {
-  const double a = std::exp(-dt / tau);
+// One step of a unit-variance Ornstein-Uhlenbeck process: x' = a x + sqrt(1 - a^2) n, with
+// a = exp(-dt / tau) for correlation time tau.
+double ouStep(double x, double a, std::normal_distribution<double>& n, std::mt19937_64& rng) {
   return a * x + std::sqrt(1.0 - a * a) * n(rng);
 }
 
@@ -77,10 +76,14 @@ void Platform::reset(const Pose2& pose_world) {
 
 void Platform::step(double dt, std::mt19937_64& rng) {
   std::normal_distribution<double> n(0.0, 1.0);
+  if (dt != ou_dt_) {
+    ou_dt_ = dt;
+    ou_a_ = std::exp(-dt / config_.slip_correlation_s);
+  }
   std::array<Eigen::Vector2d, 2> contact, vel;
   for (int i = 0; i < 2; ++i) {
-    wander_[i] = ouStep(wander_[i], dt, config_.slip_correlation_s, n, rng);
-    radius_[i] = ouStep(radius_[i], dt, config_.slip_correlation_s, n, rng);
+    wander_[i] = ouStep(wander_[i], ou_a_, n, rng);
+    radius_[i] = ouStep(radius_[i], ou_a_, n, rng);
     const WheelCommand& cmd = commands_[i];
     const Eigen::Vector2d roll = unit(cmd.steer_rad), axle(-roll.y(), roll.x());
     // The wide rubber wheel touches the floor somewhere across its width, not at its centre.

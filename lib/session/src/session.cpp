@@ -152,7 +152,9 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
 
   Eigen::Isometry3d T_goal = kin.fk(home.q);
   Eigen::VectorXd setpoint = home.q;
-  Pose2 hand_meas = robot::ArmKinematics::planar(kin.fk(drive.encoderJoints()));
+  // The arm's measured hand pose, from encoder FK at the FK rate (150 Hz).
+  Eigen::Isometry3d T_arm_hand_meas = kin.fk(drive.encoderJoints());
+  Pose2 hand_meas = robot::ArmKinematics::planar(T_arm_hand_meas);
   control::PaperControllerOutput out;
   control::TrajectoryPoint ref = trajectory.at(0.0);
   robot::RangeReading reading;
@@ -163,8 +165,10 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
   for (std::int64_t n = 0; n <= ticks; ++n) {
     const double t = clock.time(n);
     // Measurements first, from the state at the start of the tick.
-    if (control::Clock::due(n, div_fk))
-      hand_meas = robot::ArmKinematics::planar(kin.fk(drive.encoderJoints()));
+    if (control::Clock::due(n, div_fk)) {
+      T_arm_hand_meas = kin.fk(drive.encoderJoints());
+      hand_meas = robot::ArmKinematics::planar(T_arm_hand_meas);
+    }
     if (control::Clock::due(n, div_odo) && n > 0)
       odometry.update(platform.encoders(), div_odo * dt);
     if (control::Clock::due(n, div_plat)) {
@@ -185,7 +189,7 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
         const double beam = odometry.pose().theta + hand_p.theta;
         controller.addSample({t, p_s, Eigen::Vector2d(std::cos(beam), std::sin(beam)), D});
         last_world_point = p_s;
-        const double z_meas = cfg.robot.arm_base_height_m + kin.fk(drive.encoderJoints()).translation().z();
+        const double z_meas = cfg.robot.arm_base_height_m + T_arm_hand_meas.translation().z();
         series.addSample(D - cfg.controller.D_g_m, reading.incidence_rad,
                          world.distance(Eigen::Vector3d(p_s.x(), p_s.y(), z_meas)),
                          reading.true_hit->point_world.z());

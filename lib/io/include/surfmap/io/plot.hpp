@@ -7,7 +7,7 @@
 namespace surfmap::io {
 
 struct Figure {
-  std::string name;    // file stem: <name>.svg and plots/<name>.gp
+  std::string name;    // file stem: <name>.png and plots/<name>.gp
   std::string script;  // gnuplot commands after the terminal/output lines
 };
 
@@ -16,7 +16,7 @@ struct PlotResult {
   std::string warning;               // non-empty when figures could not be rendered
 };
 
-// Writes plots/<name>.gp for each figure into `folder` and renders <name>.svg with gnuplot run
+// Writes plots/<name>.gp for each figure into `folder` and renders <name>.png with gnuplot run
 // inside that folder. A missing gnuplot is a warning, not an error: the scripts stay.
 PlotResult renderFigures(const std::string& folder, const std::vector<Figure>& figures);
 

@@ -50,6 +50,9 @@ struct RatesConfig {
 };
 
 struct ScenarioConfig {
+  // The module configs start from their own defaults; the constructor then sets the calibrated
+  // error magnitudes (README, "Calibration"), so every scenario starts from the paper's robot.
+  ScenarioConfig();
   std::string name = "scenario";
   std::uint64_t seed = 1;
   double duration_s = 0.0;  // 0: the trajectory's own duration

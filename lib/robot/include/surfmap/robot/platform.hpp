@@ -65,6 +65,7 @@ class Platform {
   EncoderReading encoders_;
   std::array<double, 2> wander_{0.0, 0.0};  // unit-variance OU states
   std::array<double, 2> radius_{0.0, 0.0};
+  double ou_dt_ = 0.0, ou_a_ = 0.0;  // the OU decay for the last dt, computed once
 };
 
 // Dead reckoning from encoder increments with the nominal wheel geometry.

@@ -1,0 +1,26 @@
+// Speed of a whole paper_barrel session: simulated seconds per wall second, one thread.
+#include <benchmark/benchmark.h>
+
+#include "surfmap/io/scenario.hpp"
+#include "surfmap/session/session.hpp"
+
+namespace {
+
+void BM_PaperBarrelSession(benchmark::State& state) {
+  const auto cfg =
+      surfmap::io::loadScenario(SURFMAP_SOURCE_DIR "/datasets/scenarios/paper_barrel.yaml");
+  double simulated = 0.0;
+  for (auto _ : state) {
+    const auto r = surfmap::session::simulate(cfg);
+    simulated += r.metrics.simulated_s;
+    benchmark::DoNotOptimize(r.metrics.standoff_rms_m);
+  }
+  // Simulated seconds per wall second: the real-time factor.
+  state.counters["real_time_factor"] =
+      benchmark::Counter(simulated, benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_PaperBarrelSession)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+}  // namespace
+
+BENCHMARK_MAIN();

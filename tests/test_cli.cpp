@@ -1,0 +1,125 @@
+// The surfmap executable: bad input gets one line naming the problem, a non-zero exit, and no
+// run folder; the default run writes everything the README promises.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Result {
+  int code = 0;
+  std::string output;  // stdout and stderr together
+};
+
+Result surfmap(const std::string& args) {
+  const std::string cmd = std::string("cd '") + SURFMAP_SOURCE_DIR + "' && '" + SURFMAP_EXE + "' " +
+                          args + " 2>&1";
+  Result r;
+  FILE* p = popen(cmd.c_str(), "r");
+  std::array<char, 4096> buf{};
+  while (fgets(buf.data(), buf.size(), p)) r.output += buf.data();
+  const int status = pclose(p);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+fs::path scratch(const std::string& name) {
+  const fs::path p = fs::temp_directory_path() / ("surfmap_test_cli_" + name);
+  fs::remove_all(p);
+  fs::create_directories(p);
+  return p;
+}
+
+int lines(const std::string& s) {
+  int n = 0;
+  for (char c : s) n += c == '\n';
+  return n;
+}
+
+// Runs `surfmap run` with the arguments and expects one error line containing `needle`, a
+// non-zero exit and nothing at the output folder.
+void expectRunError(const std::string& args, const std::string& needle) {
+  const fs::path out = scratch("err") / "run";
+  const Result r = surfmap("run " + args + " --out '" + out.string() + "'");
+  EXPECT_NE(r.code, 0) << args;
+  EXPECT_EQ(lines(r.output), 1) << args << "\n" << r.output;
+  EXPECT_NE(r.output.find(needle), std::string::npos) << args << "\n" << r.output;
+  EXPECT_FALSE(fs::exists(out)) << args;
+  EXPECT_TRUE(fs::is_empty(out.parent_path())) << "temporary files left by: " << args;
+}
+
+}  // namespace
+
+TEST(Cli, DefaultRunWritesTheRunFolder) {
+  const fs::path out = scratch("default") / "run";
+  const Result r = surfmap("run --out '" + out.string() + "'");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("paper_barrel"), std::string::npos);
+  EXPECT_NE(r.output.find("standoff"), std::string::npos);
+  for (const char* f : {"config.yaml", "log.csv", "metrics.json", "section.csv",
+                        "fig3_theta_s.png", "fig5_distance.png", "fig6_yaw.png",
+                        "fig7_world_points.png"})
+    EXPECT_TRUE(fs::exists(out / f)) << f;
+  // The effective config runs again and gives the same log, byte for byte.
+  const fs::path again = out.parent_path() / "again";
+  const Result r2 = surfmap("run '" + (out / "config.yaml").string() + "' --out '" +
+                            again.string() + "'");
+  ASSERT_EQ(r2.code, 0) << r2.output;
+  std::ifstream a(out / "log.csv"), b(again / "log.csv");
+  const std::string la((std::istreambuf_iterator<char>(a)), {}), lb((std::istreambuf_iterator<char>(b)), {});
+  EXPECT_GT(la.size(), 1000u);
+  EXPECT_EQ(la, lb);
+}
+
+TEST(Cli, BadMeshFiles) {
+  const fs::path d = scratch("meshes");
+  std::ofstream(d / "empty.ply").close();
+  std::ofstream(d / "corrupt.ply") << "ply\nformat garbage\n\x01\x02\x03 not a mesh";
+  expectRunError("--set object.mesh=" + (d / "missing.ply").string(), "missing.ply");
+  expectRunError("--set object.mesh=" + (d / "empty.ply").string(), "empty.ply");
+  expectRunError("--set object.mesh=" + (d / "corrupt.ply").string(), "corrupt.ply");
+}
+
+TEST(Cli, UnknownScenarioKeyIsNamedWithItsFile) {
+  const fs::path d = scratch("keys");
+  std::ofstream(d / "typo.yaml") << "name: typo\ncontroller:\n  deltaa: 0.01\n";
+  expectRunError((d / "typo.yaml").string(), "controller.deltaa");
+  expectRunError((d / "typo.yaml").string(), "typo.yaml");
+  expectRunError("--set controller.MM=3", "controller.MM");
+}
+
+TEST(Cli, ValuesOutOfRange) {
+  expectRunError("--set controller.M=1", "controller.M");
+  expectRunError("--set controller.mu=0", "controller.mu");
+  expectRunError("--set controller.mu=1.2", "controller.mu");
+  expectRunError("--set controller.delta_rad=0", "controller.delta_rad");
+  expectRunError("--set sensor.rate_hz=0", "sensor.rate_hz");
+  expectRunError("--set ik.rate_hz=-50", "ik.rate_hz");
+  expectRunError("--set controller.D_g_m=-0.1", "controller.D_g_m");
+  expectRunError("--set sensor.max_range_m=-1", "sensor.max_range_m");
+  expectRunError("--set trajectory.speed_mps=0.6", "platform.max_wheel_speed_mps");
+  expectRunError("--seed -3", "seed");
+}
+
+TEST(Cli, ObjectOutOfReachAndSurfaceNeverSeen) {
+  expectRunError("--set 'object.position_m=[6, 6, 0]'", "out of the arm's reach");
+  expectRunError("--set 'object.position_m=[-1.33, 0.95, 0]' --set duration_s=3",
+                 "never saw the surface");
+}
+
+TEST(Cli, MeshCommand) {
+  const fs::path d = scratch("mesh");
+  const Result ok = surfmap("mesh sphere -o '" + (d / "s.obj").string() + "'");
+  EXPECT_EQ(ok.code, 0) << ok.output;
+  EXPECT_TRUE(fs::exists(d / "s.obj"));
+  const Result bad = surfmap("mesh teapot");
+  EXPECT_NE(bad.code, 0);
+  EXPECT_NE(bad.output.find("teapot"), std::string::npos) << bad.output;
+}

@@ -1,0 +1,142 @@
+// The clock, the platform trajectory and tracking, and the paper controller's cycle.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <map>
+
+#include "surfmap/control/clock.hpp"
+#include "surfmap/control/paper_controller.hpp"
+#include "surfmap/control/platform_controller.hpp"
+#include "surfmap/control/trajectory.hpp"
+
+using namespace surfmap;
+using namespace surfmap::control;
+
+TEST(Clock, EveryRateTicksExactlyAsOftenAsItShould) {
+  const Clock clock(300.0);
+  const std::map<double, int> expected = {{150, 150}, {100, 100}, {50, 50}, {20, 20}, {10, 10}};
+  for (const auto& [rate, per_second] : expected) {
+    const int d = clock.divisor(rate, "rate");
+    int count = 0;
+    for (std::int64_t n = 0; n < 3000; ++n) count += Clock::due(n, d);
+    EXPECT_EQ(count, 10 * per_second) << rate << " Hz over 10 s";
+  }
+  EXPECT_DOUBLE_EQ(clock.time(300), 1.0);
+}
+
+TEST(Clock, RejectsRatesThatDoNotDivideOrAreNotPositive) {
+  const Clock clock(300.0);
+  EXPECT_THROW(clock.divisor(7.0, "sensor.rate_hz"), std::invalid_argument);
+  EXPECT_THROW(clock.divisor(0.0, "sensor.rate_hz"), std::invalid_argument);
+  EXPECT_THROW(clock.divisor(-10.0, "sensor.rate_hz"), std::invalid_argument);
+  EXPECT_THROW(clock.divisor(600.0, "sensor.rate_hz"), std::invalid_argument);
+  try {
+    clock.divisor(7.0, "sensor.rate_hz");
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("sensor.rate_hz"), std::string::npos);
+  }
+  EXPECT_THROW(Clock(0.0), std::invalid_argument);
+}
+
+TEST(ArcTrajectory, OutAndBackAboutTheCentre) {
+  ArcTrajectoryConfig c;
+  c.center_m = {0.0, 0.0};
+  c.sweep_deg = 90.0;
+  c.speed_mps = 0.2;
+  c.accel_mps2 = 0.2;
+  c.start_delay_s = 1.0;
+  c.end_dwell_s = 1.0;
+  const Pose2 start{-2.0, 0.0, 0.0};
+  const ArcTrajectory traj(c, start);
+  EXPECT_DOUBLE_EQ(traj.radius(), 2.0);
+  // Ramp 1 s each end, cruise (pi/2 * 2 - 0.2) / 0.2 = 14.708 s; two legs plus 2 s.
+  const double leg = 2.0 + (kPi / 2 * 2.0 - 0.2) / 0.2;
+  EXPECT_NEAR(traj.duration(), 2.0 + 2.0 * leg, 1e-9);
+  // Halfway out the platform has turned 45 degrees about the centre and faces it still.
+  const TrajectoryPoint mid = traj.at(1.0 + leg / 2);
+  EXPECT_NEAR(std::hypot(mid.pose_world.x, mid.pose_world.y), 2.0, 1e-12);
+  EXPECT_NEAR(std::atan2(mid.pose_world.y, mid.pose_world.x), -kPi + kPi / 4, 1e-9);
+  EXPECT_NEAR(mid.pose_world.theta, kPi / 4, 1e-9);
+  // At cruise the origin moves at 0.2 m/s, sideways in the body frame (to the right).
+  EXPECT_NEAR(mid.twist_body.vx, 0.0, 1e-12);
+  EXPECT_NEAR(mid.twist_body.vy, -0.2, 1e-12);
+  EXPECT_NEAR(mid.twist_body.omega, 0.1, 1e-12);
+  // Back at the start at the end, at rest.
+  const TrajectoryPoint end = traj.at(traj.duration());
+  EXPECT_NEAR(end.pose_world.x, -2.0, 1e-9);
+  EXPECT_NEAR(end.pose_world.y, 0.0, 1e-9);
+  EXPECT_NEAR(end.twist_body.omega, 0.0, 1e-12);
+  // Turned the full sweep at the end of the first leg.
+  EXPECT_NEAR(traj.at(1.0 + leg).pose_world.theta, kPi / 2, 1e-9);
+}
+
+TEST(ArcTrajectory, RejectsBadInput) {
+  ArcTrajectoryConfig c;
+  EXPECT_THROW(ArcTrajectory(c, {0.0, 0.0, 0.0}), std::invalid_argument);
+  c.speed_mps = 0.0;
+  EXPECT_THROW(ArcTrajectory(c, {1.0, 0.0, 0.0}), std::invalid_argument);
+}
+
+TEST(PlatformTracking, FeedForwardAndCorrection) {
+  const PlatformControllerConfig cfg;
+  TrajectoryPoint ref;
+  ref.pose_world = {1.0, 2.0, 0.5};
+  ref.twist_body = {0.1, -0.2, 0.05};
+  const Twist2 same = trackingTwist(ref, ref.pose_world, cfg);
+  EXPECT_NEAR(same.vx, 0.1, 1e-12);
+  EXPECT_NEAR(same.vy, -0.2, 1e-12);
+  EXPECT_NEAR(same.omega, 0.05, 1e-12);
+  // 1 cm behind along the body x axis, at rest: drive forward at gain * error.
+  TrajectoryPoint still;
+  still.pose_world = {1.0, 0.0, 0.0};
+  const Twist2 t = trackingTwist(still, {0.99, 0.0, 0.0}, cfg);
+  EXPECT_NEAR(t.vx, 0.01 * cfg.gain_position_per_s, 1e-12);
+  EXPECT_NEAR(t.vy, 0.0, 1e-12);
+}
+
+TEST(PaperController, ValidatesItsParameters) {
+  PaperControllerConfig c;
+  c.M = 1;
+  EXPECT_THROW(PaperController{c}, std::invalid_argument);
+  c = {};
+  c.mu = 0.0;
+  EXPECT_THROW(PaperController{c}, std::invalid_argument);
+  c.mu = 1.5;
+  EXPECT_THROW(PaperController{c}, std::invalid_argument);
+  c = {};
+  c.delta_rad = 0.0;
+  EXPECT_THROW(PaperController{c}, std::invalid_argument);
+  c = {};
+  c.D_g_m = -0.1;
+  EXPECT_THROW(PaperController{c}, std::invalid_argument);
+}
+
+TEST(PaperController, OneCycleOnAFlatWall) {
+  // A wall at world x = 2 turned 10 degrees; the platform at the origin, heading 0.
+  PaperController ctl({});
+  ctl.reset(0.0);
+  const double tilt = 10.0 * kPi / 180.0;
+  const Eigen::Vector2d n(std::cos(tilt), std::sin(tilt)), along(-n.y(), n.x());
+  for (int i = 0; i < 10; ++i)
+    ctl.addSample({0.01 * i, Eigen::Vector2d(2.0, 0.0) + 0.0005 * i * along, {1.0, 0.0}, 0.102});
+  const PaperControllerOutput o = ctl.update({0.0, 0.0, 0.0});
+  ASSERT_TRUE(o.normal_updated);
+  EXPECT_NEAR(o.theta_s, tilt, 1e-9);                  // eq. (8)
+  EXPECT_NEAR(o.theta_g, 0.1 * tilt, 1e-9);            // eq. (9), mu = 0.1
+  EXPECT_NEAR(o.theta_c, 0.0, 1e-12);                  // eq. (10) uses theta_g(t) = 0
+  const PaperControllerOutput o2 = ctl.update({0.0, 0.0, 0.0});
+  EXPECT_NEAR(o2.theta_c, std::min(0.01, 0.1 * tilt), 1e-9);  // bounded by delta
+  // eqs. (11)-(12): the hand goal sits D_g + L behind the latest point along theta_c.
+  const Eigen::Vector2d last = Eigen::Vector2d(2.0, 0.0) + 0.0045 * along;
+  EXPECT_NEAR(o2.goal_platform.x, last.x() - 0.164 * std::cos(o2.theta_c), 1e-9);
+  EXPECT_NEAR(o2.goal_platform.y, last.y() - 0.164 * std::sin(o2.theta_c), 1e-9);
+}
+
+TEST(PaperController, HoldsTheNormalWhenThePointsDoNotSpread) {
+  PaperController ctl({});
+  ctl.reset(0.2);
+  for (int i = 0; i < 10; ++i) ctl.addSample({0.01 * i, {2.0, 0.0002 * i}, {1.0, 0.0}, 0.1});
+  const PaperControllerOutput o = ctl.update({0.0, 0.0, 0.0});
+  EXPECT_FALSE(o.normal_updated);
+  EXPECT_NEAR(o.theta_s, 0.2, 1e-12);
+}

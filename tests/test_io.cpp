@@ -1,0 +1,134 @@
+// Scenario parsing (strict keys, ranges, round trip), CSV format and the atomic run folder.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "surfmap/io/csv.hpp"
+#include "surfmap/io/run_folder.hpp"
+#include "surfmap/io/scenario.hpp"
+
+using namespace surfmap;
+namespace fs = std::filesystem;
+
+namespace {
+
+fs::path scratch(const std::string& name) {
+  const fs::path p = fs::temp_directory_path() / ("surfmap_test_io_" + name);
+  fs::remove_all(p);
+  fs::create_directories(p);
+  return p;
+}
+
+std::string writeFile(const fs::path& p, const std::string& text) {
+  std::ofstream(p) << text;
+  return p.string();
+}
+
+std::string errorOf(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const std::exception& e) {
+    return e.what();
+  }
+  return "";
+}
+
+}  // namespace
+
+TEST(Scenario, ReadsTheCommittedDefault) {
+  const auto c = io::loadScenario(SURFMAP_SOURCE_DIR "/datasets/scenarios/paper_barrel.yaml");
+  EXPECT_EQ(c.name, "paper_barrel");
+  EXPECT_EQ(c.controller.M, 10);
+  EXPECT_DOUBLE_EQ(c.controller.mu, 0.1);
+  EXPECT_DOUBLE_EQ(c.controller.delta_rad, 0.01);
+  EXPECT_DOUBLE_EQ(c.robot.start_world.x, -1.904);
+  EXPECT_TRUE(fs::exists(io::resolvePath(c, c.object.mesh)));
+  EXPECT_NO_THROW(io::validate(c));
+}
+
+TEST(Scenario, UnknownKeyIsNamedWithItsFile) {
+  const fs::path d = scratch("unknown");
+  const std::string f = writeFile(d / "s.yaml", "controller:\n  mu: 0.2\n  muu: 0.3\n");
+  const std::string e = errorOf([&] { io::loadScenario(f); });
+  EXPECT_NE(e.find("controller.muu"), std::string::npos) << e;
+  EXPECT_NE(e.find(f), std::string::npos) << e;
+}
+
+TEST(Scenario, WrongTypeAndBadYaml) {
+  const fs::path d = scratch("types");
+  const std::string f1 = writeFile(d / "a.yaml", "controller:\n  M: ten\n");
+  EXPECT_NE(errorOf([&] { io::loadScenario(f1); }).find("controller.M"), std::string::npos);
+  const std::string f2 = writeFile(d / "b.yaml", "controller: [1, 2\n");
+  EXPECT_NE(errorOf([&] { io::loadScenario(f2); }).find("not valid YAML"), std::string::npos);
+  EXPECT_NE(errorOf([&] { io::loadScenario((d / "missing.yaml").string()); }).find("does not exist"),
+            std::string::npos);
+}
+
+TEST(Scenario, OverridesAreCheckedLikeTheFile) {
+  io::ScenarioConfig c;
+  io::applyOverrides(c, {"controller.mu=0.25", "noise.slip=false", "trajectory.center_m=[1, 2]"});
+  EXPECT_DOUBLE_EQ(c.controller.mu, 0.25);
+  EXPECT_FALSE(c.noise.slip);
+  EXPECT_DOUBLE_EQ(c.trajectory.center_m.y(), 2.0);
+  EXPECT_NE(errorOf([&] { io::applyOverrides(c, {"controler.mu=1"}); }).find("controler.mu"),
+            std::string::npos);
+  EXPECT_NE(errorOf([&] { io::applyOverrides(c, {"controller.mu"}); }).find("key=value"),
+            std::string::npos);
+}
+
+TEST(Scenario, ValuesOutOfRangeNameTheirKey) {
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"controller.M=1", "controller.M"},          {"controller.mu=0", "controller.mu"},
+      {"controller.mu=1.5", "controller.mu"},      {"controller.delta_rad=0", "controller.delta_rad"},
+      {"controller.delta_rad=-0.1", "controller.delta_rad"},
+      {"sensor.rate_hz=0", "sensor.rate_hz"},      {"rates.fk_hz=-5", "rates.fk_hz"},
+      {"controller.D_g_m=-0.1", "controller.D_g_m"}, {"sensor.min_range_m=-1", "sensor.min_range_m"},
+      {"trajectory.speed_mps=-1", "trajectory.speed_mps"}, {"mode=magic", "mode"}};
+  for (const auto& [set, key] : cases) {
+    io::ScenarioConfig c;
+    io::applyOverrides(c, {set});
+    const std::string e = errorOf([&] { io::validate(c); });
+    EXPECT_NE(e.find(key), std::string::npos) << set << " -> '" << e << "'";
+  }
+}
+
+TEST(Scenario, EffectiveConfigReadsBackToTheSameValues) {
+  auto c = io::loadScenario(SURFMAP_SOURCE_DIR "/datasets/scenarios/paper_barrel.yaml");
+  io::applyOverrides(c, {"controller.mu=0.3", "robot.start.heading_deg=12.5", "seed=77"});
+  const fs::path d = scratch("roundtrip");
+  const std::string f = writeFile(d / "effective.yaml", io::toYaml(c));
+  const auto back = io::loadScenario(f);
+  EXPECT_EQ(io::toYaml(back), io::toYaml(c));
+  EXPECT_DOUBLE_EQ(back.controller.mu, 0.3);
+  EXPECT_EQ(back.seed, 77u);
+  EXPECT_NEAR(back.robot.start_world.theta, 12.5 * surfmap::kPi / 180.0, 1e-12);
+  EXPECT_TRUE(fs::path(back.object.mesh).is_absolute());
+  EXPECT_TRUE(fs::exists(back.object.mesh));
+}
+
+TEST(Csv, FixedFormat) {
+  io::CsvTable t({"a", "b"});
+  t.addRow({0.1, std::nan("")});
+  t.addRow({1234567.123456789, -2e-7});
+  EXPECT_EQ(t.str(), "a,b\n0.1,nan\n1234567.123,-2e-07\n");
+}
+
+TEST(RunFolder, NothingIsLeftUnlessCommitted) {
+  const fs::path d = scratch("folder");
+  {
+    io::RunFolder f((d / "run").string(), false);
+    f.write("log.csv", "x\n");
+  }
+  EXPECT_FALSE(fs::exists(d / "run"));
+  EXPECT_TRUE(fs::is_empty(d));
+  {
+    io::RunFolder f((d / "run").string(), false);
+    f.write("log.csv", "x\n");
+    f.commit();
+  }
+  EXPECT_TRUE(fs::exists(d / "run" / "log.csv"));
+  EXPECT_THROW(io::RunFolder((d / "run").string(), false), std::runtime_error);
+  EXPECT_NO_THROW(io::RunFolder((d / "run").string(), true));
+  EXPECT_EQ(io::uniqueFolder((d / "run").string()), (d / "run-2").string());
+}
