@@ -1,5 +1,6 @@
 #include "surfmap/io/scenario.hpp"
 
+#include <fmt/format.h>
 #include <yaml-cpp/yaml.h>
 
 #include <filesystem>
@@ -30,12 +31,18 @@ T scalar(const YAML::Node& n, const char* expected) {
   }
 }
 
+// Numbers are written as the shortest text that reads back to the same double.
+YAML::Node number(double v) { return YAML::Node(fmt::format("{}", v)); }
+
 template <typename T>
 Field bindScalar(std::string key, T& field, const char* expected) {
   return {std::move(key), [&field, expected](const YAML::Node& n) { field = scalar<T>(n, expected); },
           [&field] { return YAML::Node(field); }};
 }
-Field num(std::string key, double& f) { return bindScalar(std::move(key), f, "a number"); }
+Field num(std::string key, double& f) {
+  return {std::move(key), [&f](const YAML::Node& n) { f = scalar<double>(n, "a number"); },
+          [&f] { return number(f); }};
+}
 Field integer(std::string key, int& f) { return bindScalar(std::move(key), f, "an integer"); }
 Field flag(std::string key, bool& f) { return bindScalar(std::move(key), f, "true or false"); }
 Field text(std::string key, std::string& f) { return bindScalar(std::move(key), f, "a string"); }
@@ -43,7 +50,7 @@ Field text(std::string key, std::string& f) { return bindScalar(std::move(key), 
 // Angles are stored in radians and written in degrees where the key says _deg.
 Field degrees(std::string key, double& rad) {
   return {std::move(key), [&rad](const YAML::Node& n) { rad = deg2rad(scalar<double>(n, "a number")); },
-          [&rad] { return YAML::Node(rad2deg(rad)); }};
+          [&rad] { return number(rad2deg(rad)); }};
 }
 
 template <int N>
@@ -56,7 +63,7 @@ Field vec(std::string key, Eigen::Matrix<double, N, 1>& v) {
           },
           [&v] {
             YAML::Node n(YAML::NodeType::Sequence);
-            for (int i = 0; i < N; ++i) n.push_back(v[i]);
+            for (int i = 0; i < N; ++i) n.push_back(number(v[i]));
             n.SetStyle(YAML::EmitterStyle::Flow);
             return n;
           }};
@@ -290,7 +297,6 @@ std::string toYaml(const ScenarioConfig& config) {
     chain.back()[parts.back()] = f.get();
   }
   YAML::Emitter out;
-  out.SetDoublePrecision(12);
   out << YAML::Comment("surfmap effective configuration: run it again with `surfmap run <this file>`")
       << YAML::Newline << root;
   return std::string(out.c_str()) + "\n";

@@ -1,12 +1,13 @@
-// Ground-truth queries on a CGAL AABB tree. The tree and its distance-query kd-tree are built in
-// the constructor, so later const queries only read and may run from several threads at once.
+// Ground-truth queries on a CGAL AABB tree over the mesh's triangles. The tree and its
+// distance-query kd-tree are built in the constructor, so later const queries only read and may
+// run from several threads at once. A triangle soup, not a Surface_mesh: the queries need no
+// connectivity, and building the halfedge structure cost more than the tree itself.
 #include "surfmap/scene/scene.hpp"
 
-#include <CGAL/AABB_face_graph_triangle_primitive.h>
 #include <CGAL/AABB_traits.h>
 #include <CGAL/AABB_tree.h>
+#include <CGAL/AABB_triangle_primitive.h>
 #include <CGAL/Simple_cartesian.h>
-#include <CGAL/Surface_mesh.h>
 
 #include <cmath>
 #include <stdexcept>
@@ -16,8 +17,9 @@ namespace {
 
 using Kernel = CGAL::Simple_cartesian<double>;
 using Point = Kernel::Point_3;
-using Surface = CGAL::Surface_mesh<Point>;
-using Primitive = CGAL::AABB_face_graph_triangle_primitive<Surface>;
+using Triangle = Kernel::Triangle_3;
+using Triangles = std::vector<Triangle>;
+using Primitive = CGAL::AABB_triangle_primitive<Kernel, Triangles::const_iterator>;
 using Tree = CGAL::AABB_tree<CGAL::AABB_traits<Kernel, Primitive>>;
 
 Point toPoint(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
@@ -28,40 +30,37 @@ Eigen::Vector3d toEigen(const Point& p) { return {p.x(), p.y(), p.z()}; }
 struct Scene::Impl {
   TriangleMesh mesh;
   std::vector<Eigen::Vector3d> normals;  // per input face
-  std::vector<int> input_face;           // Surface face index -> input face index
-  Surface surface;
+  Triangles triangles;                   // the non-degenerate faces
+  std::vector<int> input_face;           // triangle index -> input face index
   Tree tree;
 
-  int faceOf(Surface::Face_index f) const { return input_face[static_cast<std::size_t>(f)]; }
+  int faceOf(Triangles::const_iterator t) const {
+    return input_face[static_cast<std::size_t>(t - triangles.begin())];
+  }
 };
 
 Scene::Scene(const TriangleMesh& mesh_world) : impl_(std::make_unique<Impl>()) {
   Impl& s = *impl_;
   s.mesh = mesh_world;
   const int nv = static_cast<int>(s.mesh.vertices.size());
-  std::vector<Surface::Vertex_index> vertex;
-  for (const Eigen::Vector3d& v : s.mesh.vertices)
-    vertex.push_back(s.surface.add_vertex(toPoint(v)));
   s.normals.resize(s.mesh.faces.size(), Eigen::Vector3d::Zero());
+  s.triangles.reserve(s.mesh.faces.size());
+  s.input_face.reserve(s.mesh.faces.size());
   for (std::size_t i = 0; i < s.mesh.faces.size(); ++i) {
     const Eigen::Vector3i& f = s.mesh.faces[i];
     if (f.minCoeff() < 0 || f.maxCoeff() >= nv)
       throw std::invalid_argument("scene mesh face " + std::to_string(i) + " indexes no vertex");
-    const Eigen::Vector3d n = (s.mesh.vertices[f[1]] - s.mesh.vertices[f[0]])
-                                  .cross(s.mesh.vertices[f[2]] - s.mesh.vertices[f[0]]);
+    const Eigen::Vector3d& a = s.mesh.vertices[f[0]];
+    const Eigen::Vector3d& b = s.mesh.vertices[f[1]];
+    const Eigen::Vector3d& c = s.mesh.vertices[f[2]];
+    const Eigen::Vector3d n = (b - a).cross(c - a);
     if (!(n.norm() > 0.0)) continue;  // a zero-area face can be neither hit nor oriented
     s.normals[i] = n.normalized();
-    auto added = s.surface.add_face(vertex[f[0]], vertex[f[1]], vertex[f[2]]);
-    // Files need not be manifold or consistently wound; the tree only needs the triangles, so a
-    // face the halfedge structure refuses gets vertices of its own.
-    if (added == Surface::null_face())
-      added = s.surface.add_face(s.surface.add_vertex(toPoint(s.mesh.vertices[f[0]])),
-                                 s.surface.add_vertex(toPoint(s.mesh.vertices[f[1]])),
-                                 s.surface.add_vertex(toPoint(s.mesh.vertices[f[2]])));
+    s.triangles.emplace_back(toPoint(a), toPoint(b), toPoint(c));
     s.input_face.push_back(static_cast<int>(i));
   }
   if (s.input_face.empty()) throw std::invalid_argument("scene mesh has no triangles");
-  s.tree.insert(faces(s.surface).first, faces(s.surface).second, s.surface);
+  s.tree.insert(s.triangles.cbegin(), s.triangles.cend());
   s.tree.build();
   s.tree.accelerate_distance_queries();
 }
@@ -85,7 +84,7 @@ std::optional<RayHit> Scene::raycast(const Eigen::Vector3d& origin, const Eigen:
     return (a - origin).squaredNorm() <= (b - origin).squaredNorm() ? a : b;
   };
   std::optional<RayHit> best;
-  const auto consider = [&](const Eigen::Vector3d& p, Surface::Face_index f) {
+  const auto consider = [&](const Eigen::Vector3d& p, Triangles::const_iterator f) {
     const double t = (p - origin).dot(unit);
     if (!(t > 0.0) || t > max_range_m || (best && best->distance_m <= t)) return;
     const int face = impl_->faceOf(f);
