@@ -1,11 +1,14 @@
 // End to end: the paper's barrel experiment and what each error source does.
 #include <gtest/gtest.h>
 
+#include <filesystem>
 #include <map>
 #include <string>
 #include <vector>
 
 #include "surfmap/io/scenario.hpp"
+#include "surfmap/scene/mesh.hpp"
+#include "surfmap/scene/shapes.hpp"
 #include "surfmap/session/session.hpp"
 
 using namespace surfmap;
@@ -129,4 +132,23 @@ TEST(Session, SurfaceNeverSeenIsAnError) {
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("never saw the surface"), std::string::npos) << e.what();
   }
+}
+
+TEST(Session, AnyMeshFormatWithScaleAndPose) {
+  // The drum at half size as binary glTF, scaled back up by 2 and moved 0.5 m along x with the
+  // robot and its arc: the run must see the same surface as the committed PLY at the origin.
+  const std::string glb = (std::filesystem::temp_directory_path() / "surfmap_half_barrel.glb").string();
+  scene::saveMesh(scene::makeBarrel(0.143, 0.4255), glb);
+  const auto moved = session::simulate(
+      paperBarrel({"object.mesh=" + glb, "object.scale=2", "object.position_m=[0.5, 0, 0]",
+                   "robot.start.x_m=-1.404", "trajectory.center_m=[0.5, 0]", "noise.slip=false",
+                   "duration_s=8"}));
+  const auto plain = session::simulate(paperBarrel({"noise.slip=false", "duration_s=8"}));
+  EXPECT_EQ(moved.metrics.samples, plain.metrics.samples);
+  EXPECT_NEAR(moved.metrics.standoff_rms_m, plain.metrics.standoff_rms_m, 5e-5);
+  EXPECT_LT(moved.metrics.world_error_mean_m, 1e-3);
+  // And rotated: a drum lying on its side is another surface entirely; 90 degrees about z is not.
+  const auto turned = session::simulate(paperBarrel({"object.rpy_deg=[0, 0, 90]", "noise.slip=false",
+                                                     "duration_s=8"}));
+  EXPECT_NEAR(turned.metrics.standoff_rms_m, plain.metrics.standoff_rms_m, 5e-5);
 }
