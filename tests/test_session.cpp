@@ -152,3 +152,79 @@ TEST(Session, AnyMeshFormatWithScaleAndPose) {
                                                      "duration_s=8"}));
   EXPECT_NEAR(turned.metrics.standoff_rms_m, plain.metrics.standoff_rms_m, 5e-5);
 }
+
+namespace {
+
+io::ScenarioConfig scenario(const std::string& name, const std::vector<std::string>& overrides) {
+  auto c = io::loadScenario(SURFMAP_SOURCE_DIR "/datasets/scenarios/" + name + ".yaml");
+  io::applyOverrides(c, overrides);
+  return c;
+}
+
+// As metricsFor, for any committed scenario.
+const session::Metrics& scenarioMetrics(const std::string& name,
+                                        const std::vector<std::string>& overrides = {}) {
+  static std::map<std::pair<std::string, std::vector<std::string>>, session::Metrics> cache;
+  const auto key = std::make_pair(name, overrides);
+  auto it = cache.find(key);
+  if (it == cache.end())
+    it = cache.emplace(key, session::simulate(scenario(name, overrides)).metrics).first;
+  return it->second;
+}
+
+double validShare(const session::Metrics& m) {
+  return static_cast<double>(m.samples) / static_cast<double>(m.samples + m.dropouts);
+}
+
+}  // namespace
+
+// concave.yaml: the inside of the r 0.6 m wall, the platform turning about its axis. The
+// normal does not turn in the platform frame there, so the paper's loop holds D as on the drum.
+TEST(ConcaveWall, FollowsTheInsideOfTheArcWithTheDefaultNoise) {
+  const auto& m = scenarioMetrics("concave");
+  // Measured: 1405 valid, 0 dropouts over 14 s. A start or sweep off the wall loses returns.
+  EXPECT_GE(validShare(m), 0.9);
+  // Measured RMS 0.34 mm, peak 1.1 mm: bounds about 3x and 3x.
+  EXPECT_LT(m.standoff_rms_m, 1.0e-3);
+  EXPECT_LT(m.standoff_max_abs_m, 3.0e-3);
+  // World points vs the mesh: measured mean 3.1 mm, max 8.2 mm, nearly all from the 53 mm of
+  // undetected slip drift; 2.5x and 2x. A wrong radius (e.g. the points on the 0.62 m back face
+  // or the wall misplaced) would put them centimetres off.
+  EXPECT_LT(m.world_error_mean_m, 8.0e-3);
+  EXPECT_LT(m.world_error_max_m, 16.0e-3);
+}
+
+TEST(ConcaveWall, AllSourcesOffKeepsTheStandoffWithinOneMillimetre) {
+  const auto& m = scenarioMetrics("concave", kAllOff);
+  // Measured: standoff peak 0.11 mm, world points at most 0.046 mm off the r 0.6 m face, so
+  // the start pose and the arc centre put the surface at D_g and the points on the radius.
+  EXPECT_GE(validShare(m), 0.9);
+  EXPECT_LT(m.standoff_max_abs_m, 1e-3);
+  EXPECT_LT(m.world_error_max_m, 1e-3);
+  // Measured 1.1 deg: only the lag of the 10-point chord behind the newest point remains
+  // (half the 17 mm it spans at 0.6 m is 0.8 deg). 3 deg: a beam not radial would exceed it.
+  EXPECT_LT(m.orientation_max_deg, 3.0);
+}
+
+// box.yaml: past the edge at (-0.3, -0.2) the normal jumps 90 deg, and theta_c may turn only
+// delta = 0.01 rad per cycle (5.7 deg/s), so the beam reaches the next face far off its normal.
+TEST(Box, TheBeamLagsTheNinetyDegreeTurnAtTheEdge) {
+  // The first 5 s: the hit has not passed the edge yet (it does at 5.4-5.5 s; at 5.0 s it is
+  // at y = -0.177 m, 23 mm before it). Measured: max 16.7 deg, mean 7.0 deg, from the mu filter
+  // and the delta bound while the platform turns at 8.8 deg/s.
+  const auto& face = scenarioMetrics("box", {"duration_s=5.0"});
+  EXPECT_EQ(face.dropouts, 0);
+  EXPECT_LT(face.orientation_max_deg, 25.0);
+  EXPECT_LT(face.orientation_mean_deg, 10.0);
+  // The whole run. Measured max 72.1 deg, right after the edge, i.e. 90 deg less the 17 deg
+  // the beam had lagged towards the next face; > 45 deg is well above anything on the face.
+  const auto& all = scenarioMetrics("box");
+  EXPECT_GT(all.orientation_max_deg, 45.0);
+  // It stays below the sensor's 75 deg grazing limit, so the surface is not lost at the edge:
+  // measured 2063 valid, 0 dropouts. At speed 0.22 m/s the beam lags less, meets the next face
+  // beyond 75 deg and loses 2 s (9 %) of returns, which 98 % catches.
+  EXPECT_GE(validShare(all), 0.98);
+  // The jump reaches the standoff too: measured peak 27.5 mm (27 % of D_g) against 5.0 mm on
+  // the face (duration 5 s).
+  EXPECT_GT(all.standoff_max_abs_m, 2.0 * face.standoff_max_abs_m);
+}
