@@ -16,7 +16,7 @@ option(SURFMAP_BUILD_BENCH "Build the Google Benchmark suite" ON)
 # ---- dependencies: Debian 12 packages only (scripts/install-deps.sh) ----
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(MPI COMPONENTS C)
-find_package(PCL 1.12 REQUIRED COMPONENTS common io features kdtree search)
+find_package(PCL 1.12 REQUIRED COMPONENTS common io features kdtree search octree)
 find_package(octomap REQUIRED)
 find_package(CGAL REQUIRED)
 find_package(assimp REQUIRED)
@@ -48,7 +48,7 @@ endfunction()
 set(SURFMAP_SOURCE_DIR ${CMAKE_CURRENT_SOURCE_DIR})
 
 # TEMPORARY while the tree is being assembled: only folders that already have a CMakeLists.txt.
-foreach(dir lib/geometry lib/scene lib/robot lib/control lib/evaluation lib/io lib/session app)
+foreach(dir lib/geometry lib/scene lib/robot lib/control lib/mapping lib/evaluation lib/io lib/session app)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()

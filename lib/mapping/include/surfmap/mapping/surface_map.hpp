@@ -1,0 +1,108 @@
+// The live surface map: measured world points with their ray origins (PCL cloud + incremental
+// neighbour index), free/occupied space (OctoMap), normals and local plane queries, file I/O.
+#pragma once
+
+#include <Eigen/Core>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace surfmap::mapping {
+
+struct SurfaceMapConfig {
+  double resolution_m = 0.002;    // OctoMap voxel edge
+  double max_range_m = 0.5;       // a ray longer than this is refused
+  double normal_radius_m = 0.01;  // neighbourhood radius for normals and queries
+  int min_support = 8;            // fewer neighbours than this: no answer (and at least 3)
+  // A neighbourhood whose second principal standard deviation is below this is a line, not a
+  // patch (one scan line): its plane is undetermined, so the query says invalid.
+  double min_width_m = 0.001;
+  double prob_hit = 0.7;   // OctoMap hit probability, in (0.5, 1)
+  double prob_miss = 0.4;  // OctoMap miss probability, in (0, 0.5)
+};
+
+// One measured surface point with the sensor position that saw it (both world frame). t_s and
+// pass are not stored: queries and normals use every pass.
+struct MapSample {
+  Eigen::Vector3d point_world{0.0, 0.0, 0.0};
+  Eigen::Vector3d origin_world{0.0, 0.0, 0.0};
+  double t_s = 0.0;
+  int pass = 0;
+};
+
+// The plane fitted to the map around a query point.
+struct LocalSurface {
+  bool valid = false;                             // support >= min_support and a patch, not a line
+  Eigen::Vector3d normal_world{0.0, 0.0, 0.0};    // unit, oriented toward the view origin given
+  Eigen::Vector3d centroid_world{0.0, 0.0, 0.0};  // mean of the neighbours
+  Eigen::Vector4d plane{0.0, 0.0, 0.0, 0.0};      // n.x + d = 0 with n = normal_world
+  int support = 0;                                // neighbours within normal_radius_m
+  double curvature = 0.0;  // lambda_min / (lambda_0 + lambda_1 + lambda_2), 0 for a plane
+};
+
+struct MapStats {
+  long inserted = 0;
+  long refused_nonfinite = 0;  // NaN or inf in the point or the origin
+  long refused_range = 0;      // zero length, longer than max_range_m, or outside the octree
+  long rays_integrated = 0;    // rays flushed into the octree by integrate()
+};
+
+enum class Occupancy { Unknown, Free, Occupied };
+
+class SurfaceMap {
+ public:
+  // Throws std::invalid_argument naming the field for a bad config.
+  explicit SurfaceMap(const SurfaceMapConfig& config);
+  ~SurfaceMap();
+  SurfaceMap(SurfaceMap&&) noexcept;
+  SurfaceMap& operator=(SurfaceMap&&) noexcept;
+  SurfaceMap(const SurfaceMap&) = delete;
+  SurfaceMap& operator=(const SurfaceMap&) = delete;
+
+  // Adds the point to the cloud (queries see it at once) and queues its ray for integrate().
+  // Returns false, counts, and stores nothing for a non-finite point or origin, or a ray of zero
+  // length, longer than max_range_m, or leaving the octree's extent.
+  bool insert(const MapSample& sample);
+  // Flushes the queued rays into the octree in one batch (once per 10 Hz cycle).
+  void integrate();
+  // Plane fit to every point within normal_radius_m of p_world (all passes), its normal turned
+  // toward view_origin_world.
+  LocalSurface query(const Eigen::Vector3d& p_world,
+                     const Eigen::Vector3d& view_origin_world) const;
+  // Normals of the whole cloud, each turned toward its own ray origin. Points inserted later, or
+  // with fewer than 3 neighbours, have NaN normals.
+  void estimateNormals();
+
+  const SurfaceMapConfig& config() const;
+  long size() const;
+  MapStats stats() const;
+  // Copies, in insertion order (points as stored: single precision).
+  std::vector<Eigen::Vector3d> points() const;
+  std::vector<Eigen::Vector3d> normals() const;
+  std::vector<Eigen::Vector3d> origins() const;
+  // Octree state at a point, from the rays integrated so far (queued rays are not yet seen).
+  Occupancy occupancy(const Eigen::Vector3d& p_world) const;
+  // Centres of all occupied leaf voxels (for export, plots and tests).
+  std::vector<Eigen::Vector3d> occupiedVoxelCentres() const;
+
+  // Cloud with x y z normal_x normal_y normal_z curvature origin_x origin_y origin_z (binary; PLY
+  // names the normals nx ny nz, as MeshLab and CloudCompare expect).
+  // Each write goes to `path`.tmp first and is renamed, so a reader never sees half a file.
+  // Throws std::runtime_error naming the file when it cannot be written.
+  void savePly(const std::string& path) const;
+  void savePcd(const std::string& path) const;
+  // OctoMap binary (.bt); integrates the queued rays first so the file holds every ray.
+  void saveOctree(const std::string& path);
+  // A map from a .pcd/.ply written by savePcd/savePly and a .bt from saveOctree; either path may
+  // be empty. The octree is not rebuilt from the points' rays. Throws std::runtime_error naming
+  // the file when it is missing, unreadable or of the wrong format (or resolution).
+  static SurfaceMap load(const std::string& points_path, const std::string& octree_path,
+                         const SurfaceMapConfig& config);
+
+  struct Impl;  // opaque: PCL and OctoMap state, defined in src/
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace surfmap::mapping

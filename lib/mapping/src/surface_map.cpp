@@ -1,0 +1,225 @@
+// SurfaceMap core: insertion, batched ray integration, plane queries and normal estimation.
+#include <pcl/common/centroid.h>
+#include <pcl/common/eigen.h>
+#include <pcl/features/normal_3d.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+#include <stdexcept>
+
+#include "surface_map_impl.hpp"
+
+namespace surfmap::mapping {
+namespace {
+
+[[noreturn]] void badConfig(const std::string& field, const std::string& rule, double value) {
+  std::ostringstream os;
+  os << "SurfaceMapConfig." << field << " must be " << rule << " (got " << value << ")";
+  throw std::invalid_argument(os.str());
+}
+
+void validate(const SurfaceMapConfig& c) {
+  // Written as !(x > 0) so that NaN is refused too.
+  if (!(c.resolution_m > 0.0) || !std::isfinite(c.resolution_m))
+    badConfig("resolution_m", "> 0", c.resolution_m);
+  if (!(c.max_range_m > 0.0) || !std::isfinite(c.max_range_m))
+    badConfig("max_range_m", "> 0", c.max_range_m);
+  if (!(c.normal_radius_m > 0.0) || !std::isfinite(c.normal_radius_m))
+    badConfig("normal_radius_m", "> 0", c.normal_radius_m);
+  // A plane needs three points.
+  if (c.min_support < 3) badConfig("min_support", ">= 3", c.min_support);
+  if (!(c.min_width_m >= 0.0) || !std::isfinite(c.min_width_m))
+    badConfig("min_width_m", ">= 0", c.min_width_m);
+  // Outside these intervals a hit would not raise, or a miss not lower, the log-odds.
+  if (!(c.prob_hit > 0.5 && c.prob_hit < 1.0)) badConfig("prob_hit", "in (0.5, 1)", c.prob_hit);
+  if (!(c.prob_miss > 0.0 && c.prob_miss < 0.5)) badConfig("prob_miss", "in (0, 0.5)", c.prob_miss);
+}
+
+pcl::Normal nanNormal() {
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  return pcl::Normal(nan, nan, nan, nan);
+}
+
+octomap::point3d toOcto(const Eigen::Vector3d& v) {
+  return octomap::point3d(static_cast<float>(v.x()), static_cast<float>(v.y()),
+                          static_cast<float>(v.z()));
+}
+
+}  // namespace
+
+SurfaceMap::Impl::Impl(const SurfaceMapConfig& c)
+    : config(c),
+      cloud(new pcl::PointCloud<pcl::PointXYZ>),
+      // Leaves as large as the query radius: a radius search then visits a handful of leaves.
+      index(c.normal_radius_m),
+      normals(new pcl::PointCloud<pcl::Normal>),
+      tree(c.resolution_m) {
+  index.setInputCloud(cloud);
+  tree.setProbHit(c.prob_hit);
+  tree.setProbMiss(c.prob_miss);
+}
+
+void SurfaceMap::Impl::addPoint(const pcl::PointXYZ& p, const Eigen::Vector3f& origin,
+                                const pcl::Normal& normal) {
+  index.addPointToCloud(p, cloud);
+  origins.push_back(origin);
+  normals->push_back(normal);
+}
+
+SurfaceMap::SurfaceMap(const SurfaceMapConfig& config) {
+  validate(config);
+  impl_ = std::make_unique<Impl>(config);
+}
+
+SurfaceMap::~SurfaceMap() = default;
+SurfaceMap::SurfaceMap(SurfaceMap&&) noexcept = default;
+SurfaceMap& SurfaceMap::operator=(SurfaceMap&&) noexcept = default;
+
+bool SurfaceMap::insert(const MapSample& sample) {
+  Impl& m = *impl_;
+  if (!sample.point_world.allFinite() || !sample.origin_world.allFinite()) {
+    ++m.stats.refused_nonfinite;
+    return false;
+  }
+  const double length_m = (sample.point_world - sample.origin_world).norm();
+  octomap::OcTreeKey key;
+  const octomap::point3d origin = toOcto(sample.origin_world);
+  const octomap::point3d end = toOcto(sample.point_world);
+  // The octree spans +-2^15 voxels about 0: a ray leaving it could not be integrated.
+  if (!(length_m > 0.0) || length_m > m.config.max_range_m ||
+      !m.tree.coordToKeyChecked(origin, key) || !m.tree.coordToKeyChecked(end, key)) {
+    ++m.stats.refused_range;
+    return false;
+  }
+  m.addPoint(pcl::PointXYZ(end.x(), end.y(), end.z()), sample.origin_world.cast<float>(),
+             nanNormal());
+  m.batch.add(origin, end);
+  ++m.stats.inserted;
+  return true;
+}
+
+// Per-ray insertRay walks root-to-leaf and back up for every voxel of every ray (16 levels,
+// recomputing each inner node and trying to prune it on the way up), although the rays of one
+// cycle come from nearly the same sensor pose and share many voxels, and consecutive voxels of a
+// ray share most of their path. One batch per cycle updates each voxel once and each node on the
+// touched paths once (see RayBatch).
+void SurfaceMap::integrate() {
+  Impl& m = *impl_;
+  m.stats.rays_integrated += static_cast<long>(m.batch.size());
+  m.batch.integrate(m.tree);
+}
+
+LocalSurface SurfaceMap::query(const Eigen::Vector3d& p_world,
+                               const Eigen::Vector3d& view_origin_world) const {
+  const Impl& m = *impl_;
+  LocalSurface out;
+  if (m.cloud->empty() || !p_world.allFinite() || !view_origin_world.allFinite()) return out;
+  pcl::Indices neighbours;
+  std::vector<float> sqr_distances;
+  const pcl::PointXYZ q(static_cast<float>(p_world.x()), static_cast<float>(p_world.y()),
+                        static_cast<float>(p_world.z()));
+  m.index.radiusSearch(q, m.config.normal_radius_m, neighbours, sqr_distances);
+  out.support = static_cast<int>(neighbours.size());
+  if (out.support < m.config.min_support) return out;
+
+  // pcl::computePointNormal's fit, spelled out because the centroid and the eigenvalues are
+  // wanted too.
+  EIGEN_ALIGN16 Eigen::Matrix3f covariance;
+  Eigen::Vector4f centroid;
+  if (pcl::computeMeanAndCovarianceMatrix(*m.cloud, neighbours, covariance, centroid) < 3)
+    return out;
+  Eigen::Vector4f plane;
+  float curvature = 0.0f;
+  pcl::solvePlaneParameters(covariance, centroid, plane, curvature);
+  Eigen::Vector3f eigenvalues;  // ascending
+  pcl::eigen33(covariance, eigenvalues);
+  const pcl::PointXYZ c(centroid.x(), centroid.y(), centroid.z());
+  pcl::flipNormalTowardsViewpoint(c, static_cast<float>(view_origin_world.x()),
+                                  static_cast<float>(view_origin_world.y()),
+                                  static_cast<float>(view_origin_world.z()), plane);
+  // flipNormalTowardsViewpoint only recomputes d when it flips; keep it through the centroid.
+  plane[3] = -plane.head<3>().dot(centroid.head<3>());
+
+  out.normal_world = plane.head<3>().cast<double>();
+  out.centroid_world = centroid.head<3>().cast<double>();
+  out.plane = plane.cast<double>();
+  out.curvature = curvature;
+  const double width_m = std::sqrt(std::max(0.0f, eigenvalues[1]));
+  out.valid = out.normal_world.allFinite() && width_m >= m.config.min_width_m;
+  return out;
+}
+
+void SurfaceMap::estimateNormals() {
+  Impl& m = *impl_;
+  if (m.cloud->empty()) return;
+  // One kd-tree build for the whole cloud is cheaper than n octree radius searches.
+  pcl::NormalEstimation<pcl::PointXYZ, pcl::Normal> estimation;
+  estimation.setInputCloud(m.cloud);
+  estimation.setRadiusSearch(m.config.normal_radius_m);
+  estimation.compute(*m.normals);
+  for (std::size_t i = 0; i < m.normals->size(); ++i) {
+    pcl::Normal& n = (*m.normals)[i];
+    const Eigen::Vector3f& o = m.origins[i];
+    pcl::flipNormalTowardsViewpoint((*m.cloud)[i], o.x(), o.y(), o.z(), n.normal_x, n.normal_y,
+                                    n.normal_z);
+  }
+}
+
+const SurfaceMapConfig& SurfaceMap::config() const { return impl_->config; }
+long SurfaceMap::size() const { return static_cast<long>(impl_->cloud->size()); }
+MapStats SurfaceMap::stats() const { return impl_->stats; }
+
+std::vector<Eigen::Vector3d> SurfaceMap::points() const {
+  std::vector<Eigen::Vector3d> out;
+  out.reserve(impl_->cloud->size());
+  for (const pcl::PointXYZ& p : *impl_->cloud) out.push_back(p.getVector3fMap().cast<double>());
+  return out;
+}
+
+std::vector<Eigen::Vector3d> SurfaceMap::normals() const {
+  std::vector<Eigen::Vector3d> out;
+  out.reserve(impl_->normals->size());
+  for (const pcl::Normal& n : *impl_->normals)
+    out.push_back(n.getNormalVector3fMap().cast<double>());
+  return out;
+}
+
+std::vector<Eigen::Vector3d> SurfaceMap::origins() const {
+  std::vector<Eigen::Vector3d> out;
+  out.reserve(impl_->origins.size());
+  for (const Eigen::Vector3f& o : impl_->origins) out.push_back(o.cast<double>());
+  return out;
+}
+
+Occupancy SurfaceMap::occupancy(const Eigen::Vector3d& p_world) const {
+  const Impl& m = *impl_;
+  octomap::OcTreeKey key;
+  if (!p_world.allFinite() || !m.tree.coordToKeyChecked(toOcto(p_world), key))
+    return Occupancy::Unknown;
+  const octomap::OcTreeNode* node = m.tree.search(key);
+  if (node == nullptr) return Occupancy::Unknown;
+  return m.tree.isNodeOccupied(node) ? Occupancy::Occupied : Occupancy::Free;
+}
+
+std::vector<Eigen::Vector3d> SurfaceMap::occupiedVoxelCentres() const {
+  const octomap::OcTree& tree = impl_->tree;
+  std::vector<Eigen::Vector3d> out;
+  for (auto it = tree.begin_leafs(), end = tree.end_leafs(); it != end; ++it) {
+    if (!tree.isNodeOccupied(*it)) continue;
+    // A pruned leaf (possible in a loaded file) stands for several voxels of the finest level.
+    const int n = static_cast<int>(std::lround(it.getSize() / tree.getResolution()));
+    const octomap::point3d c = it.getCoordinate();
+    const double first = -0.5 * it.getSize() + 0.5 * tree.getResolution();
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < n; ++j)
+        for (int k = 0; k < n; ++k)
+          out.emplace_back(c.x() + first + i * tree.getResolution(),
+                           c.y() + first + j * tree.getResolution(),
+                           c.z() + first + k * tree.getResolution());
+  }
+  return out;
+}
+
+}  // namespace surfmap::mapping

@@ -1,0 +1,35 @@
+// SurfaceMap's private state, shared by its core and I/O translation units (not installed).
+#pragma once
+
+#include <octomap/OcTree.h>
+#include <pcl/octree/octree_search.h>
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+
+#include <vector>
+
+#include "ray_batch.hpp"
+#include "surfmap/mapping/surface_map.hpp"
+
+namespace surfmap::mapping {
+
+struct SurfaceMap::Impl {
+  explicit Impl(const SurfaceMapConfig& c);
+
+  // Appends one point that already passed insert()'s checks (also used by load()).
+  void addPoint(const pcl::PointXYZ& p, const Eigen::Vector3f& origin, const pcl::Normal& normal);
+
+  SurfaceMapConfig config;
+  pcl::PointCloud<pcl::PointXYZ>::Ptr cloud;
+  // An octree grows leaf by leaf with addPointToCloud, so a query sees a point the moment it is
+  // inserted; a kd-tree (FLANN/nanoflann) would need a full rebuild after every insert, i.e.
+  // O(n log n) per 10 Hz query instead of O(log n) per point.
+  pcl::octree::OctreePointCloudSearch<pcl::PointXYZ> index;
+  std::vector<Eigen::Vector3f> origins;       // ray origin of cloud point i
+  pcl::PointCloud<pcl::Normal>::Ptr normals;  // NaN until estimateNormals()
+  octomap::OcTree tree;
+  RayBatch batch;  // rays inserted since the last integrate()
+  MapStats stats;
+};
+
+}  // namespace surfmap::mapping

@@ -1,0 +1,216 @@
+// SurfaceMap file I/O: the cloud as PCD/PLY with per-point ray origins, the octree as .bt.
+#include <pcl/PCLPointCloud2.h>
+#include <pcl/common/io.h>
+#include <pcl/conversions.h>
+#include <pcl/io/pcd_io.h>
+#include <pcl/io/ply_io.h>
+#include <pcl/register_point_struct.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+#include "surface_map_impl.hpp"
+
+namespace surfmap::mapping::io_detail {
+
+// pcl::PointNormal plus the ray origin. Field names x y z normal_x normal_y normal_z are the ones
+// CloudCompare and MeshLab recognise (PCL writes the normals as nx ny nz in PLY); the origin is
+// an extra scalar field they carry along.
+struct EIGEN_ALIGN16 MapPoint {
+  PCL_ADD_POINT4D;
+  PCL_ADD_NORMAL4D;
+  float curvature;
+  float origin_x;
+  float origin_y;
+  float origin_z;
+  PCL_MAKE_ALIGNED_OPERATOR_NEW
+};
+
+}  // namespace surfmap::mapping::io_detail
+
+POINT_CLOUD_REGISTER_POINT_STRUCT(
+    surfmap::mapping::io_detail::MapPoint,
+    (float, x, x)(float, y, y)(float, z, z)(float, normal_x, normal_x)(float, normal_y, normal_y)(
+        float, normal_z, normal_z)(float, curvature, curvature)(float, origin_x, origin_x)(
+        float, origin_y, origin_y)(float, origin_z, origin_z))
+
+namespace surfmap::mapping {
+namespace {
+
+using io_detail::MapPoint;
+
+[[noreturn]] void fail(const std::string& path, const std::string& why) {
+  throw std::runtime_error(path + ": " + why);
+}
+
+std::string lowerExtension(const std::string& path) {
+  std::string ext = std::filesystem::path(path).extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char ch) { return static_cast<char>(std::tolower(ch)); });
+  return ext;
+}
+
+// Writes through `path`.tmp and a rename, so a reader (or a crash) never leaves half a file
+// under the real name. `write` returns false or throws on failure.
+void writeAtomically(const std::string& path,
+                     const std::function<bool(const std::string&)>& write) {
+  const std::string tmp = path + ".tmp";
+  bool ok = false;
+  std::string why = "could not be written";
+  try {
+    ok = write(tmp);
+  } catch (const std::exception& e) {
+    why = std::string("could not be written: ") + e.what();
+  }
+  std::error_code ec;
+  if (ok) std::filesystem::rename(tmp, path, ec);
+  if (!ok || ec) {
+    std::filesystem::remove(tmp, ec);
+    fail(path, ok ? "could not be renamed from " + tmp : why);
+  }
+}
+
+pcl::PointCloud<MapPoint> toCloud(const SurfaceMap::Impl& m) {
+  pcl::PointCloud<MapPoint> cloud;
+  cloud.resize(m.cloud->size());
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    MapPoint& q = cloud[i];
+    const pcl::PointXYZ& p = (*m.cloud)[i];
+    const pcl::Normal& n = (*m.normals)[i];
+    q.x = p.x;
+    q.y = p.y;
+    q.z = p.z;
+    q.normal_x = n.normal_x;
+    q.normal_y = n.normal_y;
+    q.normal_z = n.normal_z;
+    q.curvature = n.curvature;
+    q.origin_x = m.origins[i].x();
+    q.origin_y = m.origins[i].y();
+    q.origin_z = m.origins[i].z();
+  }
+  // NaN normals (points not yet estimated) make the cloud non-dense.
+  cloud.is_dense = false;
+  return cloud;
+}
+
+void requireExists(const std::string& path) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) fail(path, "no such file");
+}
+
+void loadPoints(const std::string& path, SurfaceMap::Impl& m) {
+  requireExists(path);
+  const std::string ext = lowerExtension(path);
+  pcl::PCLPointCloud2 blob;
+  int rc = -1;
+  try {
+    if (ext == ".pcd") {
+      // PCL 1.13 dereferences the first field while reading a PCD without FIELDS (fixed upstream
+      // in PCL PR #5855): check the header first.
+      pcl::PCDReader reader;
+      pcl::PCLPointCloud2 header;
+      if (reader.readHeader(path, header) < 0 || header.fields.empty())
+        fail(path, "not a readable .pcd file (no valid header)");
+      rc = reader.read(path, blob);
+    } else if (ext == ".ply") {
+      rc = pcl::io::loadPLYFile(path, blob);
+    } else {
+      fail(path, "unknown point file extension '" + ext + "' (expected .pcd or .ply)");
+    }
+  } catch (const pcl::PCLException& e) {
+    fail(path, std::string("not a readable ") + ext + " file: " + e.what());
+  }
+  if (rc < 0) fail(path, "not a readable " + ext + " file");
+  for (const char* field : {"x", "y", "z", "origin_x", "origin_y", "origin_z"})
+    if (pcl::getFieldIndex(blob, field) < 0)
+      fail(path, std::string("no '") + field + "' field: not a surfmap cloud");
+  const bool has_normals = pcl::getFieldIndex(blob, "normal_x") >= 0 &&
+                           pcl::getFieldIndex(blob, "normal_y") >= 0 &&
+                           pcl::getFieldIndex(blob, "normal_z") >= 0;
+  pcl::PointCloud<MapPoint> cloud;
+  pcl::fromPCLPointCloud2(blob, cloud);
+  const bool has_curvature = pcl::getFieldIndex(blob, "curvature") >= 0;
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    const MapPoint& q = cloud[i];
+    const Eigen::Vector3f origin(q.origin_x, q.origin_y, q.origin_z);
+    if (!q.getVector3fMap().allFinite() || !origin.allFinite())
+      fail(path, "point " + std::to_string(i) + " or its origin is not finite");
+    // A file without normals (or curvature) loads as "not yet estimated".
+    const pcl::Normal n(has_normals ? q.normal_x : nan, has_normals ? q.normal_y : nan,
+                        has_normals ? q.normal_z : nan, has_curvature ? q.curvature : nan);
+    m.addPoint(pcl::PointXYZ(q.x, q.y, q.z), origin, n);
+  }
+  m.stats.inserted += static_cast<long>(cloud.size());
+}
+
+void loadOctree(const std::string& path, SurfaceMap::Impl& m) {
+  requireExists(path);
+  if (!m.tree.readBinary(path)) fail(path, "not a readable OctoMap binary (.bt) file");
+  if (std::abs(m.tree.getResolution() - m.config.resolution_m) > 1e-9)
+    fail(path, "resolution " + std::to_string(m.tree.getResolution()) +
+                   " m differs from SurfaceMapConfig.resolution_m " +
+                   std::to_string(m.config.resolution_m));
+  m.tree.updateInnerOccupancy();
+}
+
+// PCL's PLY writer refuses a cloud without points; an empty map is still a valid PLY file.
+bool writeEmptyPly(const std::string& path, const pcl::PCLPointCloud2& blob) {
+  std::ofstream out(path, std::ios::binary);
+  out << "ply\nformat binary_little_endian 1.0\ncomment surfmap SurfaceMap\nelement vertex 0\n";
+  for (const pcl::PCLPointField& field : blob.fields) {
+    // The names PCL's writer uses for a non-empty cloud.
+    std::string name = field.name;
+    if (name.rfind("normal_", 0) == 0) name = "n" + name.substr(7);
+    out << "property float " << name << "\n";
+  }
+  out << "end_header\n";
+  return static_cast<bool>(out.flush());
+}
+
+}  // namespace
+
+void SurfaceMap::savePcd(const std::string& path) const {
+  const pcl::PointCloud<MapPoint> cloud = toCloud(*impl_);
+  writeAtomically(path, [&](const std::string& tmp) {
+    // The typed writer packs the registered fields; the PCLPointCloud2 one would also write the
+    // struct's alignment padding as "_" fields.
+    pcl::PCDWriter writer;
+    return writer.writeBinary(tmp, cloud) == 0;
+  });
+}
+
+void SurfaceMap::savePly(const std::string& path) const {
+  pcl::PCLPointCloud2 blob;
+  pcl::toPCLPointCloud2(toCloud(*impl_), blob);
+  writeAtomically(path, [&](const std::string& tmp) {
+    if (blob.data.empty()) return writeEmptyPly(tmp, blob);
+    pcl::PLYWriter writer;
+    // No camera element: viewers choke on it, and the per-point origins carry the viewpoints.
+    return writer.write(tmp, blob, Eigen::Vector4f::Zero(), Eigen::Quaternionf::Identity(), true,
+                        false) == 0;
+  });
+}
+
+void SurfaceMap::saveOctree(const std::string& path) {
+  integrate();
+  // writeBinaryConst: writeBinary would first threshold the live map to maximum likelihood.
+  writeAtomically(path, [&](const std::string& tmp) { return impl_->tree.writeBinaryConst(tmp); });
+}
+
+SurfaceMap SurfaceMap::load(const std::string& points_path, const std::string& octree_path,
+                            const SurfaceMapConfig& config) {
+  SurfaceMap map(config);
+  if (!points_path.empty()) loadPoints(points_path, *map.impl_);
+  if (!octree_path.empty()) loadOctree(octree_path, *map.impl_);
+  return map;
+}
+
+}  // namespace surfmap::mapping

@@ -1,0 +1,612 @@
+// Tests for the mapping module: SurfaceMap against exact geometry (plane, cylinder) and file I/O.
+#include <gtest/gtest.h>
+#include <octomap/OcTree.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <limits>
+#include <random>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "surfmap/mapping/surface_map.hpp"
+
+namespace fs = std::filesystem;
+using surfmap::mapping::LocalSurface;
+using surfmap::mapping::MapSample;
+using surfmap::mapping::Occupancy;
+using surfmap::mapping::SurfaceMap;
+using surfmap::mapping::SurfaceMapConfig;
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kSigma_m = 2e-5;  // range noise, as the sensor model's 0.02 mm
+constexpr double kRadius_m = 0.286;
+
+double angleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  const double c = std::clamp(a.normalized().dot(b.normalized()), -1.0, 1.0);
+  return std::acos(c) * 180.0 / kPi;
+}
+
+// The measured point: the exact hit moved along the beam by Gaussian range noise.
+MapSample measured(const Eigen::Vector3d& hit, const Eigen::Vector3d& origin, std::mt19937& rng,
+                   int pass) {
+  std::normal_distribution<double> noise(0.0, kSigma_m);
+  const Eigen::Vector3d beam = (hit - origin).normalized();
+  return MapSample{hit + noise(rng) * beam, origin, 0.0, pass};
+}
+
+// Plane z = z0 on a 2 mm grid over [-half, half]^2, seen from origins `height` above (below when
+// negative). Slanted rays come from origins offset up to 20 mm sideways; vertical ones do not.
+std::vector<MapSample> scanPlane(double z0, double height, bool slanted, std::mt19937& rng,
+                                 double half_m = 0.04) {
+  std::uniform_real_distribution<double> offset(-0.02, 0.02);
+  std::vector<MapSample> out;
+  int row = 0;
+  for (double y = -half_m; y <= half_m + 1e-9; y += 0.002, ++row)
+    for (double x = -half_m; x <= half_m + 1e-9; x += 0.002) {
+      const Eigen::Vector3d hit(x, y, z0);
+      Eigen::Vector3d origin = hit + Eigen::Vector3d(0.0, 0.0, height);
+      if (slanted) origin += Eigen::Vector3d(offset(rng), offset(rng), 0.0);
+      out.push_back(measured(hit, origin, rng, row));
+    }
+  return out;
+}
+
+// The cylinder x^2 + y^2 = R^2, z in [0, 0.04], all the way round, seen from outside along rays
+// 0.1 m long tilted up to ~8 degrees from the radial direction.
+std::vector<MapSample> scanCylinder(std::mt19937& rng) {
+  std::uniform_real_distribution<double> tilt(-0.15, 0.15);
+  std::vector<MapSample> out;
+  const int n_around = static_cast<int>(2.0 * kPi * kRadius_m / 0.002);
+  int pass = 0;
+  for (double z = 0.0; z <= 0.04 + 1e-9; z += 0.002, ++pass)
+    for (int i = 0; i < n_around; ++i) {
+      const double a = 2.0 * kPi * i / n_around;
+      const Eigen::Vector3d radial(std::cos(a), std::sin(a), 0.0);
+      const Eigen::Vector3d tangent(-std::sin(a), std::cos(a), 0.0);
+      const Eigen::Vector3d hit = kRadius_m * radial + Eigen::Vector3d(0.0, 0.0, z);
+      const Eigen::Vector3d out_dir =
+          (radial + tilt(rng) * tangent + tilt(rng) * Eigen::Vector3d::UnitZ()).normalized();
+      out.push_back(measured(hit, hit + 0.1 * out_dir, rng, pass));
+    }
+  return out;
+}
+
+// Inserts all samples, integrating every 10 like the session's 10 Hz cycle of 100 Hz samples.
+void insertAll(SurfaceMap& map, const std::vector<MapSample>& samples) {
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    ASSERT_TRUE(map.insert(samples[i])) << "sample " << i;
+    if ((i + 1) % 10 == 0) map.integrate();
+  }
+  map.integrate();
+}
+
+Eigen::Vector3d radialOf(const Eigen::Vector3d& p) {
+  return Eigen::Vector3d(p.x(), p.y(), 0.0).normalized();
+}
+
+using VoxelIndex = std::array<long, 3>;
+std::set<VoxelIndex> voxelSet(const std::vector<Eigen::Vector3d>& centres, double res) {
+  std::set<VoxelIndex> out;
+  for (const Eigen::Vector3d& c : centres)
+    out.insert({std::lround(std::floor(c.x() / res)), std::lround(std::floor(c.y() / res)),
+                std::lround(std::floor(c.z() / res))});
+  return out;
+}
+
+class SurfaceMapFiles : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    dir_ = fs::temp_directory_path() / (std::string("surfmap_test_mapping_") + info->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  std::string path(const std::string& name) const { return (dir_ / name).string(); }
+  fs::path dir_;
+};
+
+void writeText(const std::string& path, const std::string& text) { std::ofstream(path) << text; }
+
+}  // namespace
+
+// ---- (a) plane z = 0 ----
+
+TEST(SurfaceMapPlane, QueryNormalsWithinOneDegreeAndTowardTheOrigin) {
+  std::mt19937 rng(1);
+  const auto samples = scanPlane(0.0, 0.1, true, rng);
+  SurfaceMap map(SurfaceMapConfig{});
+  // Queries see points at once: no integrate() needed.
+  for (const MapSample& s : samples) ASSERT_TRUE(map.insert(s));
+  double worst_deg = 0.0;
+  int checked = 0;
+  for (std::size_t i = 0; i < samples.size(); i += 7) {
+    const MapSample& s = samples[i];
+    const LocalSurface q = map.query(s.point_world, s.origin_world);
+    ASSERT_TRUE(q.valid) << "at " << s.point_world.transpose() << " support " << q.support;
+    EXPECT_GE(q.support, 8);
+    EXPECT_NEAR(q.normal_world.norm(), 1.0, 1e-6);
+    EXPECT_GT(q.normal_world.dot(s.origin_world - s.point_world), 0.0);
+    worst_deg = std::max(worst_deg, angleDeg(q.normal_world, Eigen::Vector3d::UnitZ()));
+    EXPECT_NEAR(q.centroid_world.z(), 0.0, 2e-5);
+    EXPECT_NEAR(q.plane.head<3>().dot(q.centroid_world) + q.plane[3], 0.0, 1e-6);
+    EXPECT_LT(q.curvature, 1e-3);
+    ++checked;
+  }
+  std::cout << "plane query: " << checked << " queries, worst " << worst_deg << " deg\n";
+  EXPECT_LT(worst_deg, 1.0);
+}
+
+TEST(SurfaceMapPlane, EstimatedNormalsWithinOneDegree) {
+  std::mt19937 rng(2);
+  const auto samples = scanPlane(0.0, 0.1, true, rng);
+  SurfaceMap map(SurfaceMapConfig{});
+  insertAll(map, samples);
+  map.estimateNormals();
+  const auto normals = map.normals();
+  ASSERT_EQ(normals.size(), samples.size());
+  double worst_deg = 0.0;
+  for (const Eigen::Vector3d& n : normals) {
+    ASSERT_TRUE(n.allFinite());
+    worst_deg = std::max(worst_deg, angleDeg(n, Eigen::Vector3d::UnitZ()));
+  }
+  std::cout << "plane estimateNormals: " << normals.size() << " normals, worst " << worst_deg
+            << " deg\n";
+  EXPECT_LT(worst_deg, 1.0);
+}
+
+// ---- (b) cylinder ----
+
+TEST(SurfaceMapCylinder, NormalsWithinOneDegreeOfRadial) {
+  std::mt19937 rng(3);
+  const auto samples = scanCylinder(rng);
+  SurfaceMap map(SurfaceMapConfig{});
+  insertAll(map, samples);
+  double worst_query_deg = 0.0;
+  for (std::size_t i = 0; i < samples.size(); i += 13) {
+    const MapSample& s = samples[i];
+    const LocalSurface q = map.query(s.point_world, s.origin_world);
+    ASSERT_TRUE(q.valid);
+    worst_query_deg = std::max(worst_query_deg, angleDeg(q.normal_world, radialOf(s.point_world)));
+  }
+  map.estimateNormals();
+  const auto points = map.points();
+  const auto normals = map.normals();
+  double worst_estimate_deg = 0.0;
+  for (std::size_t i = 0; i < points.size(); ++i)
+    worst_estimate_deg = std::max(worst_estimate_deg, angleDeg(normals[i], radialOf(points[i])));
+  std::cout << "cylinder (" << points.size() << " points): worst query " << worst_query_deg
+            << " deg, worst estimateNormals " << worst_estimate_deg << " deg\n";
+  EXPECT_LT(worst_query_deg, 1.0);
+  EXPECT_LT(worst_estimate_deg, 1.0);
+}
+
+// ---- (c) occupancy ----
+
+// Free check along one ray: every point short of the hit by more than 2.5 voxels.
+int expectFreeAlong(const SurfaceMap& map, const MapSample& s, double res) {
+  const Eigen::Vector3d d = s.point_world - s.origin_world;
+  const double length = d.norm();
+  int checked = 0;
+  for (double t = 0.0; t < length - 2.5 * res; t += 0.5 * res, ++checked) {
+    const Eigen::Vector3d p = s.origin_world + (t / length) * d;
+    if (map.occupancy(p) != Occupancy::Free) {
+      ADD_FAILURE() << "not free at " << p.transpose() << ", " << length - t << " m before the hit";
+      return checked;
+    }
+  }
+  return checked;
+}
+
+TEST(SurfaceMapOccupancy, PlaneHitsOccupiedRaysFree) {
+  // The plane lies mid-voxel (z = res/2) and the rays are vertical: a plane on a voxel boundary
+  // puts noisy hits of one column into two voxels, and the upper one is then also passed through
+  // by the rays to the lower one, so "every hit voxel occupied" would not be a property of the map.
+  const SurfaceMapConfig config;
+  const double res = config.resolution_m;
+  std::mt19937 rng(4);
+  const auto samples = scanPlane(0.5 * res, 0.1, false, rng);
+  SurfaceMap map(config);
+  insertAll(map, samples);
+  EXPECT_EQ(map.stats().rays_integrated, static_cast<long>(samples.size()));
+  int free_checked = 0;
+  for (const MapSample& s : samples) {
+    EXPECT_EQ(map.occupancy(s.point_world), Occupancy::Occupied) << s.point_world.transpose();
+    free_checked += expectFreeAlong(map, s, res);
+  }
+  const auto occupied = map.occupiedVoxelCentres();
+  ASSERT_FALSE(occupied.empty());
+  for (const Eigen::Vector3d& c : occupied)
+    EXPECT_LE(std::abs(c.z() - 0.5 * res), std::sqrt(3.0) * res) << c.transpose();
+  std::cout << "plane occupancy: " << samples.size() << " hits occupied, " << free_checked
+            << " free checks, " << occupied.size() << " occupied voxels\n";
+  // Beside the rays: never observed.
+  EXPECT_EQ(map.occupancy(Eigen::Vector3d(0.5, 0.5, 0.5)), Occupancy::Unknown);
+  EXPECT_EQ(map.occupancy(Eigen::Vector3d(0.0, 0.0, -0.01)), Occupancy::Unknown);
+}
+
+TEST(SurfaceMapOccupancy, CylinderOccupiedVoxelsHugTheSurface) {
+  const SurfaceMapConfig config;
+  const double res = config.resolution_m;
+  std::mt19937 rng(5);
+  const auto samples = scanCylinder(rng);
+  SurfaceMap map(config);
+  insertAll(map, samples);
+  int free_checked = 0;
+  int hits_occupied = 0;
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    if (map.occupancy(samples[i].point_world) == Occupancy::Occupied) ++hits_occupied;
+    if (i % 5 == 0) free_checked += expectFreeAlong(map, samples[i], res);
+  }
+  const auto occupied = map.occupiedVoxelCentres();
+  double worst_m = 0.0;
+  for (const Eigen::Vector3d& c : occupied)
+    worst_m = std::max(worst_m, std::abs(std::hypot(c.x(), c.y()) - kRadius_m));
+  const double fraction = static_cast<double>(hits_occupied) / static_cast<double>(samples.size());
+  std::cout << "cylinder occupancy: " << occupied.size() << " occupied voxels, worst centre "
+            << worst_m * 1e3 << " mm off the surface; " << free_checked << " free checks; "
+            << 100.0 * fraction << " % of hit voxels occupied\n";
+  EXPECT_LE(worst_m, std::sqrt(3.0) * res);
+  // Slanted rays end in voxels that neighbouring rays of other cycles also pass through, but a
+  // voxel is hit more often than grazed: all of them end up occupied (measured: 100 %).
+  EXPECT_GE(fraction, 0.99);
+}
+
+TEST(SurfaceMapOccupancy, OccupiedWinsWithinABatchAndFreeRaysCountOncePerBatch) {
+  const SurfaceMapConfig config;
+  const Eigen::Vector3d voxel(0.001, 0.001, 0.005);  // a voxel centre (2 mm voxels)
+  const Eigen::Vector3d above(0.001, 0.001, 0.1);
+  const MapSample hit{voxel, above, 0.0, 0};
+  const MapSample through{Eigen::Vector3d(0.001, 0.001, -0.05), above, 0.0, 0};
+
+  SurfaceMap same_batch(config);
+  same_batch.insert(through);
+  same_batch.insert(hit);
+  same_batch.insert(through);
+  same_batch.integrate();
+  EXPECT_EQ(same_batch.occupancy(voxel), Occupancy::Occupied);
+
+  // A hit (+0.85 log-odds) in one cycle; then three pass-throughs in one cycle count as one miss
+  // (-0.41), where per-ray updates would have made the voxel free (0.85 - 3 x 0.41 < 0). It takes
+  // a third cycle of misses.
+  SurfaceMap cycles(config);
+  cycles.insert(hit);
+  cycles.integrate();
+  for (int i = 0; i < 3; ++i) cycles.insert(through);
+  cycles.integrate();
+  EXPECT_EQ(cycles.occupancy(voxel), Occupancy::Occupied);
+  cycles.insert(through);
+  cycles.integrate();
+  EXPECT_EQ(cycles.occupancy(voxel), Occupancy::Occupied);
+  cycles.insert(through);
+  cycles.integrate();
+  EXPECT_EQ(cycles.occupancy(voxel), Occupancy::Free);
+  EXPECT_EQ(cycles.stats().rays_integrated, 6);
+}
+
+// The reference: OctoMap's own calls for a batch (KeySets, occupied wins, lazy updateNode) on the
+// same cycles; every voxel must end in the same state. (Lazy leaf updates do not depend on inner
+// nodes, so the reference's updateInnerOccupancy can wait until the end.)
+TEST(SurfaceMapOccupancy, IntegrateMatchesOctomapLazyUpdates) {
+  const SurfaceMapConfig config;
+  std::mt19937 rng(10);
+  const auto samples = scanCylinder(rng);
+  SurfaceMap map(config);
+  octomap::OcTree reference(config.resolution_m);
+  reference.setProbHit(config.prob_hit);
+  reference.setProbMiss(config.prob_miss);
+  octomap::KeyRay ray;
+  octomap::KeySet free_keys, occupied_keys;
+  auto flush = [&] {
+    for (const auto& key : free_keys)
+      if (occupied_keys.find(key) == occupied_keys.end()) reference.updateNode(key, false, true);
+    for (const auto& key : occupied_keys) reference.updateNode(key, true, true);
+    free_keys.clear();
+    occupied_keys.clear();
+    map.integrate();
+  };
+  // Three passes over the same scan, so that free space saturates, gets pruned and is revisited.
+  for (int pass = 0; pass < 3; ++pass)
+    for (std::size_t i = 0; i < samples.size(); ++i) {
+      const MapSample& s = samples[i];
+      ASSERT_TRUE(map.insert(s));
+      const octomap::point3d o(s.origin_world.x(), s.origin_world.y(), s.origin_world.z());
+      const octomap::point3d p(s.point_world.x(), s.point_world.y(), s.point_world.z());
+      if (reference.computeRayKeys(o, p, ray)) free_keys.insert(ray.begin(), ray.end());
+      occupied_keys.insert(reference.coordToKey(p));
+      if ((i + 1) % 10 == 0) flush();
+    }
+  flush();
+  reference.updateInnerOccupancy();
+  long occupied = 0, free = 0, mismatched = 0;
+  for (auto it = reference.begin_leafs(), end = reference.end_leafs(); it != end; ++it) {
+    const octomap::point3d c = it.getCoordinate();
+    const bool ref_occupied = reference.isNodeOccupied(*it);
+    (ref_occupied ? occupied : free)++;
+    const Occupancy got = map.occupancy(Eigen::Vector3d(c.x(), c.y(), c.z()));
+    if (got != (ref_occupied ? Occupancy::Occupied : Occupancy::Free)) ++mismatched;
+  }
+  std::cout << "vs OctoMap lazy updates: " << occupied << " occupied, " << free << " free leaves, "
+            << mismatched << " differ\n";
+  EXPECT_GT(occupied, 10000);
+  EXPECT_EQ(mismatched, 0);
+  EXPECT_EQ(voxelSet(map.occupiedVoxelCentres(), config.resolution_m).size(),
+            static_cast<std::size_t>(occupied));
+}
+
+// ---- (d) orientation ----
+
+TEST(SurfaceMapOrientation, NormalsFollowTheOriginSide) {
+  std::mt19937 rng(6);
+  const auto from_below = scanPlane(0.0, -0.1, true, rng);
+  SurfaceMap below(SurfaceMapConfig{});
+  insertAll(below, from_below);
+  for (std::size_t i = 0; i < from_below.size(); i += 11) {
+    const LocalSurface q = below.query(from_below[i].point_world, from_below[i].origin_world);
+    ASSERT_TRUE(q.valid);
+    EXPECT_LT(angleDeg(q.normal_world, -Eigen::Vector3d::UnitZ()), 1.0);
+  }
+  below.estimateNormals();
+  for (const Eigen::Vector3d& n : below.normals())
+    EXPECT_LT(angleDeg(n, -Eigen::Vector3d::UnitZ()), 1.0);
+
+  // The same neighbourhood, asked from either side, answers with opposite normals.
+  const Eigen::Vector3d p(0.01, -0.01, 0.0);
+  const LocalSurface up = below.query(p, p + Eigen::Vector3d(0.05, 0.0, 0.1));
+  const LocalSurface down = below.query(p, p + Eigen::Vector3d(0.05, 0.0, -0.1));
+  ASSERT_TRUE(up.valid && down.valid);
+  EXPECT_GT(up.normal_world.z(), 0.999);
+  EXPECT_LT(down.normal_world.z(), -0.999);
+  EXPECT_NEAR(up.plane[3], -down.plane[3], 1e-9);
+  EXPECT_EQ(up.support, down.support);
+}
+
+TEST(SurfaceMapOrientation, EachEstimatedNormalFacesItsOwnOrigin) {
+  // A sheet seen from both sides, the sides interleaved point by point.
+  std::mt19937 rng(7);
+  auto samples = scanPlane(0.0, 0.1, true, rng);
+  for (std::size_t i = 0; i < samples.size(); i += 2) {
+    MapSample& s = samples[i];
+    s.origin_world.z() = s.point_world.z() - (s.origin_world.z() - s.point_world.z());
+  }
+  SurfaceMap map(SurfaceMapConfig{});
+  insertAll(map, samples);
+  map.estimateNormals();
+  const auto first = map.normals();
+  map.estimateNormals();
+  const auto second = map.normals();
+  const auto points = map.points();
+  const auto origins = map.origins();
+  for (std::size_t i = 0; i < first.size(); ++i) {
+    EXPECT_GT(first[i].dot(origins[i] - points[i]), 0.0) << i;
+    EXPECT_GT(std::abs(first[i].z()), 0.9998) << i;  // within 1.1 deg of +-z
+    EXPECT_EQ(first[i], second[i]);
+  }
+}
+
+// ---- (e) refused samples ----
+
+TEST(SurfaceMapInsert, RefusesNonFiniteAndOutOfRangeSamples) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const double inf = std::numeric_limits<double>::infinity();
+  const Eigen::Vector3d o(0.0, 0.0, 0.1);
+  SurfaceMap map(SurfaceMapConfig{});
+  EXPECT_FALSE(map.insert({Eigen::Vector3d(nan, 0.0, 0.0), o, 0.0, 0}));
+  EXPECT_FALSE(map.insert({Eigen::Vector3d(0.0, 0.0, 0.0), Eigen::Vector3d(0.0, inf, 0.1), 0, 0}));
+  EXPECT_FALSE(map.insert({Eigen::Vector3d(0.0, -inf, 0.0), o, 0.0, 0}));
+  EXPECT_FALSE(map.insert({Eigen::Vector3d(0.0, 0.0, -0.51), o, 0.0, 0}));  // 0.61 m
+  EXPECT_FALSE(map.insert({o, o, 0.0, 0}));                                 // zero length
+  EXPECT_FALSE(map.insert({Eigen::Vector3d(1e5, 0.0, 0.0), Eigen::Vector3d(1e5, 0.0, 0.1), 0, 0}));
+  // Exactly max_range_m (both ends exact in binary).
+  EXPECT_TRUE(
+      map.insert({Eigen::Vector3d(0.0, 0.0, -0.25), Eigen::Vector3d(0.0, 0.0, 0.25), 0, 0}));
+  map.integrate();
+  const auto stats = map.stats();
+  EXPECT_EQ(stats.refused_nonfinite, 3);
+  EXPECT_EQ(stats.refused_range, 3);
+  EXPECT_EQ(stats.inserted, 1);
+  EXPECT_EQ(stats.rays_integrated, 1);
+  ASSERT_EQ(map.size(), 1);
+  EXPECT_NEAR(map.points()[0].z(), -0.25, 1e-7);
+  EXPECT_EQ(map.occupancy(Eigen::Vector3d(0.0, 0.0, -0.25)), Occupancy::Occupied);
+  EXPECT_EQ(map.occupancy(Eigen::Vector3d(0.0, 0.0, 0.0)), Occupancy::Free);
+  // The refused too-long ray left no free space below the accepted hit.
+  EXPECT_EQ(map.occupancy(Eigen::Vector3d(0.0, 0.0, -0.3)), Occupancy::Unknown);
+  EXPECT_EQ(map.occupancy(Eigen::Vector3d(1e5, 0.0, 0.05)), Occupancy::Unknown);
+}
+
+// ---- (f) files ----
+
+void expectSameCloud(const SurfaceMap& a, const SurfaceMap& b) {
+  ASSERT_EQ(a.size(), b.size());
+  const auto pa = a.points(), pb = b.points();
+  const auto na = a.normals(), nb = b.normals();
+  const auto oa = a.origins(), ob = b.origins();
+  for (std::size_t i = 0; i < pa.size(); ++i) {
+    EXPECT_LT((pa[i] - pb[i]).norm(), 1e-6) << i;
+    EXPECT_LT((oa[i] - ob[i]).norm(), 1e-6) << i;
+    if (na[i].allFinite()) {
+      EXPECT_LT((na[i] - nb[i]).norm(), 1e-6) << i;
+    } else {
+      EXPECT_FALSE(nb[i].allFinite()) << i;
+    }
+  }
+}
+
+TEST_F(SurfaceMapFiles, RoundTripOfPointsAndOctree) {
+  const SurfaceMapConfig config;
+  std::mt19937 rng(8);
+  SurfaceMap map(config);
+  insertAll(map, scanPlane(0.0, 0.1, true, rng, 0.02));
+  map.estimateNormals();
+  map.savePcd(path("map.pcd"));
+  map.savePly(path("map.ply"));
+  map.saveOctree(path("map.bt"));
+  for (const char* name : {"map.pcd", "map.ply", "map.bt"}) {
+    EXPECT_TRUE(fs::exists(path(name))) << name;
+    EXPECT_FALSE(fs::exists(path(name) + ".tmp")) << name;
+  }
+
+  for (const char* name : {"map.pcd", "map.ply"}) {
+    SCOPED_TRACE(name);
+    const SurfaceMap loaded = SurfaceMap::load(path(name), "", config);
+    expectSameCloud(map, loaded);
+    EXPECT_EQ(loaded.stats().inserted, map.size());
+    // Not rebuilt from the rays: no octree file given.
+    EXPECT_TRUE(loaded.occupiedVoxelCentres().empty());
+    const Eigen::Vector3d p(0.001, 0.002, 0.0), view(0.0, 0.0, 0.1);
+    const LocalSurface qa = map.query(p, view), qb = loaded.query(p, view);
+    EXPECT_EQ(qa.support, qb.support);
+    EXPECT_LT((qa.normal_world - qb.normal_world).norm(), 1e-6);
+  }
+
+  const SurfaceMap tree_only = SurfaceMap::load("", path("map.bt"), config);
+  EXPECT_EQ(tree_only.size(), 0);
+  const auto before = voxelSet(map.occupiedVoxelCentres(), config.resolution_m);
+  const auto after = voxelSet(tree_only.occupiedVoxelCentres(), config.resolution_m);
+  EXPECT_FALSE(before.empty());
+  EXPECT_EQ(before, after);
+  const Eigen::Vector3d mid = 0.5 * (map.points()[7] + map.origins()[7]);
+  EXPECT_EQ(map.occupancy(mid), Occupancy::Free);
+  EXPECT_EQ(tree_only.occupancy(mid), Occupancy::Free);
+
+  // Both at once.
+  const SurfaceMap both = SurfaceMap::load(path("map.pcd"), path("map.bt"), config);
+  expectSameCloud(map, both);
+  EXPECT_EQ(voxelSet(both.occupiedVoxelCentres(), config.resolution_m), before);
+}
+
+TEST_F(SurfaceMapFiles, NormalsNotYetEstimatedRoundTripAsNaN) {
+  std::mt19937 rng(9);
+  SurfaceMap map(SurfaceMapConfig{});
+  insertAll(map, scanPlane(0.0, 0.1, true, rng, 0.01));
+  map.savePcd(path("raw.pcd"));
+  map.savePly(path("raw.ply"));
+  expectSameCloud(map, SurfaceMap::load(path("raw.pcd"), "", SurfaceMapConfig{}));
+  expectSameCloud(map, SurfaceMap::load(path("raw.ply"), "", SurfaceMapConfig{}));
+}
+
+TEST_F(SurfaceMapFiles, EmptyMapSavesAndLoads) {
+  SurfaceMap map(SurfaceMapConfig{});
+  map.savePcd(path("empty.pcd"));
+  map.savePly(path("empty.ply"));
+  map.saveOctree(path("empty.bt"));
+  EXPECT_EQ(SurfaceMap::load(path("empty.pcd"), path("empty.bt"), SurfaceMapConfig{}).size(), 0);
+  EXPECT_EQ(SurfaceMap::load(path("empty.ply"), "", SurfaceMapConfig{}).size(), 0);
+}
+
+TEST_F(SurfaceMapFiles, BadFilesThrowNamingThePath) {
+  const SurfaceMapConfig config;
+  auto expectThrowsNaming = [&](const std::string& points, const std::string& octree,
+                                const std::string& also) {
+    try {
+      SurfaceMap::load(points, octree, config);
+      ADD_FAILURE() << "no exception for '" << points << "' '" << octree << "'";
+    } catch (const std::runtime_error& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find(points.empty() ? octree : points), std::string::npos) << what;
+      EXPECT_NE(what.find(also), std::string::npos) << what;
+    }
+  };
+  expectThrowsNaming(path("missing.pcd"), "", "no such file");
+  expectThrowsNaming("", path("missing.bt"), "no such file");
+  writeText(path("garbage.pcd"), "this is not a point cloud\n");
+  writeText(path("garbage.ply"), "this is not a point cloud\n");
+  writeText(path("garbage.bt"), "this is not an octree\n");
+  expectThrowsNaming(path("garbage.pcd"), "", "not a readable");
+  expectThrowsNaming(path("garbage.ply"), "", "not a readable");
+  expectThrowsNaming("", path("garbage.bt"), "not a readable");
+  writeText(path("cloud.xyz"), "0 0 0\n");
+  expectThrowsNaming(path("cloud.xyz"), "", "extension");
+  // A valid PCD, but without ray origins.
+  writeText(path("xyz_only.pcd"),
+            "VERSION .7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 1\nHEIGHT 1\n"
+            "VIEWPOINT 0 0 0 1 0 0 0\nPOINTS 1\nDATA ascii\n0 0 0\n");
+  expectThrowsNaming(path("xyz_only.pcd"), "", "origin_x");
+  // An octree of another resolution.
+  SurfaceMapConfig coarse;
+  coarse.resolution_m = 0.01;
+  SurfaceMap map(coarse);
+  map.insert({Eigen::Vector3d(0.0, 0.0, 0.0), Eigen::Vector3d(0.0, 0.0, 0.1), 0.0, 0});
+  map.saveOctree(path("coarse.bt"));
+  expectThrowsNaming("", path("coarse.bt"), "resolution");
+  // Unwritable destination.
+  EXPECT_THROW(map.savePcd(path("no/such/dir/map.pcd")), std::runtime_error);
+  try {
+    map.saveOctree(path("no/such/dir/map.bt"));
+    ADD_FAILURE() << "no exception";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("no/such/dir/map.bt"), std::string::npos) << e.what();
+  }
+}
+
+// ---- (g) support and config ----
+
+TEST(SurfaceMapQuery, TooFewNeighboursOrALineIsInvalid) {
+  SurfaceMap map(SurfaceMapConfig{});
+  const Eigen::Vector3d view(0.0, 0.0, 0.1);
+  EXPECT_FALSE(map.query(Eigen::Vector3d::Zero(), view).valid);
+  EXPECT_EQ(map.query(Eigen::Vector3d::Zero(), view).support, 0);
+  // A ring of points 5 mm from the query point, in the plane z = 0.
+  auto ring = [&](int i) {
+    const double a = 2.0 * kPi * i / 8.0;
+    return MapSample{Eigen::Vector3d(0.005 * std::cos(a), 0.005 * std::sin(a), 0.0), view, 0, 0};
+  };
+  for (int i = 0; i < 7; ++i) map.insert(ring(i));
+  LocalSurface q = map.query(Eigen::Vector3d::Zero(), view);
+  EXPECT_FALSE(q.valid);
+  EXPECT_EQ(q.support, 7);
+  map.insert(ring(7));
+  q = map.query(Eigen::Vector3d::Zero(), view);
+  EXPECT_TRUE(q.valid);
+  EXPECT_EQ(q.support, 8);
+  EXPECT_LT(angleDeg(q.normal_world, Eigen::Vector3d::UnitZ()), 1e-3);
+  // Outside the radius of every point.
+  EXPECT_EQ(map.query(Eigen::Vector3d(0.02, 0.0, 0.0), view).support, 0);
+
+  // One scan line: plenty of support, but no plane.
+  SurfaceMap line(SurfaceMapConfig{});
+  for (int i = 0; i < 19; ++i)
+    line.insert({Eigen::Vector3d(-0.009 + 0.001 * i, 0.0, 0.0), view, 0.0, 0});
+  q = line.query(Eigen::Vector3d::Zero(), view);
+  EXPECT_EQ(q.support, 19);
+  EXPECT_FALSE(q.valid);
+}
+
+TEST(SurfaceMapConfigTest, BadFieldsAreNamed) {
+  struct Case {
+    const char* field;
+    void (*spoil)(SurfaceMapConfig&);
+  };
+  const Case cases[] = {
+      {"resolution_m", [](SurfaceMapConfig& c) { c.resolution_m = 0.0; }},
+      {"resolution_m", [](SurfaceMapConfig& c) { c.resolution_m = std::nan(""); }},
+      {"max_range_m", [](SurfaceMapConfig& c) { c.max_range_m = -1.0; }},
+      {"normal_radius_m", [](SurfaceMapConfig& c) { c.normal_radius_m = 0.0; }},
+      {"min_support", [](SurfaceMapConfig& c) { c.min_support = 2; }},
+      {"min_width_m", [](SurfaceMapConfig& c) { c.min_width_m = -0.001; }},
+      {"prob_hit", [](SurfaceMapConfig& c) { c.prob_hit = 0.5; }},
+      {"prob_hit", [](SurfaceMapConfig& c) { c.prob_hit = 1.0; }},
+      {"prob_miss", [](SurfaceMapConfig& c) { c.prob_miss = 0.5; }},
+      {"prob_miss", [](SurfaceMapConfig& c) { c.prob_miss = 0.0; }},
+  };
+  for (const Case& c : cases) {
+    SurfaceMapConfig config;
+    c.spoil(config);
+    try {
+      SurfaceMap map(config);
+      ADD_FAILURE() << "accepted a bad " << c.field;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find(c.field), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_NO_THROW(SurfaceMap(SurfaceMapConfig{}));
+}
