@@ -11,6 +11,7 @@
 #include "commands.hpp"
 #include "surfmap/io/run_folder.hpp"
 #include "surfmap/io/scenario.hpp"
+#include "surfmap/session/planner.hpp"
 #include "surfmap/session/session.hpp"
 
 namespace surfmap::app {
@@ -22,6 +23,8 @@ struct RunOptions {
   std::string scenario;
   std::vector<std::string> set;
   std::string out;
+  std::string mesh;
+  std::string resume;
   long long seed = -1;
   bool force = false;
   bool list_keys = false;
@@ -63,7 +66,14 @@ void runCommand(const RunOptions& o) {
     for (const auto& k : io::scenarioKeys()) std::cout << k << "\n";
     return;
   }
+  // The paper's robot and noise come from the scenario (default: paper_barrel); --mesh then plans
+  // the path for the mesh, and --set has the last word.
   io::ScenarioConfig cfg = io::loadScenario(o.scenario.empty() ? defaultScenario() : o.scenario);
+  if (!o.mesh.empty()) cfg = session::planForMesh(o.mesh, cfg);
+  if (!o.resume.empty()) {
+    cfg.map_initial_points = fs::absolute(fs::path(o.resume) / "points.pcd").string();
+    cfg.map_initial_octree = fs::absolute(fs::path(o.resume) / "map.bt").string();
+  }
   io::applyOverrides(cfg, o.set);
   if (o.seed >= 0) cfg.seed = static_cast<std::uint64_t>(o.seed);
   io::validate(cfg);
@@ -86,6 +96,10 @@ void addRunCommand(CLI::App& app) {
   cmd->add_option("--set", o->set, "Override a scenario key, e.g. --set controller.mu=0.2")
       ->take_all();
   cmd->add_option("--out", o->out, "Run folder (default: runs/<name>-seed<N>, made unique)");
+  cmd->add_option("--mesh", o->mesh,
+                  "Map any mesh (OBJ, STL, PLY, OFF, glTF): plans a full circle about it, mode map");
+  cmd->add_option("--continue", o->resume,
+                  "Start from a previous run folder's map (its points.pcd and map.bt)");
   cmd->add_option("--seed", o->seed, "Random seed (overrides the scenario's)")
       ->check(CLI::NonNegativeNumber);
   cmd->add_flag("--force", o->force, "Replace an existing --out folder");

@@ -63,7 +63,8 @@ TEST(Cli, DefaultRunWritesTheRunFolder) {
   ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_NE(r.output.find("paper_barrel"), std::string::npos);
   EXPECT_NE(r.output.find("standoff"), std::string::npos);
-  for (const char* f : {"config.yaml", "log.csv", "metrics.json", "section.csv",
+  for (const char* f : {"config.yaml", "log.csv", "metrics.json", "section.csv", "points.ply",
+                        "points.pcd", "map.bt",
                         "fig3_theta_s.png", "fig5_distance.png", "fig6_yaw.png",
                         "fig7_world_points.png"})
     EXPECT_TRUE(fs::exists(out / f)) << f;
@@ -122,4 +123,21 @@ TEST(Cli, MeshCommand) {
   const Result bad = surfmap("mesh teapot");
   EXPECT_NE(bad.code, 0);
   EXPECT_NE(bad.output.find("teapot"), std::string::npos) << bad.output;
+}
+
+TEST(Cli, MeshRunMapsTheSphereAndContinues) {
+  const fs::path d = scratch("sphere");
+  const Result r = surfmap("run --mesh meshes/sphere.ply --out '" + (d / "a").string() + "'");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("mode map"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("map vs paper"), std::string::npos) << r.output;
+  for (const char* f : {"points.ply", "points.pcd", "map.bt", "metrics.json"})
+    EXPECT_GT(fs::file_size(d / "a" / f), 1000u) << f;
+  // A second session starts from the first one's map and adds to it.
+  const Result r2 = surfmap("run --mesh meshes/sphere.ply --continue '" + (d / "a").string() +
+                            "' --set duration_s=5 --out '" + (d / "b").string() + "'");
+  ASSERT_EQ(r2.code, 0) << r2.output;
+  EXPECT_GT(fs::file_size(d / "b" / "points.pcd"), fs::file_size(d / "a" / "points.pcd"));
+  // A map that does not exist is an error naming it, and leaves no folder.
+  expectRunError("--continue /nonexistent/run", "/nonexistent/run");
 }

@@ -5,6 +5,7 @@
 #include <map>
 
 #include "surfmap/control/clock.hpp"
+#include "surfmap/control/map_controller.hpp"
 #include "surfmap/control/paper_controller.hpp"
 #include "surfmap/control/platform_controller.hpp"
 #include "surfmap/control/trajectory.hpp"
@@ -139,4 +140,75 @@ TEST(PaperController, HoldsTheNormalWhenThePointsDoNotSpread) {
   const PaperControllerOutput o = ctl.update({0.0, 0.0, 0.0});
   EXPECT_FALSE(o.normal_updated);
   EXPECT_NEAR(o.theta_s, 0.2, 1e-12);
+}
+
+TEST(MapController, AimsAlongTheMapNormalIn3D) {
+  MapControllerConfig c;  // mu = 1: no averaging; delta 0.05 rad per cycle
+  c.delta_rad = 1.0;      // unbounded here: the goal geometry is what is checked
+  MapController ctl(c);
+  ctl.reset({1.0, 0.0, 0.0});
+  // A surface tilted 30 degrees upwards, normal towards the sensor (-x, +z side).
+  const double a = 30.0 * kPi / 180.0;
+  SurfaceEstimate e;
+  e.valid = true;
+  e.point_world = {1.0, 0.0, 0.5};
+  e.normal_world = {-std::cos(a), 0.0, std::sin(a)};
+  e.support = 20;
+  const MapGoal g = ctl.update(e, 0.5);  // already at the wanted height
+  EXPECT_NEAR((g.beam_world + e.normal_world).norm(), 0.0, 1e-12);
+  // The hand sits D_g + L out along the normal.
+  EXPECT_NEAR((g.hand_world - (e.point_world + 0.164 * e.normal_world)).norm(), 0.0, 1e-12);
+}
+
+TEST(MapController, BoundsTheTurnAndSlidesTowardsTheHeight) {
+  MapControllerConfig c;
+  c.delta_rad = 0.05;
+  c.max_z_shift_m = 0.02;
+  MapController ctl(c);
+  ctl.reset({1.0, 0.0, 0.0});
+  SurfaceEstimate e;
+  e.valid = true;
+  e.point_world = {1.0, 0.0, 0.5};
+  e.normal_world = {0.0, -1.0, 0.0};  // 90 degrees away from the current beam
+  const MapGoal g = ctl.update(e, 0.6);
+  EXPECT_NEAR(std::acos(g.beam_world.dot(Eigen::Vector3d(1, 0, 0))), 0.05, 1e-9);
+  // A vertical face: the aim rises by the bounded 2 cm, not the asked 10 cm.
+  EXPECT_NEAR(g.hand_world.z(), 0.52, 1e-9);
+  EXPECT_THROW(MapController(MapControllerConfig{0.0}), std::invalid_argument);
+}
+
+TEST(Coverage, PassesAtSeveralHeightsAndARaster) {
+  ArcTrajectoryConfig a;
+  a.sweep_deg = 30.0;
+  a.speed_mps = 0.2;
+  const ArcTrajectory arc(a, {-2.0, 0.0, 0.0});
+  CoverageConfig c;
+  c.passes = 3;
+  c.z_step_m = 0.02;
+  const CoveragePlan plan(c, arc);
+  EXPECT_NEAR(plan.duration(), 3.0 * arc.duration(), 1e-12);
+  EXPECT_EQ(plan.pass(0.5 * arc.duration()), 0);
+  EXPECT_EQ(plan.pass(1.5 * arc.duration()), 1);
+  EXPECT_EQ(plan.pass(10.0 * arc.duration()), 2);
+  EXPECT_NEAR(plan.zOffset(2.5 * arc.duration()), 0.04, 1e-12);
+  // Each pass drives the same arc: the same pose at the same time into the pass.
+  const TrajectoryPoint p0 = plan.at(0.3 * arc.duration());
+  const TrajectoryPoint p2 = plan.at(2.3 * arc.duration());
+  EXPECT_NEAR(p0.pose_world.x, p2.pose_world.x, 1e-12);
+  // The raster swings the height while moving and vanishes at rest.
+  c.passes = 1;
+  c.z_step_m = 0.0;
+  c.raster_amplitude_m = 0.01;
+  c.raster_period_s = 2.0;
+  const CoveragePlan raster(c, arc);
+  double lo = 0, hi = 0;
+  for (double t = 0; t < arc.duration(); t += 0.01) {
+    lo = std::min(lo, raster.zOffset(t));
+    hi = std::max(hi, raster.zOffset(t));
+  }
+  EXPECT_NEAR(hi, 0.01, 1e-3);
+  EXPECT_NEAR(lo, -0.01, 1e-3);
+  EXPECT_DOUBLE_EQ(raster.zOffset(0.0), 0.0);
+  c.passes = 0;
+  EXPECT_THROW(CoveragePlan(c, arc), std::invalid_argument);
 }

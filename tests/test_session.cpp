@@ -9,6 +9,7 @@
 #include "surfmap/io/scenario.hpp"
 #include "surfmap/scene/mesh.hpp"
 #include "surfmap/scene/shapes.hpp"
+#include "surfmap/session/planner.hpp"
 #include "surfmap/session/session.hpp"
 
 using namespace surfmap;
@@ -227,4 +228,47 @@ TEST(Box, TheBeamLagsTheNinetyDegreeTurnAtTheEdge) {
   // The jump reaches the standoff too: measured peak 27.5 mm (27 % of D_g) against 5.0 mm on
   // the face (duration 5 s).
   EXPECT_GT(all.standoff_max_abs_m, 2.0 * face.standoff_max_abs_m);
+}
+
+namespace {
+
+io::ScenarioConfig sphereByMesh(const std::vector<std::string>& overrides = {}) {
+  auto c = session::planForMesh(SURFMAP_SOURCE_DIR "/meshes/sphere.ply", paperBarrel());
+  io::applyOverrides(c, overrides);
+  return c;
+}
+
+}  // namespace
+
+// `surfmap run --mesh meshes/sphere.ply`: the planned session maps and follows the sphere.
+TEST(MapMode, FollowsTheSphereThatThePaperModeCannot) {
+  const auto map = session::simulate(sphereByMesh()).metrics;
+  const auto paper = session::simulate(sphereByMesh({"mode=paper"})).metrics;
+  // The map drives the arm most of the time (measured 980 of 1316 cycles, seed 1).
+  EXPECT_GE(map.map_cycles_used, map.cycles / 2);
+  // Off the equator the paper's level beam meets the sphere obliquely (measured 21.5 deg RMS);
+  // the map's 3-D normal keeps the beam near the normal (measured 4.5 deg).
+  EXPECT_GE(paper.orientation_rms_deg, 15.0);
+  EXPECT_LE(map.orientation_rms_deg, 8.0);
+  // Stand-off with default noise: measured 0.91 mm RMS (paper mode 5.9 mm).
+  EXPECT_LT(map.standoff_rms_m, 2e-3);
+  EXPECT_LT(map.standoff_rms_m, paper.standoff_rms_m / 2.0);
+}
+
+TEST(MapMode, SphereWithNoiseOffStaysWithinTwoMillimetres) {
+  const auto m = session::simulate(sphereByMesh(kAllOff)).metrics;
+  EXPECT_LT(m.standoff_rms_m, 2e-3);  // measured 0.66 mm
+  EXPECT_LT(m.map_normal_rms_deg, 4.0);  // measured 2.1 deg against the mesh's normals
+  EXPECT_EQ(m.map_refused, 0);
+}
+
+TEST(MapMode, MapNormalIsQuieterThanTheLineFitOnTheBarrel) {
+  // paper_barrel under the map controller, with a z raster so the map sees patches. The line
+  // fit's scatter is the paper's Fig. 3; the map, fed by every pass, at least halves it.
+  const std::vector<std::string> raster = {"mode=map", "map.normal_radius_m=0.02",
+                                           "coverage.raster_amplitude_m=0.02",
+                                           "coverage.raster_period_s=0.6", "duration_s=15"};
+  const auto m = metricsFor(raster);
+  EXPECT_GE(m.map_cycles_used, m.cycles / 2);
+  EXPECT_LE(m.map_normal_highfreq_std_deg, m.theta_s_highfreq_std_deg / 2.0);
 }

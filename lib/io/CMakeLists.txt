@@ -1,4 +1,4 @@
 surfmap_library(io
   SOURCES src/scenario.cpp src/csv.cpp src/plot.cpp src/run_folder.cpp
-  PUBLIC surfmap::geometry surfmap::robot surfmap::control Eigen3::Eigen
+  PUBLIC surfmap::geometry surfmap::robot surfmap::control surfmap::mapping Eigen3::Eigen
   PRIVATE yaml-cpp fmt::fmt)

@@ -1,5 +1,6 @@
 #include "surfmap/control/trajectory.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -69,6 +70,30 @@ TrajectoryPoint ArcTrajectory::at(double t) const {
   const double ch = std::cos(p.pose_world.theta), sh = std::sin(p.pose_world.theta);
   p.twist_body = {ch * v_world.x() + sh * v_world.y(), -sh * v_world.x() + ch * v_world.y(), rate};
   return p;
+}
+
+CoveragePlan::CoveragePlan(const CoverageConfig& c, const ArcTrajectory& arc)
+    : config_(c), arc_(arc) {
+  if (c.passes < 1) throw std::invalid_argument("coverage.passes must be at least 1");
+  if (!(c.raster_amplitude_m >= 0.0))
+    throw std::invalid_argument("coverage.raster_amplitude_m must not be negative");
+  if (!(c.raster_period_s > 0.0))
+    throw std::invalid_argument("coverage.raster_period_s must be positive");
+}
+
+int CoveragePlan::pass(double t) const {
+  const int k = static_cast<int>(std::floor(t / arc_.duration()));
+  return std::clamp(k, 0, config_.passes - 1);
+}
+
+double CoveragePlan::zOffset(double t) const {
+  const double base = pass(t) * config_.z_step_m;
+  if (config_.raster_amplitude_m <= 0.0) return base;
+  // The raster scales with the platform's speed, so it fades in and out with the motion and each
+  // pass starts and ends at its own height.
+  const double speed = std::abs(at(t).twist_body.omega) / arc_.peakRate();
+  return base + speed * config_.raster_amplitude_m *
+                    std::sin(2.0 * kPi * local(t) / config_.raster_period_s);
 }
 
 }  // namespace surfmap::control

@@ -70,13 +70,14 @@ std::vector<Figure> paperFigures(double D_g_m) {
   figs.push_back({"fig6_yaw",
                   "set title 'Fig. 6: end-effector yaw, target vs measured (arm frame)'\n"
                   "set xlabel 'time (s)'\nset ylabel 'yaw (deg)'\n"
-                  "plot 'log.csv' using 't_s':((column('theta_c_rad')+pi/2)*180/pi) with lines "
-                  "lw 2 title 'target theta_c + pi/2', \\\n"
+                  "plot 'log.csv' using 't_s':(column('goal_theta_b_rad')*180/pi) with lines "
+                  "lw 2 title 'target (theta_c + pi/2 in the paper mode)', \\\n"
                   "     '' using 't_s':(column('arm_theta_b_rad')*180/pi) with lines lw 1 "
                   "title 'measured theta_b'\n"});
   figs.push_back({"fig7_world_points",
                   "set title 'Fig. 7: world surface points over the true section'\n"
                   "set xlabel 'x (m)'\nset ylabel 'y (m)'\nset size ratio -1\n"
+                  "set xtics rotate by 45 right\n"
                   "plot 'section.csv' using 'x_m':'y_m' with lines lc rgb 'black' noautoscale "
                   "title 'true section', \\\n"
                   "     'log.csv' using 'xs_m':'ys_m' with points pt 7 ps 0.3 "

@@ -122,12 +122,25 @@ std::vector<Field> fields(ScenarioConfig& c) {
       num("trajectory.start_delay_s", c.trajectory.start_delay_s),
       num("trajectory.end_dwell_s", c.trajectory.end_dwell_s),
       flag("trajectory.return_to_start", c.trajectory.return_to_start),
+      integer("coverage.passes", c.coverage.passes),
+      num("coverage.z_step_m", c.coverage.z_step_m),
+      num("coverage.raster_amplitude_m", c.coverage.raster_amplitude_m),
+      num("coverage.raster_period_s", c.coverage.raster_period_s),
       integer("controller.M", c.controller.M),
       num("controller.mu", c.controller.mu),
       num("controller.delta_rad", c.controller.delta_rad),
       num("controller.min_spread_m", c.controller.min_spread_m),
       num("controller.D_g_m", c.controller.D_g_m),
       num("controller.rate_hz", c.controller.rate_hz),
+      num("map.resolution_m", c.map.resolution_m),
+      num("map.max_range_m", c.map.max_range_m),
+      num("map.normal_radius_m", c.map.normal_radius_m),
+      integer("map.min_support", c.map.min_support),
+      num("map.mu", c.map_control.mu),
+      num("map.delta_rad", c.map_control.delta_rad),
+      num("map.max_z_shift_m", c.map_control.max_z_shift_m),
+      text("map.initial_points", c.map_initial_points),
+      text("map.initial_octree", c.map_initial_octree),
       flag("noise.sensor", c.noise.sensor),
       flag("noise.slip", c.noise.slip),
       flag("noise.backlash", c.noise.backlash),
@@ -222,8 +235,8 @@ void applyOverrides(ScenarioConfig& c, const std::vector<std::string>& assignmen
 }
 
 void validate(const ScenarioConfig& c) {
-  if (c.mode != "paper")
-    throw std::runtime_error("mode = '" + c.mode + "': unknown controller mode (available: paper)");
+  if (c.mode != "paper" && c.mode != "map")
+    throw std::runtime_error("mode = '" + c.mode + "': unknown controller mode (available: paper, map)");
   nonNegative("duration_s", c.duration_s);
   positive("object.scale", c.object.scale);
   if (c.object.mesh.empty()) throw std::runtime_error("object.mesh: no mesh file given");
@@ -270,6 +283,17 @@ void validate(const ScenarioConfig& c) {
   } catch (const std::invalid_argument& e) {
     throw std::runtime_error(e.what());
   }
+  if (c.coverage.passes < 1) outOfRange("coverage.passes", c.coverage.passes, "must be at least 1");
+  nonNegative("coverage.raster_amplitude_m", c.coverage.raster_amplitude_m);
+  positive("coverage.raster_period_s", c.coverage.raster_period_s);
+  positive("map.resolution_m", c.map.resolution_m);
+  positive("map.max_range_m", c.map.max_range_m);
+  positive("map.normal_radius_m", c.map.normal_radius_m);
+  if (c.map.min_support < 3) outOfRange("map.min_support", c.map.min_support, "a plane needs at least 3 points");
+  if (!(c.map_control.mu > 0.0 && c.map_control.mu <= 1.0))
+    outOfRange("map.mu", c.map_control.mu, "must lie in (0, 1]");
+  positive("map.delta_rad", c.map_control.delta_rad);
+  nonNegative("map.max_z_shift_m", c.map_control.max_z_shift_m);
   positive("rates.clock_hz", c.rates.clock_hz);
   positive("rates.fk_hz", c.rates.fk_hz);
   positive("rates.odometry_hz", c.rates.odometry_hz);
@@ -286,6 +310,8 @@ std::string toYaml(const ScenarioConfig& config) {
   ScenarioConfig c = config;
   c.object.mesh = fs::absolute(resolvePath(config, config.object.mesh)).lexically_normal().string();
   c.robot.urdf = fs::absolute(resolvePath(config, config.robot.urdf)).lexically_normal().string();
+  for (std::string* path : {&c.map_initial_points, &c.map_initial_octree})
+    if (!path->empty()) *path = fs::absolute(resolvePath(config, *path)).lexically_normal().string();
   YAML::Node root(YAML::NodeType::Map);
   for (auto& f : fields(c)) {
     // Walk down the dotted key, creating the nested maps in file order.

@@ -38,7 +38,8 @@ void SeriesCollector::addSample(double e, double inc, double werr, double z) {
 }
 
 void SeriesCollector::addCycle(const control::PaperControllerOutput& out, double true_theta_s,
-                               double theta_b, const Pose2& truth, const Pose2& odo) {
+                               double theta_b_goal, double theta_b, const Pose2& truth,
+                               const Pose2& odo) {
   if (out.normal_updated) ++normals_;
   if (std::isfinite(true_theta_s)) {
     theta_s_err_.push_back(wrapAngle(out.theta_s - true_theta_s));
@@ -46,10 +47,22 @@ void SeriesCollector::addCycle(const control::PaperControllerOutput& out, double
   }
   theta_s_.push_back(out.theta_s);
   theta_c_.push_back(out.theta_c);
-  yaw_target_.push_back(out.theta_c + kPi / 2);
-  yaw_meas_.push_back(theta_b);
+  // Unwrapped against the previous sample so that the lag fit never sees a 2 pi jump.
+  const auto unwrap = [](const std::vector<double>& v, double a) {
+    return v.empty() ? a : v.back() + wrapAngle(a - v.back());
+  };
+  yaw_target_.push_back(unwrap(yaw_target_, theta_b_goal));
+  yaw_meas_.push_back(unwrap(yaw_meas_, theta_b));
   drift_.push_back(std::hypot(truth.x - odo.x, truth.y - odo.y));
   drift_heading_.push_back(wrapAngle(truth.theta - odo.theta));
+}
+
+void SeriesCollector::addMapNormal(const Eigen::Vector3d& n, const Eigen::Vector3d& truth,
+                                   double phi, bool used) {
+  map_err_.push_back(std::atan2(n.cross(truth).norm(), n.dot(truth)));
+  // The beam direction the normal asks for, as a yaw in the platform frame (like theta_s).
+  map_yaw_.push_back(wrapAngle(std::atan2(-n.y(), -n.x()) - phi));
+  map_used_ += used;
 }
 
 double SeriesCollector::meanHitHeight() const {
@@ -92,6 +105,10 @@ Metrics SeriesCollector::finish(const io::ScenarioConfig& cfg, double sim_s, dou
     m.drift_max_m = *std::max_element(drift_.begin(), drift_.end());
     m.drift_heading_final_deg = drift_heading_.back() * deg;
   }
+  m.map_normal_rms_deg = summarize(scaled(map_err_, deg)).rms;
+  m.map_normal_highfreq_std_deg = highFrequencyStd(scaled(map_yaw_, deg), kCyclesPerSecond);
+  m.map_answers = static_cast<int>(map_err_.size());
+  m.map_cycles_used = map_used_;
   m.samples = static_cast<int>(standoff_.size());
   m.dropouts = dropouts_;
   m.normals_fitted = normals_;
@@ -102,7 +119,7 @@ Metrics SeriesCollector::finish(const io::ScenarioConfig& cfg, double sim_s, dou
   return m;
 }
 
-double ik_reach(const robot::ArmKinematics& kin) {
+double armReach(const robot::ArmKinematics& kin) {
   // A fixed local stream: this is a property of the arm, not of the run.
   std::mt19937_64 rng(12345);
   const Eigen::VectorXd lo = kin.lowerLimits(), hi = kin.upperLimits();

@@ -6,7 +6,23 @@
 
 namespace surfmap::session {
 
-std::string metricsJson(const io::ScenarioConfig& cfg, const Metrics& m) {
+namespace {
+
+// The figures the map and paper modes are compared on.
+nlohmann::ordered_json comparable(const Metrics& m) {
+  return {{"standoff_rms_m", m.standoff_rms_m},
+          {"standoff_max_abs_m", m.standoff_max_abs_m},
+          {"orientation_rms_deg", m.orientation_rms_deg},
+          {"normal_highfreq_std_deg", m.map_cycles_used > 0 ? m.map_normal_highfreq_std_deg
+                                                            : m.theta_s_highfreq_std_deg},
+          {"normal_rms_error_deg",
+           m.map_cycles_used > 0 ? m.map_normal_rms_deg : m.normal_theta_s_rms_deg}};
+}
+
+}  // namespace
+
+std::string metricsJson(const io::ScenarioConfig& cfg, const Metrics& m,
+                        const std::optional<Metrics>& paper) {
   nlohmann::ordered_json j;
   j["scenario"] = cfg.name;
   j["seed"] = cfg.seed;
@@ -40,6 +56,13 @@ std::string metricsJson(const io::ScenarioConfig& cfg, const Metrics& m) {
   j["platform_drift"] = {{"final_m", m.drift_final_m},
                          {"max_m", m.drift_max_m},
                          {"final_heading_deg", m.drift_heading_final_deg}};
+  j["map"] = {{"points", m.map_points},
+              {"refused_samples", m.map_refused},
+              {"normal_rms_error_deg", m.map_normal_rms_deg},
+              {"normal_highfreq_std_deg", m.map_normal_highfreq_std_deg},
+              {"cycles_answered", m.map_answers},
+              {"cycles_driving_the_arm", m.map_cycles_used}};
+  if (paper) j["comparison"] = {{"map", comparable(m)}, {"paper", comparable(*paper)}};
   j["samples"] = {{"valid", m.samples}, {"dropouts", m.dropouts}};
   j["time"] = {{"simulated_s", m.simulated_s},
                {"wall_s", m.wall_s},
@@ -47,7 +70,8 @@ std::string metricsJson(const io::ScenarioConfig& cfg, const Metrics& m) {
   return j.dump(2) + "\n";
 }
 
-std::string summary(const io::ScenarioConfig& cfg, const Metrics& m) {
+std::string summary(const io::ScenarioConfig& cfg, const Metrics& m,
+                    const std::optional<Metrics>& paper) {
   const double Dg = cfg.controller.D_g_m;
   std::string s;
   s += fmt::format("{} (mode {}, seed {}): {:.1f} s simulated in {:.2f} s ({:.0f}x real time)\n",
@@ -67,6 +91,18 @@ std::string summary(const io::ScenarioConfig& cfg, const Metrics& m) {
       "(max {:.1f} mm)\n",
       1e3 * m.world_error_mean_m, 1e3 * m.world_error_max_m, 1e3 * m.drift_final_m,
       1e3 * m.drift_max_m);
+  s += fmt::format("  map: {} points ({} refused), normal {:.2f} deg RMS off the truth; drove the arm "
+                   "in {} of {} cycles\n",
+                   m.map_points, m.map_refused, m.map_normal_rms_deg, m.map_cycles_used, m.cycles);
+  if (paper) {
+    const auto a = comparable(m), b = comparable(*paper);
+    s += fmt::format(
+        "  map vs paper: standoff RMS {:.2f} vs {:.2f} mm, normal high-frequency {:.2f} vs "
+        "{:.2f} deg, beam off the normal {:.1f} vs {:.1f} deg RMS\n",
+        1e3 * a["standoff_rms_m"].get<double>(), 1e3 * b["standoff_rms_m"].get<double>(),
+        a["normal_highfreq_std_deg"].get<double>(), b["normal_highfreq_std_deg"].get<double>(),
+        a["orientation_rms_deg"].get<double>(), b["orientation_rms_deg"].get<double>());
+  }
   s += fmt::format("  samples: {} valid, {} without a return\n", m.samples, m.dropouts);
   return s;
 }

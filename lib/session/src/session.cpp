@@ -4,17 +4,20 @@
 #include <cmath>
 #include <filesystem>
 #include <limits>
+#include <optional>
 #include <random>
 #include <sstream>
 #include <stdexcept>
 
 #include "surfmap/control/clock.hpp"
+#include "surfmap/control/map_controller.hpp"
 #include "surfmap/control/paper_controller.hpp"
 #include "surfmap/control/platform_controller.hpp"
 #include "surfmap/control/trajectory.hpp"
 #include "surfmap/geometry/paper.hpp"
 #include "surfmap/io/plot.hpp"
 #include "surfmap/io/run_folder.hpp"
+#include "surfmap/mapping/surface_map.hpp"
 #include "surfmap/robot/arm.hpp"
 #include "surfmap/robot/platform.hpp"
 #include "surfmap/robot/range_sensor.hpp"
@@ -38,7 +41,15 @@ const std::vector<std::string> kLogColumns = {
     "true_y_b_m", "true_theta_b_rad",
     // sensing: D, world surface point, normal chain, with truth beside
     "D_m", "true_D_m", "xs_m", "ys_m", "true_xs_m", "true_ys_m", "theta_s_rad", "theta_g_rad",
-    "theta_c_rad", "true_theta_s_rad", "normal_fitted"};
+    "theta_c_rad", "true_theta_s_rad", "normal_fitted",
+    // 3-D: world point height, the map's normal and where the arm's orientation came from
+    "zs_m", "true_zs_m", "goal_z_m", "goal_theta_b_rad", "map_nx", "map_ny", "map_nz",
+    "map_support", "normal_source", "pass"};
+
+// normal_source values: what set this cycle's arm goal.
+constexpr double kSourceHold = 0.0;     // no new normal: the paper's filters hold theta_s
+constexpr double kSourceLineFit = 1.0;  // the paper's line fit of the last M points
+constexpr double kSourceMap = 2.0;      // the live map's normal
 
 // Error sources switched off are zeroed here, once, so every module sees plain magnitudes.
 io::ScenarioConfig effective(const io::ScenarioConfig& in) {
@@ -55,6 +66,8 @@ io::ScenarioConfig effective(const io::ScenarioConfig& in) {
   return c;
 }
 
+}  // namespace
+
 Eigen::Isometry3d objectPose(const io::ObjectConfig& o) {
   const Eigen::Vector3d r = o.rpy_deg * (kPi / 180.0);
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
@@ -63,6 +76,44 @@ Eigen::Isometry3d objectPose(const io::ObjectConfig& o) {
                 Eigen::AngleAxisd(r.x(), Eigen::Vector3d::UnitX()))
                    .toRotationMatrix();
   T.translation() = o.position_m;
+  return T;
+}
+
+namespace {
+
+// The map a run starts from: empty, or a saved session's points and octree.
+mapping::SurfaceMap initialMap(const io::ScenarioConfig& c) {
+  if (c.map_initial_points.empty() && c.map_initial_octree.empty()) return mapping::SurfaceMap(c.map);
+  return mapping::SurfaceMap::load(
+      c.map_initial_points.empty() ? "" : io::resolvePath(c, c.map_initial_points),
+      c.map_initial_octree.empty() ? "" : io::resolvePath(c, c.map_initial_octree), c.map);
+}
+
+control::MapControllerConfig mapControllerConfig(const io::ScenarioConfig& c) {
+  control::MapControllerConfig m = c.map_control;
+  m.D_g_m = c.controller.D_g_m;
+  m.L_m = c.sensor.length_m;
+  return m;
+}
+
+// The map's answer handed to the controller as a value: the latest point moved onto the local
+// plane (the plane averages many samples, the point is one), with the plane's normal.
+control::SurfaceEstimate mapEstimate(const mapping::LocalSurface& l, const Eigen::Vector3d& p) {
+  const Eigen::Vector3d& n = l.normal_world;
+  return {true, p - (n.dot(p) + l.plane.w()) * n, n, l.support};
+}
+
+// A hand frame with the beam (x) along `beam` and z as close to up as the beam allows.
+Eigen::Isometry3d handGoalFrame(const Eigen::Vector3d& hand, const Eigen::Vector3d& beam) {
+  const Eigen::Vector3d x = beam.normalized();
+  Eigen::Vector3d z = Eigen::Vector3d::UnitZ() - x.z() * x;
+  if (z.norm() < 1e-6) z = Eigen::Vector3d::UnitX() - x.x() * x;  // beam straight up or down
+  z.normalize();
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear().col(0) = x;
+  T.linear().col(1) = z.cross(x);
+  T.linear().col(2) = z;
+  T.translation() = hand;
   return T;
 }
 
@@ -123,7 +174,7 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
   {
     const Eigen::Vector3d base_world =
         (toIsometry(cfg.robot.start_world) * T_platform_arm).translation();
-    const double reach = home.q.size() ? ik_reach(kin) : 0.0;
+    const double reach = armReach(kin);
     const double nearest = world.distance(base_world);
     if (nearest > reach + cfg.sensor.length_m + cfg.sensor.max_range_m) {
       std::ostringstream m;
@@ -136,12 +187,18 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
     }
   }
 
-  // --- control
+  // --- control and the map
   const control::ArcTrajectory trajectory(cfg.trajectory, cfg.robot.start_world);
+  const control::CoveragePlan plan(cfg.coverage, trajectory);
   control::PaperController controller(cfg.controller);
   controller.reset(paper::handInPlatform(robot::ArmKinematics::planar(kin.fk(home.q)), B).theta);
-  const double duration = cfg.duration_s > 0.0 ? cfg.duration_s : trajectory.duration();
+  const double duration = cfg.duration_s > 0.0 ? cfg.duration_s : plan.duration();
   checkWheelSpeeds(cfg, trajectory);
+  mapping::SurfaceMap map = initialMap(cfg);
+  control::MapController map_ctl(mapControllerConfig(cfg));
+  const bool map_mode = cfg.mode == "map";
+  const double home_z_world = cfg.robot.arm_base_height_m + cfg.robot.home_z_m;
+  map_ctl.reset((toIsometry(cfg.robot.start_world) * T_platform_arm * kin.fk(home.q)).linear().col(0));
 
   std::mt19937_64 rng_platform = stream(cfg.seed, 1), rng_arm = stream(cfg.seed, 2),
                   rng_sensor = stream(cfg.seed, 3);
@@ -156,9 +213,13 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
   Eigen::Isometry3d T_arm_hand_meas = kin.fk(drive.encoderJoints());
   Pose2 hand_meas = robot::ArmKinematics::planar(T_arm_hand_meas);
   control::PaperControllerOutput out;
-  control::TrajectoryPoint ref = trajectory.at(0.0);
+  control::TrajectoryPoint ref = plan.at(0.0);
   robot::RangeReading reading;
   Eigen::Vector2d last_world_point(kNaN, kNaN);
+  // The latest 3-D surface point and detector position, from measurements only.
+  std::optional<Eigen::Vector3d> point_W, origin_W;
+  mapping::LocalSurface local;
+  double source = kSourceHold;
 
   const auto ticks = static_cast<std::int64_t>(std::llround(duration / dt));
   const std::int64_t progress_every = std::max<std::int64_t>(1, ticks / 200);
@@ -172,7 +233,7 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
     if (control::Clock::due(n, div_odo) && n > 0)
       odometry.update(platform.encoders(), div_odo * dt);
     if (control::Clock::due(n, div_plat)) {
-      ref = trajectory.at(t);
+      ref = plan.at(t);
       platform.command(robot::wheelCommandsFor(
           control::trackingTwist(ref, odometry.pose(), cfg.platform_control), cfg.platform));
     }
@@ -189,19 +250,39 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
         const double beam = odometry.pose().theta + hand_p.theta;
         controller.addSample({t, p_s, Eigen::Vector2d(std::cos(beam), std::sin(beam)), D});
         last_world_point = p_s;
-        const double z_meas = cfg.robot.arm_base_height_m + T_arm_hand_meas.translation().z();
+        // The same measurement in 3-D for the map: the full encoder FK, not just its yaw.
+        const Eigen::Isometry3d T_W_hand = toIsometry(odometry.pose()) * T_platform_arm * T_arm_hand_meas;
+        const Eigen::Vector3d beam_W = T_W_hand.linear().col(0);
+        origin_W = T_W_hand.translation() + cfg.sensor.length_m * beam_W;
+        point_W = *origin_W + D * beam_W;
+        map.insert({*point_W, *origin_W, t, plan.pass(t)});
         series.addSample(D - cfg.controller.D_g_m, reading.incidence_rad,
-                         world.distance(Eigen::Vector3d(p_s.x(), p_s.y(), z_meas)),
-                         reading.true_hit->point_world.z());
+                         world.distance(*point_W), reading.true_hit->point_world.z());
       } else {
         series.addDropout();
       }
     }
     if (control::Clock::due(n, div_ctrl)) {
+      map.integrate();
       out = controller.update(odometry.pose());
-      if (out.has_goal) {
+      const double z_target = home_z_world + plan.zOffset(t);
+      local = point_W ? map.query(*point_W, *origin_W) : mapping::LocalSurface{};
+      source = out.normal_updated ? kSourceLineFit : kSourceHold;
+      const Eigen::Isometry3d T_arm_W = (toIsometry(odometry.pose()) * T_platform_arm).inverse();
+      if (map_mode && local.valid) {
+        // The map knows the surface around the point: aim along its normal, in 3-D.
+        const control::MapGoal g = map_ctl.update(mapEstimate(local, *point_W), z_target);
+        T_goal = handGoalFrame(T_arm_W * g.hand_world, T_arm_W.linear() * g.beam_world);
+        source = kSourceMap;
+      } else if (map_mode && point_W && out.has_goal) {
+        // The map cannot answer here yet: the paper's line fit steers the yaw (logged as such).
+        const control::MapGoal g =
+            map_ctl.fallBack(*point_W, odometry.pose().theta + out.theta_c, z_target);
+        T_goal = handGoalFrame(T_arm_W * g.hand_world, T_arm_W.linear() * g.beam_world);
+      } else if (out.has_goal) {
+        // The paper's controller: eqs. (11)-(12) in the plane, the hand at the wanted height.
         const Pose2 goal_arm = paper::handInArm(out.goal_platform, B);
-        T_goal = robot::ArmKinematics::handFrame(goal_arm, cfg.robot.home_z_m);
+        T_goal = robot::ArmKinematics::handFrame(goal_arm, z_target - cfg.robot.arm_base_height_m);
       }
     }
     if (control::Clock::due(n, div_log)) {
@@ -225,8 +306,19 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
                          hand_meas.theta, hand_true.x, hand_true.y, hand_true.theta, D, true_D,
                          fresh ? last_world_point.x() : kNaN, fresh ? last_world_point.y() : kNaN,
                          true_xs, true_ys, out.theta_s, out.theta_g, out.theta_c, true_theta_s,
-                         out.normal_updated ? 1.0 : 0.0});
-      series.addCycle(out, true_theta_s, hand_meas.theta, truth, odo);
+                         out.normal_updated ? 1.0 : 0.0, fresh ? point_W->z() : kNaN,
+                         reading.true_hit ? reading.true_hit->point_world.z() : kNaN,
+                         cfg.robot.arm_base_height_m + T_goal.translation().z(),
+                         robot::ArmKinematics::planar(T_goal).theta, local.valid ? local.normal_world.x() : kNaN,
+                         local.valid ? local.normal_world.y() : kNaN,
+                         local.valid ? local.normal_world.z() : kNaN,
+                         static_cast<double>(local.support), source,
+                         static_cast<double>(plan.pass(t))});
+      const double goal_theta_b = robot::ArmKinematics::planar(T_goal).theta;
+      series.addCycle(out, true_theta_s, goal_theta_b, hand_meas.theta, truth, odo);
+      if (local.valid && reading.true_hit)
+        series.addMapNormal(local.normal_world, reading.true_hit->normal_world, odo.theta,
+                            source == kSourceMap);
     }
     if (control::Clock::due(n, div_ik)) setpoint = ik.step(drive.encoderJoints(), T_goal, div_ik * dt);
 
@@ -245,6 +337,11 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
   const double wall =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   result.metrics = series.finish(cfg, duration, wall);
+  const mapping::MapStats stats = map.stats();
+  result.metrics.map_points = static_cast<int>(map.size());
+  result.metrics.map_refused =
+      static_cast<int>(stats.refused_nonfinite + stats.refused_range);
+  result.map = std::make_shared<mapping::SurfaceMap>(std::move(map));
   result.section_csv = sectionCsv(mesh, series.meanHitHeight());
   return result;
 }
@@ -254,15 +351,27 @@ std::string run(const io::ScenarioConfig& config, const std::string& out_dir, bo
   io::validate(config);
   io::RunFolder folder(out_dir, overwrite);
   const RunResult r = simulate(config, progress);
+  // The map mode is judged against the paper's controller on the same scenario and seed.
+  std::optional<Metrics> paper;
+  if (config.mode == "map") {
+    io::ScenarioConfig pc = config;
+    pc.mode = "paper";
+    paper = simulate(pc).metrics;
+  }
   folder.write("config.yaml", io::toYaml(config));
   folder.write("log.csv", r.log.str());
   folder.write("section.csv", r.section_csv);
-  folder.write("metrics.json", metricsJson(config, r.metrics));
+  folder.write("metrics.json", metricsJson(config, r.metrics, paper));
+  r.map->estimateNormals();
+  r.map->savePly(folder.path("points.ply"));
+  r.map->savePcd(folder.path("points.pcd"));
+  r.map->saveOctree(folder.path("map.bt"));
   const io::PlotResult plots =
       io::renderFigures(folder.path(""), io::paperFigures(config.controller.D_g_m));
-  std::string text = summary(config, r.metrics);
+  std::string text = summary(config, r.metrics, paper);
   folder.commit();
-  text += "wrote " + folder.finalPath() + "/: config.yaml log.csv metrics.json section.csv";
+  text += "wrote " + folder.finalPath() +
+          "/: config.yaml log.csv metrics.json points.ply points.pcd map.bt section.csv";
   for (const auto& f : plots.written) text += " " + f;
   text += "\n";
   if (!plots.warning.empty()) text += "warning: " + plots.warning + "\n";

@@ -18,8 +18,13 @@ class SeriesCollector {
  public:
   void addSample(double standoff_m, double incidence_rad, double world_error_m, double hit_z_m);
   void addDropout() { ++dropouts_; }
+  // The map's normal and the true one (both towards the sensor) at a 10 Hz cycle.
+  void addMapNormal(const Eigen::Vector3d& map_normal, const Eigen::Vector3d& true_normal,
+                    double phi_odometry, bool used);
+  // theta_b_goal: the yaw the arm was sent (theta_c + pi/2 in the paper's mode).
   void addCycle(const control::PaperControllerOutput& out, double true_theta_s,
-                double theta_b_measured, const Pose2& truth, const Pose2& odometry);
+                double theta_b_goal, double theta_b_measured, const Pose2& truth,
+                const Pose2& odometry);
   int samples() const { return static_cast<int>(standoff_.size()); }
   double meanHitHeight() const;
   Metrics finish(const io::ScenarioConfig& cfg, double simulated_s, double wall_s) const;
@@ -28,14 +33,18 @@ class SeriesCollector {
   std::vector<double> standoff_, incidence_, world_error_, hit_z_;
   std::vector<double> theta_s_err_, theta_c_err_, theta_s_, theta_c_, yaw_target_, yaw_meas_;
   std::vector<double> drift_, drift_heading_;
-  int dropouts_ = 0, normals_ = 0;
+  std::vector<double> map_err_, map_yaw_;
+  int dropouts_ = 0, normals_ = 0, map_used_ = 0;
 };
 
 // Largest distance from the arm base the hand reaches (sampled over the joint space).
-double ik_reach(const robot::ArmKinematics& kin);
+double armReach(const robot::ArmKinematics& kin);
 
 // Throws when the trajectory would drive a wheel faster than the platform can.
 void checkWheelSpeeds(const io::ScenarioConfig& cfg, const control::ArcTrajectory& trajectory);
+
+// The object's placement from the scenario (position, roll-pitch-yaw in degrees).
+Eigen::Isometry3d objectPose(const io::ObjectConfig& object);
 
 // section.csv: the mesh cut at the given height, as gnuplot line segments.
 std::string sectionCsv(const scene::TriangleMesh& mesh, double height_m);

@@ -42,4 +42,29 @@ class ArcTrajectory {
   double t_ramp_ = 0.0, t_leg_ = 0.0, duration_ = 0.0;
 };
 
+// Coverage: map a surface, not one curve. The arc is driven `passes` times, each pass at a beam
+// height z_step_m above the previous one, optionally with a z raster while the platform moves.
+struct CoverageConfig {
+  int passes = 1;
+  double z_step_m = 0.0;            // height change between passes (signed)
+  double raster_amplitude_m = 0.0;  // z raster about the pass height
+  double raster_period_s = 4.0;
+};
+
+class CoveragePlan {
+ public:
+  // Throws std::invalid_argument for passes < 1, a negative amplitude or a non-positive period.
+  CoveragePlan(const CoverageConfig& config, const ArcTrajectory& arc);
+  TrajectoryPoint at(double t) const { return arc_.at(local(t)); }
+  // Offset of the beam height from the start height at time t (m).
+  double zOffset(double t) const;
+  int pass(double t) const;
+  double duration() const { return arc_.duration() * config_.passes; }
+
+ private:
+  double local(double t) const { return t - pass(t) * arc_.duration(); }
+  CoverageConfig config_;
+  ArcTrajectory arc_;
+};
+
 }  // namespace surfmap::control

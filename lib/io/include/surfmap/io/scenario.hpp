@@ -8,10 +8,12 @@
 
 #include <Eigen/Core>
 
+#include "surfmap/control/map_controller.hpp"
 #include "surfmap/control/paper_controller.hpp"
 #include "surfmap/control/platform_controller.hpp"
 #include "surfmap/control/trajectory.hpp"
 #include "surfmap/geometry/types.hpp"
+#include "surfmap/mapping/surface_map.hpp"
 #include "surfmap/robot/arm.hpp"
 #include "surfmap/robot/platform.hpp"
 #include "surfmap/robot/range_sensor.hpp"
@@ -63,9 +65,14 @@ struct ScenarioConfig {
   robot::ArmDriveConfig arm;
   robot::RangeSensorConfig sensor;
   control::ArcTrajectoryConfig trajectory;
+  control::CoverageConfig coverage;
   control::PlatformControllerConfig platform_control;
-  std::string mode = "paper";
+  std::string mode = "paper";  // paper: eqs. (1)-(12); map: 3-D from the live map's normal
   control::PaperControllerConfig controller;
+  mapping::SurfaceMapConfig map;
+  control::MapControllerConfig map_control;
+  std::string map_initial_points;  // continue a session: its points.pcd/.ply ...
+  std::string map_initial_octree;  // ... and its map.bt
   NoiseSwitches noise;
   RatesConfig rates;
   std::string source_path;  // where it was read from (empty: built-in defaults)

@@ -2,11 +2,14 @@
 #pragma once
 
 #include <functional>
+#include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "surfmap/io/csv.hpp"
 #include "surfmap/io/scenario.hpp"
+#include "surfmap/mapping/surface_map.hpp"
 
 namespace surfmap::session {
 
@@ -28,6 +31,10 @@ struct Metrics {
   double world_error_lowfreq_rms_m = 0, world_error_highfreq_std_m = 0;
   // Platform: true pose against odometry.
   double drift_final_m = 0, drift_max_m = 0, drift_heading_final_deg = 0;
+  // The map: its normal against the true normal at the hit (10 Hz, where it answers), the
+  // high-frequency part of its yaw in the platform frame, and how often it drove the arm.
+  double map_normal_rms_deg = 0, map_normal_highfreq_std_deg = 0;
+  int map_answers = 0, map_cycles_used = 0, map_points = 0, map_refused = 0;
   // Samples.
   int samples = 0, dropouts = 0, normals_fitted = 0, cycles = 0;
   double simulated_s = 0, wall_s = 0, real_time_factor = 0;
@@ -35,6 +42,7 @@ struct Metrics {
 
 struct RunResult {
   io::CsvTable log{{}};
+  std::shared_ptr<mapping::SurfaceMap> map;  // every valid sample of the run
   std::string section_csv;  // the true section at the beam's height, for Fig. 7
   Metrics metrics;
 };
@@ -45,13 +53,15 @@ using Progress = std::function<void(double fraction)>;
 // does not load, an object out of the arm's reach, a surface the sensor never sees.
 RunResult simulate(const io::ScenarioConfig& config, const Progress& progress = {});
 
-// metrics.json for the run.
-std::string metricsJson(const io::ScenarioConfig& config, const Metrics& metrics);
+// metrics.json for the run; with `paper`, the same scenario under the paper's controller beside it.
+std::string metricsJson(const io::ScenarioConfig& config, const Metrics& metrics,
+                        const std::optional<Metrics>& paper = std::nullopt);
 // The few lines `surfmap run` prints.
-std::string summary(const io::ScenarioConfig& config, const Metrics& metrics);
+std::string summary(const io::ScenarioConfig& config, const Metrics& metrics,
+                    const std::optional<Metrics>& paper = std::nullopt);
 
-// Simulates and writes the run folder (config.yaml, log.csv, metrics.json, section.csv,
-// figures) atomically: on any error nothing is left at out_dir. Returns the printed summary.
+// Simulates and writes the run folder (config.yaml, log.csv, metrics.json, points.ply/.pcd,
+// map.bt, section.csv, figures) atomically: on any error nothing is left at out_dir. Returns the printed summary.
 std::string run(const io::ScenarioConfig& config, const std::string& out_dir, bool overwrite,
                 const Progress& progress = {});
 

@@ -1,0 +1,56 @@
+// The `map` controller: 3-D surface following from the live map's normal (roll, pitch and yaw),
+// with the paper's mu/delta smoothing kept as options.
+#pragma once
+
+#include <Eigen/Core>
+
+namespace surfmap::control {
+
+struct MapControllerConfig {
+  double mu = 1.0;                // eq. (9) on the beam direction; 1 = no averaging
+  double delta_rad = 0.05;        // eq. (10): largest turn of the beam per 10 Hz cycle
+  double D_g_m = 0.102;           // desired distance
+  double L_m = 0.062;             // sensor length
+  double max_z_shift_m = 0.02;    // largest move of the hit along the surface towards z_target, per cycle
+};
+
+// What the session hands over from the map for the current surface point (control never sees the
+// map itself): the point, the map's normal pointing towards the sensor, and its support.
+struct SurfaceEstimate {
+  bool valid = false;
+  Eigen::Vector3d point_world{0, 0, 0};   // on the map's local plane
+  Eigen::Vector3d normal_world{0, 0, 1};  // unit, towards the sensor
+  int support = 0;
+};
+
+struct MapGoal {
+  Eigen::Vector3d hand_world{0, 0, 0};
+  Eigen::Vector3d beam_world{1, 0, 0};  // unit, from the hand into the surface
+};
+
+class MapController {
+ public:
+  // Throws std::invalid_argument naming the key for mu outside (0, 1], delta <= 0, etc.
+  explicit MapController(const MapControllerConfig& config);
+  // The beam direction the filters start from.
+  void reset(const Eigen::Vector3d& beam_world);
+  // One 10 Hz cycle: a new goal from a valid estimate, moving the hit towards z_target_m along
+  // the surface. Call only with estimate.valid.
+  MapGoal update(const SurfaceEstimate& estimate, double z_target_m);
+  // The fall-back when the map cannot answer: the paper's line fit gives the yaw (yaw_world, the
+  // beam's heading in the world), the elevation stays the last one the map gave, and the surface
+  // is taken as facing the beam.
+  MapGoal fallBack(const Eigen::Vector3d& point_world, double yaw_world, double z_target_m);
+  const Eigen::Vector3d& beamTarget() const { return beam_c_; }
+
+ private:
+  MapControllerConfig config_;
+  MapGoal goalFrom(Eigen::Vector3d aim, const Eigen::Vector3d& normal, double z_target_m) const;
+  Eigen::Vector3d beam_g_{1, 0, 0}, beam_c_{1, 0, 0};
+};
+
+// Turns unit vector `from` towards unit vector `to` by at most max_angle_rad.
+Eigen::Vector3d rotateTowards(const Eigen::Vector3d& from, const Eigen::Vector3d& to,
+                              double max_angle_rad);
+
+}  // namespace surfmap::control
