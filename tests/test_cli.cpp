@@ -30,8 +30,12 @@ Result surfmap(const std::string& args) {
   return r;
 }
 
+// A folder of its own per test and call: ctest runs the tests of this file in parallel.
 fs::path scratch(const std::string& name) {
-  const fs::path p = fs::temp_directory_path() / ("surfmap_test_cli_" + name);
+  static int calls = 0;
+  const std::string test = ::testing::UnitTest::GetInstance()->current_test_info()->name();
+  const fs::path p = fs::temp_directory_path() / ("surfmap_test_cli_" + test + "_" + name + "_" +
+                                                  std::to_string(++calls));
   fs::remove_all(p);
   fs::create_directories(p);
   return p;

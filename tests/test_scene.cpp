@@ -351,3 +351,15 @@ TEST(MeshIo, CommittedMeshesMatchTheGenerators) {
     EXPECT_TRUE(bounds(committed).isApprox(bounds(generated), 1e-6));
   }
 }
+
+TEST(Scene, DistanceWithAHintIsTheSameDistance) {
+  const Scene s(makeBarrel(0.286, 0.851));
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(-0.5, 0.5);
+  for (int i = 0; i < 200; ++i) {
+    const Eigen::Vector3d p(u(rng), u(rng), 0.4 + u(rng));
+    // Any surface point is a valid hint; a far one as well as a near one.
+    const Eigen::Vector3d hint = s.closest(Eigen::Vector3d(u(rng), u(rng), 0.4)).point_world;
+    EXPECT_NEAR(s.distance(p, hint), s.distance(p), 1e-12);
+  }
+}

@@ -180,9 +180,9 @@ BENCHMARK(BM_OcTreeInsertRay)
     ->ArgsProduct({{2000, 20000}, {0, 1}})
     ->ArgNames({"samples", "revisit"})
     ->Unit(benchmark::kMillisecond);
+// Only the small case: the full inner update grows with the tree (20000 samples took 30 s).
 BENCHMARK(BM_OcTreeBatchFullInnerUpdate)
     ->Arg(2000)
-    ->Arg(20000)
     ->Iterations(1)
     ->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_SurfaceMapQuery)->Unit(benchmark::kMicrosecond);

@@ -21,6 +21,14 @@ void BM_PaperBarrelSession(benchmark::State& state) {
 }
 BENCHMARK(BM_PaperBarrelSession)->Unit(benchmark::kMillisecond)->UseRealTime();
 
+// The fixed cost inside every session: mesh import (assimp), AABB tree, URDF, home IK, reach.
+void BM_PaperBarrelSetup(benchmark::State& state) {
+  auto cfg = surfmap::io::loadScenario(SURFMAP_SOURCE_DIR "/datasets/scenarios/paper_barrel.yaml");
+  cfg.duration_s = 1.0 / 300.0;
+  for (auto _ : state) benchmark::DoNotOptimize(surfmap::session::simulate(cfg).metrics.samples);
+}
+BENCHMARK(BM_PaperBarrelSetup)->Unit(benchmark::kMillisecond)->UseRealTime();
+
 }  // namespace
 
 BENCHMARK_MAIN();

@@ -112,6 +112,10 @@ double Scene::distance(const Eigen::Vector3d& p) const {
   return std::sqrt(impl_->tree.squared_distance(toPoint(p)));
 }
 
+double Scene::distance(const Eigen::Vector3d& p, const Eigen::Vector3d& hint) const {
+  return std::sqrt(impl_->tree.squared_distance(toPoint(p), toPoint(hint)));
+}
+
 const TriangleMesh& Scene::mesh() const { return impl_->mesh; }
 
 Eigen::AlignedBox3d Scene::bounds() const { return surfmap::scene::bounds(impl_->mesh); }

@@ -237,10 +237,10 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
       platform.command(robot::wheelCommandsFor(
           control::trackingTwist(ref, odometry.pose(), cfg.platform_control), cfg.platform));
     }
-    const Eigen::Isometry3d T_world_arm = toIsometry(platform.truePose()) * T_platform_arm;
     if (control::Clock::due(n, div_sensor)) {
       // The world is sensed from the TRUE pose; everything after uses measurements only.
-      const Eigen::Isometry3d T_world_hand = T_world_arm * kin.fk(drive.linkJoints());
+      const Eigen::Isometry3d T_world_hand =
+          toIsometry(platform.truePose()) * T_platform_arm * kin.fk(drive.linkJoints());
       reading = sensor.measure(world, T_world_hand, rng_sensor);
       if (reading.distance_m) {
         const double D = *reading.distance_m;
@@ -257,7 +257,8 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
         point_W = *origin_W + D * beam_W;
         map.insert({*point_W, *origin_W, t, plan.pass(t)});
         series.addSample(D - cfg.controller.D_g_m, reading.incidence_rad,
-                         world.distance(*point_W), reading.true_hit->point_world.z());
+                         world.distance(*point_W, reading.true_hit->point_world),
+                         reading.true_hit->point_world.z());
       } else {
         series.addDropout();
       }

@@ -39,6 +39,9 @@ class Scene {
   ClosestPoint closest(const Eigen::Vector3d& p) const;
   // Unsigned distance from p to the surface.
   double distance(const Eigen::Vector3d& p) const;
+  // The same, exact, with the search started from a known point near the answer (e.g. where a
+  // ray hit): skips the search for a starting point, which dominates when p is close to it.
+  double distance(const Eigen::Vector3d& p, const Eigen::Vector3d& hint) const;
 
   const TriangleMesh& mesh() const;
   Eigen::AlignedBox3d bounds() const;
