@@ -1,6 +1,7 @@
 // `surfmap run`: one surface-following session into a run folder.
 #include <unistd.h>
 
+#include <cctype>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -77,9 +78,13 @@ void runCommand(const RunOptions& o) {
   io::applyOverrides(cfg, o.set);
   if (o.seed >= 0) cfg.seed = static_cast<std::uint64_t>(o.seed);
   io::validate(cfg);
+  // The scenario's name becomes a folder name: keep it to letters, digits and - _ .
+  std::string stem = cfg.name;
+  for (char& ch : stem)
+    if (!std::isalnum(static_cast<unsigned char>(ch)) && ch != '-' && ch != '_' && ch != '.') ch = '_';
+  if (stem.empty() || stem.find_first_not_of('.') == std::string::npos) stem = "run";
   const std::string out =
-      o.out.empty() ? io::uniqueFolder("runs/" + cfg.name + "-seed" + std::to_string(cfg.seed))
-                    : o.out;
+      o.out.empty() ? io::uniqueFolder("runs/" + stem + "-seed" + std::to_string(cfg.seed)) : o.out;
   auto bar = std::make_shared<ProgressBar>();
   const std::string text = session::run(cfg, out, o.force, [bar](double f) { (*bar)(f); });
   bar.reset();
@@ -94,6 +99,7 @@ void addRunCommand(CLI::App& app) {
   cmd->add_option("scenario", o->scenario,
                   "Scenario YAML (default: datasets/scenarios/paper_barrel.yaml)");
   cmd->add_option("--set", o->set, "Override a scenario key, e.g. --set controller.mu=0.2")
+      ->expected(1)
       ->take_all();
   cmd->add_option("--out", o->out, "Run folder (default: runs/<name>-seed<N>, made unique)");
   cmd->add_option("--mesh", o->mesh,

@@ -107,6 +107,26 @@ TEST(Scenario, EffectiveConfigReadsBackToTheSameValues) {
   EXPECT_TRUE(fs::exists(back.object.mesh));
 }
 
+TEST(Scenario, AnglesAndNumbersReadBackBitForBit) {
+  // 150 and 69 degrees are among those whose rad2deg(deg2rad(x)) is not x.
+  const fs::path d = scratch("bits");
+  for (const char* deg : {"150", "69", "-137.25", "0.1"}) {
+    io::ScenarioConfig c;
+    io::applyOverrides(c, {std::string("robot.start.heading_deg=") + deg, "controller.mu=0.3",
+                           "robot.start.x_m=-1.9039999999999999"});
+    const auto back = io::loadScenario(writeFile(d / "e.yaml", io::toYaml(c)));
+    EXPECT_EQ(back.robot.start_world.theta, c.robot.start_world.theta) << deg;
+    EXPECT_EQ(back.controller.mu, c.controller.mu);
+    EXPECT_EQ(back.robot.start_world.x, c.robot.start_world.x);
+  }
+  io::ScenarioConfig c;
+  EXPECT_NE(errorOf([&] { io::applyOverrides(c, {"object.scale=.inf"}); }).find("finite"),
+            std::string::npos);
+  EXPECT_NE(errorOf([&] { io::applyOverrides(c, {"object.position_m=[0, .nan, 0]"}); })
+                .find("object.position_m"),
+            std::string::npos);
+}
+
 TEST(Csv, FixedFormat) {
   io::CsvTable t({"a", "b"});
   t.addRow({0.1, std::nan("")});
@@ -129,6 +149,26 @@ TEST(RunFolder, NothingIsLeftUnlessCommitted) {
   }
   EXPECT_TRUE(fs::exists(d / "run" / "log.csv"));
   EXPECT_THROW(io::RunFolder((d / "run").string(), false), std::runtime_error);
-  EXPECT_NO_THROW(io::RunFolder((d / "run").string(), true));
+  // --force replaces a run folder, also when named with a trailing slash ...
+  std::ofstream(d / "run" / "config.yaml") << "x";
+  std::ofstream(d / "run" / "metrics.json") << "{}";
+  {
+    io::RunFolder f((d / "run").string() + "/", true);
+    f.write("log.csv", "y\n");
+    f.commit();
+  }
+  EXPECT_FALSE(fs::exists(d / "run" / "config.yaml"));
+  std::ifstream in(d / "run" / "log.csv");
+  std::string line;
+  std::getline(in, line);
+  EXPECT_EQ(line, "y");
+  // ... but never a folder it did not write, the working folder or one above it.
+  fs::create_directories(d / "mine");
+  std::ofstream(d / "mine" / "thesis.tex") << "precious";
+  EXPECT_THROW(io::RunFolder((d / "mine").string(), true), std::runtime_error);
+  EXPECT_TRUE(fs::exists(d / "mine" / "thesis.tex"));
+  EXPECT_THROW(io::RunFolder(".", true), std::runtime_error);
+  EXPECT_THROW(io::RunFolder("..", true), std::runtime_error);
+  EXPECT_THROW(io::RunFolder("/", true), std::runtime_error);
   EXPECT_EQ(io::uniqueFolder((d / "run").string()), (d / "run-2").string());
 }

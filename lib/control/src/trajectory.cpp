@@ -82,13 +82,14 @@ CoveragePlan::CoveragePlan(const CoverageConfig& c, const ArcTrajectory& arc)
 }
 
 int CoveragePlan::pass(double t) const {
+  if (!(arc_.duration() > 0.0)) return 0;  // an arc of no time: everything is the first pass
   const int k = static_cast<int>(std::floor(t / arc_.duration()));
   return std::clamp(k, 0, config_.passes - 1);
 }
 
 double CoveragePlan::zOffset(double t) const {
   const double base = pass(t) * config_.z_step_m;
-  if (config_.raster_amplitude_m <= 0.0) return base;
+  if (config_.raster_amplitude_m <= 0.0 || !(arc_.peakRate() > 0.0)) return base;
   // The raster scales with the platform's speed, so it fades in and out with the motion and each
   // pass starts and ends at its own height.
   const double speed = std::abs(at(t).twist_body.omega) / arc_.peakRate();

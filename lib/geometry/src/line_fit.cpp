@@ -15,7 +15,9 @@ std::optional<LineFit> fitSurfaceLine(const std::vector<Eigen::Vector2d>& pts,
   }
   mean /= static_cast<double>(pts.size());
   const Eigen::Vector2d spread = hi - lo;
-  if (std::max(spread.x(), spread.y()) < min_spread_m) return std::nullopt;
+  // Identical points (a platform at rest with no noise) fit no line, whatever min_spread_m says.
+  if (std::max(spread.x(), spread.y()) < min_spread_m || !(spread.maxCoeff() > 0.0))
+    return std::nullopt;
 
   LineFit fit;
   fit.centroid = mean;

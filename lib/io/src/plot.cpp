@@ -19,7 +19,12 @@ const char* kPreamble =
 
 bool haveGnuplot() { return std::system("command -v gnuplot >/dev/null 2>&1") == 0; }
 
-std::string quoted(const std::string& s) { return "'" + s + "'"; }
+// Single-quoted for the shell, with any ' inside closed, escaped and reopened.
+std::string quoted(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
 
 }  // namespace
 

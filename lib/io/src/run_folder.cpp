@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <stdexcept>
@@ -10,11 +11,41 @@
 namespace surfmap::io {
 namespace fs = std::filesystem;
 
+namespace {
+
+// The folder as an absolute path without a trailing separator, so that `runs/x/`, `.` and `..`
+// name the folder itself and never a file inside it.
+fs::path normalised(const std::string& p) {
+  fs::path n = fs::weakly_canonical(fs::absolute(p));
+  if (!n.has_filename()) n = n.parent_path();
+  return n;
+}
+
+// --force replaces only what surfmap wrote: an empty folder or a previous run folder.
+bool isRunFolder(const fs::path& p) {
+  return fs::is_directory(p) &&
+         (fs::is_empty(p) || (fs::exists(p / "config.yaml") && fs::exists(p / "metrics.json")));
+}
+
+}  // namespace
+
 RunFolder::RunFolder(const std::string& final_path, bool overwrite)
-    : final_(fs::path(final_path).lexically_normal().string()), overwrite_(overwrite) {
-  if (fs::exists(final_) && !overwrite && !(fs::is_directory(final_) && fs::is_empty(final_)))
-    throw std::runtime_error("output folder '" + final_ +
-                             "' already exists; choose another --out or pass --force");
+    : final_(normalised(final_path).string()), overwrite_(overwrite) {
+  const fs::path cwd = fs::current_path();
+  const fs::path target(final_);
+  // The working folder, one above it, or the root is never a run folder to write or replace.
+  if (target == target.root_path() || cwd == target ||
+      std::mismatch(target.begin(), target.end(), cwd.begin()).first == target.end())
+    throw std::runtime_error("output folder '" + final_path +
+                             "' is the working folder or above it; choose a new folder for --out");
+  if (fs::exists(target) && !(fs::is_directory(target) && fs::is_empty(target))) {
+    if (!overwrite)
+      throw std::runtime_error("output folder '" + final_ +
+                               "' already exists; choose another --out or pass --force");
+    if (!isRunFolder(target))
+      throw std::runtime_error("output folder '" + final_ +
+                               "' is not a surfmap run folder; --force replaces only those");
+  }
   const fs::path parent = fs::absolute(final_).parent_path();
   std::error_code ec;
   fs::create_directories(parent, ec);
@@ -41,7 +72,8 @@ void RunFolder::write(const std::string& name, const std::string& contents) cons
   fs::create_directories(p.parent_path());
   std::ofstream f(p, std::ios::binary);
   f << contents;
-  if (!f.good()) throw std::runtime_error("cannot write '" + p.string() + "'");
+  f.close();  // flush now, so that a full disk is reported here
+  if (!f) throw std::runtime_error("cannot write '" + p.string() + "'");
 }
 
 void RunFolder::commit() {

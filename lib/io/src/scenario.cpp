@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 #include <yaml-cpp/yaml.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -39,8 +40,15 @@ Field bindScalar(std::string key, T& field, const char* expected) {
   return {std::move(key), [&field, expected](const YAML::Node& n) { field = scalar<T>(n, expected); },
           [&field] { return YAML::Node(field); }};
 }
+// A finite number: YAML's .nan and .inf are refused here, once, for every key.
+double finiteNumber(const YAML::Node& n) {
+  const double v = scalar<double>(n, "a number");
+  if (!std::isfinite(v)) throw std::runtime_error("expected a finite number, got '" + n.Scalar() + "'");
+  return v;
+}
+
 Field num(std::string key, double& f) {
-  return {std::move(key), [&f](const YAML::Node& n) { f = scalar<double>(n, "a number"); },
+  return {std::move(key), [&f](const YAML::Node& n) { f = finiteNumber(n); },
           [&f] { return number(f); }};
 }
 Field integer(std::string key, int& f) { return bindScalar(std::move(key), f, "an integer"); }
@@ -48,9 +56,19 @@ Field flag(std::string key, bool& f) { return bindScalar(std::move(key), f, "tru
 Field text(std::string key, std::string& f) { return bindScalar(std::move(key), f, "a string"); }
 
 // Angles are stored in radians and written in degrees where the key says _deg.
+// The degrees written must read back to the same radians, bit for bit, or a replayed run would
+// start a rounding away from the original: try the neighbours of rad2deg(rad) until one does.
+YAML::Node degreesFor(double rad) {
+  double d = rad2deg(rad);
+  for (int i = 0; i < 8 && deg2rad(d) != rad; ++i)
+    d = std::nextafter(d, deg2rad(d) < rad ? HUGE_VAL : -HUGE_VAL);
+  if (deg2rad(d) == rad) return number(d);
+  return YAML::Node(fmt::format("{:.17g}", rad2deg(rad)));
+}
+
 Field degrees(std::string key, double& rad) {
-  return {std::move(key), [&rad](const YAML::Node& n) { rad = deg2rad(scalar<double>(n, "a number")); },
-          [&rad] { return number(rad2deg(rad)); }};
+  return {std::move(key), [&rad](const YAML::Node& n) { rad = deg2rad(finiteNumber(n)); },
+          [&rad] { return degreesFor(rad); }};
 }
 
 template <int N>
@@ -59,7 +77,7 @@ Field vec(std::string key, Eigen::Matrix<double, N, 1>& v) {
           [&v](const YAML::Node& n) {
             if (!n.IsSequence() || n.size() != static_cast<size_t>(N))
               throw std::runtime_error("expected a list of " + std::to_string(N) + " numbers");
-            for (int i = 0; i < N; ++i) v[i] = scalar<double>(n[i], "a number");
+            for (int i = 0; i < N; ++i) v[i] = finiteNumber(n[i]);
           },
           [&v] {
             YAML::Node n(YAML::NodeType::Sequence);
@@ -194,6 +212,9 @@ void nonNegative(const std::string& key, double v) {
 }  // namespace
 
 ScenarioConfig::ScenarioConfig() {
+  // Built-in defaults name files in the source tree, so a scenario anywhere may leave them out.
+  object.mesh = SURFMAP_DATA_DIR "/meshes/barrel.ply";
+  robot.urdf = SURFMAP_DATA_DIR "/datasets/robots/hermies3.urdf";
   // Calibrated so that paper_barrel shows the paper's Figs. 3, 6 and 7 (README, "Calibration").
   platform.contact_wander_m = 0.02;     // a quarter of the 8 cm tyre width
   platform.rolling_radius_noise = 0.01;  // 1.5 mm of a 150 mm radius
@@ -203,6 +224,7 @@ ScenarioConfig::ScenarioConfig() {
 
 ScenarioConfig loadScenario(const std::string& path) {
   if (!fs::exists(path)) throw std::runtime_error("scenario file '" + path + "' does not exist");
+  if (!fs::is_regular_file(path)) throw std::runtime_error("scenario '" + path + "' is not a file");
   YAML::Node root;
   try {
     root = YAML::LoadFile(path);

@@ -1,3 +1,4 @@
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <random>
@@ -58,8 +59,12 @@ void SeriesCollector::addCycle(const control::PaperControllerOutput& out, double
 }
 
 void SeriesCollector::addMapNormal(const Eigen::Vector3d& n, const Eigen::Vector3d& truth,
-                                   double phi, bool used) {
-  map_err_.push_back(std::atan2(n.cross(truth).norm(), n.dot(truth)));
+                                   double phi, double phi_true, bool used) {
+  // Each in its own platform frame: the map lives in the odometry's world, the truth in the true
+  // one, and the heading drift between them is not the map's error (the arm never sees it).
+  const Eigen::Vector3d n_p = Eigen::AngleAxisd(-phi, Eigen::Vector3d::UnitZ()) * n;
+  const Eigen::Vector3d t_p = Eigen::AngleAxisd(-phi_true, Eigen::Vector3d::UnitZ()) * truth;
+  map_err_.push_back(std::atan2(n_p.cross(t_p).norm(), n_p.dot(t_p)));
   // The beam direction the normal asks for, as a yaw in the platform frame (like theta_s).
   map_yaw_.push_back(wrapAngle(std::atan2(-n.y(), -n.x()) - phi));
   map_used_ += used;

@@ -319,14 +319,15 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
       series.addCycle(out, true_theta_s, goal_theta_b, hand_meas.theta, truth, odo);
       if (local.valid && reading.true_hit)
         series.addMapNormal(local.normal_world, reading.true_hit->normal_world, odo.theta,
-                            source == kSourceMap);
+                            truth.theta, source == kSourceMap);
     }
     if (control::Clock::due(n, div_ik)) setpoint = ik.step(drive.encoderJoints(), T_goal, div_ik * dt);
 
     // Then the physics advances one tick.
     platform.step(dt, rng_platform);
     drive.step(dt, setpoint, rng_arm);
-    if (progress && n % progress_every == 0) progress(static_cast<double>(n) / static_cast<double>(ticks));
+    if (progress && n % progress_every == 0 && ticks > 0)
+      progress(static_cast<double>(n) / static_cast<double>(ticks));
   }
   if (progress) progress(1.0);
 

@@ -20,7 +20,7 @@ class SeriesCollector {
   void addDropout() { ++dropouts_; }
   // The map's normal and the true one (both towards the sensor) at a 10 Hz cycle.
   void addMapNormal(const Eigen::Vector3d& map_normal, const Eigen::Vector3d& true_normal,
-                    double phi_odometry, bool used);
+                    double phi_odometry, double phi_true, bool used);
   // theta_b_goal: the yaw the arm was sent (theta_c + pi/2 in the paper's mode).
   void addCycle(const control::PaperControllerOutput& out, double true_theta_s,
                 double theta_b_goal, double theta_b_measured, const Pose2& truth,

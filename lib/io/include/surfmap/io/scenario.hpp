@@ -21,14 +21,14 @@
 namespace surfmap::io {
 
 struct ObjectConfig {
-  std::string mesh = "meshes/barrel.ply";  // relative paths are relative to the scenario file
+  std::string mesh;  // relative paths are relative to the scenario file (default: the drum)
   double scale = 1.0;
   Eigen::Vector3d position_m{0.0, 0.0, 0.0};
   Eigen::Vector3d rpy_deg{0.0, 0.0, 0.0};
 };
 
 struct RobotConfig {
-  std::string urdf = "datasets/robots/hermies3.urdf";
+  std::string urdf;  // default: datasets/robots/hermies3.urdf of the source tree
   Pose2 start_world{-1.904, -0.356, 0.0};  // platform start (x_m, y_m, heading; heading in rad)
   double arm_base_height_m = 0.75;         // arm base above the floor
   Pose2 home_arm{-0.880, -0.356, kPi / 2};  // the paper's (x_b, y_b, theta_b)
