@@ -142,6 +142,8 @@ TEST(Cli, MeshRunMapsTheSphereAndContinues) {
                             "' --set duration_s=5 --out '" + (d / "b").string() + "'");
   ASSERT_EQ(r2.code, 0) << r2.output;
   EXPECT_GT(fs::file_size(d / "b" / "points.pcd"), fs::file_size(d / "a" / "points.pcd"));
-  // A map that does not exist is an error naming it, and leaves no folder.
+  // A map that does not exist, or is corrupt, is an error naming it, and leaves no folder.
   expectRunError("--continue /nonexistent/run", "/nonexistent/run");
+  std::ofstream(d / "a" / "points.pcd") << "garbage";
+  expectRunError("--continue '" + (d / "a").string() + "'", "points.pcd");
 }

@@ -3,12 +3,17 @@
 #include <pcl/common/io.h>
 #include <pcl/conversions.h>
 #include <pcl/io/pcd_io.h>
+#include <pcl/console/print.h>
 #include <pcl/io/ply_io.h>
 #include <pcl/register_point_struct.h>
+
+#include <fcntl.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -17,6 +22,39 @@
 #include <string>
 
 #include "surface_map_impl.hpp"
+
+namespace surfmap::mapping {
+namespace {
+
+// Debian's liboctomap is built with its debug messages on: writing a tree prints "Writing N
+// nodes ... done." to stderr, which would break surfmap's one-line-per-problem output. The
+// library has no switch for it, so stderr is pointed at /dev/null for the call.
+class QuietStderr {
+ public:
+  QuietStderr() : saved_(::dup(STDERR_FILENO)) {
+    std::fflush(stderr);
+    const int null = ::open("/dev/null", O_WRONLY);
+    if (null >= 0) {
+      ::dup2(null, STDERR_FILENO);
+      ::close(null);
+    }
+  }
+  ~QuietStderr() {
+    std::fflush(stderr);
+    if (saved_ >= 0) {
+      ::dup2(saved_, STDERR_FILENO);
+      ::close(saved_);
+    }
+  }
+  QuietStderr(const QuietStderr&) = delete;
+  QuietStderr& operator=(const QuietStderr&) = delete;
+
+ private:
+  int saved_;
+};
+
+}  // namespace
+}  // namespace surfmap::mapping
 
 namespace surfmap::mapping::io_detail {
 
@@ -153,7 +191,12 @@ void loadPoints(const std::string& path, SurfaceMap::Impl& m) {
 
 void loadOctree(const std::string& path, SurfaceMap::Impl& m) {
   requireExists(path);
-  if (!m.tree.readBinary(path)) fail(path, "not a readable OctoMap binary (.bt) file");
+  bool ok = false;
+  {
+    const QuietStderr quiet;
+    ok = m.tree.readBinary(path);
+  }
+  if (!ok) fail(path, "not a readable OctoMap binary (.bt) file");
   if (std::abs(m.tree.getResolution() - m.config.resolution_m) > 1e-9)
     fail(path, "resolution " + std::to_string(m.tree.getResolution()) +
                    " m differs from SurfaceMapConfig.resolution_m " +
@@ -202,11 +245,17 @@ void SurfaceMap::savePly(const std::string& path) const {
 void SurfaceMap::saveOctree(const std::string& path) {
   integrate();
   // writeBinaryConst: writeBinary would first threshold the live map to maximum likelihood.
-  writeAtomically(path, [&](const std::string& tmp) { return impl_->tree.writeBinaryConst(tmp); });
+  writeAtomically(path, [&](const std::string& tmp) {
+    const QuietStderr quiet;
+    return impl_->tree.writeBinaryConst(tmp);
+  });
 }
 
 SurfaceMap SurfaceMap::load(const std::string& points_path, const std::string& octree_path,
                             const SurfaceMapConfig& config) {
+  // Errors come back as one exception naming the file; PCL's own console lines would repeat
+  // them in its words, several lines long.
+  pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS);
   SurfaceMap map(config);
   if (!points_path.empty()) loadPoints(points_path, *map.impl_);
   if (!octree_path.empty()) loadOctree(octree_path, *map.impl_);
