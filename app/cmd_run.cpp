@@ -53,7 +53,8 @@ class ProgressBar {
     shown_ = true;
     const int width = 40, filled = static_cast<int>(f * width);
     std::fprintf(stderr, "\r[%.*s%*s] %3.0f%%  %.0f s", filled,
-                 "########################################", width - filled, "", 100.0 * f, elapsed);
+                 "########################################", width - filled, "", 100.0 * f,
+                 elapsed);
     std::fflush(stderr);
   }
 
@@ -81,7 +82,8 @@ void runCommand(const RunOptions& o) {
   // The scenario's name becomes a folder name: keep it to letters, digits and - _ .
   std::string stem = cfg.name;
   for (char& ch : stem)
-    if (!std::isalnum(static_cast<unsigned char>(ch)) && ch != '-' && ch != '_' && ch != '.') ch = '_';
+    if (!std::isalnum(static_cast<unsigned char>(ch)) && ch != '-' && ch != '_' && ch != '.')
+      ch = '_';
   if (stem.empty() || stem.find_first_not_of('.') == std::string::npos) stem = "run";
   const std::string out =
       o.out.empty() ? io::uniqueFolder("runs/" + stem + "-seed" + std::to_string(cfg.seed)) : o.out;
@@ -102,8 +104,9 @@ void addRunCommand(CLI::App& app) {
       ->expected(1)
       ->take_all();
   cmd->add_option("--out", o->out, "Run folder (default: runs/<name>-seed<N>, made unique)");
-  cmd->add_option("--mesh", o->mesh,
-                  "Map any mesh (OBJ, STL, PLY, OFF, glTF): plans a full circle about it, mode map");
+  cmd->add_option(
+      "--mesh", o->mesh,
+      "Map any mesh (OBJ, STL, PLY, OFF, glTF): plans a full circle about it, mode map");
   cmd->add_option("--continue", o->resume,
                   "Start from a previous run folder's map (its points.pcd and map.bt)");
   cmd->add_option("--seed", o->seed, "Random seed (overrides the scenario's)")

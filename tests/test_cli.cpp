@@ -19,8 +19,8 @@ struct Result {
 };
 
 Result surfmap(const std::string& args) {
-  const std::string cmd = std::string("cd '") + SURFMAP_SOURCE_DIR + "' && '" + SURFMAP_EXE + "' " +
-                          args + " 2>&1";
+  const std::string cmd =
+      std::string("cd '") + SURFMAP_SOURCE_DIR + "' && '" + SURFMAP_EXE + "' " + args + " 2>&1";
   Result r;
   FILE* p = popen(cmd.c_str(), "r");
   std::array<char, 4096> buf{};
@@ -34,8 +34,8 @@ Result surfmap(const std::string& args) {
 fs::path scratch(const std::string& name) {
   static int calls = 0;
   const std::string test = ::testing::UnitTest::GetInstance()->current_test_info()->name();
-  const fs::path p = fs::temp_directory_path() / ("surfmap_test_cli_" + test + "_" + name + "_" +
-                                                  std::to_string(++calls));
+  const fs::path p = fs::temp_directory_path() /
+                     ("surfmap_test_cli_" + test + "_" + name + "_" + std::to_string(++calls));
   fs::remove_all(p);
   fs::create_directories(p);
   return p;
@@ -67,18 +67,18 @@ TEST(Cli, DefaultRunWritesTheRunFolder) {
   ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_NE(r.output.find("paper_barrel"), std::string::npos);
   EXPECT_NE(r.output.find("standoff"), std::string::npos);
-  for (const char* f : {"config.yaml", "log.csv", "metrics.json", "section.csv", "points.ply",
-                        "points.pcd", "map.bt",
-                        "fig3_theta_s.png", "fig5_distance.png", "fig6_yaw.png",
-                        "fig7_world_points.png"})
+  for (const char* f :
+       {"config.yaml", "log.csv", "metrics.json", "section.csv", "points.ply", "points.pcd",
+        "map.bt", "fig3_theta_s.png", "fig5_distance.png", "fig6_yaw.png", "fig7_world_points.png"})
     EXPECT_TRUE(fs::exists(out / f)) << f;
   // The effective config runs again and gives the same log, byte for byte.
   const fs::path again = out.parent_path() / "again";
-  const Result r2 = surfmap("run '" + (out / "config.yaml").string() + "' --out '" +
-                            again.string() + "'");
+  const Result r2 =
+      surfmap("run '" + (out / "config.yaml").string() + "' --out '" + again.string() + "'");
   ASSERT_EQ(r2.code, 0) << r2.output;
   std::ifstream a(out / "log.csv"), b(again / "log.csv");
-  const std::string la((std::istreambuf_iterator<char>(a)), {}), lb((std::istreambuf_iterator<char>(b)), {});
+  const std::string la((std::istreambuf_iterator<char>(a)), {}),
+      lb((std::istreambuf_iterator<char>(b)), {});
   EXPECT_GT(la.size(), 1000u);
   EXPECT_EQ(la, lb);
 }

@@ -122,9 +122,9 @@ TEST(PaperController, OneCycleOnAFlatWall) {
     ctl.addSample({0.01 * i, Eigen::Vector2d(2.0, 0.0) + 0.0005 * i * along, {1.0, 0.0}, 0.102});
   const PaperControllerOutput o = ctl.update({0.0, 0.0, 0.0});
   ASSERT_TRUE(o.normal_updated);
-  EXPECT_NEAR(o.theta_s, tilt, 1e-9);                  // eq. (8)
-  EXPECT_NEAR(o.theta_g, 0.1 * tilt, 1e-9);            // eq. (9), mu = 0.1
-  EXPECT_NEAR(o.theta_c, 0.0, 1e-12);                  // eq. (10) uses theta_g(t) = 0
+  EXPECT_NEAR(o.theta_s, tilt, 1e-9);        // eq. (8)
+  EXPECT_NEAR(o.theta_g, 0.1 * tilt, 1e-9);  // eq. (9), mu = 0.1
+  EXPECT_NEAR(o.theta_c, 0.0, 1e-12);        // eq. (10) uses theta_g(t) = 0
   const PaperControllerOutput o2 = ctl.update({0.0, 0.0, 0.0});
   EXPECT_NEAR(o2.theta_c, std::min(0.01, 0.1 * tilt), 1e-9);  // bounded by delta
   // eqs. (11)-(12): the hand goal sits D_g + L behind the latest point along theta_c.

@@ -61,8 +61,9 @@ TEST(Scenario, WrongTypeAndBadYaml) {
   EXPECT_NE(errorOf([&] { io::loadScenario(f1); }).find("controller.M"), std::string::npos);
   const std::string f2 = writeFile(d / "b.yaml", "controller: [1, 2\n");
   EXPECT_NE(errorOf([&] { io::loadScenario(f2); }).find("not valid YAML"), std::string::npos);
-  EXPECT_NE(errorOf([&] { io::loadScenario((d / "missing.yaml").string()); }).find("does not exist"),
-            std::string::npos);
+  EXPECT_NE(
+      errorOf([&] { io::loadScenario((d / "missing.yaml").string()); }).find("does not exist"),
+      std::string::npos);
 }
 
 TEST(Scenario, OverridesAreCheckedLikeTheFile) {
@@ -79,12 +80,17 @@ TEST(Scenario, OverridesAreCheckedLikeTheFile) {
 
 TEST(Scenario, ValuesOutOfRangeNameTheirKey) {
   const std::vector<std::pair<std::string, std::string>> cases = {
-      {"controller.M=1", "controller.M"},          {"controller.mu=0", "controller.mu"},
-      {"controller.mu=1.5", "controller.mu"},      {"controller.delta_rad=0", "controller.delta_rad"},
+      {"controller.M=1", "controller.M"},
+      {"controller.mu=0", "controller.mu"},
+      {"controller.mu=1.5", "controller.mu"},
+      {"controller.delta_rad=0", "controller.delta_rad"},
       {"controller.delta_rad=-0.1", "controller.delta_rad"},
-      {"sensor.rate_hz=0", "sensor.rate_hz"},      {"rates.fk_hz=-5", "rates.fk_hz"},
-      {"controller.D_g_m=-0.1", "controller.D_g_m"}, {"sensor.min_range_m=-1", "sensor.min_range_m"},
-      {"trajectory.speed_mps=-1", "trajectory.speed_mps"}, {"mode=magic", "mode"}};
+      {"sensor.rate_hz=0", "sensor.rate_hz"},
+      {"rates.fk_hz=-5", "rates.fk_hz"},
+      {"controller.D_g_m=-0.1", "controller.D_g_m"},
+      {"sensor.min_range_m=-1", "sensor.min_range_m"},
+      {"trajectory.speed_mps=-1", "trajectory.speed_mps"},
+      {"mode=magic", "mode"}};
   for (const auto& [set, key] : cases) {
     io::ScenarioConfig c;
     io::applyOverrides(c, {set});
@@ -122,8 +128,9 @@ TEST(Scenario, AnglesAndNumbersReadBackBitForBit) {
   io::ScenarioConfig c;
   EXPECT_NE(errorOf([&] { io::applyOverrides(c, {"object.scale=.inf"}); }).find("finite"),
             std::string::npos);
-  EXPECT_NE(errorOf([&] { io::applyOverrides(c, {"object.position_m=[0, .nan, 0]"}); })
-                .find("object.position_m"),
+  EXPECT_NE(errorOf([&] {
+              io::applyOverrides(c, {"object.position_m=[0, .nan, 0]"});
+            }).find("object.position_m"),
             std::string::npos);
 }
 

@@ -112,7 +112,8 @@ TEST(RangeSensor, DistanceToAPlane) {
   EXPECT_NEAR(r.incidence_rad, 0.0, 1e-9);
   // Tilted 30 degrees: D = 0.138 / cos 30.
   T.linear() = Eigen::AngleAxisd(kPi + kPi / 6, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-  T.translation() = Eigen::Vector3d(0.5 + 0.062 * std::cos(kPi / 6), 0.062 * std::sin(kPi / 6), 0.4);
+  T.translation() =
+      Eigen::Vector3d(0.5 + 0.062 * std::cos(kPi / 6), 0.062 * std::sin(kPi / 6), 0.4);
   const RangeReading tilted = sensor.measure(s, T, rng);
   ASSERT_TRUE(tilted.distance_m.has_value());
   EXPECT_NEAR(*tilted.distance_m, (0.5 - 0.3) / std::cos(kPi / 6), 1e-9);

@@ -104,8 +104,8 @@ TEST(PaperBarrel, AllSourcesOffKeepsTheStandoffWithinOneMillimetre) {
 TEST(Session, EveryRateRunsAsOftenAsItShould) {
   const auto cfg = paperBarrel({"duration_s=5"});
   const auto r = session::simulate(cfg);
-  EXPECT_EQ(r.log.rows(), 51u);                             // 10 Hz over 5 s, both ends
-  EXPECT_EQ(r.metrics.samples + r.metrics.dropouts, 501);   // 100 Hz
+  EXPECT_EQ(r.log.rows(), 51u);                            // 10 Hz over 5 s, both ends
+  EXPECT_EQ(r.metrics.samples + r.metrics.dropouts, 501);  // 100 Hz
   EXPECT_EQ(r.metrics.cycles, 51);
 }
 
@@ -138,7 +138,8 @@ TEST(Session, SurfaceNeverSeenIsAnError) {
 TEST(Session, AnyMeshFormatWithScaleAndPose) {
   // The drum at half size as binary glTF, scaled back up by 2 and moved 0.5 m along x with the
   // robot and its arc: the run must see the same surface as the committed PLY at the origin.
-  const std::string glb = (std::filesystem::temp_directory_path() / "surfmap_half_barrel.glb").string();
+  const std::string glb =
+      (std::filesystem::temp_directory_path() / "surfmap_half_barrel.glb").string();
   scene::saveMesh(scene::makeBarrel(0.143, 0.4255), glb);
   const auto moved = session::simulate(
       paperBarrel({"object.mesh=" + glb, "object.scale=2", "object.position_m=[0.5, 0, 0]",
@@ -149,8 +150,8 @@ TEST(Session, AnyMeshFormatWithScaleAndPose) {
   EXPECT_NEAR(moved.metrics.standoff_rms_m, plain.metrics.standoff_rms_m, 5e-5);
   EXPECT_LT(moved.metrics.world_error_mean_m, 1e-3);
   // And rotated: a drum lying on its side is another surface entirely; 90 degrees about z is not.
-  const auto turned = session::simulate(paperBarrel({"object.rpy_deg=[0, 0, 90]", "noise.slip=false",
-                                                     "duration_s=8"}));
+  const auto turned = session::simulate(
+      paperBarrel({"object.rpy_deg=[0, 0, 90]", "noise.slip=false", "duration_s=8"}));
   EXPECT_NEAR(turned.metrics.standoff_rms_m, plain.metrics.standoff_rms_m, 5e-5);
 }
 
@@ -257,7 +258,7 @@ TEST(MapMode, FollowsTheSphereThatThePaperModeCannot) {
 
 TEST(MapMode, SphereWithNoiseOffStaysWithinTwoMillimetres) {
   const auto m = session::simulate(sphereByMesh(kAllOff)).metrics;
-  EXPECT_LT(m.standoff_rms_m, 2e-3);  // measured 0.66 mm
+  EXPECT_LT(m.standoff_rms_m, 2e-3);     // measured 0.66 mm
   EXPECT_LT(m.map_normal_rms_deg, 4.0);  // measured 2.1 deg against the mesh's normals
   EXPECT_EQ(m.map_refused, 0);
 }

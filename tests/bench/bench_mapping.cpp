@@ -181,10 +181,7 @@ BENCHMARK(BM_OcTreeInsertRay)
     ->ArgNames({"samples", "revisit"})
     ->Unit(benchmark::kMillisecond);
 // Only the small case: the full inner update grows with the tree (20000 samples took 30 s).
-BENCHMARK(BM_OcTreeBatchFullInnerUpdate)
-    ->Arg(2000)
-    ->Iterations(1)
-    ->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_OcTreeBatchFullInnerUpdate)->Arg(2000)->Iterations(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_SurfaceMapQuery)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_SurfaceMapEstimateNormals)->Unit(benchmark::kMillisecond);
 

@@ -16,8 +16,7 @@ void BM_PaperBarrelSession(benchmark::State& state) {
     benchmark::DoNotOptimize(r.metrics.standoff_rms_m);
   }
   // Simulated seconds per wall second: the real-time factor.
-  state.counters["real_time_factor"] =
-      benchmark::Counter(simulated, benchmark::Counter::kIsRate);
+  state.counters["real_time_factor"] = benchmark::Counter(simulated, benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_PaperBarrelSession)->Unit(benchmark::kMillisecond)->UseRealTime();
 

@@ -57,7 +57,7 @@ PaperControllerOutput PaperController::update(const Pose2& odom) {
   }
   // The filters run every cycle on the latest theta_s, as in the paper's 10 Hz loop.
   const double theta_g_prev = o.theta_g;
-  o.theta_g = paper::runningAverage(o.theta_g, o.theta_s, config_.mu);  // eq. (9)
+  o.theta_g = paper::runningAverage(o.theta_g, o.theta_s, config_.mu);       // eq. (9)
   o.theta_c = paper::rateLimit(o.theta_c, theta_g_prev, config_.delta_rad);  // eq. (10)
   if (latest_) {
     // The latest world-frame surface point, re-expressed with the latest odometry (DESIGN §1).

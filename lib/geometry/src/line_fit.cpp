@@ -4,8 +4,8 @@
 
 namespace surfmap {
 
-std::optional<LineFit> fitSurfaceLine(const std::vector<Eigen::Vector2d>& pts,
-                                      double min_spread_m, const Eigen::Vector2d& beam_dir) {
+std::optional<LineFit> fitSurfaceLine(const std::vector<Eigen::Vector2d>& pts, double min_spread_m,
+                                      const Eigen::Vector2d& beam_dir) {
   if (pts.size() < 2) return std::nullopt;
   Eigen::Vector2d lo = pts.front(), hi = pts.front(), mean = Eigen::Vector2d::Zero();
   for (const auto& p : pts) {

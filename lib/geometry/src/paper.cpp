@@ -6,8 +6,8 @@
 namespace surfmap::paper {
 
 Pose2 handInPlatform(const Pose2& hand_arm, double base_x_m) {
-  return {-hand_arm.x + base_x_m,                 // eq. (1)
-          -hand_arm.y,                            // eq. (2)
+  return {-hand_arm.x + base_x_m,                  // eq. (1)
+          -hand_arm.y,                             // eq. (2)
           wrapAngle(hand_arm.theta - kPi / 2.0)};  // eq. (3)
 }
 

@@ -50,9 +50,9 @@ RunFolder::RunFolder(const std::string& final_path, bool overwrite)
   std::error_code ec;
   fs::create_directories(parent, ec);
   if (ec) throw std::runtime_error("cannot create '" + parent.string() + "': " + ec.message());
-  temp_ = (parent / ("." + fs::path(final_).filename().string() + ".tmp-" +
-                     std::to_string(::getpid())))
-              .string();
+  temp_ =
+      (parent / ("." + fs::path(final_).filename().string() + ".tmp-" + std::to_string(::getpid())))
+          .string();
   fs::remove_all(temp_, ec);
   if (!fs::create_directory(temp_, ec))
     throw std::runtime_error("cannot create '" + temp_ + "': " + ec.message());
@@ -65,7 +65,9 @@ RunFolder::~RunFolder() {
   }
 }
 
-std::string RunFolder::path(const std::string& name) const { return (fs::path(temp_) / name).string(); }
+std::string RunFolder::path(const std::string& name) const {
+  return (fs::path(temp_) / name).string();
+}
 
 void RunFolder::write(const std::string& name, const std::string& contents) const {
   const fs::path p = fs::path(temp_) / name;

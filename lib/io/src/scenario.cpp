@@ -37,13 +37,15 @@ YAML::Node number(double v) { return YAML::Node(fmt::format("{}", v)); }
 
 template <typename T>
 Field bindScalar(std::string key, T& field, const char* expected) {
-  return {std::move(key), [&field, expected](const YAML::Node& n) { field = scalar<T>(n, expected); },
+  return {std::move(key),
+          [&field, expected](const YAML::Node& n) { field = scalar<T>(n, expected); },
           [&field] { return YAML::Node(field); }};
 }
 // A finite number: YAML's .nan and .inf are refused here, once, for every key.
 double finiteNumber(const YAML::Node& n) {
   const double v = scalar<double>(n, "a number");
-  if (!std::isfinite(v)) throw std::runtime_error("expected a finite number, got '" + n.Scalar() + "'");
+  if (!std::isfinite(v))
+    throw std::runtime_error("expected a finite number, got '" + n.Scalar() + "'");
   return v;
 }
 
@@ -216,10 +218,10 @@ ScenarioConfig::ScenarioConfig() {
   object.mesh = SURFMAP_DATA_DIR "/meshes/barrel.ply";
   robot.urdf = SURFMAP_DATA_DIR "/datasets/robots/hermies3.urdf";
   // Calibrated so that paper_barrel shows the paper's Figs. 3, 6 and 7 (README, "Calibration").
-  platform.contact_wander_m = 0.02;     // a quarter of the 8 cm tyre width
+  platform.contact_wander_m = 0.02;      // a quarter of the 8 cm tyre width
   platform.rolling_radius_noise = 0.01;  // 1.5 mm of a 150 mm radius
-  arm.wrist_backlash_rad = 0.004;       // 0.23 degrees of gear play in each wrist joint
-  arm.cable_compliance_rad = 0.0004;    // cable stretch, per joint
+  arm.wrist_backlash_rad = 0.004;        // 0.23 degrees of gear play in each wrist joint
+  arm.cable_compliance_rad = 0.0004;     // cable stretch, per joint
 }
 
 ScenarioConfig loadScenario(const std::string& path) {
@@ -258,7 +260,8 @@ void applyOverrides(ScenarioConfig& c, const std::vector<std::string>& assignmen
 
 void validate(const ScenarioConfig& c) {
   if (c.mode != "paper" && c.mode != "map")
-    throw std::runtime_error("mode = '" + c.mode + "': unknown controller mode (available: paper, map)");
+    throw std::runtime_error("mode = '" + c.mode +
+                             "': unknown controller mode (available: paper, map)");
   nonNegative("duration_s", c.duration_s);
   positive("object.scale", c.object.scale);
   if (c.object.mesh.empty()) throw std::runtime_error("object.mesh: no mesh file given");
@@ -275,7 +278,8 @@ void validate(const ScenarioConfig& c) {
   nonNegative("platform_control.gain_position_per_s", c.platform_control.gain_position_per_s);
   nonNegative("platform_control.gain_heading_per_s", c.platform_control.gain_heading_per_s);
   positive("ik.rate_hz", c.ik.rate_hz);
-  if (!(c.ik.gain > 0.0 && c.ik.gain <= 1.0)) outOfRange("ik.gain", c.ik.gain, "must lie in (0, 1]");
+  if (!(c.ik.gain > 0.0 && c.ik.gain <= 1.0))
+    outOfRange("ik.gain", c.ik.gain, "must lie in (0, 1]");
   nonNegative("ik.damping", c.ik.damping);
   positive("ik.max_joint_speed_rad_s", c.ik.max_joint_speed_rad_s);
   positive("arm.servo_time_constant_s", c.arm.servo_time_constant_s);
@@ -311,7 +315,8 @@ void validate(const ScenarioConfig& c) {
   positive("map.resolution_m", c.map.resolution_m);
   positive("map.max_range_m", c.map.max_range_m);
   positive("map.normal_radius_m", c.map.normal_radius_m);
-  if (c.map.min_support < 3) outOfRange("map.min_support", c.map.min_support, "a plane needs at least 3 points");
+  if (c.map.min_support < 3)
+    outOfRange("map.min_support", c.map.min_support, "a plane needs at least 3 points");
   if (!(c.map_control.mu > 0.0 && c.map_control.mu <= 1.0))
     outOfRange("map.mu", c.map_control.mu, "must lie in (0, 1]");
   positive("map.delta_rad", c.map_control.delta_rad);
@@ -333,7 +338,8 @@ std::string toYaml(const ScenarioConfig& config) {
   c.object.mesh = fs::absolute(resolvePath(config, config.object.mesh)).lexically_normal().string();
   c.robot.urdf = fs::absolute(resolvePath(config, config.robot.urdf)).lexically_normal().string();
   for (std::string* path : {&c.map_initial_points, &c.map_initial_octree})
-    if (!path->empty()) *path = fs::absolute(resolvePath(config, *path)).lexically_normal().string();
+    if (!path->empty())
+      *path = fs::absolute(resolvePath(config, *path)).lexically_normal().string();
   YAML::Node root(YAML::NodeType::Map);
   for (auto& f : fields(c)) {
     // Walk down the dotted key, creating the nested maps in file order.
@@ -345,7 +351,8 @@ std::string toYaml(const ScenarioConfig& config) {
     chain.back()[parts.back()] = f.get();
   }
   YAML::Emitter out;
-  out << YAML::Comment("surfmap effective configuration: run it again with `surfmap run <this file>`")
+  out << YAML::Comment(
+             "surfmap effective configuration: run it again with `surfmap run <this file>`")
       << YAML::Newline << root;
   return std::string(out.c_str()) + "\n";
 }

@@ -1,13 +1,12 @@
 // SurfaceMap file I/O: the cloud as PCD/PLY with per-point ray origins, the octree as .bt.
+#include <fcntl.h>
 #include <pcl/PCLPointCloud2.h>
 #include <pcl/common/io.h>
+#include <pcl/console/print.h>
 #include <pcl/conversions.h>
 #include <pcl/io/pcd_io.h>
-#include <pcl/console/print.h>
 #include <pcl/io/ply_io.h>
 #include <pcl/register_point_struct.h>
-
-#include <fcntl.h>
 #include <unistd.h>
 
 #include <algorithm>

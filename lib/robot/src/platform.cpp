@@ -111,7 +111,8 @@ void Odometry::update(const EncoderReading& enc, double dt) {
   if (dt <= 0.0) return;
   std::array<Eigen::Vector2d, 2> vel;
   for (int i = 0; i < 2; ++i) {
-    const double dist = (enc.wheel_angle_rad[i] - last_.wheel_angle_rad[i]) * config_.wheel_radius_m;
+    const double dist =
+        (enc.wheel_angle_rad[i] - last_.wheel_angle_rad[i]) * config_.wheel_radius_m;
     vel[i] = (dist / dt) * unit(enc.steer_rad[i]);
   }
   pose_ = integrateTwist(pose_, fitRigidTwist(config_.wheel_positions_m, vel), dt);

@@ -145,9 +145,8 @@ void checkWheelSpeeds(const io::ScenarioConfig& cfg, const control::ArcTrajector
     if (speed > cfg.platform.max_wheel_speed_mps * (1.0 + 1e-9)) {
       std::ostringstream m;
       m.precision(3);
-      m << "trajectory.speed_mps = " << cfg.trajectory.speed_mps << " drives a wheel at "
-        << speed << " m/s, above platform.max_wheel_speed_mps = "
-        << cfg.platform.max_wheel_speed_mps;
+      m << "trajectory.speed_mps = " << cfg.trajectory.speed_mps << " drives a wheel at " << speed
+        << " m/s, above platform.max_wheel_speed_mps = " << cfg.platform.max_wheel_speed_mps;
       throw std::runtime_error(m.str());
     }
   }

@@ -5,10 +5,10 @@
 #include <filesystem>
 #include <stdexcept>
 
+#include "session_internal.hpp"
 #include "surfmap/geometry/paper.hpp"
 #include "surfmap/scene/mesh.hpp"
 #include "surfmap/scene/scene.hpp"
-#include "session_internal.hpp"
 
 namespace surfmap::session {
 
@@ -27,9 +27,9 @@ io::ScenarioConfig planForMesh(const std::string& mesh_path, const io::ScenarioC
   const double home_z_world = c.robot.arm_base_height_m + c.robot.home_z_m;
   const double z = std::clamp(box.center().z(), home_z_world - 0.25, home_z_world + 0.25);
   if (z < box.min().z() || z > box.max().z())
-    throw std::runtime_error("the mesh '" + mesh_path + "' lies outside the heights the arm reaches (" +
-                             std::to_string(home_z_world - 0.25) + " to " +
-                             std::to_string(home_z_world + 0.25) + " m)");
+    throw std::runtime_error(
+        "the mesh '" + mesh_path + "' lies outside the heights the arm reaches (" +
+        std::to_string(home_z_world - 0.25) + " to " + std::to_string(home_z_world + 0.25) + " m)");
   c.robot.home_z_m = z - c.robot.arm_base_height_m;
 
   // Look at the mesh from the first of eight directions whose beam meets a surface.
@@ -41,8 +41,8 @@ io::ScenarioConfig planForMesh(const std::string& mesh_path, const io::ScenarioC
     const auto hit = world.raycast(from, dir, 2.0 * far);
     if (!hit || std::abs(hit->normal_world.dot(dir)) < 0.5) continue;  // too oblique to start on
     // Hand D_g + L before the hit along the beam; the platform places it there at home.
-    const Eigen::Vector2d hand = hit->point_world.head<2>() -
-                                 (c.controller.D_g_m + c.sensor.length_m) * dir.head<2>();
+    const Eigen::Vector2d hand =
+        hit->point_world.head<2>() - (c.controller.D_g_m + c.sensor.length_m) * dir.head<2>();
     const Pose2 hand_p = paper::handInPlatform(c.robot.home_arm, c.controller.B_m);
     const double phi = heading - hand_p.theta;
     const Eigen::Vector2d offset = Eigen::Rotation2Dd(phi) * Eigen::Vector2d(hand_p.x, hand_p.y);

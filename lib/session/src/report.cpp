@@ -13,8 +13,8 @@ nlohmann::ordered_json comparable(const Metrics& m) {
   return {{"standoff_rms_m", m.standoff_rms_m},
           {"standoff_max_abs_m", m.standoff_max_abs_m},
           {"orientation_rms_deg", m.orientation_rms_deg},
-          {"normal_highfreq_std_deg", m.map_cycles_used > 0 ? m.map_normal_highfreq_std_deg
-                                                            : m.theta_s_highfreq_std_deg},
+          {"normal_highfreq_std_deg",
+           m.map_cycles_used > 0 ? m.map_normal_highfreq_std_deg : m.theta_s_highfreq_std_deg},
           {"normal_rms_error_deg",
            m.map_cycles_used > 0 ? m.map_normal_rms_deg : m.normal_theta_s_rms_deg}};
 }
@@ -27,17 +27,17 @@ std::string metricsJson(const io::ScenarioConfig& cfg, const Metrics& m,
   j["scenario"] = cfg.name;
   j["seed"] = cfg.seed;
   j["mode"] = cfg.mode;
-  j["standoff"] = {{"D_g_m", cfg.controller.D_g_m},
-                   {"mean_m", m.standoff_mean_m},
-                   {"rms_m", m.standoff_rms_m},
-                   {"max_abs_m", m.standoff_max_abs_m},
-                   {"max_abs_pct_of_D_g", 100.0 * m.standoff_max_abs_m / cfg.controller.D_g_m},
-                   {"lowfreq_peak_m", m.standoff_lowfreq_peak_m},
-                   {"lowfreq_peak_pct_of_D_g",
-                    100.0 * m.standoff_lowfreq_peak_m / cfg.controller.D_g_m},
-                   {"highfreq_std_m", m.standoff_highfreq_std_m},
-                   {"within_20pct", m.standoff_within_20pct},
-                   {"within_1mm", m.standoff_within_1mm}};
+  j["standoff"] = {
+      {"D_g_m", cfg.controller.D_g_m},
+      {"mean_m", m.standoff_mean_m},
+      {"rms_m", m.standoff_rms_m},
+      {"max_abs_m", m.standoff_max_abs_m},
+      {"max_abs_pct_of_D_g", 100.0 * m.standoff_max_abs_m / cfg.controller.D_g_m},
+      {"lowfreq_peak_m", m.standoff_lowfreq_peak_m},
+      {"lowfreq_peak_pct_of_D_g", 100.0 * m.standoff_lowfreq_peak_m / cfg.controller.D_g_m},
+      {"highfreq_std_m", m.standoff_highfreq_std_m},
+      {"within_20pct", m.standoff_within_20pct},
+      {"within_1mm", m.standoff_within_1mm}};
   j["orientation_deg"] = {{"mean", m.orientation_mean_deg},
                           {"rms", m.orientation_rms_deg},
                           {"max", m.orientation_max_deg}};
@@ -91,9 +91,10 @@ std::string summary(const io::ScenarioConfig& cfg, const Metrics& m,
       "(max {:.1f} mm)\n",
       1e3 * m.world_error_mean_m, 1e3 * m.world_error_max_m, 1e3 * m.drift_final_m,
       1e3 * m.drift_max_m);
-  s += fmt::format("  map: {} points ({} refused), normal {:.2f} deg RMS off the truth; drove the arm "
-                   "in {} of {} cycles\n",
-                   m.map_points, m.map_refused, m.map_normal_rms_deg, m.map_cycles_used, m.cycles);
+  s += fmt::format(
+      "  map: {} points ({} refused), normal {:.2f} deg RMS off the truth; drove the arm "
+      "in {} of {} cycles\n",
+      m.map_points, m.map_refused, m.map_normal_rms_deg, m.map_cycles_used, m.cycles);
   if (paper) {
     const auto a = comparable(m), b = comparable(*paper);
     s += fmt::format(

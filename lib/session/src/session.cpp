@@ -9,6 +9,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "session_internal.hpp"
 #include "surfmap/control/clock.hpp"
 #include "surfmap/control/map_controller.hpp"
 #include "surfmap/control/paper_controller.hpp"
@@ -24,7 +25,6 @@
 #include "surfmap/scene/mesh.hpp"
 #include "surfmap/scene/scene.hpp"
 #include "surfmap/scene/section.hpp"
-#include "session_internal.hpp"
 
 namespace surfmap::session {
 namespace {
@@ -83,7 +83,8 @@ namespace {
 
 // The map a run starts from: empty, or a saved session's points and octree.
 mapping::SurfaceMap initialMap(const io::ScenarioConfig& c) {
-  if (c.map_initial_points.empty() && c.map_initial_octree.empty()) return mapping::SurfaceMap(c.map);
+  if (c.map_initial_points.empty() && c.map_initial_octree.empty())
+    return mapping::SurfaceMap(c.map);
   return mapping::SurfaceMap::load(
       c.map_initial_points.empty() ? "" : io::resolvePath(c, c.map_initial_points),
       c.map_initial_octree.empty() ? "" : io::resolvePath(c, c.map_initial_octree), c.map);
@@ -153,7 +154,8 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
   const robot::ArmKinematics kin({io::resolvePath(cfg, cfg.robot.urdf), "arm_base", "hand"});
   const robot::ArmIk ik(kin, cfg.ik);
   robot::ArmDrive drive(kin.numJoints(), dt, cfg.arm);
-  const Eigen::Isometry3d T_home = robot::ArmKinematics::handFrame(cfg.robot.home_arm, cfg.robot.home_z_m);
+  const Eigen::Isometry3d T_home =
+      robot::ArmKinematics::handFrame(cfg.robot.home_arm, cfg.robot.home_z_m);
   const robot::IkResult home = ik.solve(robot::ArmKinematics::homeJoints(), T_home);
   if (!home.converged)
     throw std::runtime_error("robot.home is out of the arm's reach (IK error " +
@@ -198,7 +200,8 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
   control::MapController map_ctl(mapControllerConfig(cfg));
   const bool map_mode = cfg.mode == "map";
   const double home_z_world = cfg.robot.arm_base_height_m + cfg.robot.home_z_m;
-  map_ctl.reset((toIsometry(cfg.robot.start_world) * T_platform_arm * kin.fk(home.q)).linear().col(0));
+  map_ctl.reset(
+      (toIsometry(cfg.robot.start_world) * T_platform_arm * kin.fk(home.q)).linear().col(0));
 
   std::mt19937_64 rng_platform = stream(cfg.seed, 1), rng_arm = stream(cfg.seed, 2),
                   rng_sensor = stream(cfg.seed, 3);
@@ -244,14 +247,16 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
       reading = sensor.measure(world, T_world_hand, rng_sensor);
       if (reading.distance_m) {
         const double D = *reading.distance_m;
-        const Pose2 hand_p = paper::handInPlatform(hand_meas, B);                   // (1)-(3)
-        const Eigen::Vector2d p_d = paper::surfaceInPlatform(hand_p, D, cfg.controller.L_m);  // (4)-(5)
-        const Eigen::Vector2d p_s = paper::platformToWorld(odometry.pose(), p_d);    // (6)-(7)
+        const Pose2 hand_p = paper::handInPlatform(hand_meas, B);  // (1)-(3)
+        const Eigen::Vector2d p_d =
+            paper::surfaceInPlatform(hand_p, D, cfg.controller.L_m);               // (4)-(5)
+        const Eigen::Vector2d p_s = paper::platformToWorld(odometry.pose(), p_d);  // (6)-(7)
         const double beam = odometry.pose().theta + hand_p.theta;
         controller.addSample({t, p_s, Eigen::Vector2d(std::cos(beam), std::sin(beam)), D});
         last_world_point = p_s;
         // The same measurement in 3-D for the map: the full encoder FK, not just its yaw.
-        const Eigen::Isometry3d T_W_hand = toIsometry(odometry.pose()) * T_platform_arm * T_arm_hand_meas;
+        const Eigen::Isometry3d T_W_hand =
+            toIsometry(odometry.pose()) * T_platform_arm * T_arm_hand_meas;
         const Eigen::Vector3d beam_W = T_W_hand.linear().col(0);
         origin_W = T_W_hand.translation() + cfg.sensor.length_m * beam_W;
         point_W = *origin_W + D * beam_W;
@@ -300,20 +305,44 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
       }
       const double D = reading.distance_m ? *reading.distance_m : kNaN;
       const bool fresh = reading.distance_m.has_value();
-      result.log.addRow({t, ref.pose_world.x, ref.pose_world.y, ref.pose_world.theta, odo.x, odo.y,
-                         odo.theta, truth.x, truth.y, truth.theta,
+      result.log.addRow({t,
+                         ref.pose_world.x,
+                         ref.pose_world.y,
+                         ref.pose_world.theta,
+                         odo.x,
+                         odo.y,
+                         odo.theta,
+                         truth.x,
+                         truth.y,
+                         truth.theta,
                          out.has_goal ? out.goal_platform.x : kNaN,
-                         out.has_goal ? out.goal_platform.y : kNaN, hand_meas.x, hand_meas.y,
-                         hand_meas.theta, hand_true.x, hand_true.y, hand_true.theta, D, true_D,
-                         fresh ? last_world_point.x() : kNaN, fresh ? last_world_point.y() : kNaN,
-                         true_xs, true_ys, out.theta_s, out.theta_g, out.theta_c, true_theta_s,
-                         out.normal_updated ? 1.0 : 0.0, fresh ? point_W->z() : kNaN,
+                         out.has_goal ? out.goal_platform.y : kNaN,
+                         hand_meas.x,
+                         hand_meas.y,
+                         hand_meas.theta,
+                         hand_true.x,
+                         hand_true.y,
+                         hand_true.theta,
+                         D,
+                         true_D,
+                         fresh ? last_world_point.x() : kNaN,
+                         fresh ? last_world_point.y() : kNaN,
+                         true_xs,
+                         true_ys,
+                         out.theta_s,
+                         out.theta_g,
+                         out.theta_c,
+                         true_theta_s,
+                         out.normal_updated ? 1.0 : 0.0,
+                         fresh ? point_W->z() : kNaN,
                          reading.true_hit ? reading.true_hit->point_world.z() : kNaN,
                          cfg.robot.arm_base_height_m + T_goal.translation().z(),
-                         robot::ArmKinematics::planar(T_goal).theta, local.valid ? local.normal_world.x() : kNaN,
+                         robot::ArmKinematics::planar(T_goal).theta,
+                         local.valid ? local.normal_world.x() : kNaN,
                          local.valid ? local.normal_world.y() : kNaN,
                          local.valid ? local.normal_world.z() : kNaN,
-                         static_cast<double>(local.support), source,
+                         static_cast<double>(local.support),
+                         source,
                          static_cast<double>(plan.pass(t))});
       const double goal_theta_b = robot::ArmKinematics::planar(T_goal).theta;
       series.addCycle(out, true_theta_s, goal_theta_b, hand_meas.theta, truth, odo);
@@ -321,7 +350,8 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
         series.addMapNormal(local.normal_world, reading.true_hit->normal_world, odo.theta,
                             truth.theta, source == kSourceMap);
     }
-    if (control::Clock::due(n, div_ik)) setpoint = ik.step(drive.encoderJoints(), T_goal, div_ik * dt);
+    if (control::Clock::due(n, div_ik))
+      setpoint = ik.step(drive.encoderJoints(), T_goal, div_ik * dt);
 
     // Then the physics advances one tick.
     platform.step(dt, rng_platform);
@@ -332,17 +362,16 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
   if (progress) progress(1.0);
 
   if (series.samples() == 0) {
-    throw std::runtime_error(
-        "the sensor never saw the surface: no valid range reading in " + std::to_string(duration) +
-        " s (check object.position_m, robot.start and sensor.max_range_m)");
+    throw std::runtime_error("the sensor never saw the surface: no valid range reading in " +
+                             std::to_string(duration) +
+                             " s (check object.position_m, robot.start and sensor.max_range_m)");
   }
   const double wall =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   result.metrics = series.finish(cfg, duration, wall);
   const mapping::MapStats stats = map.stats();
   result.metrics.map_points = static_cast<int>(map.size());
-  result.metrics.map_refused =
-      static_cast<int>(stats.refused_nonfinite + stats.refused_range);
+  result.metrics.map_refused = static_cast<int>(stats.refused_nonfinite + stats.refused_range);
   result.map = std::make_shared<mapping::SurfaceMap>(std::move(map));
   result.section_csv = sectionCsv(mesh, series.meanHitHeight());
   return result;

@@ -22,9 +22,8 @@ class SeriesCollector {
   void addMapNormal(const Eigen::Vector3d& map_normal, const Eigen::Vector3d& true_normal,
                     double phi_odometry, double phi_true, bool used);
   // theta_b_goal: the yaw the arm was sent (theta_c + pi/2 in the paper's mode).
-  void addCycle(const control::PaperControllerOutput& out, double true_theta_s,
-                double theta_b_goal, double theta_b_measured, const Pose2& truth,
-                const Pose2& odometry);
+  void addCycle(const control::PaperControllerOutput& out, double true_theta_s, double theta_b_goal,
+                double theta_b_measured, const Pose2& truth, const Pose2& odometry);
   int samples() const { return static_cast<int>(standoff_.size()); }
   double meanHitHeight() const;
   Metrics finish(const io::ScenarioConfig& cfg, double simulated_s, double wall_s) const;

@@ -7,11 +7,12 @@
 namespace surfmap::control {
 
 struct MapControllerConfig {
-  double mu = 1.0;                // eq. (9) on the beam direction; 1 = no averaging
-  double delta_rad = 0.05;        // eq. (10): largest turn of the beam per 10 Hz cycle
-  double D_g_m = 0.102;           // desired distance
-  double L_m = 0.062;             // sensor length
-  double max_z_shift_m = 0.02;    // largest move of the hit along the surface towards z_target, per cycle
+  double mu = 1.0;          // eq. (9) on the beam direction; 1 = no averaging
+  double delta_rad = 0.05;  // eq. (10): largest turn of the beam per 10 Hz cycle
+  double D_g_m = 0.102;     // desired distance
+  double L_m = 0.062;       // sensor length
+  double max_z_shift_m =
+      0.02;  // largest move of the hit along the surface towards z_target, per cycle
 };
 
 // What the session hands over from the map for the current surface point (control never sees the

@@ -2,10 +2,9 @@
 // and the hand goal, all from measured data.
 #pragma once
 
+#include <Eigen/Core>
 #include <optional>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "surfmap/geometry/types.hpp"
 

@@ -1,10 +1,9 @@
 // Least-squares line through the last M world points: the paper's surface-normal estimate.
 #pragma once
 
+#include <Eigen/Core>
 #include <optional>
 #include <vector>
-
-#include <Eigen/Core>
 
 namespace surfmap {
 
@@ -12,7 +11,7 @@ struct LineFit {
   double psi = 0.0;          // world-frame normal direction, pointing into the surface (rad)
   Eigen::Vector2d centroid;  // mean of the points (m)
   double rms_residual_m = 0.0;
-  bool y_of_x = true;        // which form was fitted: y = f(x) (true) or x = f(y)
+  bool y_of_x = true;  // which form was fitted: y = f(x) (true) or x = f(y)
 };
 
 // Fits a line to the points as the paper does (sec. 2.2): y = f(x) when the x spread exceeds

@@ -1,12 +1,11 @@
 // Scenario files: every setting of a run, parsed strictly from YAML (unknown keys are errors).
 #pragma once
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <string>
 #include <utility>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "surfmap/control/map_controller.hpp"
 #include "surfmap/control/paper_controller.hpp"
@@ -29,10 +28,10 @@ struct ObjectConfig {
 
 struct RobotConfig {
   std::string urdf;  // default: datasets/robots/hermies3.urdf of the source tree
-  Pose2 start_world{-1.904, -0.356, 0.0};  // platform start (x_m, y_m, heading; heading in rad)
-  double arm_base_height_m = 0.75;         // arm base above the floor
+  Pose2 start_world{-1.904, -0.356, 0.0};   // platform start (x_m, y_m, heading; heading in rad)
+  double arm_base_height_m = 0.75;          // arm base above the floor
   Pose2 home_arm{-0.880, -0.356, kPi / 2};  // the paper's (x_b, y_b, theta_b)
-  double home_z_m = -0.30;                 // hand height in the arm frame
+  double home_z_m = -0.30;                  // hand height in the arm frame
 };
 
 // Which error sources are on; off multiplies the matching magnitude by zero.

@@ -2,10 +2,9 @@
 // and odometry from encoders with nominal geometry (which cannot see the slip).
 #pragma once
 
+#include <Eigen/Core>
 #include <array>
 #include <random>
-
-#include <Eigen/Core>
 
 #include "surfmap/geometry/types.hpp"
 
@@ -15,13 +14,13 @@ struct PlatformConfig {
   // Nominal wheel contact points in the platform frame (m); see datasets/robots/hermies3.urdf.
   std::array<Eigen::Vector2d, 2> wheel_positions_m{Eigen::Vector2d(0.0, 0.38),
                                                    Eigen::Vector2d(0.0, -0.38)};
-  double wheel_radius_m = 0.15;   // nominal rolling radius, used by the odometry
-  double wheel_width_m = 0.08;    // the contact point wanders across this width
+  double wheel_radius_m = 0.15;  // nominal rolling radius, used by the odometry
+  double wheel_width_m = 0.08;   // the contact point wanders across this width
   double max_wheel_speed_mps = 0.45;
   // Slip: a seeded random process per wheel, invisible to the encoders.
-  double contact_wander_m = 0.0;       // std of the contact point's offset along the axle
-  double rolling_radius_noise = 0.0;   // std of the relative error of the effective radius
-  double slip_correlation_s = 1.5;     // correlation time of both processes
+  double contact_wander_m = 0.0;      // std of the contact point's offset along the axle
+  double rolling_radius_noise = 0.0;  // std of the relative error of the effective radius
+  double slip_correlation_s = 1.5;    // correlation time of both processes
 };
 
 struct WheelCommand {

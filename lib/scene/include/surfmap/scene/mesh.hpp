@@ -1,10 +1,9 @@
 // Triangle meshes: import and export through assimp, and the built-in ground-truth shapes.
 #pragma once
 
+#include <Eigen/Geometry>
 #include <string>
 #include <vector>
-
-#include <Eigen/Geometry>
 
 namespace surfmap::scene {
 

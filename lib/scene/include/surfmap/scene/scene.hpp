@@ -1,10 +1,9 @@
 // The ground truth: a mesh in a CGAL AABB tree for first-hit ray casting and closest points.
 #pragma once
 
+#include <Eigen/Geometry>
 #include <memory>
 #include <optional>
-
-#include <Eigen/Geometry>
 
 #include "surfmap/scene/mesh.hpp"
 

@@ -1,10 +1,9 @@
 // Horizontal cross-sections of a mesh: the true curve a planar surface follower traces.
 #pragma once
 
+#include <Eigen/Core>
 #include <utility>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "surfmap/scene/mesh.hpp"
 

@@ -43,7 +43,7 @@ struct Metrics {
 struct RunResult {
   io::CsvTable log{{}};
   std::shared_ptr<mapping::SurfaceMap> map;  // every valid sample of the run
-  std::string section_csv;  // the true section at the beam's height, for Fig. 7
+  std::string section_csv;                   // the true section at the beam's height, for Fig. 7
   Metrics metrics;
 };
 
@@ -61,7 +61,8 @@ std::string summary(const io::ScenarioConfig& config, const Metrics& metrics,
                     const std::optional<Metrics>& paper = std::nullopt);
 
 // Simulates and writes the run folder (config.yaml, log.csv, metrics.json, points.ply/.pcd,
-// map.bt, section.csv, figures) atomically: on any error nothing is left at out_dir. Returns the printed summary.
+// map.bt, section.csv, figures) atomically: on any error nothing is left at out_dir. Returns the
+// printed summary.
 std::string run(const io::ScenarioConfig& config, const std::string& out_dir, bool overwrite,
                 const Progress& progress = {});
 
