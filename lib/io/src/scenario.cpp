@@ -263,6 +263,13 @@ void validate(const ScenarioConfig& c) {
     throw std::runtime_error("mode = '" + c.mode +
                              "': unknown controller mode (available: paper, map)");
   nonNegative("duration_s", c.duration_s);
+  // Upper bounds so that a typo cannot ask for hours of simulation or gigabytes of buffers.
+  if (c.duration_s > 36000.0) outOfRange("duration_s", c.duration_s, "must be at most 36000 s");
+  if (c.coverage.passes > 1000)
+    outOfRange("coverage.passes", c.coverage.passes, "must be at most 1000");
+  if (c.controller.M > 100000) outOfRange("controller.M", c.controller.M, "must be at most 100000");
+  if (c.rates.clock_hz > 100000.0)
+    outOfRange("rates.clock_hz", c.rates.clock_hz, "must be at most 100000 Hz");
   positive("object.scale", c.object.scale);
   if (c.object.mesh.empty()) throw std::runtime_error("object.mesh: no mesh file given");
   positive("robot.arm_base_height_m", c.robot.arm_base_height_m);

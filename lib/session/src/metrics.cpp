@@ -13,9 +13,6 @@
 namespace surfmap::session {
 namespace {
 
-constexpr int kSamplesPerSecond = 100;  // 1 s windows for the low/high-frequency split
-constexpr int kCyclesPerSecond = 10;
-
 std::vector<double> finite(const std::vector<double>& v) {
   std::vector<double> out;
   out.reserve(v.size());
@@ -80,6 +77,9 @@ double SeriesCollector::meanHitHeight() const {
 Metrics SeriesCollector::finish(const io::ScenarioConfig& cfg, double sim_s, double wall_s) const {
   using namespace evaluation;
   const double deg = 180.0 / kPi;
+  // One-second windows split low from high frequencies, at the rates this run used.
+  const int samples_per_s = std::max(1, static_cast<int>(std::lround(cfg.sensor.rate_hz)));
+  const int cycles_per_s = std::max(1, static_cast<int>(std::lround(cfg.rates.log_hz)));
   Metrics m;
   const ErrorStats e = summarize(standoff_);
   m.standoff_mean_m = e.mean;
@@ -87,31 +87,33 @@ Metrics SeriesCollector::finish(const io::ScenarioConfig& cfg, double sim_s, dou
   m.standoff_max_abs_m = e.max_abs;
   m.standoff_within_20pct = fractionWithin(standoff_, 0.2 * cfg.controller.D_g_m);
   m.standoff_within_1mm = fractionWithin(standoff_, 0.001);
-  m.standoff_lowfreq_peak_m = summarize(movingAverage(standoff_, kSamplesPerSecond)).max_abs;
-  m.standoff_highfreq_std_m = highFrequencyStd(standoff_, kSamplesPerSecond);
+  m.standoff_lowfreq_peak_m = summarize(movingAverage(standoff_, samples_per_s)).max_abs;
+  m.standoff_highfreq_std_m = highFrequencyStd(standoff_, samples_per_s);
   const ErrorStats inc = summarize(scaled(incidence_, deg));
   m.orientation_mean_deg = inc.mean;
   m.orientation_rms_deg = inc.rms;
   m.orientation_max_deg = inc.max_abs;
   m.normal_theta_s_rms_deg = summarize(scaled(theta_s_err_, deg)).rms;
   m.normal_theta_c_rms_deg = summarize(scaled(theta_c_err_, deg)).rms;
-  m.theta_s_highfreq_std_deg = highFrequencyStd(scaled(theta_s_, deg), kCyclesPerSecond);
-  m.theta_c_highfreq_std_deg = highFrequencyStd(scaled(theta_c_, deg), kCyclesPerSecond);
-  m.yaw_lag_cycles = estimateLag(yaw_target_, yaw_meas_, 5.0);
+  m.theta_s_highfreq_std_deg = highFrequencyStd(scaled(theta_s_, deg), cycles_per_s);
+  m.theta_c_highfreq_std_deg = highFrequencyStd(scaled(theta_c_, deg), cycles_per_s);
+  // The lag is found in log samples and reported in controller cycles.
+  m.yaw_lag_cycles =
+      estimateLag(yaw_target_, yaw_meas_, 5.0) * cfg.controller.rate_hz / cfg.rates.log_hz;
   const std::vector<double> w = finite(world_error_);
   const ErrorStats we = summarize(w);
   m.world_error_mean_m = we.mean;
   m.world_error_rms_m = we.rms;
   m.world_error_max_m = we.max_abs;
-  m.world_error_lowfreq_rms_m = summarize(movingAverage(w, kSamplesPerSecond)).rms;
-  m.world_error_highfreq_std_m = highFrequencyStd(w, kSamplesPerSecond);
+  m.world_error_lowfreq_rms_m = summarize(movingAverage(w, samples_per_s)).rms;
+  m.world_error_highfreq_std_m = highFrequencyStd(w, samples_per_s);
   if (!drift_.empty()) {
     m.drift_final_m = drift_.back();
     m.drift_max_m = *std::max_element(drift_.begin(), drift_.end());
     m.drift_heading_final_deg = drift_heading_.back() * deg;
   }
   m.map_normal_rms_deg = summarize(scaled(map_err_, deg)).rms;
-  m.map_normal_highfreq_std_deg = highFrequencyStd(scaled(map_yaw_, deg), kCyclesPerSecond);
+  m.map_normal_highfreq_std_deg = highFrequencyStd(scaled(map_yaw_, deg), cycles_per_s);
   m.map_answers = static_cast<int>(map_err_.size());
   m.map_cycles_used = map_used_;
   m.samples = static_cast<int>(standoff_.size());
