@@ -273,3 +273,25 @@ TEST(MapMode, MapNormalIsQuieterThanTheLineFitOnTheBarrel) {
   EXPECT_GE(m.map_cycles_used, m.cycles / 2);
   EXPECT_LE(m.map_normal_highfreq_std_deg, m.theta_s_highfreq_std_deg / 2.0);
 }
+
+TEST(Planner, PutsTheSensorAtTheDesiredDistanceAndKeepsTheWheelsWithinTheirLimit) {
+  const auto c = sphereByMesh();
+  EXPECT_EQ(c.mode, "map");
+  EXPECT_EQ(c.name, "sphere");
+  EXPECT_DOUBLE_EQ(c.trajectory.sweep_deg, 360.0);
+  EXPECT_EQ(c.coverage.passes, 3);
+  // The first 0.5 s: the platform still at its start, the sensor at D_g from the sphere.
+  const auto r = session::simulate(sphereByMesh(
+      {"duration_s=0.5", "noise.sensor=false", "noise.compliance=false", "noise.backlash=false"}));
+  EXPECT_NEAR(r.metrics.standoff_mean_m, 0.0, 1e-3);
+  EXPECT_EQ(r.metrics.dropouts, 0);
+  // No wheel above 80 % of its limit at the planned speed.
+  for (const auto& w : c.platform.wheel_positions_m) {
+    const Eigen::Vector2d p = transformPoint(c.robot.start_world, w);
+    const double r_start = std::hypot(c.robot.start_world.x - c.trajectory.center_m.x(),
+                                      c.robot.start_world.y - c.trajectory.center_m.y());
+    EXPECT_LE(c.trajectory.speed_mps * (p - c.trajectory.center_m).norm() / r_start,
+              0.8 * c.platform.max_wheel_speed_mps + 1e-9);
+  }
+  EXPECT_THROW(session::planForMesh("/nonexistent.ply", paperBarrel()), std::runtime_error);
+}
