@@ -122,21 +122,27 @@ Eigen::Matrix<double, 6, 1> poseError(const Eigen::Isometry3d& T, const Eigen::I
   return e;
 }
 
+using Jacobian7 = Eigen::Matrix<double, 6, 7>;
+using Vector7 = Eigen::Matrix<double, 7, 1>;
+
+// Jw^T (Jw Jw^T + lambda^2 I)^-1 dx equals the damped SVD solution V S/(S^2+lambda^2) U^T dx
+// exactly, and a 6x6 Cholesky costs a fraction of a 6x7 SVD in the 50 Hz loop. Fixed sizes:
+// nothing here allocates.
+Vector7 dampedSolve(const Jacobian7& Jw, const Eigen::Matrix<double, 6, 1>& dx, double lambda) {
+  Eigen::Matrix<double, 6, 6> A = Jw * Jw.transpose();
+  A.diagonal().array() += lambda * lambda;
+  return Jw.transpose() * A.ldlt().solve(dx);
+}
+
 // dq = W^1/2 (J W^1/2)^+_lambda dx with W = diag(w): the damped least-squares solution of
 // J dq = dx minimising sum dq_i^2 / w_i (w = 1: the paper's minimum Euclidean norm).
 // A constant lambda only matters near singularities: it scales a direction with singular value
 // s by s^2 / (s^2 + lambda^2) (0.8 % at home, s_min = 0.22), which the next step makes up.
-Eigen::VectorXd weightedDampedSolve(const Eigen::Matrix<double, 6, Eigen::Dynamic>& J,
-                                    const Eigen::VectorXd& w, const Eigen::Matrix<double, 6, 1>& dx,
-                                    double lambda) {
-  // Jw^T (Jw Jw^T + lambda^2 I)^-1 dx equals the damped SVD solution V S/(S^2+lambda^2) U^T dx
-  // exactly, and a 6x6 Cholesky costs a fraction of a 6x7 SVD in the 50 Hz loop.
-  const Eigen::VectorXd sw = w.cwiseSqrt();
-  const Eigen::Matrix<double, 6, Eigen::Dynamic> Jw = J * sw.asDiagonal();
-  Eigen::Matrix<double, 6, 6> A = Jw * Jw.transpose();
-  A.diagonal().array() += lambda * lambda;
-  const Eigen::VectorXd y = Jw.transpose() * A.ldlt().solve(dx);
-  return sw.cwiseProduct(y);
+Vector7 weightedDampedSolve(const Jacobian7& J, const Vector7& w,
+                            const Eigen::Matrix<double, 6, 1>& dx, double lambda) {
+  const Vector7 sw = w.cwiseSqrt();
+  const Jacobian7 Jw = J * sw.asDiagonal();
+  return sw.cwiseProduct(dampedSolve(Jw, dx, lambda));
 }
 
 }  // namespace
@@ -227,6 +233,42 @@ Eigen::Matrix<double, 6, Eigen::Dynamic> ArmKinematics::jacobian(const Eigen::Ve
   return impl_->jac_scratch.data;
 }
 
+void ArmKinematics::fkJacobian(const Eigen::VectorXd& q, Eigen::Isometry3d& T, Jacobian7& J) const {
+  impl_->load(q);
+  // KDL::ChainJntToJacSolver::JntToJac, keeping the frame it builds (which is exactly what
+  // ChainFkSolverPos_recursive computes: the same products in the same order).
+  const KDL::Chain& chain = impl_->chain;
+  const KDL::JntArray& qk = impl_->q_scratch;
+  KDL::Twist cols[kJoints];
+  KDL::Frame T_tmp = KDL::Frame::Identity();
+  KDL::Twist t_tmp = KDL::Twist::Zero();
+  int j = 0;
+  for (unsigned i = 0; i < chain.getNrOfSegments(); ++i) {
+    const KDL::Segment& seg = chain.getSegment(i);
+    const bool moving = seg.getJoint().getType() != KDL::Joint::Fixed;
+    KDL::Frame total;
+    if (moving) {
+      total = T_tmp * seg.pose(qk(j));
+      t_tmp = T_tmp.M * seg.twist(qk(j), 1.0);
+    } else {
+      total = T_tmp * seg.pose(0.0);
+    }
+    const KDL::Vector dp = total.p - T_tmp.p;
+    for (int c = 0; c < j; ++c) cols[c] = cols[c].RefPoint(dp);
+    if (moving) cols[j++] = t_tmp;
+    T_tmp = total;
+  }
+  for (int c = 0; c < kJoints; ++c) {
+    J.col(c) << cols[c].vel(0), cols[c].vel(1), cols[c].vel(2), cols[c].rot(0), cols[c].rot(1),
+        cols[c].rot(2);
+  }
+  T = Eigen::Isometry3d::Identity();
+  for (int r = 0; r < 3; ++r) {
+    T.translation()(r) = T_tmp.p(r);
+    for (int c = 0; c < 3; ++c) T.linear()(r, c) = T_tmp.M(r, c);
+  }
+}
+
 const Eigen::VectorXd& ArmKinematics::lowerLimits() const { return impl_->lower; }
 const Eigen::VectorXd& ArmKinematics::upperLimits() const { return impl_->upper; }
 const Eigen::VectorXd& ArmKinematics::velocityLimits() const { return impl_->velocity; }
@@ -280,6 +322,10 @@ ArmIk::ArmIk(const ArmKinematics& kinematics, const ArmIkConfig& config)
   if (!(cfg_.joint_limit_margin_rad > 0.0)) {
     bad("joint_limit_margin_rad must be > 0", cfg_.joint_limit_margin_rad);
   }
+  // ArmKinematics refuses any other chain; step() relies on it for its fixed-size types.
+  if (kin_.numJoints() != ArmKinematics::kJoints) {
+    throw std::logic_error("ArmIk: the arm must have 7 joints");
+  }
 }
 
 void ArmIk::reset(const Eigen::VectorXd& q) const {
@@ -295,30 +341,36 @@ void ArmIk::reset() const { last_setpoint_.resize(0); }
 Eigen::VectorXd ArmIk::step(const Eigen::VectorXd& q_measured, const Eigen::Isometry3d& T_goal,
                             double dt_s) const {
   const Eigen::VectorXd& previous = last_setpoint_.size() == 0 ? q_measured : last_setpoint_;
-  Eigen::VectorXd q = next(q_measured, previous, T_goal, dt_s);
-  last_setpoint_ = q;
-  return q;
+  const JointVector7 q = next(q_measured, previous, T_goal, dt_s);
+  last_setpoint_ = q;  // sized once; later steps copy in place
+  return last_setpoint_;
 }
 
-Eigen::VectorXd ArmIk::next(const Eigen::VectorXd& q_measured, const Eigen::VectorXd& q_previous,
-                            const Eigen::Isometry3d& T_goal, double dt_s) const {
+ArmIk::JointVector7 ArmIk::next(const Eigen::VectorXd& q_measured,
+                                const Eigen::VectorXd& q_previous, const Eigen::Isometry3d& T_goal,
+                                double dt_s) const {
   if (!(dt_s > 0.0)) {
     throw std::invalid_argument("ArmIk::step: dt must be > 0 (got " + std::to_string(dt_s) + ")");
   }
+  constexpr int n = ArmKinematics::kJoints;
+  Eigen::Isometry3d T;
+  Jacobian7 J;
+  kin_.fkJacobian(q_measured, T, J);  // checks q_measured's size
+  const Vector7 qm = q_measured;
+  const Vector7 qp = q_previous;
   const Eigen::VectorXd& lo = kin_.lowerLimits();
   const Eigen::VectorXd& hi = kin_.upperLimits();
-  const Eigen::Matrix<double, 6, 1> dx = cfg_.gain * poseError(kin_.fk(q_measured), T_goal);
-  const Eigen::Matrix<double, 6, Eigen::Dynamic> J = kin_.jacobian(q_measured);
-  const int n = kin_.numJoints();
+  const Eigen::Matrix<double, 6, 1> dx = cfg_.gain * poseError(T, T_goal);
 
-  // Plain minimum-norm first; then, if it drives a joint into the margin near a limit, solve
-  // again with that joint's weight cut (quadratically to ~0 at the limit), so the redundancy
-  // moves the other joints instead of the clamp below distorting the motion.
-  Eigen::VectorXd w = Eigen::VectorXd::Ones(n);
-  Eigen::VectorXd dq = weightedDampedSolve(J, w, dx, cfg_.damping);
+  // Plain minimum-norm first (w = 1, so J W^1/2 = J); then, if it drives a joint into the
+  // margin near a limit, solve again with that joint's weight cut (quadratically to ~0 at the
+  // limit), so the redundancy moves the other joints instead of the clamp below distorting the
+  // motion.
+  Vector7 dq = dampedSolve(J, dx, cfg_.damping);
+  Vector7 w = Vector7::Ones();
   bool reweighted = false;
   for (int i = 0; i < n; ++i) {
-    const double room = dq(i) < 0.0 ? q_measured(i) - lo(i) : hi(i) - q_measured(i);
+    const double room = dq(i) < 0.0 ? qm(i) - lo(i) : hi(i) - qm(i);
     if (room < cfg_.joint_limit_margin_rad) {
       const double r = std::max(room, 0.0) / cfg_.joint_limit_margin_rad;
       w(i) = std::max(r * r, 1e-4);
@@ -328,14 +380,14 @@ Eigen::VectorXd ArmIk::next(const Eigen::VectorXd& q_measured, const Eigen::Vect
   if (reweighted) dq = weightedDampedSolve(J, w, dx, cfg_.damping);
 
   // Scale the set-point change (keeping its direction) so the fastest joint meets its limit.
-  const Eigen::VectorXd change = q_measured + dq - q_previous;
+  const Vector7 change = qm + dq - qp;
   double scale = 1.0;
   const Eigen::VectorXd& vmax = kin_.velocityLimits();
   for (int i = 0; i < n; ++i) {
     const double lim = std::min(cfg_.max_joint_speed_rad_s, vmax(i)) * dt_s;
     if (std::abs(change(i)) > lim) scale = std::min(scale, lim / std::abs(change(i)));
   }
-  return (q_previous + scale * change).cwiseMax(lo).cwiseMin(hi);
+  return (qp + scale * change).cwiseMax(lo).cwiseMin(hi);
 }
 
 IkResult ArmIk::solve(const Eigen::VectorXd& q_seed, const Eigen::Isometry3d& T_goal,

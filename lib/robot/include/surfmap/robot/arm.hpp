@@ -60,6 +60,14 @@ class ArmKinematics {
   static Pose2 planar(const Eigen::Isometry3d& T_arm_hand);
 
  private:
+  friend class ArmIk;
+  // The loader enforces exactly 7 revolute joints, so the IK can use fixed-size types.
+  static constexpr int kJoints = 7;
+  using Jacobian7 = Eigen::Matrix<double, 6, kJoints>;
+  // fk(q) and jacobian(q) from one walk down the chain (the same arithmetic as the two KDL
+  // solvers, which would each walk it); does not allocate. Throws like fk() on a bad q size.
+  void fkJacobian(const Eigen::VectorXd& q, Eigen::Isometry3d& T_arm_hand, Jacobian7& J) const;
+
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
@@ -87,7 +95,9 @@ struct IkResult {
 // step() remembers its last set-point so it can rate-limit the set-point itself: were the limit
 // applied relative to the measured joints, a servo lagging its set-point by ~0.1 s would move
 // ~5x slower than the limit. That memory is mutable so a const ArmIk can be stepped; like
-// ArmKinematics, one object is not safe to use from several threads at once.
+// ArmKinematics, one object is not safe to use from several threads at once (single-threaded
+// use only). step() works in fixed-size (7-joint) types and one combined FK/Jacobian pass, so
+// it allocates nothing beyond its by-value result.
 class ArmIk {
  public:
   // Throws std::invalid_argument on a config value out of range.
@@ -111,8 +121,9 @@ class ArmIk {
   const ArmIkConfig& config() const { return cfg_; }
 
  private:
-  Eigen::VectorXd next(const Eigen::VectorXd& q_measured, const Eigen::VectorXd& q_previous,
-                       const Eigen::Isometry3d& T_goal, double dt_s) const;
+  using JointVector7 = Eigen::Matrix<double, ArmKinematics::kJoints, 1>;
+  JointVector7 next(const Eigen::VectorXd& q_measured, const Eigen::VectorXd& q_previous,
+                    const Eigen::Isometry3d& T_goal, double dt_s) const;
 
   ArmKinematics kin_;
   ArmIkConfig cfg_;
