@@ -5,6 +5,7 @@
 
 namespace surfmap::app {
 
+void addEvaluateCommand(CLI::App& app);
 void addMeshCommand(CLI::App& app);
 void addRunCommand(CLI::App& app);
 

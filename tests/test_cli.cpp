@@ -147,3 +147,41 @@ TEST(Cli, MeshRunMapsTheSphereAndContinues) {
   std::ofstream(d / "a" / "points.pcd") << "garbage";
   expectRunError("--continue '" + (d / "a").string() + "'", "points.pcd");
 }
+
+TEST(Cli, EvaluateIdenticalMeshesScoresOne) {
+  const fs::path d = scratch("evaluate");
+  const std::string json = (d / "m.json").string();
+  const Result r = surfmap(
+      "evaluate meshes/barrel.ply --truth meshes/barrel.ply --density 2e4 "
+      "--json '" +
+      json + "' --histogram '" + (d / "h.png").string() + "'");
+  ASSERT_EQ(r.code, 0) << r.output;
+  // Both F-score rows at 1 and 5 mm read 1.0000; the options are printed with the result.
+  EXPECT_NE(r.output.find("F-score @ 1.00 mm"), std::string::npos) << r.output;
+  const auto f1 = r.output.find("F-score @ 1.00 mm");
+  EXPECT_NE(r.output.substr(f1, 60).find("1.0000"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("20000 points/m²"), std::string::npos) << r.output;
+  EXPECT_TRUE(fs::exists(json));
+  std::ifstream j(json);
+  const std::string text((std::istreambuf_iterator<char>(j)), {});
+  EXPECT_NE(text.find("\"fscore\": 1.0"), std::string::npos) << text;
+
+  // Bad input: one line, non-zero exit.
+  for (const std::string& args :
+       {std::string("evaluate meshes/barrel.ply --truth /nonexistent/gt.ply"),
+        std::string("evaluate /nonexistent/r.ply --truth meshes/barrel.ply"),
+        std::string("evaluate meshes/barrel.ply --truth meshes/barrel.ply --density -1"),
+        std::string("evaluate meshes/barrel.ply --truth meshes/barrel.ply --thresholds 1,x"),
+        std::string("evaluate meshes/barrel.ply --truth meshes/barrel.ply --seed -3"),
+        std::string("evaluate meshes/barrel.ply --truth meshes/barrel.ply --histogram h.jpg"),
+        std::string("evaluate meshes/barrel.ply")}) {
+    const Result bad = surfmap(args);
+    EXPECT_NE(bad.code, 0) << args;
+    EXPECT_EQ(lines(bad.output), 1) << args << "\n" << bad.output;
+  }
+  std::ofstream(d / "empty.csv") << "xs_m,ys_m,zs_m\n";
+  const Result empty =
+      surfmap("evaluate '" + (d / "empty.csv").string() + "' --truth meshes/barrel.ply");
+  EXPECT_NE(empty.code, 0);
+  EXPECT_NE(empty.output.find("no points"), std::string::npos) << empty.output;
+}

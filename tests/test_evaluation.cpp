@@ -1,8 +1,13 @@
-// Time-series statistics used by the run metrics.
+// Time-series statistics used by the run metrics, and the reconstruction metrics.
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <stdexcept>
 
+#include "surfmap/evaluation/reconstruction_metrics.hpp"
 #include "surfmap/evaluation/series.hpp"
 
 using namespace surfmap::evaluation;
@@ -38,4 +43,204 @@ TEST(Series, LagOfADelayedCopy) {
   }
   EXPECT_NEAR(estimateLag(target, measured, 5.0), 1.5, 0.05);
   EXPECT_NEAR(estimateLag(target, target, 5.0), 0.0, 1e-12);
+}
+
+// ---- Reconstruction metrics: exact answers on planes, where every distance is known. ----
+
+namespace {
+
+using surfmap::scene::TriangleMesh;
+
+// The rectangle [x0, x1] x [y0, y1] at height z, as two triangles facing +z.
+TriangleMesh rectangle(double x0, double x1, double y0, double y1, double z = 0.0) {
+  TriangleMesh m;
+  m.vertices = {{x0, y0, z}, {x1, y0, z}, {x1, y1, z}, {x0, y1, z}};
+  m.faces = {{0, 1, 2}, {0, 2, 3}};
+  return m;
+}
+
+// A grid of points over the rectangle, `step` apart, both ends included.
+std::vector<Eigen::Vector3d> grid(double x0, double x1, double y0, double y1, double step) {
+  std::vector<Eigen::Vector3d> p;
+  for (int i = 0; x0 + i * step <= x1 + 1e-12; ++i)
+    for (int j = 0; y0 + j * step <= y1 + 1e-12; ++j)
+      p.emplace_back(x0 + i * step, y0 + j * step, 0);
+  return p;
+}
+
+// 1e6 points/m² on a 10 cm square: 10 000 samples a side, enough for the 1 % tolerances below.
+ReconstructionMetricsConfig planeConfig() { return ReconstructionMetricsConfig{}; }
+
+}  // namespace
+
+TEST(ReconstructionMetrics, SamplingIsUniformByArea) {
+  // Two triangles of areas 1 and 3 (m²): a quarter of the samples fall in the first.
+  TriangleMesh m;
+  m.vertices = {{0, 0, 0}, {1, 0, 0}, {0, 2, 0}, {3, 0, 5}, {3, 2, 5}, {6, 0, 5}};
+  m.faces = {{0, 1, 2}, {3, 5, 4}};
+  EXPECT_DOUBLE_EQ(surfaceArea(m), 4.0);
+  std::mt19937_64 rng(3);
+  const auto s = sampleSurface(m, 40000, rng);
+  ASSERT_EQ(s.size(), 40000u);
+  int first = 0;
+  double mx = 0.0, my = 0.0;
+  for (const auto& p : s) {
+    if (p.z() < 1.0) {
+      ++first;
+      mx += p.x();
+      my += p.y();
+      EXPECT_GE(p.x(), -1e-12);
+      EXPECT_LE(p.x() / 1.0 + p.y() / 2.0, 1.0 + 1e-12);  // inside the first triangle
+    }
+  }
+  EXPECT_NEAR(first / 40000.0, 0.25, 0.01);
+  // Uniform in a triangle puts the mean at the centroid (1/3, 2/3).
+  EXPECT_NEAR(mx / first, 1.0 / 3.0, 0.01);
+  EXPECT_NEAR(my / first, 2.0 / 3.0, 0.02);
+  // The count follows the density, with the minimum for tiny meshes.
+  ReconstructionMetricsConfig c;
+  c.sample_density_per_m2 = 1000.0;
+  EXPECT_EQ(sampleCount(4.0, c), 4000u);
+  EXPECT_EQ(sampleCount(1e-6, c), c.min_samples);
+}
+
+TEST(ReconstructionMetrics, PlaneOffsetByOneMillimetre) {
+  // Same extent, 1 mm apart: every sample of either side projects inside the other, so both
+  // directions' distances are exactly 1 mm.
+  const TriangleMesh truth = rectangle(0, 0.1, 0, 0.1);
+  const TriangleMesh recon = rectangle(0, 0.1, 0, 0.1, 0.001);
+  const auto e = evaluateReconstruction(recon, truth, {}, planeConfig());
+  const ReconstructionMetrics& m = e.unrestricted;
+  EXPECT_NEAR(m.accuracy_m, 0.001, 0.00002);
+  EXPECT_NEAR(m.completeness_m, 0.001, 0.00002);
+  EXPECT_NEAR(m.chamfer_l1_m, 0.001, 0.00002);
+  EXPECT_NEAR(m.hausdorff_m, 0.001, 1e-9);
+  EXPECT_NEAR(m.p95_m, 0.001, 1e-9);
+  EXPECT_EQ(m.reconstruction_samples, 10000u);
+  EXPECT_EQ(m.truth_samples, 10000u);
+  ASSERT_EQ(m.scores.size(), 3u);
+  // 1 mm is not below tau = 1 mm (strict), but below 2 and 5 mm.
+  EXPECT_NEAR(m.scores[1].fscore, 1.0, 1e-12);
+  EXPECT_NEAR(m.scores[2].fscore, 1.0, 1e-12);
+  EXPECT_FALSE(e.swept.has_value());
+  EXPECT_NEAR(e.truth_area_m2, 0.01, 1e-15);
+
+  // A truth larger by 2 cm on every side: accuracy stays 1 mm, and completeness gains the
+  // border, whose mean distance is computed here from the geometry.
+  const TriangleMesh big = rectangle(-0.02, 0.12, -0.02, 0.12);
+  const auto e2 = evaluateReconstruction(recon, big, {}, planeConfig());
+  EXPECT_NEAR(e2.unrestricted.accuracy_m, 0.001, 0.00002);
+  EXPECT_GT(e2.unrestricted.completeness_m, 0.005);
+  EXPECT_NEAR(e2.unrestricted.scores[1].precision, 1.0, 1e-12);
+  // Recall at 2 mm: the part of the big square within sqrt(2² - 1²) mm of the small one.
+  const double reach = std::sqrt(0.002 * 0.002 - 0.001 * 0.001);
+  const double inner =
+      (0.1 + 2 * reach) * (0.1 + 2 * reach) - (4 - std::acos(-1.0)) * reach * reach;
+  EXPECT_NEAR(e2.unrestricted.scores[1].recall, inner / (0.14 * 0.14), 0.015);
+}
+
+TEST(ReconstructionMetrics, HalfReconstructionCompletenessAndRecallMatchTheGeometry) {
+  // The reconstruction is the left half of the truth square (side L = 10 cm). A truth sample at
+  // x > L/2 is x - L/2 from it: mean completeness = (1/2) (L/4) = L/8 = 12.5 mm; recall at tau
+  // = share with x < L/2 + tau = 1/2 + tau/L; precision is 1.
+  const double L = 0.1;
+  const TriangleMesh truth = rectangle(0, L, 0, L);
+  const TriangleMesh half = rectangle(0, L / 2, 0, L);
+  const auto check = [&](const ReconstructionEvaluation& e, double completeness_tol) {
+    const ReconstructionMetrics& m = e.unrestricted;
+    EXPECT_NEAR(m.accuracy_m, 0.0, 1e-9);
+    EXPECT_NEAR(m.completeness_m, L / 8, 0.05 * L / 8 + completeness_tol);
+    EXPECT_NEAR(m.hausdorff_m, L / 2, 0.002);
+    for (const ThresholdScore& s : m.scores) {
+      EXPECT_NEAR(s.precision, 1.0, 1e-12);
+      EXPECT_NEAR(s.recall, 0.5 + s.tau_m / L, 0.015) << s.tau_m;
+      EXPECT_NEAR(s.fscore, 2 * s.recall / (1 + s.recall), 1e-12);
+    }
+  };
+  check(evaluateReconstruction(half, truth, {}, planeConfig()), 0.0);
+  // The same half as a point cloud 0.5 mm apart: nearest-point distances, within 0.36 mm.
+  check(evaluateReconstruction(grid(0, L / 2, 0, L, 0.0005), truth, {}, planeConfig()), 0.0004);
+}
+
+TEST(ReconstructionMetrics, IdenticalMeshesScoreOne) {
+  const TriangleMesh barrel = surfmap::scene::loadMesh(SURFMAP_SOURCE_DIR "/meshes/barrel.ply");
+  ReconstructionMetricsConfig c;
+  c.sample_density_per_m2 = 1e5;
+  const auto e = evaluateReconstruction(barrel, barrel, {}, c);
+  EXPECT_LT(e.unrestricted.accuracy_m, 1e-9);
+  EXPECT_LT(e.unrestricted.completeness_m, 1e-9);
+  EXPECT_DOUBLE_EQ(e.unrestricted.scores[0].fscore, 1.0);
+  EXPECT_NEAR(e.reconstruction_area_m2, e.truth_area_m2, 1e-12);
+}
+
+TEST(ReconstructionMetrics, SweptRegionRestrictsTheTruth) {
+  // Swept points cover x <= 4 cm; with the 1 cm radius the swept truth is x < 5 cm, exactly
+  // the half that was reconstructed: completeness 0 there, 12.5 mm unrestricted.
+  const double L = 0.1;
+  const TriangleMesh truth = rectangle(0, L, 0, L);
+  const TriangleMesh half = rectangle(0, L / 2, 0, L);
+  const auto e = evaluateReconstruction(half, truth, grid(0, 0.04, 0, L, 0.002), planeConfig());
+  ASSERT_TRUE(e.swept.has_value());
+  EXPECT_NEAR(e.swept->completeness_m, 0.0, 1e-9);
+  EXPECT_NEAR(e.swept->scores[0].recall, 1.0, 1e-12);
+  EXPECT_NEAR(e.swept->scores[0].fscore, 1.0, 1e-12);
+  EXPECT_NEAR(static_cast<double>(e.swept->truth_samples) / e.unrestricted.truth_samples, 0.5,
+              0.015);
+  EXPECT_EQ(e.swept->reconstruction_samples, e.unrestricted.reconstruction_samples);
+  EXPECT_NEAR(e.unrestricted.completeness_m, L / 8, 0.05 * L / 8);
+  EXPECT_NE(toJson(e, planeConfig()).find("\"swept\": {"), std::string::npos);
+}
+
+TEST(ReconstructionMetrics, SameSeedSameNumbers) {
+  const TriangleMesh truth = rectangle(0, 0.1, 0, 0.1);
+  const TriangleMesh half = rectangle(0, 0.05, 0, 0.1, 0.0005);
+  ReconstructionMetricsConfig c;
+  const auto a = evaluateReconstruction(half, truth, {}, c);
+  const auto b = evaluateReconstruction(half, truth, {}, c);
+  EXPECT_EQ(a.unrestricted.completeness_m, b.unrestricted.completeness_m);
+  EXPECT_EQ(a.unrestricted.p95_m, b.unrestricted.p95_m);
+  EXPECT_EQ(a.unrestricted.scores[0].recall, b.unrestricted.scores[0].recall);
+  EXPECT_EQ(toJson(a, c), toJson(b, c));
+  c.seed = 2;
+  const auto other = evaluateReconstruction(half, truth, {}, c);
+  EXPECT_NE(a.unrestricted.completeness_m, other.unrestricted.completeness_m);
+}
+
+TEST(ReconstructionMetrics, BadInput) {
+  const TriangleMesh truth = rectangle(0, 0.1, 0, 0.1);
+  ReconstructionMetricsConfig c;
+  EXPECT_THROW(evaluateReconstruction(std::vector<Eigen::Vector3d>{}, truth, {}, c),
+               std::invalid_argument);
+  EXPECT_THROW(evaluateReconstruction(truth, TriangleMesh{}, {}, c), std::invalid_argument);
+  TriangleMesh flat = truth;
+  flat.vertices[2] = flat.vertices[1];
+  flat.vertices[3] = flat.vertices[0];  // every face degenerate: no area
+  EXPECT_THROW(evaluateReconstruction(flat, truth, {}, c), std::invalid_argument);
+  c.thresholds_m = {0.001, -1.0};
+  EXPECT_THROW(evaluateReconstruction(truth, truth, {}, c), std::invalid_argument);
+  const ReconstructionMetrics empty = metricsFromDistances({}, {}, {0.001});
+  EXPECT_EQ(empty.scores[0].fscore, 0.0);
+  EXPECT_THROW(loadMeshOrPoints("/nonexistent/points.ply"), std::runtime_error);
+}
+
+TEST(ReconstructionMetrics, PointFiles) {
+  const auto dir = std::filesystem::temp_directory_path() / "surfmap_test_evaluation_points";
+  std::filesystem::create_directories(dir);
+  // log.csv style: nan rows (beam missed) are skipped.
+  std::ofstream(dir / "log.csv") << "t_s,xs_m,ys_m,zs_m\n0,1,2,3\n0.1,nan,nan,nan\n0.2,4,5,6\n";
+  const TriangleMesh csv = loadMeshOrPoints((dir / "log.csv").string());
+  ASSERT_EQ(csv.vertices.size(), 2u);
+  EXPECT_TRUE(csv.faces.empty());
+  EXPECT_EQ(csv.vertices[1], Eigen::Vector3d(4, 5, 6));
+  // A PLY with vertices only is a point cloud.
+  std::ofstream(dir / "p.ply") << "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\n"
+                                  "property float y\nproperty float z\nend_header\n"
+                                  "0 0 0\n1 0 0\n0 1 0.5\n";
+  const TriangleMesh ply = loadMeshOrPoints((dir / "p.ply").string());
+  ASSERT_EQ(ply.vertices.size(), 3u);
+  EXPECT_TRUE(ply.faces.empty());
+  EXPECT_NEAR(ply.vertices[2].z(), 0.5, 1e-7);
+  std::ofstream(dir / "bad.csv") << "a,b,c\n1,2,3\n";
+  EXPECT_THROW(loadMeshOrPoints((dir / "bad.csv").string()), std::runtime_error);
+  std::filesystem::remove_all(dir);
 }

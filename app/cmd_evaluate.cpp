@@ -1,0 +1,250 @@
+// `surfmap evaluate RECON --truth GT`: reconstruction metrics against a ground-truth mesh.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "commands.hpp"
+#include "surfmap/evaluation/reconstruction_metrics.hpp"
+#include "surfmap/io/csv.hpp"
+#include "surfmap/io/plot.hpp"
+#include "surfmap/scene/mesh.hpp"
+
+namespace surfmap::app {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct EvaluateOptions {
+  std::string input;
+  std::string truth;
+  std::string swept;
+  double density_per_m2 = evaluation::ReconstructionMetricsConfig{}.sample_density_per_m2;
+  std::vector<double> thresholds_mm{1.0, 2.0, 5.0};
+  std::uint64_t seed = 1;
+  double swept_radius_mm = 10.0;
+  std::string json;
+  std::string histogram;
+};
+
+std::string fixed(double v, int digits) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", digits, v);
+  return buf;
+}
+
+// One row of the table: the label, then the unrestricted and (if any) the swept value.
+void row(std::ostream& out, const std::string& label, const std::string& all,
+         const std::string& swept, bool with_swept) {
+  char buf[160];
+  std::snprintf(buf, sizeof buf, "  %-26s %14s", label.c_str(), all.c_str());
+  out << buf;
+  if (with_swept) {
+    std::snprintf(buf, sizeof buf, " %14s", swept.c_str());
+    out << buf;
+  }
+  out << "\n";
+}
+
+void printTable(const evaluation::ReconstructionEvaluation& e,
+                const evaluation::ReconstructionMetricsConfig& c, const EvaluateOptions& opt) {
+  const bool sw = e.swept.has_value();
+  const evaluation::ReconstructionMetrics& a = e.unrestricted;
+  const evaluation::ReconstructionMetrics& s = sw ? *e.swept : e.unrestricted;
+  std::ostream& out = std::cout;
+  out << "reconstruction " << opt.input << " ("
+      << (e.reconstruction_is_cloud ? "point cloud, points as is"
+                                    : "mesh, " + fixed(e.reconstruction_area_m2, 4) + " m²")
+      << ")\ntruth " << opt.truth << " (" << fixed(e.truth_area_m2, 4) << " m²)\n";
+  out << "sampling " << c.sample_density_per_m2 << " points/m² (at least " << c.min_samples
+      << " per mesh), seed " << c.seed << ", thresholds";
+  for (std::size_t i = 0; i < c.thresholds_m.size(); ++i)
+    out << (i ? ", " : " ") << c.thresholds_m[i] * 1e3;
+  out << " mm\n";
+  if (sw)
+    out << "swept region: truth within " << fixed(c.swept_radius_m * 1e3, 1) << " mm of the "
+        << e.swept_points << " points of " << opt.swept << "\n";
+  const auto mm = [](double m) { return fixed(m * 1e3, 3) + " mm"; };
+  row(out, "", "unrestricted", "swept", sw);
+  row(out, "reconstruction samples", std::to_string(a.reconstruction_samples),
+      std::to_string(s.reconstruction_samples), sw);
+  row(out, "truth samples", std::to_string(a.truth_samples), std::to_string(s.truth_samples), sw);
+  row(out, "accuracy", mm(a.accuracy_m), mm(s.accuracy_m), sw);
+  row(out, "completeness", mm(a.completeness_m), mm(s.completeness_m), sw);
+  row(out, "Chamfer-L1", mm(a.chamfer_l1_m), mm(s.chamfer_l1_m), sw);
+  row(out, "Hausdorff", mm(a.hausdorff_m), mm(s.hausdorff_m), sw);
+  row(out, "95th percentile", mm(a.p95_m), mm(s.p95_m), sw);
+  for (std::size_t i = 0; i < a.scores.size(); ++i) {
+    const std::string at = " @ " + fixed(a.scores[i].tau_m * 1e3, 2) + " mm";
+    row(out, "precision" + at, fixed(a.scores[i].precision, 4), fixed(s.scores[i].precision, 4),
+        sw);
+    row(out, "recall" + at, fixed(a.scores[i].recall, 4), fixed(s.scores[i].recall, 4), sw);
+    row(out, "F-score" + at, fixed(a.scores[i].fscore, 4), fixed(s.scores[i].fscore, 4), sw);
+  }
+}
+
+// Written to a temporary name and renamed, so a failed write leaves no partial file.
+void writeFile(const std::string& path, const std::string& text) {
+  const fs::path parent = fs::path(path).parent_path();
+  std::error_code ec;
+  if (!parent.empty()) fs::create_directories(parent, ec);
+  if (ec)
+    throw std::runtime_error("cannot create folder '" + parent.string() + "': " + ec.message());
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream f(tmp, std::ios::binary);
+    f << text;
+    if (!f) throw std::runtime_error("cannot write '" + path + "'");
+  }
+  fs::rename(tmp, path, ec);
+  if (ec) throw std::runtime_error("cannot write '" + path + "': " + ec.message());
+}
+
+// Both directions' distances as shares per bin, drawn by gnuplot through io::renderFigures (which
+// writes plots/<stem>.gp next to the image); the bins stop at the 99th percentile so that a few
+// far outliers do not squash the rest into one bar.
+void writeHistogram(const evaluation::ReconstructionEvaluation& e,
+                    const evaluation::ReconstructionMetricsConfig& c, const std::string& path) {
+  const fs::path p(path);
+  if (p.extension() != ".png")
+    throw std::runtime_error("--histogram '" + path + "': the file must end in .png");
+  const std::string folder = p.parent_path().empty() ? "." : p.parent_path().string();
+  const std::string stem = p.stem().string();
+  // With a swept region the completeness side is the swept truth: the rest is, by definition,
+  // surface the beam never reached and would swamp the plot.
+  const std::vector<double>& d_gr =
+      e.swept ? e.swept_truth_to_reconstruction_m : e.truth_to_reconstruction_m;
+  std::vector<double> all(e.reconstruction_to_truth_m);
+  all.insert(all.end(), d_gr.begin(), d_gr.end());
+  std::sort(all.begin(), all.end());
+  double top = all.empty() ? 0.0 : all[static_cast<std::size_t>(0.99 * (all.size() - 1))];
+  for (double t : c.thresholds_m) top = std::max(top, 1.2 * t);
+  if (!(top > 0.0)) top = 1e-3;  // all distances zero and no threshold: any scale will do
+  const int bins = 60;
+  const double width = top / bins;
+  const auto shares = [&](const std::vector<double>& d) {
+    std::vector<double> h(bins, 0.0);
+    for (double x : d) h[static_cast<int>(std::min(bins - 1.0, x / width))] += 1.0;
+    for (double& v : h) v *= d.empty() ? 0.0 : 100.0 / static_cast<double>(d.size());
+    return h;
+  };
+  const std::vector<double> hr = shares(e.reconstruction_to_truth_m);
+  const std::vector<double> hg = shares(d_gr);
+  io::CsvTable table({"distance_mm", "reconstruction_to_truth_pct", "truth_to_reconstruction_pct"});
+  for (int i = 0; i < bins; ++i) table.addRow({(i + 0.5) * width * 1e3, hr[i], hg[i]});
+  fs::create_directories(fs::path(folder) / "plots");
+  writeFile((fs::path(folder) / "plots" / (stem + ".csv")).string(), table.str());
+
+  std::ostringstream gp;
+  gp << "set title 'Distances: reconstruction to truth (accuracy) and truth to reconstruction "
+        "(completeness)'\n"
+     << "set xlabel 'distance (mm), last bin holds everything beyond'\nset ylabel 'share (%)'\n"
+     << "set xrange [0:" << top * 1e3 << "]\n"
+     << "set style fill transparent solid 0.5 noborder\nset boxwidth " << width * 1e3 << "\n";
+  for (double t : c.thresholds_m)
+    gp << "set arrow from " << t * 1e3 << ", graph 0 to " << t * 1e3
+       << ", graph 1 nohead dt 2 lc rgb 'gray30'\n";
+  gp << "plot 'plots/" << stem << ".csv' using 'distance_mm':'reconstruction_to_truth_pct' "
+     << "with boxes title 'd(r, G)', \\\n     '' using 'distance_mm':'truth_to_reconstruction_pct' "
+     << "with boxes title '" << (e.swept ? "d(g, R), swept truth" : "d(g, R)") << "'\n";
+  const io::PlotResult r = io::renderFigures(folder, {io::Figure{stem, gp.str()}});
+  if (!r.warning.empty()) std::cerr << "surfmap: warning: " << r.warning << "\n";
+}
+
+void runEvaluate(const EvaluateOptions& opt) {
+  // Checked before the work, so a typo costs no wait.
+  if (opt.thresholds_mm.empty()) throw std::runtime_error("--thresholds: give at least one value");
+  if (!opt.histogram.empty() && fs::path(opt.histogram).extension() != ".png")
+    throw std::runtime_error("--histogram '" + opt.histogram + "': the file must end in .png");
+  evaluation::ReconstructionMetricsConfig config;
+  config.sample_density_per_m2 = opt.density_per_m2;
+  config.seed = opt.seed;
+  config.swept_radius_m = opt.swept_radius_mm * 1e-3;
+  config.thresholds_m.clear();
+  for (double t : opt.thresholds_mm) config.thresholds_m.push_back(t * 1e-3);
+
+  scene::TriangleMesh truth;
+  try {
+    truth = scene::loadMesh(opt.truth);
+  } catch (const std::exception& e) {
+    throw std::runtime_error(std::string("truth: ") + e.what());
+  }
+  const scene::TriangleMesh input = evaluation::loadMeshOrPoints(opt.input);
+  std::vector<Eigen::Vector3d> swept;
+  if (!opt.swept.empty()) swept = evaluation::loadMeshOrPoints(opt.swept).vertices;
+
+  const evaluation::ReconstructionEvaluation e =
+      input.faces.empty() ? evaluation::evaluateReconstruction(input.vertices, truth, swept, config)
+                          : evaluation::evaluateReconstruction(input, truth, swept, config);
+  printTable(e, config, opt);
+  if (!opt.json.empty()) {
+    writeFile(opt.json, evaluation::toJson(e, config));
+    std::cout << "wrote " << opt.json << "\n";
+  }
+  if (!opt.histogram.empty()) {
+    writeHistogram(e, config, opt.histogram);
+    if (fs::exists(opt.histogram)) std::cout << "wrote " << opt.histogram << "\n";
+  }
+}
+
+// CLI11's PositiveNumber prints its whole range (up to DBL_MAX) when a value is wrong.
+const CLI::Validator kPositive(
+    [](std::string& s) -> std::string {
+      char* end = nullptr;
+      const double v = std::strtod(s.c_str(), &end);
+      if (s.empty() || *end != '\0') return "'" + s + "' is not a number";
+      if (!(v > 0.0) || !std::isfinite(v)) return "'" + s + "' must be positive";
+      return {};
+    },
+    "POSITIVE");
+
+const CLI::Validator kCount(
+    [](std::string& s) -> std::string {
+      if (s.empty() || s.find_first_not_of("0123456789") != std::string::npos)
+        return "'" + s + "' is not a non-negative integer";
+      return {};
+    },
+    "UINT");
+
+}  // namespace
+
+void addEvaluateCommand(CLI::App& app) {
+  auto opt = std::make_shared<EvaluateOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "evaluate", "Reconstruction metrics of a mesh or point cloud against a ground-truth mesh");
+  cmd->add_option("input", opt->input,
+                  "Reconstruction: a mesh (sampled by area) or a point file (.ply without faces, "
+                  ".csv), taken as is")
+      ->required();
+  cmd->add_option("--truth", opt->truth, "Ground-truth mesh")->required();
+  cmd->add_option("--swept", opt->swept,
+                  "Points the beam swept (a run's points.ply or log.csv): restricts the truth")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--swept-radius", opt->swept_radius_mm,
+                  "Truth within this distance of a swept point is swept (mm)")
+      ->capture_default_str()
+      ->check(kPositive);
+  cmd->add_option("--density", opt->density_per_m2, "Surface samples per m² on each mesh")
+      ->capture_default_str()
+      ->check(kPositive);
+  cmd->add_option("--thresholds", opt->thresholds_mm, "Precision/recall thresholds (mm)")
+      ->delimiter(',')
+      ->capture_default_str()
+      ->check(kPositive);
+  cmd->add_option("--seed", opt->seed, "Seed of the surface sampling")
+      ->capture_default_str()
+      ->check(kCount);
+  cmd->add_option("--json", opt->json, "Write the metrics as JSON");
+  cmd->add_option("--histogram", opt->histogram, "Plot the distance histogram (PNG, gnuplot)");
+  cmd->callback([opt] { runEvaluate(*opt); });
+}
+
+}  // namespace surfmap::app

@@ -1,0 +1,99 @@
+// Reconstruction vs ground truth (DESIGN.md §5): accuracy, completeness, Chamfer-L1,
+// precision/recall/F-score (Tanks and Temples), Hausdorff and 95th percentile.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstddef>
+#include <cstdint>
+#include <optional>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "surfmap/scene/mesh.hpp"
+
+namespace surfmap::evaluation {
+
+struct ReconstructionMetricsConfig {
+  double sample_density_per_m2 = 1e6;  // surface samples per m² drawn on each mesh
+  std::size_t min_samples = 1000;      // at least this many per mesh, however small its area
+  std::vector<double> thresholds_m{0.001, 0.002, 0.005};  // tau for precision/recall/F (m)
+  std::uint64_t seed = 1;                                 // of the sampling generator
+  double swept_radius_m = 0.01;  // truth within this distance of a swept point counts as swept
+};
+
+struct ThresholdScore {
+  double tau_m = 0.0;
+  double precision = 0.0;  // share of reconstruction samples r with d(r, G) < tau
+  double recall = 0.0;     // share of truth samples g with d(g, R) < tau
+  double fscore = 0.0;     // 2 P R / (P + R), 0 when both are 0
+};
+
+struct ReconstructionMetrics {
+  double accuracy_m = 0.0;             // mean d(r, G)
+  double completeness_m = 0.0;         // mean d(g, R)
+  double chamfer_l1_m = 0.0;           // (accuracy + completeness) / 2
+  double hausdorff_m = 0.0;            // max of both directions' distances
+  double p95_m = 0.0;                  // 95th percentile of both directions' distances pooled
+  std::vector<ThresholdScore> scores;  // one per configured threshold, in the same order
+  std::size_t reconstruction_samples = 0;
+  std::size_t truth_samples = 0;
+};
+
+struct ReconstructionEvaluation {
+  ReconstructionMetrics unrestricted;
+  std::optional<ReconstructionMetrics> swept;  // truth restricted to the swept region, if given
+  double truth_area_m2 = 0.0;
+  double reconstruction_area_m2 = 0.0;  // 0 for a point cloud
+  bool reconstruction_is_cloud = false;
+  std::size_t swept_points = 0;
+  // Per-sample distances of the unrestricted comparison, for histograms.
+  std::vector<double> reconstruction_to_truth_m;        // d(r, G)
+  std::vector<double> truth_to_reconstruction_m;        // d(g, R)
+  std::vector<double> swept_truth_to_reconstruction_m;  // d(g, R) of the swept truth only
+};
+
+// Total area of the faces (m²).
+double surfaceArea(const scene::TriangleMesh& mesh);
+
+// `count` points uniformly distributed over the surface by area (a triangle is picked with
+// probability proportional to its area, then a uniform point inside it).
+// Throws std::invalid_argument for a mesh without area.
+std::vector<Eigen::Vector3d> sampleSurface(const scene::TriangleMesh& mesh, std::size_t count,
+                                           std::mt19937_64& rng);
+
+// The number of samples the config asks for on a surface of this area.
+std::size_t sampleCount(double area_m2, const ReconstructionMetricsConfig& config);
+
+// Metrics from the two directions' distances (exposed so that tests and other callers can
+// score distances computed elsewhere). Empty inputs give zeros.
+ReconstructionMetrics metricsFromDistances(const std::vector<double>& reconstruction_to_truth_m,
+                                           const std::vector<double>& truth_to_reconstruction_m,
+                                           const std::vector<double>& thresholds_m);
+
+// A reconstruction mesh against the truth mesh. `swept_points_world` (e.g. a run's world points)
+// restricts the truth for the `swept` metrics; empty means no restriction and no `swept` result.
+// Throws std::invalid_argument for a mesh without area or a bad config value.
+ReconstructionEvaluation evaluateReconstruction(
+    const scene::TriangleMesh& reconstruction, const scene::TriangleMesh& truth,
+    const std::vector<Eigen::Vector3d>& swept_points_world,
+    const ReconstructionMetricsConfig& config);
+
+// The same for a point cloud taken as is: d(g, R) is the distance to the nearest cloud point.
+// Throws std::invalid_argument for an empty cloud.
+ReconstructionEvaluation evaluateReconstruction(
+    const std::vector<Eigen::Vector3d>& reconstruction_points, const scene::TriangleMesh& truth,
+    const std::vector<Eigen::Vector3d>& swept_points_world,
+    const ReconstructionMetricsConfig& config);
+
+// A mesh or a point file read for evaluation: assimp formats (a PLY without faces gives points
+// only) or a CSV with a header naming xs_m, ys_m, zs_m (log.csv) or x_m, y_m, z_m or x, y, z.
+// Rows with a non-finite coordinate are skipped (log.csv has nan where the beam missed).
+// Throws std::runtime_error naming the file when it is missing, unreadable or holds no points.
+scene::TriangleMesh loadMeshOrPoints(const std::string& path);
+
+// The evaluation as JSON (config values, both metric sets and the sample counts).
+std::string toJson(const ReconstructionEvaluation& evaluation,
+                   const ReconstructionMetricsConfig& config);
+
+}  // namespace surfmap::evaluation

@@ -1,0 +1,391 @@
+// Reconstruction metrics: area-weighted surface sampling, AABB distances to meshes (scene::Scene)
+// and a CGAL kd-tree for distances to point sets (clouds and the swept region).
+#include "surfmap/evaluation/reconstruction_metrics.hpp"
+
+#include <CGAL/Orthogonal_k_neighbor_search.h>
+#include <CGAL/Search_traits_3.h>
+#include <CGAL/Simple_cartesian.h>
+#include <assimp/postprocess.h>
+#include <assimp/scene.h>
+
+#include <algorithm>
+#include <assimp/Importer.hpp>
+#include <cctype>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <stdexcept>
+
+#include "surfmap/scene/scene.hpp"
+
+namespace surfmap::evaluation {
+namespace {
+
+using Kernel = CGAL::Simple_cartesian<double>;
+using Traits = CGAL::Search_traits_3<Kernel>;
+using Search = CGAL::Orthogonal_k_neighbor_search<Traits>;
+
+// Nearest-point distances to a fixed point set. A kd-tree rather than a hash grid: the swept
+// region and the clouds have no natural cell size, and the tree needs none.
+class NearestPoint {
+ public:
+  explicit NearestPoint(const std::vector<Eigen::Vector3d>& points) {
+    std::vector<Kernel::Point_3> pts;
+    pts.reserve(points.size());
+    for (const auto& p : points) pts.emplace_back(p.x(), p.y(), p.z());
+    tree_.insert(pts.begin(), pts.end());
+    tree_.build();
+  }
+  double distance(const Eigen::Vector3d& q) const {
+    const Search search(tree_, Kernel::Point_3(q.x(), q.y(), q.z()), 1);
+    return std::sqrt(search.begin()->second);
+  }
+
+ private:
+  Search::Tree tree_;
+};
+
+void checkConfig(const ReconstructionMetricsConfig& c) {
+  if (!(c.sample_density_per_m2 > 0.0) || !std::isfinite(c.sample_density_per_m2))
+    throw std::invalid_argument("sample density must be positive and finite");
+  if (c.min_samples == 0) throw std::invalid_argument("minimum sample count must be positive");
+  if (!(c.swept_radius_m > 0.0) || !std::isfinite(c.swept_radius_m))
+    throw std::invalid_argument("swept radius must be positive and finite");
+  for (double t : c.thresholds_m)
+    if (!(t > 0.0) || !std::isfinite(t))
+      throw std::invalid_argument("thresholds must be positive and finite");
+}
+
+double mean(const std::vector<double>& v) {
+  if (v.empty()) return 0.0;
+  double s = 0.0;
+  for (double x : v) s += x;
+  return s / static_cast<double>(v.size());
+}
+
+double shareBelow(const std::vector<double>& v, double tau) {
+  if (v.empty()) return 0.0;
+  const auto n = std::count_if(v.begin(), v.end(), [&](double x) { return x < tau; });
+  return static_cast<double>(n) / static_cast<double>(v.size());
+}
+
+// Linear interpolation between order statistics (the usual "type 7" definition).
+double percentile(std::vector<double> v, double q) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const double pos = q * static_cast<double>(v.size() - 1);
+  const auto lo = static_cast<std::size_t>(std::floor(pos));
+  const std::size_t hi = std::min(lo + 1, v.size() - 1);
+  return v[lo] + (pos - static_cast<double>(lo)) * (v[hi] - v[lo]);
+}
+
+double triangleArea(const scene::TriangleMesh& m, const Eigen::Vector3i& f) {
+  const Eigen::Vector3d& a = m.vertices[f[0]];
+  return 0.5 * (m.vertices[f[1]] - a).cross(m.vertices[f[2]] - a).norm();
+}
+
+// The truth samples and their areas are drawn first, from the run's one generator, so that the
+// truth side is the same for any reconstruction compared with the same seed.
+struct TruthSide {
+  double area_m2 = 0.0;
+  std::vector<Eigen::Vector3d> samples;
+};
+
+TruthSide sampleTruth(const scene::TriangleMesh& truth, const ReconstructionMetricsConfig& config,
+                      std::mt19937_64& rng) {
+  TruthSide t;
+  t.area_m2 = surfaceArea(truth);
+  if (!(t.area_m2 > 0.0)) throw std::invalid_argument("the truth mesh has no area");
+  t.samples = sampleSurface(truth, sampleCount(t.area_m2, config), rng);
+  return t;
+}
+
+ReconstructionEvaluation finish(std::vector<double> d_rg, const TruthSide& truth,
+                                const std::vector<double>& d_gr,
+                                const std::vector<Eigen::Vector3d>& swept,
+                                const ReconstructionMetricsConfig& config) {
+  ReconstructionEvaluation e;
+  e.truth_area_m2 = truth.area_m2;
+  e.unrestricted = metricsFromDistances(d_rg, d_gr, config.thresholds_m);
+  e.swept_points = swept.size();
+  if (!swept.empty()) {
+    const NearestPoint near_swept(swept);
+    std::vector<double> d_gr_swept;
+    for (std::size_t i = 0; i < truth.samples.size(); ++i)
+      if (near_swept.distance(truth.samples[i]) <= config.swept_radius_m)
+        d_gr_swept.push_back(d_gr[i]);
+    e.swept = metricsFromDistances(d_rg, d_gr_swept, config.thresholds_m);
+    e.swept_truth_to_reconstruction_m = std::move(d_gr_swept);
+  }
+  e.reconstruction_to_truth_m = std::move(d_rg);
+  e.truth_to_reconstruction_m = d_gr;
+  return e;
+}
+
+std::string lower(std::string s) {
+  std::transform(s.begin(), s.end(), s.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return s;
+}
+
+std::vector<std::string> splitComma(const std::string& line) {
+  std::vector<std::string> out;
+  std::stringstream ss(line);
+  std::string cell;
+  while (std::getline(ss, cell, ',')) {
+    while (!cell.empty() && (cell.back() == '\r' || cell.back() == ' ')) cell.pop_back();
+    while (!cell.empty() && cell.front() == ' ') cell.erase(cell.begin());
+    out.push_back(cell);
+  }
+  return out;
+}
+
+scene::TriangleMesh loadCsvPoints(const std::string& path) {
+  std::ifstream in(path);
+  std::string line;
+  if (!in || !std::getline(in, line))
+    throw std::runtime_error("cannot read point file '" + path + "'");
+  const std::vector<std::string> header = splitComma(line);
+  const auto find = [&](const std::string& name) {
+    const auto it = std::find(header.begin(), header.end(), name);
+    return it == header.end() ? -1 : static_cast<int>(it - header.begin());
+  };
+  int cols[3] = {-1, -1, -1};
+  for (const auto& names :
+       {std::vector<std::string>{"xs_m", "ys_m", "zs_m"},
+        std::vector<std::string>{"x_m", "y_m", "z_m"}, std::vector<std::string>{"x", "y", "z"}}) {
+    for (int k = 0; k < 3; ++k) cols[k] = find(names[k]);
+    if (cols[0] >= 0 && cols[1] >= 0 && cols[2] >= 0) break;
+  }
+  if (cols[0] < 0 || cols[1] < 0 || cols[2] < 0)
+    throw std::runtime_error("point file '" + path +
+                             "' has no xs_m,ys_m,zs_m (or x_m,y_m,z_m or x,y,z) columns");
+  scene::TriangleMesh points;
+  int row = 1;
+  while (std::getline(in, line)) {
+    ++row;
+    if (line.empty() || line == "\r") continue;
+    const std::vector<std::string> cells = splitComma(line);
+    Eigen::Vector3d p;
+    for (int k = 0; k < 3; ++k) {
+      const std::size_t c = static_cast<std::size_t>(cols[k]);
+      if (c >= cells.size())
+        throw std::runtime_error("point file '" + path + "' row " + std::to_string(row) +
+                                 " is short");
+      char* end = nullptr;
+      p[k] = std::strtod(cells[c].c_str(), &end);
+      if (end == cells[c].c_str())
+        throw std::runtime_error("point file '" + path + "' row " + std::to_string(row) + ": '" +
+                                 cells[c] + "' is not a number");
+    }
+    if (p.allFinite()) points.vertices.push_back(p);
+  }
+  return points;
+}
+
+}  // namespace
+
+double surfaceArea(const scene::TriangleMesh& mesh) {
+  double a = 0.0;
+  for (const auto& f : mesh.faces) a += triangleArea(mesh, f);
+  return a;
+}
+
+std::size_t sampleCount(double area_m2, const ReconstructionMetricsConfig& config) {
+  // The small shrink keeps an exact product such as 0.01 m² x 1e6 from rounding up to 10001.
+  const double n = std::ceil(area_m2 * config.sample_density_per_m2 * (1.0 - 1e-12));
+  if (!(n < 1e9)) throw std::invalid_argument("the sample density asks for more than 1e9 samples: lower it");
+  return std::max(config.min_samples, static_cast<std::size_t>(n));
+}
+
+std::vector<Eigen::Vector3d> sampleSurface(const scene::TriangleMesh& mesh, std::size_t count,
+                                           std::mt19937_64& rng) {
+  std::vector<double> cumulative;
+  cumulative.reserve(mesh.faces.size());
+  double total = 0.0;
+  for (const auto& f : mesh.faces) cumulative.push_back(total += triangleArea(mesh, f));
+  if (!(total > 0.0)) throw std::invalid_argument("cannot sample a mesh without area");
+
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  std::vector<Eigen::Vector3d> out;
+  out.reserve(count);
+  for (std::size_t i = 0; i < count; ++i) {
+    const double pick = unit(rng) * total;
+    const auto it = std::upper_bound(cumulative.begin(), cumulative.end(), pick);
+    const std::size_t fi =
+        std::min(static_cast<std::size_t>(it - cumulative.begin()), cumulative.size() - 1);
+    const Eigen::Vector3i& f = mesh.faces[fi];
+    // The square root makes the point uniform in the triangle rather than crowded at vertex a.
+    const double s = std::sqrt(unit(rng)), t = unit(rng);
+    const Eigen::Vector3d& a = mesh.vertices[f[0]];
+    const Eigen::Vector3d& b = mesh.vertices[f[1]];
+    const Eigen::Vector3d& c = mesh.vertices[f[2]];
+    out.push_back((1.0 - s) * a + s * (1.0 - t) * b + s * t * c);
+  }
+  return out;
+}
+
+ReconstructionMetrics metricsFromDistances(const std::vector<double>& d_rg,
+                                           const std::vector<double>& d_gr,
+                                           const std::vector<double>& thresholds_m) {
+  ReconstructionMetrics m;
+  m.reconstruction_samples = d_rg.size();
+  m.truth_samples = d_gr.size();
+  m.accuracy_m = mean(d_rg);
+  m.completeness_m = mean(d_gr);
+  m.chamfer_l1_m = 0.5 * (m.accuracy_m + m.completeness_m);
+  std::vector<double> both(d_rg);
+  both.insert(both.end(), d_gr.begin(), d_gr.end());
+  m.hausdorff_m = both.empty() ? 0.0 : *std::max_element(both.begin(), both.end());
+  m.p95_m = percentile(std::move(both), 0.95);
+  for (double tau : thresholds_m) {
+    ThresholdScore s;
+    s.tau_m = tau;
+    s.precision = shareBelow(d_rg, tau);
+    s.recall = shareBelow(d_gr, tau);
+    s.fscore = s.precision + s.recall > 0.0
+                   ? 2.0 * s.precision * s.recall / (s.precision + s.recall)
+                   : 0.0;
+    m.scores.push_back(s);
+  }
+  return m;
+}
+
+ReconstructionEvaluation evaluateReconstruction(const scene::TriangleMesh& reconstruction,
+                                                const scene::TriangleMesh& truth,
+                                                const std::vector<Eigen::Vector3d>& swept,
+                                                const ReconstructionMetricsConfig& config) {
+  checkConfig(config);
+  std::mt19937_64 rng(config.seed);
+  const TruthSide g = sampleTruth(truth, config, rng);
+  const double area_r = surfaceArea(reconstruction);
+  if (!(area_r > 0.0)) throw std::invalid_argument("the reconstruction mesh has no area");
+  const std::vector<Eigen::Vector3d> r =
+      sampleSurface(reconstruction, sampleCount(area_r, config), rng);
+
+  const scene::Scene truth_scene(truth), recon_scene(reconstruction);
+  std::vector<double> d_rg, d_gr;
+  d_rg.reserve(r.size());
+  d_gr.reserve(g.samples.size());
+  for (const auto& p : r) d_rg.push_back(truth_scene.distance(p));
+  for (const auto& p : g.samples) d_gr.push_back(recon_scene.distance(p));
+  ReconstructionEvaluation e = finish(std::move(d_rg), g, d_gr, swept, config);
+  e.reconstruction_area_m2 = area_r;
+  return e;
+}
+
+ReconstructionEvaluation evaluateReconstruction(const std::vector<Eigen::Vector3d>& cloud,
+                                                const scene::TriangleMesh& truth,
+                                                const std::vector<Eigen::Vector3d>& swept,
+                                                const ReconstructionMetricsConfig& config) {
+  checkConfig(config);
+  if (cloud.empty()) throw std::invalid_argument("the reconstruction point cloud is empty");
+  std::mt19937_64 rng(config.seed);
+  const TruthSide g = sampleTruth(truth, config, rng);
+
+  const scene::Scene truth_scene(truth);
+  const NearestPoint near_cloud(cloud);
+  std::vector<double> d_rg, d_gr;
+  d_rg.reserve(cloud.size());
+  d_gr.reserve(g.samples.size());
+  for (const auto& p : cloud) d_rg.push_back(truth_scene.distance(p));
+  for (const auto& p : g.samples) d_gr.push_back(near_cloud.distance(p));
+  ReconstructionEvaluation e = finish(std::move(d_rg), g, d_gr, swept, config);
+  e.reconstruction_is_cloud = true;
+  return e;
+}
+
+scene::TriangleMesh loadMeshOrPoints(const std::string& path) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (!fs::exists(path, ec)) throw std::runtime_error("file '" + path + "' does not exist");
+  if (fs::is_regular_file(path, ec) && fs::file_size(path, ec) == 0)
+    throw std::runtime_error("file '" + path + "' is empty");
+  const std::string ext = lower(fs::path(path).extension().string());
+  if (ext == ".pcd")
+    throw std::runtime_error("cannot read '" + path +
+                             "': .pcd is not read here; use the run's points.ply or log.csv");
+
+  scene::TriangleMesh out;
+  if (ext == ".csv") {
+    out = loadCsvPoints(path);
+  } else {
+    Assimp::Importer importer;
+    // Validation rejects a mesh without faces, i.e. every point cloud, so it runs only where
+    // there are faces (it turns a misparsed mesh into an error rather than a crash later). No
+    // JoinIdenticalVertices: for a cloud every point is a sample; for a mesh it changes nothing
+    // the metrics see.
+    const aiScene* s = importer.ReadFile(path, 0);
+    const auto fail = [&] {
+      std::string why = importer.GetErrorString();
+      std::replace(why.begin(), why.end(), '\n', ' ');
+      return std::runtime_error("cannot read '" + path + "': " + why);
+    };
+    if (!s) throw fail();
+    bool has_faces = false;
+    for (unsigned int i = 0; i < s->mNumMeshes; ++i) has_faces |= s->mMeshes[i]->mNumFaces > 0;
+    if (has_faces) {
+      s = importer.ApplyPostProcessing(aiProcess_ValidateDataStructure | aiProcess_Triangulate |
+                                       aiProcess_PreTransformVertices);
+      if (!s) throw fail();
+    }
+    for (unsigned int i = 0; i < s->mNumMeshes; ++i) {
+      const aiMesh* m = s->mMeshes[i];
+      if (m->mNumVertices > 0 && !m->mVertices)
+        throw std::runtime_error("cannot read '" + path + "': vertices without positions");
+      const int offset = static_cast<int>(out.vertices.size());
+      for (unsigned int v = 0; v < m->mNumVertices; ++v)
+        out.vertices.emplace_back(m->mVertices[v].x, m->mVertices[v].y, m->mVertices[v].z);
+      for (unsigned int f = 0; f < m->mNumFaces; ++f) {
+        const aiFace& face = m->mFaces[f];
+        if (face.mNumIndices != 3) continue;  // points and lines survive triangulation
+        out.faces.emplace_back(offset + static_cast<int>(face.mIndices[0]),
+                               offset + static_cast<int>(face.mIndices[1]),
+                               offset + static_cast<int>(face.mIndices[2]));
+      }
+    }
+  }
+  if (out.vertices.empty()) throw std::runtime_error("'" + path + "' holds no points");
+  for (const auto& v : out.vertices)
+    if (!v.allFinite()) throw std::runtime_error("'" + path + "' holds a non-finite point");
+  return out;
+}
+
+std::string toJson(const ReconstructionEvaluation& e, const ReconstructionMetricsConfig& config) {
+  const auto metrics = [](const ReconstructionMetrics& m) {
+    nlohmann::ordered_json j;
+    j["accuracy_m"] = m.accuracy_m;
+    j["completeness_m"] = m.completeness_m;
+    j["chamfer_l1_m"] = m.chamfer_l1_m;
+    j["hausdorff_m"] = m.hausdorff_m;
+    j["p95_m"] = m.p95_m;
+    j["reconstruction_samples"] = m.reconstruction_samples;
+    j["truth_samples"] = m.truth_samples;
+    nlohmann::ordered_json scores = nlohmann::ordered_json::array();
+    for (const auto& s : m.scores)
+      scores.push_back({{"tau_m", s.tau_m},
+                        {"precision", s.precision},
+                        {"recall", s.recall},
+                        {"fscore", s.fscore}});
+    j["scores"] = scores;
+    return j;
+  };
+  nlohmann::ordered_json j;
+  j["config"] = {{"sample_density_per_m2", config.sample_density_per_m2},
+                 {"min_samples", config.min_samples},
+                 {"thresholds_m", config.thresholds_m},
+                 {"seed", config.seed},
+                 {"swept_radius_m", config.swept_radius_m}};
+  j["reconstruction_is_cloud"] = e.reconstruction_is_cloud;
+  j["reconstruction_area_m2"] = e.reconstruction_area_m2;
+  j["truth_area_m2"] = e.truth_area_m2;
+  j["swept_points"] = e.swept_points;
+  j["unrestricted"] = metrics(e.unrestricted);
+  j["swept"] = e.swept ? metrics(*e.swept) : nlohmann::ordered_json(nullptr);
+  return j.dump(2) + "\n";
+}
+
+}  // namespace surfmap::evaluation
