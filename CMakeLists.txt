@@ -48,7 +48,7 @@ endfunction()
 set(SURFMAP_SOURCE_DIR ${CMAKE_CURRENT_SOURCE_DIR})
 
 # TEMPORARY while the tree is being assembled: only folders that already have a CMakeLists.txt.
-foreach(dir lib/geometry lib/scene lib/robot lib/control lib/mapping lib/evaluation lib/io lib/session app)
+foreach(dir lib/geometry lib/scene lib/robot lib/control lib/mapping lib/reconstruction lib/evaluation lib/io lib/session app)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()

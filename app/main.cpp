@@ -9,6 +9,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   surfmap::app::addMeshCommand(app);
   surfmap::app::addRunCommand(app);
+  surfmap::app::addReconstructCommand(app);
   surfmap::app::addEvaluateCommand(app);
   try {
     app.parse(argc, argv);

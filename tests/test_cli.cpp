@@ -185,3 +185,36 @@ TEST(Cli, EvaluateIdenticalMeshesScoresOne) {
   EXPECT_NE(empty.code, 0);
   EXPECT_NE(empty.output.find("no points"), std::string::npos) << empty.output;
 }
+
+TEST(Cli, ReconstructARunsPoints) {
+  const fs::path d = scratch("reconstruct");
+  // A raster in z makes the scan a band, not one line that no surface could be fitted to.
+  const Result run = surfmap("run --out '" + (d / "run").string() +
+                             "' --set duration_s=4 --set coverage.raster_amplitude_m=0.02"
+                             " --set coverage.raster_period_s=0.6");
+  ASSERT_EQ(run.code, 0) << run.output;
+  const Result r = surfmap("reconstruct '" + (d / "run" / "points.pcd").string() + "' -o '" +
+                           (d / "mesh.obj").string() + "'");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("faces"), std::string::npos) << r.output;
+  EXPECT_GT(fs::file_size(d / "mesh.obj"), 1000u);
+  // Without -o the mesh goes beside the points, named after them.
+  const Result def =
+      surfmap("reconstruct '" + (d / "run" / "points.ply").string() + "' --method scale-space");
+  ASSERT_EQ(def.code, 0) << def.output;
+  EXPECT_TRUE(fs::exists(d / "run" / "points_mesh.ply"));
+  // Bad input: one line naming the problem and a non-zero exit.
+  const Result bad = surfmap("reconstruct '" + (d / "run" / "points.pcd").string() +
+                             "' --method marching-cubes -o '" + (d / "x.ply").string() + "'");
+  EXPECT_NE(bad.code, 0);
+  EXPECT_EQ(lines(bad.output), 1) << bad.output;
+  EXPECT_NE(bad.output.find("afsr, poisson or scale-space"), std::string::npos) << bad.output;
+  const Result missing = surfmap("reconstruct /nonexistent/points.pcd");
+  EXPECT_NE(missing.code, 0);
+  EXPECT_NE(missing.output.find("/nonexistent/points.pcd"), std::string::npos) << missing.output;
+  const Result ext = surfmap("reconstruct '" + (d / "run" / "points.pcd").string() + "' -o '" +
+                             (d / "mesh.xyz").string() + "'");
+  EXPECT_NE(ext.code, 0);
+  EXPECT_NE(ext.output.find("mesh.xyz"), std::string::npos) << ext.output;
+  EXPECT_FALSE(fs::exists(d / "x.ply"));
+}

@@ -1,0 +1,102 @@
+// `surfmap reconstruct POINTS`: a mesh from a run's points and normals, saved by extension.
+#include <cctype>
+#include <cmath>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <stdexcept>
+#include <string>
+
+#include "commands.hpp"
+#include "surfmap/mapping/surface_map.hpp"
+#include "surfmap/reconstruction/reconstruction.hpp"
+#include "surfmap/scene/mesh.hpp"
+
+namespace surfmap::app {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct ReconstructOptions {
+  std::string points;
+  std::string method = "afsr";
+  std::string output;
+  reconstruction::ReconstructionConfig config;
+};
+
+// Checked before the reconstruction so a typo does not cost its run time.
+void checkMeshExtension(const std::string& path) {
+  std::string ext = fs::path(path).extension().string();
+  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  for (const char* ok : {".ply", ".obj", ".stl", ".glb", ".gltf", ".off"})
+    if (ext == ok) return;
+  throw std::runtime_error("cannot write mesh '" + path +
+                           "': use a .ply, .obj, .stl, .glb, .gltf or .off name");
+}
+
+void runReconstruct(const ReconstructOptions& opt) {
+  const reconstruction::Method method = reconstruction::parseMethod(opt.method);
+  const fs::path in(opt.points);
+  const std::string out = opt.output.empty()
+                              ? (in.parent_path() / (in.stem().string() + "_mesh.ply")).string()
+                              : opt.output;
+  checkMeshExtension(out);
+
+  const mapping::SurfaceMap map = mapping::SurfaceMap::load(opt.points, "", {});
+  const std::vector<Eigen::Vector3d> points = map.points(), normals = map.normals();
+  // A saved map keeps points whose neighbourhood was too thin for a normal (NaN): they cannot
+  // orient a surface, so they are left out rather than failing the whole cloud.
+  reconstruction::OrientedPoints oriented;
+  for (std::size_t i = 0; i < points.size(); ++i)
+    if (points[i].allFinite() && normals[i].allFinite() && normals[i].norm() > 0.0) {
+      oriented.points.push_back(points[i]);
+      oriented.normals.push_back(normals[i]);
+    }
+  if (oriented.points.empty() && !points.empty())
+    throw std::runtime_error("'" + opt.points + "' has no point with a normal");
+  const std::size_t dropped = points.size() - oriented.points.size();
+
+  const reconstruction::ReconstructionResult r =
+      reconstruction::reconstruct(oriented, method, opt.config);
+  if (!r.ok) throw std::runtime_error(r.message);
+  const fs::path parent = fs::path(out).parent_path();
+  std::error_code ec;
+  if (!parent.empty()) fs::create_directories(parent, ec);
+  if (ec)
+    throw std::runtime_error("cannot create folder '" + parent.string() + "': " + ec.message());
+  scene::saveMesh(r.mesh, out);
+
+  std::cout << "reconstructed " << oriented.points.size() << " points with "
+            << reconstruction::methodName(method);
+  if (dropped > 0) std::cout << " (" << dropped << " without a normal left out)";
+  std::cout << ": " << r.mesh.vertices.size() << " vertices, " << r.mesh.faces.size() << " faces, "
+            << r.removed_degenerate_faces << " degenerate faces removed, "
+            << std::round(r.seconds * 1000.0) / 1000.0 << " s\n";
+  if (!r.message.empty()) std::cout << "note: " << r.message << "\n";
+  std::cout << "wrote " << out << "\n";
+}
+
+}  // namespace
+
+void addReconstructCommand(CLI::App& app) {
+  auto opt = std::make_shared<ReconstructOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "reconstruct", "Reconstruct a mesh from a run's points.ply/.pcd (points with normals)");
+  cmd->add_option("points", opt->points, "Points with normals, as `surfmap run` writes them")
+      ->required();
+  cmd->add_option("--method", opt->method, "afsr (open surfaces), poisson (trimmed) or scale-space")
+      ->capture_default_str();
+  cmd->add_option("-o,--output", opt->output,
+                  "Mesh file; the format follows the extension: .ply .obj .stl .glb .gltf .off "
+                  "(default <points stem>_mesh.ply beside the input)");
+  cmd->add_option("--time-limit", opt->config.time_limit_s,
+                  "Seconds after which the method is stopped and reported")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--trim-distance", opt->config.trim_distance_m,
+                  "Poisson: remove faces farther than this from every point, metres "
+                  "(default 2 x the average spacing)");
+  cmd->callback([opt] { runReconstruct(*opt); });
+}
+
+}  // namespace surfmap::app

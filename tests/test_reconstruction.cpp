@@ -1,0 +1,228 @@
+// Reconstruction: a noiseless scan of the barrel band comes back on the barrel with each method,
+// open where the scan ended; bad input is a one-line error; a slow method is stopped.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <stdexcept>
+#include <utility>
+
+#include "surfmap/reconstruction/reconstruction.hpp"
+
+namespace rec = surfmap::reconstruction;
+
+namespace {
+
+constexpr double kRadius = 0.286;  // the paper's barrel
+constexpr double kZ0 = 0.35, kZ1 = 0.55;
+constexpr double kArcHalf = 75.0 * M_PI / 180.0;  // the scan sees +-75 degrees
+
+// What a scanner sees of the barrel from one side: 40 lines in z across a 150 degree arc, 125
+// samples each (5000 points, ~6 mm apart along a line, ~5 mm between lines), normals outward.
+rec::OrientedPoints barrelScan() {
+  rec::OrientedPoints s;
+  const int rows = 40, cols = 125;
+  const double arc = 2.0 * kArcHalf;
+  for (int i = 0; i < rows; ++i)
+    for (int j = 0; j < cols; ++j) {
+      // Every other line shifted by half a step, as a raster's lines fall between each other.
+      const double a = -arc / 2 + arc * (j + 0.5 * (i % 2)) / cols;
+      const double z = kZ0 + (kZ1 - kZ0) * i / (rows - 1);
+      const Eigen::Vector3d n(std::cos(a), std::sin(a), 0.0);
+      s.points.push_back(Eigen::Vector3d(kRadius * n.x(), kRadius * n.y(), z));
+      s.normals.push_back(n);
+    }
+  return s;
+}
+
+double radialError(const Eigen::Vector3d& p) { return std::abs(p.head<2>().norm() - kRadius); }
+
+double faceArea(const surfmap::scene::TriangleMesh& m, const Eigen::Vector3i& f) {
+  const Eigen::Vector3d &a = m.vertices[f[0]], &b = m.vertices[f[1]], &c = m.vertices[f[2]];
+  return 0.5 * (b - a).cross(c - a).norm();
+}
+
+// Edges used by one face only: the mesh's boundary.
+int boundaryEdges(const surfmap::scene::TriangleMesh& m) {
+  std::map<std::pair<int, int>, int> uses;
+  for (const auto& f : m.faces)
+    for (int k = 0; k < 3; ++k) {
+      const int a = f[k], b = f[(k + 1) % 3];
+      ++uses[{std::min(a, b), std::max(a, b)}];
+    }
+  int n = 0;
+  for (const auto& [e, count] : uses) n += count == 1;
+  return n;
+}
+
+double nearestInput(const rec::OrientedPoints& in, const Eigen::Vector3d& q) {
+  double best = 1e300;
+  for (const auto& p : in.points) best = std::min(best, (p - q).squaredNorm());
+  return std::sqrt(best);
+}
+
+class EachMethod : public ::testing::TestWithParam<rec::Method> {};
+
+}  // namespace
+
+TEST_P(EachMethod, BarrelBandLiesOnTheBarrel) {
+  const rec::OrientedPoints scan = barrelScan();
+  const rec::ReconstructionResult r = rec::reconstruct(scan, GetParam(), {});
+  ASSERT_TRUE(r.ok) << r.message;
+  ASSERT_GT(r.mesh.faces.size(), 500u);
+  // Poisson's implicit surface curls where the scan ends, so within 2 cm of the scan's edges it
+  // is held to 5 mm; everywhere else every method is within 1 mm of the barrel.
+  double worst_inside = 0.0, worst = 0.0;
+  for (const auto& v : r.mesh.vertices) {
+    const double a = std::abs(std::atan2(v.y(), v.x())) * kRadius;  // arc length from the middle
+    const bool inside = v.z() > kZ0 + 0.02 && v.z() < kZ1 - 0.02 && a < kArcHalf * kRadius - 0.02;
+    (inside ? worst_inside : worst) = std::max(inside ? worst_inside : worst, radialError(v));
+  }
+  EXPECT_LT(worst_inside, 1e-3) << rec::methodName(GetParam());
+  EXPECT_LT(worst, GetParam() == rec::Method::Poisson ? 5e-3 : 1e-3) << rec::methodName(GetParam());
+  // Clean: no zero-area face, no face that uses a vertex twice, no unused vertex.
+  std::vector<bool> used(r.mesh.vertices.size(), false);
+  int outward = 0;
+  for (const auto& f : r.mesh.faces) {
+    EXPECT_TRUE(f[0] != f[1] && f[1] != f[2] && f[0] != f[2]);
+    EXPECT_GT(faceArea(r.mesh, f), 1e-10);
+    for (int k = 0; k < 3; ++k) used[f[k]] = true;
+    const Eigen::Vector3d &a = r.mesh.vertices[f[0]], &b = r.mesh.vertices[f[1]],
+                          &c = r.mesh.vertices[f[2]];
+    const Eigen::Vector3d centre = (a + b + c) / 3.0;
+    outward += (b - a).cross(c - a).dot(Eigen::Vector3d(centre.x(), centre.y(), 0.0)) > 0.0;
+  }
+  EXPECT_EQ(std::count(used.begin(), used.end(), false), 0);
+  // Faces point out of the barrel, as the scan's normals do.
+  EXPECT_GT(outward, 0.99 * r.mesh.faces.size()) << rec::methodName(GetParam());
+  // The scan covered part of the barrel: the result is open, with the scan's edges as boundary.
+  EXPECT_GT(boundaryEdges(r.mesh), 100) << rec::methodName(GetParam());
+  EXPECT_GE(r.removed_degenerate_faces, 0);
+  EXPECT_GT(r.seconds, 0.0);
+}
+
+INSTANTIATE_TEST_SUITE_P(Methods, EachMethod,
+                         ::testing::Values(rec::Method::AdvancingFront, rec::Method::Poisson,
+                                           rec::Method::ScaleSpace),
+                         [](const auto& info) {
+                           std::string n = rec::methodName(info.param);
+                           n.erase(std::remove(n.begin(), n.end(), '-'), n.end());
+                           return n;
+                         });
+
+TEST(Reconstruction, AdvancingFrontUsesTheMeasuredPoints) {
+  const rec::OrientedPoints scan = barrelScan();
+  const rec::ReconstructionResult r = rec::reconstruct(scan, rec::Method::AdvancingFront, {});
+  ASSERT_TRUE(r.ok) << r.message;
+  // It interpolates: every vertex is an input point, and (noiseless, evenly spaced) nearly all
+  // input points are vertices.
+  for (const auto& v : r.mesh.vertices) EXPECT_LT(nearestInput(scan, v), 1e-12);
+  EXPECT_GT(r.mesh.vertices.size(), 0.98 * scan.points.size());
+}
+
+TEST(Reconstruction, PoissonIsTrimmedToTheScan) {
+  const rec::OrientedPoints scan = barrelScan();
+  rec::ReconstructionConfig c;
+  c.trim_distance_m = 0.01;
+  const rec::ReconstructionResult r = rec::reconstruct(scan, rec::Method::Poisson, c);
+  ASSERT_TRUE(r.ok) << r.message;
+  EXPECT_NE(r.message.find("trimmed"), std::string::npos) << r.message;
+  double far = 0.0;
+  for (const auto& f : r.mesh.faces) {
+    const Eigen::Vector3d centre =
+        (r.mesh.vertices[f[0]] + r.mesh.vertices[f[1]] + r.mesh.vertices[f[2]]) / 3.0;
+    far = std::max(far, nearestInput(scan, centre));
+  }
+  for (const auto& v : r.mesh.vertices) far = std::max(far, nearestInput(scan, v));
+  EXPECT_LE(far, 0.01);
+  // Nothing of the closed shell around the unseen side is left: the arc spans +-75 degrees.
+  for (const auto& v : r.mesh.vertices) EXPECT_GT(v.x(), kRadius * std::cos(80.0 * M_PI / 180));
+}
+
+TEST(Reconstruction, DuplicatesAreRemovedAndNoted) {
+  rec::OrientedPoints scan = barrelScan();
+  for (int i = 0; i < 100; ++i) {
+    scan.points.push_back(scan.points[i]);
+    scan.normals.push_back(scan.normals[i]);
+  }
+  const rec::ReconstructionResult r = rec::reconstruct(scan, rec::Method::AdvancingFront, {});
+  ASSERT_TRUE(r.ok) << r.message;
+  EXPECT_NE(r.message.find("removed 100 duplicate points"), std::string::npos) << r.message;
+}
+
+TEST(Reconstruction, ASlowMethodIsStoppedAtTheTimeLimit) {
+  rec::ReconstructionConfig c;
+  c.time_limit_s = 0.05;  // far less than Poisson needs for 5000 points (~1 s)
+  const rec::ReconstructionResult r = rec::reconstruct(barrelScan(), rec::Method::Poisson, c);
+  EXPECT_FALSE(r.ok);
+  EXPECT_NE(r.message.find("time limit"), std::string::npos) << r.message;
+  EXPECT_LT(r.seconds, 1.0);
+  EXPECT_TRUE(r.mesh.faces.empty());
+}
+
+namespace {
+
+// Expects reconstruct to throw std::runtime_error whose message contains needle.
+void expectError(const rec::OrientedPoints& in, rec::Method m, const std::string& needle) {
+  try {
+    rec::reconstruct(in, m, {});
+    ADD_FAILURE() << "no error, expected: " << needle;
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+    EXPECT_EQ(std::string(e.what()).find('\n'), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+
+TEST(Reconstruction, BadInput) {
+  const Eigen::Vector3d up(0, 0, 1);
+  const rec::OrientedPoints two{{{0, 0, 0}, {1, 0, 0}}, {up, up}};
+  for (rec::Method m : {rec::Method::AdvancingFront, rec::Method::Poisson, rec::Method::ScaleSpace})
+    expectError(two, m, "needs at least");
+  expectError({}, rec::Method::AdvancingFront, "got 0");
+
+  rec::OrientedPoints nan = barrelScan();
+  nan.points[7].y() = std::nan("");
+  expectError(nan, rec::Method::AdvancingFront, "point 7 is not finite");
+  nan = barrelScan();
+  nan.normals[3] = Eigen::Vector3d(std::nan(""), 0, 0);
+  expectError(nan, rec::Method::Poisson, "normal 3");
+
+  rec::OrientedPoints line;
+  for (int i = 0; i < 50; ++i) {
+    line.points.emplace_back(0.01 * i, 0.02 * i, 0.3);
+    line.normals.push_back(up);
+  }
+  for (rec::Method m : {rec::Method::AdvancingFront, rec::Method::Poisson, rec::Method::ScaleSpace})
+    expectError(line, m, "lie on one line");
+
+  rec::OrientedPoints plane;
+  for (int i = 0; i < 20; ++i)
+    for (int j = 0; j < 20; ++j) {
+      plane.points.emplace_back(0.01 * i, 0.01 * j, 0.3);
+      plane.normals.push_back(up);
+    }
+  expectError(plane, rec::Method::Poisson, "lie in one plane");
+
+  rec::OrientedPoints mismatch = barrelScan();
+  mismatch.normals.pop_back();
+  expectError(mismatch, rec::Method::AdvancingFront, "5000 points but 4999 normals");
+
+  try {
+    rec::parseMethod("marching-cubes");
+    ADD_FAILURE() << "no error";
+  } catch (const std::invalid_argument& e) {
+    const std::string w = e.what();
+    EXPECT_NE(w.find("marching-cubes"), std::string::npos) << w;
+    EXPECT_NE(w.find("afsr, poisson or scale-space"), std::string::npos) << w;
+  }
+  EXPECT_EQ(rec::parseMethod("scale-space"), rec::Method::ScaleSpace);
+  EXPECT_EQ(rec::methodName(rec::parseMethod("afsr")), "afsr");
+
+  rec::ReconstructionConfig c;
+  c.time_limit_s = 0.0;
+  EXPECT_THROW(rec::reconstruct(barrelScan(), rec::Method::AdvancingFront, c),
+               std::invalid_argument);
+}
