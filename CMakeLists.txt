@@ -47,12 +47,17 @@ endfunction()
 # The repository root, so tests and the default scenario find meshes/ and datasets/.
 set(SURFMAP_SOURCE_DIR ${CMAKE_CURRENT_SOURCE_DIR})
 
-# TEMPORARY while the tree is being assembled: only folders that already have a CMakeLists.txt.
-foreach(dir lib/geometry lib/scene lib/robot lib/control lib/mapping lib/reconstruction lib/evaluation lib/io lib/session app)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
-    add_subdirectory(${dir})
-  endif()
-endforeach()
+# In dependency order: a module uses only the modules above it (DESIGN.md §3).
+add_subdirectory(lib/geometry)
+add_subdirectory(lib/scene)
+add_subdirectory(lib/robot)
+add_subdirectory(lib/control)
+add_subdirectory(lib/mapping)
+add_subdirectory(lib/reconstruction)
+add_subdirectory(lib/evaluation)
+add_subdirectory(lib/io)
+add_subdirectory(lib/session)
+add_subdirectory(app)
 
 if(SURFMAP_BUILD_TESTS)
   enable_testing()

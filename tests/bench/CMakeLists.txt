@@ -4,10 +4,8 @@ target_link_libraries(bench_session PRIVATE surfmap::session benchmark::benchmar
 target_compile_definitions(bench_session PRIVATE SURFMAP_SOURCE_DIR="${SURFMAP_SOURCE_DIR}")
 
 # SurfaceMap against plain per-ray OctoMap insertRay on the same rays.
-if(TARGET surfmap::mapping AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench_mapping.cpp)
-  add_executable(bench_mapping bench_mapping.cpp)
-  target_link_libraries(bench_mapping PRIVATE surfmap::mapping ${OCTOMAP_LIBRARIES}
-                                              benchmark::benchmark)
-  target_include_directories(bench_mapping SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
-  target_compile_options(bench_mapping PRIVATE ${SURFMAP_WARNINGS})
-endif()
+add_executable(bench_mapping bench_mapping.cpp)
+target_link_libraries(bench_mapping PRIVATE surfmap::mapping ${OCTOMAP_LIBRARIES}
+                                            benchmark::benchmark)
+target_include_directories(bench_mapping SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
+target_compile_options(bench_mapping PRIVATE ${SURFMAP_WARNINGS})
