@@ -197,7 +197,8 @@ double surfaceArea(const scene::TriangleMesh& mesh) {
 std::size_t sampleCount(double area_m2, const ReconstructionMetricsConfig& config) {
   // The small shrink keeps an exact product such as 0.01 m² x 1e6 from rounding up to 10001.
   const double n = std::ceil(area_m2 * config.sample_density_per_m2 * (1.0 - 1e-12));
-  if (!(n < 1e9)) throw std::invalid_argument("the sample density asks for more than 1e9 samples: lower it");
+  if (!(n < 1e9))
+    throw std::invalid_argument("the sample density asks for more than 1e9 samples: lower it");
   return std::max(config.min_samples, static_cast<std::size_t>(n));
 }
 
