@@ -5,11 +5,8 @@
 #include <CGAL/Orthogonal_k_neighbor_search.h>
 #include <CGAL/Search_traits_3.h>
 #include <CGAL/Simple_cartesian.h>
-#include <assimp/postprocess.h>
-#include <assimp/scene.h>
 
 #include <algorithm>
-#include <assimp/Importer.hpp>
 #include <cctype>
 #include <cmath>
 #include <filesystem>
@@ -314,40 +311,7 @@ scene::TriangleMesh loadMeshOrPoints(const std::string& path) {
   if (ext == ".csv") {
     out = loadCsvPoints(path);
   } else {
-    Assimp::Importer importer;
-    // Validation rejects a mesh without faces, i.e. every point cloud, so it runs only where
-    // there are faces (it turns a misparsed mesh into an error rather than a crash later). No
-    // JoinIdenticalVertices: for a cloud every point is a sample; for a mesh it changes nothing
-    // the metrics see.
-    const aiScene* s = importer.ReadFile(path, 0);
-    const auto fail = [&] {
-      std::string why = importer.GetErrorString();
-      std::replace(why.begin(), why.end(), '\n', ' ');
-      return std::runtime_error("cannot read '" + path + "': " + why);
-    };
-    if (!s) throw fail();
-    bool has_faces = false;
-    for (unsigned int i = 0; i < s->mNumMeshes; ++i) has_faces |= s->mMeshes[i]->mNumFaces > 0;
-    if (has_faces) {
-      s = importer.ApplyPostProcessing(aiProcess_ValidateDataStructure | aiProcess_Triangulate |
-                                       aiProcess_PreTransformVertices);
-      if (!s) throw fail();
-    }
-    for (unsigned int i = 0; i < s->mNumMeshes; ++i) {
-      const aiMesh* m = s->mMeshes[i];
-      if (m->mNumVertices > 0 && !m->mVertices)
-        throw std::runtime_error("cannot read '" + path + "': vertices without positions");
-      const int offset = static_cast<int>(out.vertices.size());
-      for (unsigned int v = 0; v < m->mNumVertices; ++v)
-        out.vertices.emplace_back(m->mVertices[v].x, m->mVertices[v].y, m->mVertices[v].z);
-      for (unsigned int f = 0; f < m->mNumFaces; ++f) {
-        const aiFace& face = m->mFaces[f];
-        if (face.mNumIndices != 3) continue;  // points and lines survive triangulation
-        out.faces.emplace_back(offset + static_cast<int>(face.mIndices[0]),
-                               offset + static_cast<int>(face.mIndices[1]),
-                               offset + static_cast<int>(face.mIndices[2]));
-      }
-    }
+    out = scene::loadPointsOrMesh(path);
   }
   if (out.vertices.empty()) throw std::runtime_error("'" + path + "' holds no points");
   for (const auto& v : out.vertices)

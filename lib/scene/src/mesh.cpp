@@ -151,6 +151,28 @@ void writeFile(const TriangleMesh& mesh, const char* id, const fs::path& file) {
   exportWithAssimp(mesh, id, file);
 }
 
+// Every mesh of the scene in one TriangleMesh; points and lines (which survive triangulation)
+// keep their vertices but give no faces.
+TriangleMesh merged(const aiScene* scene, const std::string& path) {
+  TriangleMesh mesh;
+  for (unsigned int i = 0; i < scene->mNumMeshes; ++i) {
+    const aiMesh* m = scene->mMeshes[i];
+    if (m->mNumVertices > 0 && !m->mVertices)
+      throw std::runtime_error("cannot read " + quoted(path) + ": vertices without positions");
+    const int offset = static_cast<int>(mesh.vertices.size());
+    for (unsigned int v = 0; v < m->mNumVertices; ++v)
+      mesh.vertices.emplace_back(m->mVertices[v].x, m->mVertices[v].y, m->mVertices[v].z);
+    for (unsigned int f = 0; f < m->mNumFaces; ++f) {
+      const aiFace& face = m->mFaces[f];
+      if (face.mNumIndices != 3) continue;
+      mesh.faces.emplace_back(offset + static_cast<int>(face.mIndices[0]),
+                              offset + static_cast<int>(face.mIndices[1]),
+                              offset + static_cast<int>(face.mIndices[2]));
+    }
+  }
+  return mesh;
+}
+
 }  // namespace
 
 TriangleMesh loadMesh(const std::string& path) {
@@ -175,22 +197,34 @@ TriangleMesh loadMesh(const std::string& path) {
     throw std::runtime_error("cannot read mesh " + quoted(path) + ": " +
                              oneLine(importer.GetErrorString()));
 
-  TriangleMesh mesh;
-  for (unsigned int i = 0; i < scene->mNumMeshes; ++i) {
-    const aiMesh* m = scene->mMeshes[i];
-    const int offset = static_cast<int>(mesh.vertices.size());
-    for (unsigned int v = 0; v < m->mNumVertices; ++v)
-      mesh.vertices.emplace_back(m->mVertices[v].x, m->mVertices[v].y, m->mVertices[v].z);
-    for (unsigned int f = 0; f < m->mNumFaces; ++f) {
-      const aiFace& face = m->mFaces[f];
-      if (face.mNumIndices != 3) continue;  // points and lines survive triangulation
-      mesh.faces.emplace_back(offset + static_cast<int>(face.mIndices[0]),
-                              offset + static_cast<int>(face.mIndices[1]),
-                              offset + static_cast<int>(face.mIndices[2]));
-    }
-  }
+  TriangleMesh mesh = merged(scene, path);
   if (mesh.faces.empty()) throw std::runtime_error("mesh " + quoted(path) + " has no triangles");
   return mesh;
+}
+
+TriangleMesh loadPointsOrMesh(const std::string& path) {
+  std::error_code ec;
+  if (!fs::exists(path, ec)) throw std::runtime_error("file " + quoted(path) + " does not exist");
+  if (fs::is_regular_file(path, ec) && fs::file_size(path, ec) == 0)
+    throw std::runtime_error("file " + quoted(path) + " is empty");
+  Assimp::Importer importer;
+  // Validation rejects a mesh without faces, i.e. every point cloud, so it runs only where there
+  // are faces. No JoinIdenticalVertices: in a cloud every point is a sample of its own.
+  const aiScene* scene = importer.ReadFile(path, 0);
+  const auto fail = [&] {
+    return std::runtime_error("cannot read " + quoted(path) + ": " +
+                              oneLine(importer.GetErrorString()));
+  };
+  if (!scene) throw fail();
+  bool has_faces = false;
+  for (unsigned int i = 0; i < scene->mNumMeshes; ++i)
+    has_faces |= scene->mMeshes[i]->mNumFaces > 0;
+  if (has_faces) {
+    scene = importer.ApplyPostProcessing(aiProcess_ValidateDataStructure | aiProcess_Triangulate |
+                                         aiProcess_PreTransformVertices);
+    if (!scene) throw fail();
+  }
+  return merged(scene, path);
 }
 
 void saveMesh(const TriangleMesh& mesh, const std::string& path) {

@@ -19,6 +19,11 @@ struct TriangleMesh {
 // naming the file when it is missing, empty, unreadable or holds no triangles.
 TriangleMesh loadMesh(const std::string& path);
 
+// Like loadMesh, but a file of points only (a PLY without faces, such as a run's points.ply) is
+// read too, as vertices without faces; nothing is joined. Throws std::runtime_error naming the
+// file when it is missing, empty or unreadable.
+TriangleMesh loadPointsOrMesh(const std::string& path);
+
 // Writes the mesh with assimp; the format follows the extension (.ply, .obj, .stl, .glb, .gltf,
 // .off). Written to a temporary name and renamed, so a failure leaves no partial file.
 // Throws std::runtime_error on an unknown extension or a write failure.
