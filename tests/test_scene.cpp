@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -290,6 +291,52 @@ TEST(MeshIo, RoundTripEveryFormat) {
   EXPECT_TRUE(fs::exists(dir.path / "barrel.bin"));
   for (const fs::directory_entry& e : fs::directory_iterator(dir.path))
     EXPECT_EQ(e.path().string().find(".tmp-"), std::string::npos) << e.path();
+}
+
+TEST(MeshIo, ErrorColourScale) {
+  EXPECT_EQ(errorColour(0.0, 0.005), Eigen::Vector3i(0, 0, 255));
+  EXPECT_EQ(errorColour(-1.0, 0.005), Eigen::Vector3i(0, 0, 255));
+  EXPECT_EQ(errorColour(0.005 / 3, 0.005), Eigen::Vector3i(0, 255, 0));
+  EXPECT_EQ(errorColour(0.005 * 2 / 3, 0.005), Eigen::Vector3i(255, 255, 0));
+  EXPECT_EQ(errorColour(0.005, 0.005), Eigen::Vector3i(255, 0, 0));
+  EXPECT_EQ(errorColour(1.0, 0.005), Eigen::Vector3i(255, 0, 0));
+  EXPECT_EQ(errorColour(0.005 / 6, 0.005), Eigen::Vector3i(0, 128, 128));  // halfway blue-green
+  EXPECT_EQ(errorColour(std::nan(""), 0.005), Eigen::Vector3i(128, 128, 128));
+}
+
+TEST(MeshIo, VertexValuesAsColourAndQuality) {
+  const TempDir dir;
+  const TriangleMesh m = makeShape("box");
+  std::vector<double> values;
+  for (std::size_t i = 0; i < m.vertices.size(); ++i) values.push_back(0.001 * double(i));
+  const std::string path = (dir.path / "error.ply").string();
+  saveMeshWithVertexValues(m, values, 0.005, path);
+  // assimp reads it as the same mesh ...
+  const TriangleMesh back = loadMesh(path);
+  EXPECT_EQ(back.faces.size(), m.faces.size());
+  EXPECT_EQ(back.vertices.size(), m.vertices.size());
+  // ... and the bytes hold each vertex's position, colour and value in the declared layout.
+  std::ifstream f(path, std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(f)), {});
+  const std::size_t body = bytes.find("end_header\n") + 11;
+  ASSERT_NE(bytes.find("property float quality"), std::string::npos);
+  ASSERT_NE(bytes.find("property uchar red"), std::string::npos);
+  const std::size_t stride = 3 * 4 + 3 + 4;
+  ASSERT_GE(bytes.size(), body + stride * m.vertices.size() + m.faces.size() * 13);
+  EXPECT_EQ(bytes.size(), body + stride * m.vertices.size() + m.faces.size() * 13);
+  for (std::size_t i = 0; i < m.vertices.size(); ++i) {
+    const char* v = bytes.data() + body + i * stride;
+    float x, quality;
+    std::memcpy(&x, v, 4);
+    std::memcpy(&quality, v + 15, 4);
+    EXPECT_FLOAT_EQ(x, static_cast<float>(m.vertices[i].x()));
+    EXPECT_FLOAT_EQ(quality, static_cast<float>(values[i]));
+    const Eigen::Vector3i c = errorColour(values[i], 0.005);
+    EXPECT_EQ(static_cast<unsigned char>(v[12]), c[0]) << i;
+    EXPECT_EQ(static_cast<unsigned char>(v[14]), c[2]) << i;
+  }
+  EXPECT_THROW(saveMeshWithVertexValues(m, {1.0}, 0.005, path), std::runtime_error);
+  EXPECT_THROW(saveMeshWithVertexValues(m, values, 0.0, path), std::runtime_error);
 }
 
 TEST(MeshIo, BinaryPlyStartingWithANewlineByte) {

@@ -9,6 +9,8 @@
 #include <assimp/Exporter.hpp>
 #include <assimp/Importer.hpp>
 #include <cctype>
+#include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -264,6 +266,75 @@ void saveMesh(const TriangleMesh& mesh, const std::string& path) {
   } catch (...) {
     fs::remove_all(staging, ec);
     throw;
+  }
+}
+
+Eigen::Vector3i errorColour(double value, double scale) {
+  if (std::isnan(value)) return {128, 128, 128};
+  // Four stops: blue (0, 0, 255), cyan-green (0, 255, 0) at 1/3, yellow at 2/3, red at 1.
+  const double u = std::clamp(value / scale, 0.0, 1.0) * 3.0;
+  const Eigen::Vector3d stops[4] = {{0, 0, 255}, {0, 255, 0}, {255, 255, 0}, {255, 0, 0}};
+  const int i = std::min(2, static_cast<int>(u));
+  const Eigen::Vector3d c = stops[i] + (u - i) * (stops[i + 1] - stops[i]);
+  return c.array().round().cast<int>();
+}
+
+// Written here rather than through assimp: its PLY exporter writes colours but no custom vertex
+// property, and the scalar is what CloudCompare and MeshLab colour, filter and histogram.
+void saveMeshWithVertexValues(const TriangleMesh& mesh, const std::vector<double>& values,
+                              double scale, const std::string& path) {
+  const auto fail = [&](const std::string& why) {
+    return std::runtime_error("cannot write mesh " + quoted(path) + ": " + why);
+  };
+  if (values.size() != mesh.vertices.size())
+    throw fail("one value per vertex expected, got " + std::to_string(values.size()) + " for " +
+               std::to_string(mesh.vertices.size()) + " vertices");
+  if (!(scale > 0.0)) throw fail("the colour scale must be positive");
+  const int nv = static_cast<int>(mesh.vertices.size());
+  for (const Eigen::Vector3i& f : mesh.faces)
+    if (f.minCoeff() < 0 || f.maxCoeff() >= nv) throw fail("a face indexes a missing vertex");
+
+  std::string out =
+      "ply\nformat binary_little_endian 1.0\ncomment surfmap: quality = distance to the ground "
+      "truth (m); colour blue 0 to red " +
+      std::to_string(scale) + " m\nelement vertex " + std::to_string(nv) +
+      "\nproperty float x\nproperty float y\nproperty float z\nproperty uchar red\nproperty "
+      "uchar green\nproperty uchar blue\nproperty float quality\nelement face " +
+      std::to_string(mesh.faces.size()) + "\nproperty list uchar int vertex_indices\nend_header\n";
+  const auto put = [&out](const auto& v) {
+    // PLY's binary_little_endian is the host order on every platform Debian builds this for.
+    static_assert(sizeof(float) == 4 && sizeof(std::int32_t) == 4);
+    out.append(reinterpret_cast<const char*>(&v), sizeof v);
+  };
+  for (int i = 0; i < nv; ++i) {
+    const Eigen::Vector3d& p = mesh.vertices[static_cast<std::size_t>(i)];
+    const double value = values[static_cast<std::size_t>(i)];
+    put(static_cast<float>(p.x()));
+    put(static_cast<float>(p.y()));
+    put(static_cast<float>(p.z()));
+    const Eigen::Vector3i c = errorColour(value, scale);
+    for (int k = 0; k < 3; ++k) put(static_cast<std::uint8_t>(c[k]));
+    put(static_cast<float>(value));
+  }
+  for (const Eigen::Vector3i& f : mesh.faces) {
+    put(static_cast<std::uint8_t>(3));
+    for (int k = 0; k < 3; ++k) put(static_cast<std::int32_t>(f[k]));
+  }
+  const std::string tmp = path + ".tmp-" + std::to_string(::getpid());
+  {
+    std::ofstream file(tmp, std::ios::binary);
+    file.write(out.data(), static_cast<std::streamsize>(out.size()));
+    if (!file.good()) {
+      std::error_code ec;
+      fs::remove(tmp, ec);
+      throw fail("the file cannot be written");
+    }
+  }
+  std::error_code ec;
+  fs::rename(tmp, path, ec);
+  if (ec) {
+    fs::remove(tmp, ec);
+    throw fail(ec.message());
   }
 }
 

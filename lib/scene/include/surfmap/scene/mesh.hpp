@@ -29,6 +29,17 @@ TriangleMesh loadPointsOrMesh(const std::string& path);
 // Throws std::runtime_error on an unknown extension or a write failure.
 void saveMesh(const TriangleMesh& mesh, const std::string& path);
 
+// The colour of a value on a blue-green-yellow-red scale: blue at 0 and below, red at `scale`
+// and above; grey for NaN. Components 0..255.
+Eigen::Vector3i errorColour(double value, double scale);
+
+// A binary PLY with one value per vertex, stored twice: as the vertex colour (errorColour) and as
+// the float property `quality`, which MeshLab reads as vertex quality and CloudCompare as a
+// scalar field. Written to a temporary name and renamed. Throws std::runtime_error for sizes
+// that differ, a face indexing a missing vertex, a non-positive scale or a write failure.
+void saveMeshWithVertexValues(const TriangleMesh& mesh, const std::vector<double>& values,
+                              double scale, const std::string& path);
+
 // Applies p' = T * (scale * p) to every vertex.
 TriangleMesh transformed(const TriangleMesh& mesh, double scale, const Eigen::Isometry3d& T);
 
