@@ -13,6 +13,13 @@ struct MapControllerConfig {
   double L_m = 0.062;       // sensor length
   double max_z_shift_m =
       0.02;  // largest move of the hit along the surface towards z_target, per cycle
+  // The fall-back's track constraint (not scenario keys): chords of the hit's own track between
+  // min and max length are tangents of the surface; their outer products decay by track_memory
+  // per cycle, and the last normal is kept with weight track_prior where they leave it open.
+  double track_min_chord_m = 0.004;
+  double track_max_chord_m = 0.05;
+  double track_memory = 0.5;
+  double track_prior = 0.05;
 };
 
 // What the session hands over from the map for the current surface point (control never sees the
@@ -38,16 +45,29 @@ class MapController {
   // One 10 Hz cycle: a new goal from a valid estimate, moving the hit towards z_target_m along
   // the surface. Call only with estimate.valid.
   MapGoal update(const SurfaceEstimate& estimate, double z_target_m);
-  // The fall-back when the map cannot answer: the paper's line fit gives the yaw (yaw_world, the
-  // beam's heading in the world), the elevation stays the last one the map gave, and the surface
-  // is taken as facing the beam.
+  // The fall-back when the map cannot answer (too few neighbours, or one scan line whose plane is
+  // undetermined across it). The surface contains the hit's own recent track: every chord of it
+  // is a tangent, so the normal is the direction most orthogonal to the recent chords, with the
+  // last normal deciding only what they leave open (a straight level track keeps the last pitch,
+  // a rastering track pins the pitch too). Before the track has any chord, the paper's line fit
+  // gives the yaw (yaw_world, the beam's heading in the world) and the elevation is held.
   MapGoal fallBack(const Eigen::Vector3d& point_world, double yaw_world, double z_target_m);
   const Eigen::Vector3d& beamTarget() const { return beam_c_; }
+  // The normal (towards the sensor) the last cycle used: the map's, or the track's estimate.
+  const Eigen::Vector3d& normalEstimate() const { return normal_; }
 
  private:
   MapControllerConfig config_;
   MapGoal goalFrom(Eigen::Vector3d aim, const Eigen::Vector3d& normal, double z_target_m) const;
+  // Adds the chords from the previous hits to this one (a repeated point, no new measurement,
+  // adds nothing) and decays the older ones; returns whether a chord was added.
+  bool addTrackPoint(const Eigen::Vector3d& p);
   Eigen::Vector3d beam_g_{1, 0, 0}, beam_c_{1, 0, 0};
+  Eigen::Vector3d normal_{-1, 0, 0};
+  static constexpr int kTrackPoints = 3;  // chords from each hit to the previous ones
+  Eigen::Vector3d track_[kTrackPoints];
+  int track_count_ = 0;
+  Eigen::Matrix3d chords_ = Eigen::Matrix3d::Zero();  // decayed sum of unit chord outer products
 };
 
 // Turns unit vector `from` towards unit vector `to` by at most max_angle_rad.
