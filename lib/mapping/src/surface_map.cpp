@@ -32,6 +32,7 @@ void validate(const SurfaceMapConfig& c) {
   if (c.min_support < 3) badConfig("min_support", ">= 3", c.min_support);
   if (!(c.min_width_m >= 0.0) || !std::isfinite(c.min_width_m))
     badConfig("min_width_m", ">= 0", c.min_width_m);
+  if (!(c.max_thickness_m > 0.0)) badConfig("max_thickness_m", "> 0", c.max_thickness_m);
   // Outside these intervals a hit would not raise, or a miss not lower, the log-odds.
   if (!(c.prob_hit > 0.5 && c.prob_hit < 1.0)) badConfig("prob_hit", "in (0.5, 1)", c.prob_hit);
   if (!(c.prob_miss > 0.0 && c.prob_miss < 0.5)) badConfig("prob_miss", "in (0, 0.5)", c.prob_miss);
@@ -147,7 +148,9 @@ LocalSurface SurfaceMap::query(const Eigen::Vector3d& p_world,
   out.plane = plane.cast<double>();
   out.curvature = curvature;
   const double width_m = std::sqrt(std::max(0.0f, eigenvalues[1]));
-  out.valid = out.normal_world.allFinite() && width_m >= m.config.min_width_m;
+  const double thickness_m = std::sqrt(std::max(0.0f, eigenvalues[0]));
+  out.valid = out.normal_world.allFinite() && width_m >= m.config.min_width_m &&
+              thickness_m <= m.config.max_thickness_m;
   return out;
 }
 

@@ -17,6 +17,10 @@ struct SurfaceMapConfig {
   // A neighbourhood whose second principal standard deviation is below this is a line, not a
   // patch (one scan line): its plane is undetermined, so the query says invalid.
   double min_width_m = 0.001;
+  // A neighbourhood whose smallest principal standard deviation exceeds this is not one surface
+  // but several layers that disagree (passes mapped with odometry that drifted in between): its
+  // plane tilts towards the layers' offset, so the query says invalid. Not a scenario key.
+  double max_thickness_m = 0.0015;
   double prob_hit = 0.7;   // OctoMap hit probability, in (0.5, 1)
   double prob_miss = 0.4;  // OctoMap miss probability, in (0, 0.5)
 };
@@ -32,7 +36,7 @@ struct MapSample {
 
 // The plane fitted to the map around a query point.
 struct LocalSurface {
-  bool valid = false;                             // support >= min_support and a patch, not a line
+  bool valid = false;  // support >= min_support, a patch (not a line) and one layer (not several)
   Eigen::Vector3d normal_world{0.0, 0.0, 0.0};    // unit, oriented toward the view origin given
   Eigen::Vector3d centroid_world{0.0, 0.0, 0.0};  // mean of the neighbours
   Eigen::Vector4d plane{0.0, 0.0, 0.0, 0.0};      // n.x + d = 0 with n = normal_world
