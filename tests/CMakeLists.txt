@@ -23,6 +23,7 @@ surfmap_test(test_reconstruction test_reconstruction.cpp LIBS surfmap::reconstru
 surfmap_test(test_evaluation test_evaluation.cpp LIBS surfmap::evaluation surfmap::scene)
 surfmap_test(test_io test_io.cpp LIBS surfmap::io)
 surfmap_test(test_session test_session.cpp LIBS surfmap::session)
+surfmap_test(test_following test_following.cpp LIBS surfmap::session)
 surfmap_test(test_cli test_cli.cpp LIBS)
 add_dependencies(test_cli surfmap)
 

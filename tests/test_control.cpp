@@ -177,6 +177,46 @@ TEST(MapController, BoundsTheTurnAndSlidesTowardsTheHeight) {
   EXPECT_THROW(MapController(MapControllerConfig{0.0}), std::invalid_argument);
 }
 
+TEST(MapController, FallBackFindsThePitchFromARasteringTrack) {
+  // A plane facing -x and tilted 20 degrees down (a bowl's outside); the beam starts level. The
+  // hit rasters in z while moving along y, as a pass with coverage.raster does.
+  MapControllerConfig c;
+  c.delta_rad = 1.0;
+  MapController ctl(c);
+  ctl.reset({1.0, 0.0, 0.0});
+  const double a = 20.0 * kPi / 180.0;
+  const Eigen::Vector3d n(-std::cos(a), 0.0, -std::sin(a));         // towards the sensor
+  const Eigen::Vector3d up = Eigen::Vector3d::UnitZ() - n.z() * n;  // in the plane
+  for (int k = 0; k < 20; ++k) {
+    const Eigen::Vector3d p = Eigen::Vector3d(1.0, 0.0, 0.5) + 0.03 * k * Eigen::Vector3d::UnitY() +
+                              0.02 * std::sin(k * kPi / 3.0) * up.normalized();
+    ctl.fallBack(p, 0.0, p.z());
+  }
+  EXPECT_LT(std::acos(std::min(1.0, ctl.normalEstimate().dot(n))), 1e-6);
+  EXPECT_LT((ctl.beamTarget() + n).norm(), 1e-6);
+}
+
+TEST(MapController, FallBackOnALevelTrackKeepsTheLastPitch) {
+  MapControllerConfig c;
+  c.delta_rad = 1.0;
+  MapController ctl(c);
+  ctl.reset({1.0, 0.0, 0.0});
+  // The map said: tilted 15 degrees down. Then only a level line along y: the pitch is kept.
+  const double a = 15.0 * kPi / 180.0;
+  SurfaceEstimate e;
+  e.valid = true;
+  e.point_world = {1.0, 0.0, 0.5};
+  e.normal_world = {-std::cos(a), 0.0, -std::sin(a)};
+  ctl.update(e, 0.5);
+  for (int k = 1; k < 6; ++k) ctl.fallBack({1.0, 0.03 * k, 0.5}, 0.0, 0.5);
+  EXPECT_NEAR(ctl.normalEstimate().z(), -std::sin(a), 1e-9);
+  EXPECT_NEAR(ctl.normalEstimate().y(), 0.0, 1e-9);
+  // A repeated point (no new measurement) adds no chord and changes nothing.
+  const Eigen::Vector3d before = ctl.normalEstimate();
+  ctl.fallBack({1.0, 0.15, 0.5}, 1.0, 0.5);
+  EXPECT_LT((ctl.normalEstimate() - before).norm(), 1e-12);
+}
+
 TEST(Coverage, PassesAtSeveralHeightsAndARaster) {
   ArcTrajectoryConfig a;
   a.sweep_deg = 30.0;

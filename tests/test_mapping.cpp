@@ -581,6 +581,32 @@ TEST(SurfaceMapQuery, TooFewNeighboursOrALineIsInvalid) {
   EXPECT_FALSE(q.valid);
 }
 
+TEST(SurfaceMapQuery, TwoLayersThatDisagreeAreInvalid) {
+  // A 3 x 3 cm patch of the plane z = 0 in 2 mm steps: one layer, a valid plane.
+  const Eigen::Vector3d view(0.0, 0.0, 0.1);
+  auto patch = [&](SurfaceMap& m, double z) {
+    for (int i = -7; i <= 7; ++i)
+      for (int j = -7; j <= 7; ++j)
+        m.insert({Eigen::Vector3d(0.002 * i, 0.002 * j, z), view, 0, 0});
+  };
+  SurfaceMap one(SurfaceMapConfig{});
+  patch(one, 0.0);
+  EXPECT_TRUE(one.query(Eigen::Vector3d::Zero(), view).valid);
+  // The same patch mapped again 4 mm higher (odometry drift between passes): two layers, whose
+  // smallest standard deviation is 2 mm, above max_thickness_m (1.5 mm).
+  SurfaceMap two(SurfaceMapConfig{});
+  patch(two, 0.0);
+  patch(two, 0.004);
+  const LocalSurface q = two.query(Eigen::Vector3d(0.0, 0.0, 0.002), view);
+  EXPECT_GE(q.support, 8);
+  EXPECT_FALSE(q.valid);
+  // 2 mm apart (1 mm standard deviation) is still one noisy surface.
+  SurfaceMap near(SurfaceMapConfig{});
+  patch(near, 0.0);
+  patch(near, 0.002);
+  EXPECT_TRUE(near.query(Eigen::Vector3d(0.0, 0.0, 0.001), view).valid);
+}
+
 TEST(SurfaceMapConfigTest, BadFieldsAreNamed) {
   struct Case {
     const char* field;
@@ -593,6 +619,7 @@ TEST(SurfaceMapConfigTest, BadFieldsAreNamed) {
       {"normal_radius_m", [](SurfaceMapConfig& c) { c.normal_radius_m = 0.0; }},
       {"min_support", [](SurfaceMapConfig& c) { c.min_support = 2; }},
       {"min_width_m", [](SurfaceMapConfig& c) { c.min_width_m = -0.001; }},
+      {"max_thickness_m", [](SurfaceMapConfig& c) { c.max_thickness_m = 0.0; }},
       {"prob_hit", [](SurfaceMapConfig& c) { c.prob_hit = 0.5; }},
       {"prob_hit", [](SurfaceMapConfig& c) { c.prob_hit = 1.0; }},
       {"prob_miss", [](SurfaceMapConfig& c) { c.prob_miss = 0.5; }},

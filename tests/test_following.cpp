@@ -1,0 +1,105 @@
+// End to end: `surfmap run --mesh` on the doubly curved meshes, the map controller against the
+// paper's. Each configuration is simulated once per binary (runs are deterministic, seed 1).
+#include <gtest/gtest.h>
+
+#include <map>
+#include <string>
+#include <vector>
+
+#include "surfmap/io/scenario.hpp"
+#include "surfmap/session/planner.hpp"
+#include "surfmap/session/session.hpp"
+
+using namespace surfmap;
+
+namespace {
+
+const std::vector<std::string> kAllOff = {"noise.sensor=false", "noise.slip=false",
+                                          "noise.backlash=false", "noise.compliance=false",
+                                          "noise.servo=false"};
+
+// The configuration `surfmap run --mesh meshes/<mesh>.ply [--set ...]` builds (app/cmd_run.cpp):
+// the paper's robot and noise, the planned path, then the overrides.
+io::ScenarioConfig byMesh(const std::string& mesh, std::vector<std::string> overrides) {
+  const std::string src = SURFMAP_SOURCE_DIR;
+  io::ScenarioConfig c = io::loadScenario(src + "/datasets/scenarios/paper_barrel.yaml");
+  c = session::planForMesh(src + "/meshes/" + mesh + ".ply", c);
+  io::applyOverrides(c, overrides);
+  io::validate(c);
+  return c;
+}
+
+const session::Metrics& run(const std::string& mesh, bool noise, const std::string& mode) {
+  static std::map<std::string, session::Metrics> cache;
+  const std::string key = mesh + (noise ? "+noise" : "-noise") + mode;
+  auto it = cache.find(key);
+  if (it == cache.end()) {
+    std::vector<std::string> o = noise ? std::vector<std::string>{} : kAllOff;
+    o.push_back("mode=" + mode);
+    it = cache.emplace(key, session::simulate(byMesh(mesh, o)).metrics).first;
+  }
+  return it->second;
+}
+
+double returnShare(const session::Metrics& m) {
+  return static_cast<double>(m.samples) / static_cast<double>(m.samples + m.dropouts);
+}
+
+}  // namespace
+
+TEST(Following, BowlWithNoiseOffIsFollowedByTheMap) {
+  const auto& map = run("bowl", false, "map");
+  const auto& paper = run("bowl", false, "paper");
+  // Measured: map stand-off 0.16 mm RMS, the map driving 1298 of 1315 cycles, no lost return.
+  EXPECT_LT(map.standoff_rms_m, 2e-3);
+  EXPECT_GE(map.map_cycles_used, 0.8 * map.cycles);
+  EXPECT_EQ(map.dropouts, 0);
+  // The planned band is the outside just below the rim (the arm cannot reach lower with the beam
+  // along the normal), where the surface faces down by 2-9 deg: the paper's level beam still keeps
+  // its distance (0.59 mm) but meets the surface off its normal (5.4 vs the map's 2.0 deg RMS).
+  EXPECT_LT(map.standoff_rms_m, paper.standoff_rms_m / 2.0);
+  EXPECT_LT(map.orientation_rms_deg, paper.orientation_rms_deg / 2.0);
+}
+
+TEST(Following, BowlWithDefaultNoiseKeepsItsReturns) {
+  const auto& map = run("bowl", true, "map");
+  // Measured: stand-off 1.39 mm RMS, the map driving 646 of 1315 cycles (slip drift between the
+  // passes makes layers the map declines), 84 % of the samples with a return, beam 4.6 deg off.
+  EXPECT_LT(map.standoff_rms_m, 3e-3);
+  EXPECT_GE(map.map_cycles_used, map.cycles / 3);
+  EXPECT_GE(returnShare(map), 0.75);
+  EXPECT_LT(map.orientation_rms_deg, 8.0);
+}
+
+TEST(Following, SphereWithNoiseOffIsFollowedByTheMapAndNotByThePaper) {
+  const auto& map = run("sphere", false, "map");
+  const auto& paper = run("sphere", false, "paper");
+  // Measured: map 0.64 mm RMS, beam 3.8 deg off the normal; paper 5.47 mm and 21.3 deg.
+  EXPECT_LT(map.standoff_rms_m, 2e-3);
+  EXPECT_GT(paper.standoff_rms_m, 4e-3);
+  EXPECT_GE(paper.orientation_rms_deg, 15.0);
+  EXPECT_LE(map.orientation_rms_deg, 6.0);
+  EXPECT_GE(map.map_cycles_used, map.cycles / 2);  // 1039 of 1316
+}
+
+TEST(Following, SphereWithDefaultNoiseIsFollowedByTheMapAndNotByThePaper) {
+  const auto& map = run("sphere", true, "map");
+  const auto& paper = run("sphere", true, "paper");
+  // Measured: map 0.89 mm RMS, paper 5.86 mm; beam 4.3 vs 21.5 deg off the normal.
+  EXPECT_LT(map.standoff_rms_m, 2e-3);
+  EXPECT_GT(paper.standoff_rms_m, 4e-3);
+  EXPECT_LT(map.orientation_rms_deg, paper.orientation_rms_deg / 3.0);
+  EXPECT_EQ(map.dropouts, 0);
+}
+
+TEST(Following, PlannerKeepsTheBowlsRasterBelowTheRim) {
+  const auto c = byMesh("bowl", {});
+  const double first = c.robot.arm_base_height_m + c.robot.home_z_m;
+  const double top =
+      first + (c.coverage.passes - 1) * c.coverage.z_step_m + c.coverage.raster_amplitude_m;
+  // The rim is at z = 0.3 m; the highest raster crest stays at least 1 cm below it, and the
+  // lowest trough above the arm's lowest reach along the normal (measured 0.245 m).
+  EXPECT_LE(top, 0.29 + 1e-9);
+  EXPECT_GT(first - c.coverage.raster_amplitude_m, 0.2);
+  EXPECT_GT(c.coverage.raster_amplitude_m, 0.0);
+}
