@@ -30,7 +30,8 @@ struct EvaluateOptions {
   double density_per_m2 = evaluation::ReconstructionMetricsConfig{}.sample_density_per_m2;
   std::vector<double> thresholds_mm{1.0, 2.0, 5.0};
   std::uint64_t seed = 1;
-  double swept_radius_mm = 10.0;
+  double swept_radius_mm = evaluation::ReconstructionMetricsConfig{}.swept_radius_m * 1e3;
+  bool swept_ball = false;
   std::string json;
   std::string histogram;
 };
@@ -70,8 +71,11 @@ void printTable(const evaluation::ReconstructionEvaluation& e,
     out << (i ? ", " : " ") << c.thresholds_m[i] * 1e3;
   out << " mm\n";
   if (sw)
-    out << "swept region: truth within " << fixed(c.swept_radius_m * 1e3, 1) << " mm of the "
-        << e.swept_points << " points of " << opt.swept << "\n";
+    out << "swept region: truth "
+        << (c.swept_local_hull ? "inside the local hull (radius " : "within ")
+        << fixed(c.swept_radius_m * 1e3, 1) << " mm" << (c.swept_local_hull ? ")" : "")
+        << " of the " << e.swept_points << " points of " << opt.swept << ", "
+        << fixed(e.swept_truth_area_m2, 4) << " m²\n";
   const auto mm = [](double m) { return fixed(m * 1e3, 3) + " mm"; };
   row(out, "", "unrestricted", "swept", sw);
   row(out, "reconstruction samples", std::to_string(a.reconstruction_samples),
@@ -168,6 +172,7 @@ void runEvaluate(const EvaluateOptions& opt) {
   config.sample_density_per_m2 = opt.density_per_m2;
   config.seed = opt.seed;
   config.swept_radius_m = opt.swept_radius_mm * 1e-3;
+  config.swept_local_hull = !opt.swept_ball;
   config.thresholds_m.clear();
   for (double t : opt.thresholds_mm) config.thresholds_m.push_back(t * 1e-3);
 
@@ -229,9 +234,12 @@ void addEvaluateCommand(CLI::App& app) {
                   "Points the beam swept (a run's points.ply or log.csv): restricts the truth")
       ->check(CLI::ExistingFile);
   cmd->add_option("--swept-radius", opt->swept_radius_mm,
-                  "Truth within this distance of a swept point is swept (mm)")
+                  "Truth inside the hull of the swept points within this distance is swept (mm)")
       ->capture_default_str()
       ->check(kPositive);
+  cmd->add_flag("--swept-ball", opt->swept_ball,
+                "Count all truth within --swept-radius of a swept point as swept, also beyond "
+                "the scan's edges");
   cmd->add_option("--density", opt->density_per_m2, "Surface samples per m² on each mesh")
       ->capture_default_str()
       ->check(kPositive);

@@ -93,6 +93,10 @@ void addReconstructCommand(CLI::App& app) {
                   "Seconds after which the method is stopped and reported")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
+  cmd->add_option("--max-edge-factor", opt->config.afsr_max_edge_factor,
+                  "afsr and scale-space: longest facet edge, x the average point spacing "
+                  "(<= 0: no bound)")
+      ->capture_default_str();
   cmd->add_option("--trim-distance", opt->config.trim_distance_m,
                   "Poisson: remove faces farther than this from every point, metres "
                   "(default 2 x the average spacing)");

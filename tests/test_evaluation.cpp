@@ -179,7 +179,10 @@ TEST(ReconstructionMetrics, SweptRegionRestrictsTheTruth) {
   const double L = 0.1;
   const TriangleMesh truth = rectangle(0, L, 0, L);
   const TriangleMesh half = rectangle(0, L / 2, 0, L);
-  const auto e = evaluateReconstruction(half, truth, grid(0, 0.04, 0, L, 0.002), planeConfig());
+  ReconstructionMetricsConfig ball = planeConfig();
+  ball.swept_local_hull = false;
+  ball.swept_radius_m = 0.01;
+  const auto e = evaluateReconstruction(half, truth, grid(0, 0.04, 0, L, 0.002), ball);
   ASSERT_TRUE(e.swept.has_value());
   EXPECT_NEAR(e.swept->completeness_m, 0.0, 1e-9);
   EXPECT_NEAR(e.swept->scores[0].recall, 1.0, 1e-12);
@@ -188,7 +191,45 @@ TEST(ReconstructionMetrics, SweptRegionRestrictsTheTruth) {
               0.015);
   EXPECT_EQ(e.swept->reconstruction_samples, e.unrestricted.reconstruction_samples);
   EXPECT_NEAR(e.unrestricted.completeness_m, L / 8, 0.05 * L / 8);
-  EXPECT_NE(toJson(e, planeConfig()).find("\"swept\": {"), std::string::npos);
+  EXPECT_NE(toJson(e, ball).find("\"swept\": {"), std::string::npos);
+}
+
+TEST(ReconstructionMetrics, SweptRegionIsTheScannedRectangle) {
+  // Stacked passes on the plane: lines y = 3, 3.4, ..., 7 cm, each sampled every 0.5 mm over
+  // 2 <= x <= 6 cm. The scanned area is that rectangle exactly (4 x 4 cm, 16 % of the 10 cm
+  // square): every point inside it is surrounded by the corners of its 0.5 x 4 mm cell, all
+  // within the 5 mm radius; every point outside has all swept points on one side of it.
+  std::vector<Eigen::Vector3d> passes;
+  for (int i = 0; i <= 10; ++i)
+    for (int j = 0; j <= 80; ++j) passes.emplace_back(0.02 + 0.0005 * j, 0.03 + 0.004 * i, 0.0);
+  const TriangleMesh truth = rectangle(0, 0.1, 0, 0.1);
+  const TriangleMesh scanned = rectangle(0.02, 0.06, 0.03, 0.07);
+  ReconstructionMetricsConfig c = planeConfig();
+  ASSERT_TRUE(c.swept_local_hull);  // the default
+  ASSERT_DOUBLE_EQ(c.swept_radius_m, 0.005);
+  const auto e = evaluateReconstruction(scanned, truth, passes, c);
+  ASSERT_TRUE(e.swept.has_value());
+  // 10 000 truth samples: the binomial standard deviation of a 16 % share is 0.37 %.
+  const double share = static_cast<double>(e.swept->truth_samples) /
+                       static_cast<double>(e.unrestricted.truth_samples);
+  EXPECT_NEAR(share, 0.16, 0.012);
+  EXPECT_NEAR(e.swept_truth_area_m2, 0.01 * share, 1e-15);
+  // A reconstruction of exactly the scanned rectangle is complete there.
+  EXPECT_NEAR(e.swept->completeness_m, 0.0, 1e-12);
+  EXPECT_DOUBLE_EQ(e.swept->scores[0].recall, 1.0);
+  EXPECT_DOUBLE_EQ(e.swept->scores[0].fscore, 1.0);
+
+  // The ball definition adds the 5 mm strip around the rectangle that no beam hit:
+  // (0.04² + 4 x 0.04 x 0.005 + pi 0.005²) / 0.1² = 24.8 %, and the strip misses the recall.
+  c.swept_local_hull = false;
+  const auto b = evaluateReconstruction(scanned, truth, passes, c);
+  const double ball_share = static_cast<double>(b.swept->truth_samples) /
+                            static_cast<double>(b.unrestricted.truth_samples);
+  EXPECT_NEAR(ball_share, (0.0016 + 4 * 0.04 * 0.005 + M_PI * 0.005 * 0.005) / 0.01, 0.013);
+  // Recall at 1 mm: the rectangle grown by 1 mm over the ball region.
+  const double within_1mm = (0.0016 + 4 * 0.04 * 0.001 + M_PI * 0.001 * 0.001) / 0.01;
+  EXPECT_NEAR(b.swept->scores[0].recall, within_1mm / ball_share, 0.03);
+  EXPECT_NE(toJson(e, c).find("\"swept_local_hull\": false"), std::string::npos);
 }
 
 TEST(ReconstructionMetrics, SameSeedSameNumbers) {

@@ -121,6 +121,56 @@ TEST(Reconstruction, AdvancingFrontUsesTheMeasuredPoints) {
   EXPECT_GT(r.mesh.vertices.size(), 0.98 * scan.points.size());
 }
 
+// Stacked passes as a map run makes them: `passes` lines of constant z, `step` apart, each
+// sampled every `along` over a 120 degree arc and driven out and back (the return samples fall
+// between the outgoing ones). The open side of the band is a 495 mm chord.
+rec::OrientedPoints stackedPasses(int passes, double step, double along) {
+  rec::OrientedPoints s;
+  const double arc = 2.0 * M_PI / 3.0;
+  const int n = static_cast<int>(arc * kRadius / along);
+  for (int i = 0; i < passes; ++i)
+    for (int k = 0; k < 2 * n; ++k) {
+      const double a = -arc / 2 + arc * ((k < n) ? k : (2 * n - k - 0.5)) / n;
+      const Eigen::Vector3d normal(std::cos(a), std::sin(a), 0.0);
+      s.points.emplace_back(kRadius * normal.x(), kRadius * normal.y(), kZ0 + i * step);
+      s.normals.push_back(normal);
+    }
+  return s;
+}
+
+double longestEdge(const surfmap::scene::TriangleMesh& m) {
+  double longest = 0.0;
+  for (const auto& f : m.faces)
+    for (int k = 0; k < 3; ++k)
+      longest = std::max(longest, (m.vertices[f[k]] - m.vertices[f[(k + 1) % 3]]).norm());
+  return longest;
+}
+
+// The band's faces span the passes and nothing else: no face bridges the open side, and the
+// mesh's area is the band's (arc x height). Without the edge bound (factor 0) the front closed
+// the band with faces up to the 495 mm chord, a quarter of the area.
+TEST(Reconstruction, StackedPassesAreNotBridged) {
+  const double step = 0.003, along = 0.001;
+  const int passes = 8;
+  const rec::OrientedPoints scan = stackedPasses(passes, step, along);
+  const double band_area = (2.0 * M_PI / 3.0) * kRadius * (passes - 1) * step;
+  for (rec::Method method : {rec::Method::AdvancingFront, rec::Method::ScaleSpace}) {
+    const rec::ReconstructionResult r = rec::reconstruct(scan, method, {});
+    ASSERT_TRUE(r.ok) << r.message;
+    // The widest gap is between passes: 3 mm, a diagonal of sqrt(3² + 0.5²) mm.
+    EXPECT_LT(longestEdge(r.mesh), 2.0 * step) << rec::methodName(method);
+    double area = 0.0;
+    for (const auto& f : r.mesh.faces) area += faceArea(r.mesh, f);
+    EXPECT_NEAR(area, band_area, 0.02 * band_area) << rec::methodName(method);
+  }
+  rec::ReconstructionConfig unbounded;
+  unbounded.afsr_max_edge_factor = 0.0;
+  const rec::ReconstructionResult r =
+      rec::reconstruct(scan, rec::Method::AdvancingFront, unbounded);
+  ASSERT_TRUE(r.ok) << r.message;
+  EXPECT_GT(longestEdge(r.mesh), 0.1);
+}
+
 TEST(Reconstruction, PoissonIsTrimmedToTheScan) {
   const rec::OrientedPoints scan = barrelScan();
   rec::ReconstructionConfig c;

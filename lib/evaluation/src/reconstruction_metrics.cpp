@@ -2,6 +2,7 @@
 // and a CGAL kd-tree for distances to point sets (clouds and the swept region).
 #include "surfmap/evaluation/reconstruction_metrics.hpp"
 
+#include <CGAL/Fuzzy_sphere.h>
 #include <CGAL/Orthogonal_k_neighbor_search.h>
 #include <CGAL/Search_traits_3.h>
 #include <CGAL/Simple_cartesian.h>
@@ -24,6 +25,7 @@ namespace {
 using Kernel = CGAL::Simple_cartesian<double>;
 using Traits = CGAL::Search_traits_3<Kernel>;
 using Search = CGAL::Orthogonal_k_neighbor_search<Traits>;
+using Sphere = CGAL::Fuzzy_sphere<Traits>;
 
 // Nearest-point distances to a fixed point set. A kd-tree rather than a hash grid: the swept
 // region and the clouds have no natural cell size, and the tree needs none.
@@ -39,6 +41,11 @@ class NearestPoint {
   double distance(const Eigen::Vector3d& q) const {
     const Search search(tree_, Kernel::Point_3(q.x(), q.y(), q.z()), 1);
     return std::sqrt(search.begin()->second);
+  }
+  // Every point within `radius` of q.
+  void within(const Eigen::Vector3d& q, double radius, std::vector<Kernel::Point_3>* out) const {
+    out->clear();
+    tree_.search(std::back_inserter(*out), Sphere(Kernel::Point_3(q.x(), q.y(), q.z()), radius));
   }
 
  private:
@@ -89,14 +96,51 @@ double triangleArea(const scene::TriangleMesh& m, const Eigen::Vector3i& f) {
 struct TruthSide {
   double area_m2 = 0.0;
   std::vector<Eigen::Vector3d> samples;
+  std::vector<Eigen::Vector3d> normals;  // unit normal of the face each sample lies on
 };
+
+// sampleSurface, also naming the face of each sample (the same draws from rng).
+std::vector<Eigen::Vector3d> sampleFaces(const scene::TriangleMesh& mesh, std::size_t count,
+                                         std::mt19937_64& rng, std::vector<std::size_t>* faces);
+
+// Whether g is inside the swept points' local hull: the points within `radius`, projected on
+// the tangent plane (unit normal n) at g, leave no angular gap above 180 deg around g. This is
+// the angle criterion of boundary-point detection (as in PCL's BoundaryEstimation) applied to
+// the query point; written here because the query is a truth sample, not a cloud point.
+bool insideLocalHull(const NearestPoint& swept, const Eigen::Vector3d& g, const Eigen::Vector3d& n,
+                     double radius, std::vector<Kernel::Point_3>* scratch,
+                     std::vector<double>* angles) {
+  swept.within(g, radius, scratch);
+  if (scratch->empty()) return false;
+  const Eigen::Vector3d e1 = n.unitOrthogonal(), e2 = n.cross(e1);
+  angles->clear();
+  for (const auto& q : *scratch) {
+    const Eigen::Vector3d d(q.x() - g.x(), q.y() - g.y(), q.z() - g.z());
+    const double u = d.dot(e1), v = d.dot(e2);
+    if (u * u + v * v < 1e-24) return true;  // g is a swept point (seen along the normal)
+    angles->push_back(std::atan2(v, u));
+  }
+  std::sort(angles->begin(), angles->end());
+  double gap = angles->front() + 2.0 * M_PI - angles->back();  // the wrap-around gap
+  for (std::size_t i = 1; i < angles->size(); ++i)
+    gap = std::max(gap, (*angles)[i] - (*angles)[i - 1]);
+  return gap <= M_PI;
+}
 
 TruthSide sampleTruth(const scene::TriangleMesh& truth, const ReconstructionMetricsConfig& config,
                       std::mt19937_64& rng) {
   TruthSide t;
   t.area_m2 = surfaceArea(truth);
   if (!(t.area_m2 > 0.0)) throw std::invalid_argument("the truth mesh has no area");
-  t.samples = sampleSurface(truth, sampleCount(t.area_m2, config), rng);
+  std::vector<std::size_t> faces;
+  t.samples = sampleFaces(truth, sampleCount(t.area_m2, config), rng, &faces);
+  t.normals.reserve(faces.size());
+  for (std::size_t f : faces) {
+    const Eigen::Vector3i& face = truth.faces[f];
+    const Eigen::Vector3d& a = truth.vertices[face[0]];
+    t.normals.push_back(
+        (truth.vertices[face[1]] - a).cross(truth.vertices[face[2]] - a).normalized());
+  }
   return t;
 }
 
@@ -111,9 +155,18 @@ ReconstructionEvaluation finish(std::vector<double> d_rg, const TruthSide& truth
   if (!swept.empty()) {
     const NearestPoint near_swept(swept);
     std::vector<double> d_gr_swept;
-    for (std::size_t i = 0; i < truth.samples.size(); ++i)
-      if (near_swept.distance(truth.samples[i]) <= config.swept_radius_m)
-        d_gr_swept.push_back(d_gr[i]);
+    std::vector<Kernel::Point_3> scratch;
+    std::vector<double> angles;
+    for (std::size_t i = 0; i < truth.samples.size(); ++i) {
+      const Eigen::Vector3d& g = truth.samples[i];
+      if (near_swept.distance(g) > config.swept_radius_m) continue;
+      if (config.swept_local_hull && !insideLocalHull(near_swept, g, truth.normals[i],
+                                                      config.swept_radius_m, &scratch, &angles))
+        continue;
+      d_gr_swept.push_back(d_gr[i]);
+    }
+    e.swept_truth_area_m2 = truth.area_m2 * static_cast<double>(d_gr_swept.size()) /
+                            static_cast<double>(truth.samples.size());
     e.swept = metricsFromDistances(d_rg, d_gr_swept, config.thresholds_m);
     e.swept_truth_to_reconstruction_m = std::move(d_gr_swept);
   }
@@ -201,6 +254,13 @@ std::size_t sampleCount(double area_m2, const ReconstructionMetricsConfig& confi
 
 std::vector<Eigen::Vector3d> sampleSurface(const scene::TriangleMesh& mesh, std::size_t count,
                                            std::mt19937_64& rng) {
+  return sampleFaces(mesh, count, rng, nullptr);
+}
+
+namespace {
+
+std::vector<Eigen::Vector3d> sampleFaces(const scene::TriangleMesh& mesh, std::size_t count,
+                                         std::mt19937_64& rng, std::vector<std::size_t>* faces) {
   std::vector<double> cumulative;
   cumulative.reserve(mesh.faces.size());
   double total = 0.0;
@@ -222,9 +282,12 @@ std::vector<Eigen::Vector3d> sampleSurface(const scene::TriangleMesh& mesh, std:
     const Eigen::Vector3d& b = mesh.vertices[f[1]];
     const Eigen::Vector3d& c = mesh.vertices[f[2]];
     out.push_back((1.0 - s) * a + s * (1.0 - t) * b + s * t * c);
+    if (faces) faces->push_back(fi);
   }
   return out;
 }
+
+}  // namespace
 
 ReconstructionMetrics metricsFromDistances(const std::vector<double>& d_rg,
                                            const std::vector<double>& d_gr,
@@ -343,11 +406,13 @@ std::string toJson(const ReconstructionEvaluation& e, const ReconstructionMetric
                  {"min_samples", config.min_samples},
                  {"thresholds_m", config.thresholds_m},
                  {"seed", config.seed},
-                 {"swept_radius_m", config.swept_radius_m}};
+                 {"swept_radius_m", config.swept_radius_m},
+                 {"swept_local_hull", config.swept_local_hull}};
   j["reconstruction_is_cloud"] = e.reconstruction_is_cloud;
   j["reconstruction_area_m2"] = e.reconstruction_area_m2;
   j["truth_area_m2"] = e.truth_area_m2;
   j["swept_points"] = e.swept_points;
+  j["swept_truth_area_m2"] = e.swept_truth_area_m2;
   j["unrestricted"] = metrics(e.unrestricted);
   j["swept"] = e.swept ? metrics(*e.swept) : nlohmann::ordered_json(nullptr);
   return j.dump(2) + "\n";

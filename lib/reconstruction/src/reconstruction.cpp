@@ -8,6 +8,7 @@
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>
+#include <array>
 #include <cctype>
 #include <cerrno>
 #include <chrono>
@@ -17,6 +18,7 @@
 #include <cstring>
 #include <numeric>
 #include <stdexcept>
+#include <unordered_map>
 
 #include "methods.hpp"
 
@@ -52,8 +54,53 @@ void checkConfig(const ReconstructionConfig& c) {
     bad("scale_space_iterations", c.scale_space_iterations, "must be >= 0");
   if (c.scale_space_neighbors < 3)
     bad("scale_space_neighbors", c.scale_space_neighbors, "must be >= 3");
-  if (!(c.scale_space_max_facet_factor > 0.0))
-    bad("scale_space_max_facet_factor", c.scale_space_max_facet_factor, "must be > 0");
+  if (!(c.merge_distance_m >= 0.0) || !std::isfinite(c.merge_distance_m))
+    bad("merge_distance_m", c.merge_distance_m, "must be >= 0");
+  if (!std::isfinite(c.afsr_jitter_factor) || c.afsr_jitter_factor > 0.1)
+    bad("afsr_jitter_factor", c.afsr_jitter_factor, "must be at most 0.1");
+  if (!std::isfinite(c.afsr_max_edge_factor))
+    bad("afsr_max_edge_factor", c.afsr_max_edge_factor, "must be finite");
+}
+
+// Which points to keep when points closer than `distance` are merged: in input order, a point
+// is dropped when a kept one lies within `distance`. A hash grid of that cell size, searched
+// over the 27 cells around each point, rather than CGAL's grid_simplify_point_set: that keeps
+// one point per cell, so a close pair straddling a cell border survives, and it is the pairs
+// (a pass driven out and back hits the same spots again, 0.4 um apart in a noiseless run) that
+// make the triangulation degenerate.
+std::vector<bool> mergeClose(const std::vector<Eigen::Vector3d>& points, double distance) {
+  std::vector<bool> keep(points.size(), true);
+  if (!(distance > 0.0)) return keep;
+  struct Hash {
+    std::size_t operator()(const std::array<long long, 3>& c) const {
+      return static_cast<std::size_t>(c[0] * 73856093LL ^ c[1] * 19349663LL ^ c[2] * 83492791LL);
+    }
+  };
+  std::unordered_map<std::array<long long, 3>, std::vector<std::size_t>, Hash> grid;
+  const double d2 = distance * distance;
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const Eigen::Vector3d& p = points[i];
+    const std::array<long long, 3> c{static_cast<long long>(std::floor(p.x() / distance)),
+                                     static_cast<long long>(std::floor(p.y() / distance)),
+                                     static_cast<long long>(std::floor(p.z() / distance))};
+    bool close = false;
+    for (int dx = -1; dx <= 1 && !close; ++dx)
+      for (int dy = -1; dy <= 1 && !close; ++dy)
+        for (int dz = -1; dz <= 1 && !close; ++dz) {
+          const auto it = grid.find({c[0] + dx, c[1] + dy, c[2] + dz});
+          if (it == grid.end()) continue;
+          for (std::size_t j : it->second)
+            if ((points[j] - p).squaredNorm() <= d2) {
+              close = true;
+              break;
+            }
+        }
+    if (close)
+      keep[i] = false;
+    else
+      grid[c].push_back(i);
+  }
+  return keep;
 }
 
 // The input as the methods need it: same sizes, finite, no exact duplicates (Delaunay-based
@@ -95,6 +142,19 @@ OrientedPoints prepared(const OrientedPoints& in, Method method, const Reconstru
   if (duplicates > 0)
     *notes += "removed " + std::to_string(duplicates) + " duplicate point" +
               (duplicates == 1 ? "" : "s") + "; ";
+  const std::vector<bool> apart = mergeClose(out.points, c.merge_distance_m);
+  const auto merged = static_cast<std::size_t>(std::count(apart.begin(), apart.end(), false));
+  if (merged > 0) {
+    OrientedPoints kept;
+    for (std::size_t i = 0; i < out.points.size(); ++i)
+      if (apart[i]) {
+        kept.points.push_back(out.points[i]);
+        kept.normals.push_back(out.normals[i]);
+      }
+    out = std::move(kept);
+    *notes += "merged " + std::to_string(merged) + " point" + (merged == 1 ? "" : "s") +
+              " within " + fixed(c.merge_distance_m * 1e3, 3) + " mm of another; ";
+  }
 
   const int need = minimumPoints(method, c.scale_space_neighbors);
   if (static_cast<long>(out.points.size()) < need)
@@ -352,5 +412,7 @@ ReconstructionResult reconstruct(const OrientedPoints& input, Method method,
   }
   return finish();
 }
+
+void validate(const ReconstructionConfig& config) { checkConfig(config); }
 
 }  // namespace surfmap::reconstruction

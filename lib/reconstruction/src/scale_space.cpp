@@ -3,7 +3,6 @@
 #include <CGAL/Scale_space_reconstruction_3/Advancing_front_mesher.h>
 #include <CGAL/Scale_space_reconstruction_3/Weighted_PCA_smoother.h>
 #include <CGAL/Scale_space_surface_reconstruction_3.h>
-#include <CGAL/compute_average_spacing.h>
 
 #include <stdexcept>
 
@@ -16,7 +15,10 @@ Soup scaleSpace(const OrientedPoints& input, const ReconstructionConfig& config)
   using Reconstruction = CGAL::Scale_space_surface_reconstruction_3<Kernel>;
   std::vector<Kernel::Point_3> points;
   points.reserve(input.points.size());
-  for (const Eigen::Vector3d& p : input.points) points.emplace_back(p.x(), p.y(), p.z());
+  // Jittered like the advancing front's input (see jittered): smoothing keeps a noiseless pass on
+  // its circle, and the mesher would meet the same degenerate Delaunay triangulation.
+  for (const Eigen::Vector3d& p : jittered(input.points, config))
+    points.emplace_back(p.x(), p.y(), p.z());
   Reconstruction rec(points.begin(), points.end());
   rec.increase_scale(config.scale_space_iterations,
                      CGAL::Scale_space_reconstruction_3::Weighted_PCA_smoother<Kernel>(
@@ -24,12 +26,10 @@ Soup scaleSpace(const OrientedPoints& input, const ReconstructionConfig& config)
   // The advancing-front mesher, not the default alpha shape: the alpha shape wraps a thin
   // scan in a closed double layer, while the front leaves it open like a partial scan is.
   // On the smoothed points the front can also close a band around its unseen side with a few long
-  // facets; a bound on the facet length in units of the point spacing keeps it to the scan.
-  const double spacing = CGAL::compute_average_spacing<CGAL::Sequential_tag>(
-      points, static_cast<unsigned>(config.scale_space_neighbors));
+  // facets; the advancing front's own edge bound (the same multiple of the measured points'
+  // average spacing) keeps it to the scan.
   rec.reconstruct_surface(CGAL::Scale_space_reconstruction_3::Advancing_front_mesher<Kernel>(
-      config.scale_space_max_facet_factor * spacing, config.afsr_radius_ratio_bound,
-      config.afsr_beta_rad));
+      maxEdgeLength(input.points, config), config.afsr_radius_ratio_bound, config.afsr_beta_rad));
   // Facets index the points in input order; the smoothing only chose the connectivity, so the
   // vertices are the measured points, not their smoothed copies.
   Soup soup{input.points, input.normals, {}, {}};

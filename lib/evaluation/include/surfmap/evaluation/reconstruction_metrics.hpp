@@ -19,7 +19,18 @@ struct ReconstructionMetricsConfig {
   std::size_t min_samples = 1000;      // at least this many per mesh, however small its area
   std::vector<double> thresholds_m{0.001, 0.002, 0.005};  // tau for precision/recall/F (m)
   std::uint64_t seed = 1;                                 // of the sampling generator
-  double swept_radius_m = 0.01;  // truth within this distance of a swept point counts as swept
+  // The swept region, where the `swept` metrics look for the truth. With swept_local_hull (the
+  // default), a truth sample g is swept when the swept points within swept_radius_m of g,
+  // projected on the truth's tangent plane at g, surround it: no angular gap between them, seen
+  // from g, exceeds 180 deg (g lies inside their convex hull). That is the scanned area itself,
+  // and gaps narrower than about the radius (between passes, lines or samples) are inside it;
+  // a strip beyond the outermost pass is not, however close to it. The radius must exceed the
+  // widest gap the scan leaves between its passes or lines; 5 mm holds the 3 mm pass step of
+  // barrel_band.yaml. swept_local_hull = false: every truth sample within swept_radius_m of a
+  // swept point is swept (a ball around each point), which adds a strip swept_radius_m wide
+  // around the scan that no beam hit.
+  double swept_radius_m = 0.005;
+  bool swept_local_hull = true;
 };
 
 struct ThresholdScore {
@@ -47,6 +58,7 @@ struct ReconstructionEvaluation {
   double reconstruction_area_m2 = 0.0;  // 0 for a point cloud
   bool reconstruction_is_cloud = false;
   std::size_t swept_points = 0;
+  double swept_truth_area_m2 = 0.0;  // truth area in the swept region (share of samples x area)
   // Per-sample distances of the unrestricted comparison, for histograms.
   std::vector<double> reconstruction_to_truth_m;        // d(r, G)
   std::vector<double> truth_to_reconstruction_m;        // d(g, R)
