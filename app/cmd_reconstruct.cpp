@@ -11,6 +11,7 @@
 #include "surfmap/mapping/surface_map.hpp"
 #include "surfmap/reconstruction/reconstruction.hpp"
 #include "surfmap/scene/mesh.hpp"
+#include "surfmap/session/products.hpp"
 
 namespace surfmap::app {
 namespace {
@@ -43,18 +44,10 @@ void runReconstruct(const ReconstructOptions& opt) {
   checkMeshExtension(out);
 
   const mapping::SurfaceMap map = mapping::SurfaceMap::load(opt.points, "", {});
-  const std::vector<Eigen::Vector3d> points = map.points(), normals = map.normals();
-  // A saved map keeps points whose neighbourhood was too thin for a normal (NaN): they cannot
-  // orient a surface, so they are left out rather than failing the whole cloud.
-  reconstruction::OrientedPoints oriented;
-  for (std::size_t i = 0; i < points.size(); ++i)
-    if (points[i].allFinite() && normals[i].allFinite() && normals[i].norm() > 0.0) {
-      oriented.points.push_back(points[i]);
-      oriented.normals.push_back(normals[i]);
-    }
-  if (oriented.points.empty() && !points.empty())
+  std::size_t dropped = 0;
+  const reconstruction::OrientedPoints oriented = session::orientedPoints(map, dropped);
+  if (oriented.points.empty() && dropped > 0)
     throw std::runtime_error("'" + opt.points + "' has no point with a normal");
-  const std::size_t dropped = points.size() - oriented.points.size();
 
   const reconstruction::ReconstructionResult r =
       reconstruction::reconstruct(oriented, method, opt.config);

@@ -8,6 +8,7 @@ namespace surfmap::app {
 void addEvaluateCommand(CLI::App& app);
 void addMeshCommand(CLI::App& app);
 void addReconstructCommand(CLI::App& app);
+void addReplayCommand(CLI::App& app);
 void addRunCommand(CLI::App& app);
 
 }  // namespace surfmap::app

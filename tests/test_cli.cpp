@@ -4,10 +4,12 @@
 #include <sys/wait.h>
 
 #include <array>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <vector>
 
 namespace fs = std::filesystem;
 
@@ -67,10 +69,18 @@ TEST(Cli, DefaultRunWritesTheRunFolder) {
   ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_NE(r.output.find("paper_barrel"), std::string::npos);
   EXPECT_NE(r.output.find("standoff"), std::string::npos);
-  for (const char* f :
-       {"config.yaml", "log.csv", "metrics.json", "section.csv", "points.ply", "points.pcd",
-        "map.bt", "fig3_theta_s.png", "fig5_distance.png", "fig6_yaw.png", "fig7_world_points.png"})
+  for (const char* f : {"config.yaml", "log.csv", "metrics.json", "section.csv", "points.ply",
+                        "points.pcd", "map.bt", "fig3_theta_s.png", "fig5_distance.png",
+                        "fig6_yaw.png", "fig7_world_points.png", "mesh.ply", "mesh_error.ply"})
     EXPECT_TRUE(fs::exists(out / f)) << f;
+  EXPECT_NE(r.output.find("reconstruction (afsr)"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("mesh vs truth"), std::string::npos) << r.output;
+  {
+    std::ifstream m(out / "metrics.json");
+    const std::string metrics((std::istreambuf_iterator<char>(m)), {});
+    EXPECT_NE(metrics.find("\"reconstruction\""), std::string::npos);
+    EXPECT_NE(metrics.find("\"chamfer_l1_m\""), std::string::npos);
+  }
   // The effective config runs again and gives the same log, byte for byte.
   const fs::path again = out.parent_path() / "again";
   const Result r2 =
@@ -81,6 +91,86 @@ TEST(Cli, DefaultRunWritesTheRunFolder) {
       lb((std::istreambuf_iterator<char>(b)), {});
   EXPECT_GT(la.size(), 1000u);
   EXPECT_EQ(la, lb);
+}
+
+TEST(Cli, RunReconstructionOptions) {
+  const fs::path d = scratch("recon");
+  const Result off = surfmap("run --set duration_s=6 --set reconstruction.enabled=false --out '" +
+                             (d / "off").string() + "'");
+  ASSERT_EQ(off.code, 0) << off.output;
+  EXPECT_TRUE(fs::exists(d / "off" / "points.ply"));
+  EXPECT_FALSE(fs::exists(d / "off" / "mesh.ply"));
+  EXPECT_FALSE(fs::exists(d / "off" / "mesh_error.ply"));
+  EXPECT_EQ(off.output.find("reconstruction"), std::string::npos) << off.output;
+
+  const Result formats =
+      surfmap("run --set duration_s=6 --set 'reconstruction.formats=[obj, stl]' --out '" +
+              (d / "formats").string() + "'");
+  ASSERT_EQ(formats.code, 0) << formats.output;
+  EXPECT_TRUE(fs::exists(d / "formats" / "mesh.obj"));
+  EXPECT_TRUE(fs::exists(d / "formats" / "mesh.stl"));
+  EXPECT_FALSE(fs::exists(d / "formats" / "mesh.ply"));
+  EXPECT_TRUE(fs::exists(d / "formats" / "mesh_error.ply"));
+
+  expectRunError("--set 'reconstruction.formats=[ply, fbx]'", "fbx");
+  expectRunError("--set reconstruction.method=marching", "reconstruction.method");
+}
+
+std::string readText(const fs::path& p) {
+  std::ifstream f(p);
+  return std::string((std::istreambuf_iterator<char>(f)), {});
+}
+
+// A number in metrics.json after "key": (the first occurrence).
+double jsonNumber(const std::string& json, const std::string& key) {
+  const std::size_t at = json.find("\"" + key + "\":");
+  if (at == std::string::npos) return std::nan("");
+  return std::stod(json.substr(at + key.size() + 3));
+}
+
+TEST(Cli, ReplayRebuildsTheRunFromItsLog) {
+  const fs::path d = scratch("replay");
+  // Logged at the sensor's rate, the log holds every sample the live map got.
+  const Result run =
+      surfmap("run --set duration_s=8 --set rates.log_hz=100 --out '" + (d / "run").string() + "'");
+  ASSERT_EQ(run.code, 0) << run.output;
+  const Result r = surfmap("replay '" + (d / "run" / "log.csv").string() + "'");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("reconstruction (afsr)"), std::string::npos) << r.output;
+  for (const char* f :
+       {"metrics.json", "points.ply", "points.pcd", "map.bt", "mesh.ply", "mesh_error.ply"})
+    EXPECT_TRUE(fs::exists(d / "run" / "replay" / f)) << f;
+  const std::string live = readText(d / "run" / "metrics.json"),
+                    again = readText(d / "run" / "replay" / "metrics.json");
+  // The log keeps 10 significant digits, so the figures agree to about that.
+  for (const char* key : {"rms_m", "max_abs_m", "mean_error_m", "max_error_m"})
+    EXPECT_NEAR(jsonNumber(again, key), jsonNumber(live, key), 1e-8) << key;
+  EXPECT_EQ(jsonNumber(again, "points"), jsonNumber(live, "points"));
+  EXPECT_GT(jsonNumber(again, "points"), 700);
+
+  // Without a config beside it or given, nothing is scored; a missing column is named.
+  fs::create_directories(d / "bare");
+  fs::copy_file(d / "run" / "log.csv", d / "bare" / "log.csv");
+  const Result bare = surfmap("replay '" + (d / "bare" / "log.csv").string() + "' --out '" +
+                              (d / "bare" / "out").string() + "'");
+  ASSERT_EQ(bare.code, 0) << bare.output;
+  EXPECT_NE(bare.output.find("nothing was scored"), std::string::npos) << bare.output;
+  EXPECT_FALSE(fs::exists(d / "bare" / "out" / "mesh_error.ply"));
+  EXPECT_TRUE(fs::exists(d / "bare" / "out" / "mesh.ply"));
+
+  std::ofstream(d / "cut.csv") << "t_s,D_m,sensor_x_m\n0,0.1,0\n";
+  for (const auto& [args, needle] : std::vector<std::pair<std::string, std::string>>{
+           {"'" + (d / "cut.csv").string() + "'", "beam_"},
+           {"/nonexistent/log.csv", "does not exist"},
+           {"'" + (d / "run" / "log.csv").string() + "' --truth /nonexistent.ply", "nonexistent"},
+           {"'" + (d / "run" / "log.csv").string() + "' --set reconstruction.method=x",
+            "reconstruction.method"}}) {
+    const Result bad = surfmap("replay " + args + " --out '" + (d / "bad").string() + "'");
+    EXPECT_NE(bad.code, 0) << args;
+    EXPECT_EQ(lines(bad.output), 1) << args << "\n" << bad.output;
+    EXPECT_NE(bad.output.find(needle), std::string::npos) << args << "\n" << bad.output;
+    EXPECT_FALSE(fs::exists(d / "bad")) << args;
+  }
 }
 
 TEST(Cli, BadMeshFiles) {

@@ -90,7 +90,17 @@ TEST(Scenario, ValuesOutOfRangeNameTheirKey) {
       {"controller.D_g_m=-0.1", "controller.D_g_m"},
       {"sensor.min_range_m=-1", "sensor.min_range_m"},
       {"trajectory.speed_mps=-1", "trajectory.speed_mps"},
-      {"mode=magic", "mode"}};
+      {"mode=magic", "mode"},
+      {"reconstruction.method=marching", "reconstruction.method"},
+      {"reconstruction.formats=[ply, fbx]", "reconstruction.formats"},
+      {"reconstruction.formats=[ply, ply]", "reconstruction.formats"},
+      {"reconstruction.error_scale_m=0", "reconstruction.error_scale_m"},
+      {"reconstruction.time_limit_s=0", "reconstruction.time_limit_s"},
+      {"reconstruction.poisson_angle_deg=45", "reconstruction.poisson_angle_deg"},
+      {"evaluation.sample_density_per_m2=0", "evaluation.sample_density_per_m2"},
+      {"evaluation.thresholds_mm=[]", "evaluation.thresholds_mm"},
+      {"evaluation.thresholds_mm=[1, -2]", "evaluation.thresholds_mm"},
+      {"evaluation.swept_radius_m=-0.01", "evaluation.swept_radius_m"}};
   for (const auto& [set, key] : cases) {
     io::ScenarioConfig c;
     io::applyOverrides(c, {set});
@@ -111,6 +121,31 @@ TEST(Scenario, EffectiveConfigReadsBackToTheSameValues) {
   EXPECT_NEAR(back.robot.start_world.theta, 12.5 * surfmap::kPi / 180.0, 1e-12);
   EXPECT_TRUE(fs::path(back.object.mesh).is_absolute());
   EXPECT_TRUE(fs::exists(back.object.mesh));
+}
+
+TEST(Scenario, ReconstructionAndEvaluationKeys) {
+  io::ScenarioConfig c;
+  EXPECT_TRUE(c.reconstruction.enabled);
+  EXPECT_EQ(c.reconstruction.method, "afsr");
+  io::applyOverrides(c, {"reconstruction.method=poisson", "reconstruction.formats=[obj, glb]",
+                         "evaluation.thresholds_mm=[0.5, 3]", "reconstruction.enabled=false"});
+  io::validate(c);
+  EXPECT_EQ(c.reconstruction.formats, (std::vector<std::string>{"obj", "glb"}));
+  ASSERT_EQ(c.evaluation.thresholds_m.size(), 2u);
+  EXPECT_DOUBLE_EQ(c.evaluation.thresholds_m[0], 0.0005);
+  EXPECT_DOUBLE_EQ(c.evaluation.thresholds_m[1], 0.003);
+  // Lists are checked for their shape where they are read.
+  EXPECT_NE(errorOf([&] {
+              io::applyOverrides(c, {"reconstruction.formats=ply"});
+            }).find("expected a list"),
+            std::string::npos);
+  // And written back as they were read.
+  const fs::path d = scratch("recon_keys");
+  const io::ScenarioConfig back = io::loadScenario(writeFile(d / "e.yaml", io::toYaml(c)));
+  EXPECT_EQ(back.reconstruction.formats, c.reconstruction.formats);
+  EXPECT_EQ(back.evaluation.thresholds_m, c.evaluation.thresholds_m);
+  EXPECT_FALSE(back.reconstruction.enabled);
+  EXPECT_EQ(back.reconstruction.method, "poisson");
 }
 
 TEST(Scenario, AnglesAndNumbersReadBackBitForBit) {

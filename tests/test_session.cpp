@@ -1,6 +1,7 @@
 // End to end: the paper's barrel experiment and what each error source does.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <map>
 #include <string>
@@ -10,6 +11,7 @@
 #include "surfmap/scene/mesh.hpp"
 #include "surfmap/scene/shapes.hpp"
 #include "surfmap/session/planner.hpp"
+#include "surfmap/session/replay.hpp"
 #include "surfmap/session/session.hpp"
 
 using namespace surfmap;
@@ -294,4 +296,49 @@ TEST(Planner, PutsTheSensorAtTheDesiredDistanceAndKeepsTheWheelsWithinTheirLimit
               0.8 * c.platform.max_wheel_speed_mps + 1e-9);
   }
   EXPECT_THROW(session::planForMesh("/nonexistent.ply", paperBarrel()), std::runtime_error);
+}
+
+// Replay puts each logged sample at origin + D * beam and scores what it rebuilt.
+TEST(Replay, PointsComeFromOriginBeamAndDistance) {
+  io::CsvTable log(session::replayColumns());
+  const double nan = std::nan("");
+  // Three samples 1 mm apart along a wall at x = 0.1, and one row without a return.
+  log.addRow({0.00, 0.10, 0.0, 0.000, 0.5, 1.0, 0.0, 0.0});
+  log.addRow({0.01, 0.10, 0.0, 0.001, 0.5, 1.0, 0.0, 0.0});
+  log.addRow({0.02, nan, nan, nan, nan, nan, nan, nan});
+  log.addRow({0.03, 0.11, -0.01, 0.002, 0.5, 1.0, 0.0, 0.0});
+  io::ScenarioConfig cfg;
+  cfg.controller.D_g_m = 0.1;
+  const session::ReplayResult r = session::replayLog(log, "hand.csv", cfg, nullptr);
+  EXPECT_EQ(r.metrics.rows, 4);
+  EXPECT_EQ(r.metrics.samples, 3);
+  EXPECT_EQ(r.metrics.dropouts, 1);
+  EXPECT_FALSE(r.metrics.scored);
+  EXPECT_NEAR(r.metrics.standoff_max_abs_m, 0.01, 1e-12);
+  EXPECT_NEAR(r.metrics.standoff_rms_m, 0.01 / std::sqrt(3.0), 1e-12);
+  const std::vector<Eigen::Vector3d> points = r.map->points();
+  ASSERT_EQ(points.size(), 3u);
+  for (const Eigen::Vector3d& p : points) EXPECT_NEAR(p.x(), 0.1, 1e-7);
+  EXPECT_NEAR(points[1].y(), 0.001, 1e-7);
+
+  // Scored against a wall at x = 0.1 + 1 mm: every point is 1 mm off.
+  scene::TriangleMesh wall;
+  wall.vertices = {{0.101, -1, -1}, {0.101, 1, -1}, {0.101, 1, 2}, {0.101, -1, 2}};
+  wall.faces = {{0, 2, 1}, {0, 3, 2}};
+  const session::ReplayResult s = session::replayLog(log, "hand.csv", cfg, &wall);
+  EXPECT_TRUE(s.metrics.scored);
+  EXPECT_NEAR(s.metrics.world_error_mean_m, 0.001, 1e-6);
+
+  // A column missing or a beam that is not unit length is named.
+  io::CsvTable cut({"t_s", "D_m"});
+  cut.addRow({0.0, 0.1});
+  EXPECT_THROW(session::replayLog(cut, "cut.csv", cfg, nullptr), std::runtime_error);
+  io::CsvTable bent(session::replayColumns());
+  bent.addRow({0.0, 0.1, 0.0, 0.0, 0.5, 2.0, 0.0, 0.0});
+  try {
+    session::replayLog(bent, "bent.csv", cfg, nullptr);
+    ADD_FAILURE() << "a beam of length 2 was accepted";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("unit vector"), std::string::npos) << e.what();
+  }
 }

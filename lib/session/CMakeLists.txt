@@ -1,4 +1,4 @@
 surfmap_library(session
-  SOURCES src/session.cpp src/metrics.cpp src/report.cpp src/planner.cpp
-  PUBLIC surfmap::io surfmap::mapping surfmap::evaluation surfmap::control surfmap::robot surfmap::scene
+  SOURCES src/session.cpp src/metrics.cpp src/report.cpp src/planner.cpp src/products.cpp src/replay.cpp
+  PUBLIC surfmap::io surfmap::mapping surfmap::evaluation surfmap::reconstruction surfmap::control surfmap::robot surfmap::scene
   PRIVATE nlohmann_json::nlohmann_json fmt::fmt)

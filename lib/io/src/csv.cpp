@@ -3,7 +3,12 @@
 #include <fmt/format.h>
 
 #include <cassert>
+#include <cerrno>
 #include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <limits>
+#include <stdexcept>
 
 namespace surfmap::io {
 
@@ -12,6 +17,62 @@ CsvTable::CsvTable(std::vector<std::string> columns) : columns_(std::move(column
 void CsvTable::addRow(const std::vector<double>& values) {
   assert(values.size() == columns_.size());
   rows_.push_back(values);
+}
+
+int CsvTable::columnIndex(const std::string& name) const {
+  for (size_t i = 0; i < columns_.size(); ++i)
+    if (columns_[i] == name) return static_cast<int>(i);
+  return -1;
+}
+
+namespace {
+
+std::vector<std::string> splitFields(const std::string& line) {
+  std::vector<std::string> fields(1);
+  for (char c : line) {
+    if (c == ',')
+      fields.emplace_back();
+    else if (c != '\r')
+      fields.back() += c;
+  }
+  return fields;
+}
+
+}  // namespace
+
+CsvTable readCsv(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error("cannot read '" + path + "': no such file or not readable");
+  std::string line;
+  if (!std::getline(in, line) || splitFields(line).empty() ||
+      line.find_first_not_of(" \r") == std::string::npos)
+    throw std::runtime_error("'" + path + "' is empty: a CSV needs a header row");
+  CsvTable table(splitFields(line));
+  const size_t n = table.columns().size();
+  std::vector<double> row(n);
+  for (int number = 2; std::getline(in, line); ++number) {
+    if (line.empty() || line == "\r") continue;
+    const std::vector<std::string> fields = splitFields(line);
+    const auto where = [&] { return "'" + path + "' line " + std::to_string(number); };
+    if (fields.size() != n)
+      throw std::runtime_error(where() + ": " + std::to_string(fields.size()) +
+                               " fields, the header has " + std::to_string(n));
+    for (size_t i = 0; i < n; ++i) {
+      const std::string& f = fields[i];
+      if (f.empty() || f == "nan" || f == "NaN") {
+        row[i] = std::numeric_limits<double>::quiet_NaN();
+        continue;
+      }
+      char* end = nullptr;
+      errno = 0;
+      row[i] = std::strtod(f.c_str(), &end);
+      if (end == f.c_str() || *end != '\0')
+        throw std::runtime_error(where() + ": column " + table.columns()[i] + ": '" + f +
+                                 "' is not a number");
+    }
+    table.addRow(row);
+  }
+  return table;
 }
 
 std::string formatNumber(double v) {

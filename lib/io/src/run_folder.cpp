@@ -21,10 +21,12 @@ fs::path normalised(const std::string& p) {
   return n;
 }
 
-// --force replaces only what surfmap wrote: an empty folder or a previous run folder.
+// --force replaces only what surfmap wrote: an empty folder, a previous run folder or a previous
+// `surfmap bench` folder.
 bool isRunFolder(const fs::path& p) {
   return fs::is_directory(p) &&
-         (fs::is_empty(p) || (fs::exists(p / "config.yaml") && fs::exists(p / "metrics.json")));
+         (fs::is_empty(p) || (fs::exists(p / "config.yaml") && fs::exists(p / "metrics.json")) ||
+          (fs::exists(p / "bench.json") && fs::exists(p / "bench.md")));
 }
 
 }  // namespace
@@ -35,7 +37,7 @@ RunFolder::RunFolder(const std::string& final_path, bool overwrite)
   const fs::path target(final_);
   // The working folder, one above it, or the root is never a run folder to write or replace.
   if (target == target.root_path() || cwd == target ||
-      std::mismatch(target.begin(), target.end(), cwd.begin()).first == target.end())
+      std::mismatch(target.begin(), target.end(), cwd.begin(), cwd.end()).first == target.end())
     throw std::runtime_error("output folder '" + final_path +
                              "' is the working folder or above it; choose a new folder for --out");
   if (fs::exists(target) && !(fs::is_directory(target) && fs::is_empty(target))) {

@@ -89,6 +89,39 @@ Field vec(std::string key, Eigen::Matrix<double, N, 1>& v) {
           }};
 }
 
+// A list of strings, e.g. reconstruction.formats: [ply, obj].
+Field textList(std::string key, std::vector<std::string>& v) {
+  return {std::move(key),
+          [&v](const YAML::Node& n) {
+            if (!n.IsSequence()) throw std::runtime_error("expected a list, e.g. [ply, obj]");
+            v.clear();
+            for (const auto& item : n) v.push_back(scalar<std::string>(item, "a string"));
+          },
+          [&v] {
+            YAML::Node n(YAML::NodeType::Sequence);
+            for (const auto& item : v) n.push_back(item);
+            n.SetStyle(YAML::EmitterStyle::Flow);
+            return n;
+          }};
+}
+
+// Lengths listed in millimetres in the file, kept in metres.
+Field millimetreList(std::string key, std::vector<double>& metres) {
+  return {std::move(key),
+          [&metres](const YAML::Node& n) {
+            if (!n.IsSequence())
+              throw std::runtime_error("expected a list of numbers, e.g. [1, 2]");
+            metres.clear();
+            for (const auto& item : n) metres.push_back(finiteNumber(item) / 1000.0);
+          },
+          [&metres] {
+            YAML::Node n(YAML::NodeType::Sequence);
+            for (double m : metres) n.push_back(number(m * 1000.0));
+            n.SetStyle(YAML::EmitterStyle::Flow);
+            return n;
+          }};
+}
+
 std::vector<Field> fields(ScenarioConfig& c) {
   return {
       text("name", c.name),
@@ -161,6 +194,29 @@ std::vector<Field> fields(ScenarioConfig& c) {
       num("map.max_z_shift_m", c.map_control.max_z_shift_m),
       text("map.initial_points", c.map_initial_points),
       text("map.initial_octree", c.map_initial_octree),
+      flag("reconstruction.enabled", c.reconstruction.enabled),
+      text("reconstruction.method", c.reconstruction.method),
+      textList("reconstruction.formats", c.reconstruction.formats),
+      num("reconstruction.error_scale_m", c.reconstruction.error_scale_m),
+      num("reconstruction.time_limit_s", c.reconstruction.params.time_limit_s),
+      num("reconstruction.afsr_radius_ratio_bound",
+          c.reconstruction.params.afsr_radius_ratio_bound),
+      num("reconstruction.afsr_beta_rad", c.reconstruction.params.afsr_beta_rad),
+      num("reconstruction.afsr_max_edge_factor", c.reconstruction.params.afsr_max_edge_factor),
+      num("reconstruction.poisson_spacing_factor", c.reconstruction.params.poisson_spacing_factor),
+      num("reconstruction.poisson_angle_deg", c.reconstruction.params.poisson_angle_deg),
+      num("reconstruction.poisson_radius_factor", c.reconstruction.params.poisson_radius_factor),
+      num("reconstruction.poisson_distance_factor",
+          c.reconstruction.params.poisson_distance_factor),
+      num("reconstruction.trim_distance_m", c.reconstruction.params.trim_distance_m),
+      integer("reconstruction.scale_space_iterations",
+              c.reconstruction.params.scale_space_iterations),
+      integer("reconstruction.scale_space_neighbors",
+              c.reconstruction.params.scale_space_neighbors),
+      num("evaluation.sample_density_per_m2", c.evaluation.sample_density_per_m2),
+      bindScalar("evaluation.min_samples", c.evaluation.min_samples, "a non-negative integer"),
+      millimetreList("evaluation.thresholds_mm", c.evaluation.thresholds_m),
+      num("evaluation.swept_radius_m", c.evaluation.swept_radius_m),
       flag("noise.sensor", c.noise.sensor),
       flag("noise.slip", c.noise.slip),
       flag("noise.backlash", c.noise.backlash),
@@ -222,6 +278,9 @@ ScenarioConfig::ScenarioConfig() {
   platform.rolling_radius_noise = 0.01;  // 1.5 mm of a 150 mm radius
   arm.wrist_backlash_rad = 0.004;        // 0.23 degrees of gear play in each wrist joint
   arm.cable_compliance_rad = 0.0004;     // cable stretch, per joint
+  // A run scores its mesh at a tenth of `surfmap evaluate`'s density: 3 mm between samples is
+  // ample for means and shares, and keeps the scoring of a whole drum near a second.
+  evaluation.sample_density_per_m2 = 1e5;
 }
 
 ScenarioConfig loadScenario(const std::string& path) {
@@ -328,6 +387,33 @@ void validate(const ScenarioConfig& c) {
     outOfRange("map.mu", c.map_control.mu, "must lie in (0, 1]");
   positive("map.delta_rad", c.map_control.delta_rad);
   nonNegative("map.max_z_shift_m", c.map_control.max_z_shift_m);
+  try {
+    (void)reconstruction::parseMethod(c.reconstruction.method);
+  } catch (const std::invalid_argument& e) {
+    throw std::runtime_error("reconstruction.method: " + std::string(e.what()));
+  }
+  for (std::size_t i = 0; i < c.reconstruction.formats.size(); ++i) {
+    const std::string& f = c.reconstruction.formats[i];
+    bool known = false;
+    for (const char* ok : {"ply", "obj", "stl", "glb", "gltf", "off"}) known = known || f == ok;
+    if (!known)
+      throw std::runtime_error("reconstruction.formats: unknown format '" + f +
+                               "' (available: ply, obj, stl, glb, gltf, off)");
+    for (std::size_t j = 0; j < i; ++j)
+      if (c.reconstruction.formats[j] == f)
+        throw std::runtime_error("reconstruction.formats: '" + f + "' is listed twice");
+  }
+  positive("reconstruction.error_scale_m", c.reconstruction.error_scale_m);
+  try {
+    reconstruction::validate(c.reconstruction.params);
+  } catch (const std::invalid_argument& e) {
+    throw std::runtime_error(e.what());
+  }
+  positive("evaluation.sample_density_per_m2", c.evaluation.sample_density_per_m2);
+  if (c.evaluation.thresholds_m.empty())
+    throw std::runtime_error("evaluation.thresholds_mm: give at least one threshold");
+  for (double tau : c.evaluation.thresholds_m) positive("evaluation.thresholds_mm", tau * 1000.0);
+  positive("evaluation.swept_radius_m", c.evaluation.swept_radius_m);
   positive("rates.clock_hz", c.rates.clock_hz);
   positive("rates.fk_hz", c.rates.fk_hz);
   positive("rates.odometry_hz", c.rates.odometry_hz);

@@ -22,7 +22,7 @@ nlohmann::ordered_json comparable(const Metrics& m) {
 }  // namespace
 
 std::string metricsJson(const io::ScenarioConfig& cfg, const Metrics& m,
-                        const std::optional<Metrics>& paper) {
+                        const std::optional<Metrics>& paper, const std::string& reconstruction) {
   nlohmann::ordered_json j;
   j["scenario"] = cfg.name;
   j["seed"] = cfg.seed;
@@ -64,6 +64,7 @@ std::string metricsJson(const io::ScenarioConfig& cfg, const Metrics& m,
               {"cycles_driving_the_arm", m.map_cycles_used}};
   if (paper) j["comparison"] = {{"map", comparable(m)}, {"paper", comparable(*paper)}};
   j["samples"] = {{"valid", m.samples}, {"dropouts", m.dropouts}};
+  if (!reconstruction.empty()) j["reconstruction"] = nlohmann::ordered_json::parse(reconstruction);
   j["time"] = {{"simulated_s", m.simulated_s},
                {"wall_s", m.wall_s},
                {"real_time_factor", m.real_time_factor}};

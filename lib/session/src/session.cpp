@@ -25,6 +25,7 @@
 #include "surfmap/scene/mesh.hpp"
 #include "surfmap/scene/scene.hpp"
 #include "surfmap/scene/section.hpp"
+#include "surfmap/session/products.hpp"
 
 namespace surfmap::session {
 namespace {
@@ -44,7 +45,9 @@ const std::vector<std::string> kLogColumns = {
     "theta_c_rad", "true_theta_s_rad", "normal_fitted",
     // 3-D: world point height, the map's normal and where the arm's orientation came from
     "zs_m", "true_zs_m", "goal_z_m", "goal_theta_b_rad", "map_nx", "map_ny", "map_nz",
-    "map_support", "normal_source", "pass"};
+    "map_support", "normal_source", "pass",
+    // the measured beam the map was fed: its origin (sensor face) and unit direction, world frame
+    "sensor_x_m", "sensor_y_m", "sensor_z_m", "beam_x", "beam_y", "beam_z"};
 
 // normal_source values: what set this cycle's arm goal.
 constexpr double kSourceHold = 0.0;     // no new normal: the paper's filters hold theta_s
@@ -128,15 +131,18 @@ std::mt19937_64 stream(std::uint64_t seed, std::uint32_t module) {
 
 }  // namespace
 
+scene::TriangleMesh truthMesh(const io::ScenarioConfig& cfg) {
+  return scene::transformed(scene::loadMesh(io::resolvePath(cfg, cfg.object.mesh)),
+                            cfg.object.scale, objectPose(cfg.object));
+}
+
 RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress) {
   const auto wall_start = std::chrono::steady_clock::now();
   io::validate(scenario);
   const io::ScenarioConfig cfg = effective(scenario);
 
   // --- the world
-  const std::string mesh_path = io::resolvePath(cfg, cfg.object.mesh);
-  const scene::TriangleMesh mesh =
-      scene::transformed(scene::loadMesh(mesh_path), cfg.object.scale, objectPose(cfg.object));
+  const scene::TriangleMesh mesh = truthMesh(cfg);
   const scene::Scene world(mesh);
 
   // --- the clock and its rates
@@ -305,6 +311,8 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
       }
       const double D = reading.distance_m ? *reading.distance_m : kNaN;
       const bool fresh = reading.distance_m.has_value();
+      const Eigen::Vector3d beam_dir =
+          fresh ? Eigen::Vector3d((*point_W - *origin_W).normalized()) : Eigen::Vector3d::Zero();
       result.log.addRow({t,
                          ref.pose_world.x,
                          ref.pose_world.y,
@@ -343,7 +351,13 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
                          local.valid ? local.normal_world.z() : kNaN,
                          static_cast<double>(local.support),
                          source,
-                         static_cast<double>(plan.pass(t))});
+                         static_cast<double>(plan.pass(t)),
+                         fresh ? origin_W->x() : kNaN,
+                         fresh ? origin_W->y() : kNaN,
+                         fresh ? origin_W->z() : kNaN,
+                         fresh ? beam_dir.x() : kNaN,
+                         fresh ? beam_dir.y() : kNaN,
+                         fresh ? beam_dir.z() : kNaN});
       const double goal_theta_b = robot::ArmKinematics::planar(T_goal).theta;
       series.addCycle(out, true_theta_s, goal_theta_b, hand_meas.theta, truth, odo);
       if (local.valid && reading.true_hit)
@@ -374,6 +388,7 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
   result.metrics.map_refused = static_cast<int>(stats.refused_nonfinite + stats.refused_range);
   result.map = std::make_shared<mapping::SurfaceMap>(std::move(map));
   result.section_csv = sectionCsv(mesh, series.meanHitHeight());
+  result.truth_world = mesh;
   return result;
 }
 
@@ -392,17 +407,22 @@ std::string run(const io::ScenarioConfig& config, const std::string& out_dir, bo
   folder.write("config.yaml", io::toYaml(config));
   folder.write("log.csv", r.log.str());
   folder.write("section.csv", r.section_csv);
-  folder.write("metrics.json", metricsJson(config, r.metrics, paper));
   r.map->estimateNormals();
+  const SurfaceProducts products = makeSurfaceProducts(*r.map, config, &r.truth_world);
+  folder.write("metrics.json",
+               metricsJson(config, r.metrics, paper,
+                           products.attempted ? surfaceProductsJson(products, config) : ""));
   r.map->savePly(folder.path("points.ply"));
   r.map->savePcd(folder.path("points.pcd"));
+  const std::vector<std::string> meshes = writeSurfaceProducts(products, config, folder);
   r.map->saveOctree(folder.path("map.bt"));
   const io::PlotResult plots =
       io::renderFigures(folder.path(""), io::paperFigures(config.controller.D_g_m));
-  std::string text = summary(config, r.metrics, paper);
+  std::string text = summary(config, r.metrics, paper) + surfaceProductsSummary(products);
   folder.commit();
   text += "wrote " + folder.finalPath() +
           "/: config.yaml log.csv metrics.json points.ply points.pcd map.bt section.csv";
+  for (const auto& f : meshes) text += " " + f;
   for (const auto& f : plots.written) text += " " + f;
   text += "\n";
   if (!plots.warning.empty()) text += "warning: " + plots.warning + "\n";

@@ -14,12 +14,21 @@ class CsvTable {
   void addRow(const std::vector<double>& values);
   const std::vector<std::string>& columns() const { return columns_; }
   size_t rows() const { return rows_.size(); }
+  const std::vector<double>& row(size_t i) const { return rows_[i]; }
+  // Index of the named column, or -1.
+  int columnIndex(const std::string& name) const;
   std::string str() const;
 
  private:
   std::vector<std::string> columns_;
   std::vector<std::vector<double>> rows_;
 };
+
+// Reads a table written by str() (or any CSV of numbers with one header row; "nan", empty fields
+// and "inf" are read as such). Throws std::runtime_error naming the file and line for a missing
+// or unreadable file, no header, a row with the wrong number of fields, or a field that is not a
+// number.
+CsvTable readCsv(const std::string& path);
 
 // One number as written in every surfmap CSV: up to 10 significant digits, "nan" for no value.
 std::string formatNumber(double v);

@@ -11,8 +11,10 @@
 #include "surfmap/control/paper_controller.hpp"
 #include "surfmap/control/platform_controller.hpp"
 #include "surfmap/control/trajectory.hpp"
+#include "surfmap/evaluation/reconstruction_metrics.hpp"
 #include "surfmap/geometry/types.hpp"
 #include "surfmap/mapping/surface_map.hpp"
+#include "surfmap/reconstruction/reconstruction.hpp"
 #include "surfmap/robot/arm.hpp"
 #include "surfmap/robot/platform.hpp"
 #include "surfmap/robot/range_sensor.hpp"
@@ -50,6 +52,15 @@ struct RatesConfig {
   double log_hz = 10.0;
 };
 
+// What `surfmap run` makes of the map at the end: a mesh, its exports and an error-coloured copy.
+struct ReconstructionRunConfig {
+  bool enabled = true;                      // false: the run ends with the map only
+  std::string method = "afsr";              // afsr | poisson | scale-space
+  std::vector<std::string> formats{"ply"};  // mesh.<ext> for each: ply, obj, stl, glb, gltf, off
+  double error_scale_m = 0.005;  // mesh_error.ply: blue at 0, red at and beyond this distance
+  reconstruction::ReconstructionConfig params;
+};
+
 struct ScenarioConfig {
   // The module configs start from their own defaults; the constructor then sets the calibrated
   // error magnitudes (README, "Calibration"), so every scenario starts from the paper's robot.
@@ -72,6 +83,9 @@ struct ScenarioConfig {
   control::MapControllerConfig map_control;
   std::string map_initial_points;  // continue a session: its points.pcd/.ply ...
   std::string map_initial_octree;  // ... and its map.bt
+  ReconstructionRunConfig reconstruction;
+  // Scores the mesh against the truth; its seed is the run's seed.
+  evaluation::ReconstructionMetricsConfig evaluation;
   NoiseSwitches noise;
   RatesConfig rates;
   std::string source_path;  // where it was read from (empty: built-in defaults)

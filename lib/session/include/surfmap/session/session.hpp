@@ -10,6 +10,7 @@
 #include "surfmap/io/csv.hpp"
 #include "surfmap/io/scenario.hpp"
 #include "surfmap/mapping/surface_map.hpp"
+#include "surfmap/scene/mesh.hpp"
 
 namespace surfmap::session {
 
@@ -44,25 +45,32 @@ struct RunResult {
   io::CsvTable log{{}};
   std::shared_ptr<mapping::SurfaceMap> map;  // every valid sample of the run
   std::string section_csv;                   // the true section at the beam's height, for Fig. 7
+  scene::TriangleMesh truth_world;           // the object's mesh as placed in the world
   Metrics metrics;
 };
 
 using Progress = std::function<void(double fraction)>;
 
+// The scenario's object mesh as placed in the world (object.scale, position_m, rpy_deg).
+// Throws std::runtime_error naming the file when it does not load.
+scene::TriangleMesh truthMesh(const io::ScenarioConfig& config);
+
 // Simulates the scenario. Throws std::runtime_error for input the run cannot use: a mesh that
 // does not load, an object out of the arm's reach, a surface the sensor never sees.
 RunResult simulate(const io::ScenarioConfig& config, const Progress& progress = {});
 
-// metrics.json for the run; with `paper`, the same scenario under the paper's controller beside it.
+// metrics.json for the run; with `paper`, the same scenario under the paper's controller beside it;
+// with `reconstruction` (surfaceProductsJson), that object under the key "reconstruction".
 std::string metricsJson(const io::ScenarioConfig& config, const Metrics& metrics,
-                        const std::optional<Metrics>& paper = std::nullopt);
+                        const std::optional<Metrics>& paper = std::nullopt,
+                        const std::string& reconstruction = {});
 // The few lines `surfmap run` prints.
 std::string summary(const io::ScenarioConfig& config, const Metrics& metrics,
                     const std::optional<Metrics>& paper = std::nullopt);
 
 // Simulates and writes the run folder (config.yaml, log.csv, metrics.json, points.ply/.pcd,
-// map.bt, section.csv, figures) atomically: on any error nothing is left at out_dir. Returns the
-// printed summary.
+// map.bt, section.csv, figures, and the reconstructed mesh files) atomically: on any error nothing
+// is left at out_dir. Returns the printed summary.
 std::string run(const io::ScenarioConfig& config, const std::string& out_dir, bool overwrite,
                 const Progress& progress = {});
 

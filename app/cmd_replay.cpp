@@ -1,0 +1,80 @@
+// `surfmap replay LOG.csv`: the map, the reconstruction and the metrics of a logged session,
+// rebuilt from its measured columns.
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <optional>
+#include <stdexcept>
+
+#include "commands.hpp"
+#include "surfmap/io/run_folder.hpp"
+#include "surfmap/io/scenario.hpp"
+#include "surfmap/scene/mesh.hpp"
+#include "surfmap/session/replay.hpp"
+#include "surfmap/session/session.hpp"
+
+namespace surfmap::app {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct ReplayOptions {
+  std::string log;
+  std::string config;
+  std::string truth;
+  bool no_truth = false;
+  std::vector<std::string> set;
+  std::string out;
+  bool force = false;
+};
+
+void runReplay(const ReplayOptions& o) {
+  if (!fs::is_regular_file(o.log))
+    throw std::runtime_error("log '" + o.log + "' does not exist or is not a file");
+  if (!o.truth.empty() && o.no_truth)
+    throw std::runtime_error("--truth and --no-truth exclude each other");
+  // The settings: --config, else the run's config.yaml beside the log, else the defaults.
+  std::string config_path = o.config;
+  const fs::path beside = fs::path(o.log).parent_path() / "config.yaml";
+  if (config_path.empty() && fs::is_regular_file(beside)) config_path = beside.string();
+  io::ScenarioConfig cfg =
+      config_path.empty() ? io::ScenarioConfig{} : io::loadScenario(config_path);
+  io::applyOverrides(cfg, o.set);
+  io::validate(cfg);
+  // The truth: --truth (world frame, as is), else the config's object as placed; without a
+  // config there is no truth to assume.
+  std::optional<scene::TriangleMesh> truth;
+  if (!o.truth.empty())
+    truth = scene::loadMesh(o.truth);
+  else if (!o.no_truth && !config_path.empty())
+    truth = session::truthMesh(cfg);
+  const std::string out =
+      o.out.empty() ? io::uniqueFolder((fs::path(o.log).parent_path() / "replay").string()) : o.out;
+  std::cout << session::replay(o.log, cfg, truth, out, o.force);
+  if (!truth) std::cout << "note: no truth mesh (give --truth or --config): nothing was scored\n";
+}
+
+}  // namespace
+
+void addReplayCommand(CLI::App& app) {
+  auto o = std::make_shared<ReplayOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "replay", "Rebuild the map, the reconstruction and the metrics from a session's log.csv");
+  cmd->add_option("log", o->log, "log.csv of a run (or a real robot's log in its columns)")
+      ->required();
+  cmd->add_option("--config", o->config,
+                  "Scenario with the map, reconstruction and D_g settings (default: config.yaml "
+                  "beside the log, else the built-in defaults)");
+  cmd->add_option("--truth", o->truth,
+                  "Ground-truth mesh in the log's world frame (default: the config's object)");
+  cmd->add_flag("--no-truth", o->no_truth, "Do not score against the config's object");
+  cmd->add_option("--set", o->set,
+                  "Override a config key, e.g. --set reconstruction.method=poisson")
+      ->expected(1)
+      ->take_all();
+  cmd->add_option("--out", o->out, "Output folder (default: replay/ beside the log, made unique)");
+  cmd->add_flag("--force", o->force, "Replace an existing --out folder");
+  cmd->callback([o] { runReplay(*o); });
+}
+
+}  // namespace surfmap::app

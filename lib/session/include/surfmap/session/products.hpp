@@ -1,0 +1,54 @@
+// What a session leaves besides its log: the reconstructed surface, its exports, an
+// error-coloured copy and the reconstruction metrics. Shared by `surfmap run` and `replay`.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "surfmap/evaluation/reconstruction_metrics.hpp"
+#include "surfmap/io/run_folder.hpp"
+#include "surfmap/io/scenario.hpp"
+#include "surfmap/mapping/surface_map.hpp"
+#include "surfmap/reconstruction/reconstruction.hpp"
+#include "surfmap/scene/mesh.hpp"
+
+namespace surfmap::session {
+
+struct SurfaceProducts {
+  bool attempted = false;  // reconstruction.enabled and the map had points
+  bool ok = false;         // a mesh came out
+  std::string method;
+  std::string message;  // why not ok, or the method's notes
+  std::size_t input_points = 0, points_without_normal = 0;
+  reconstruction::ReconstructionResult result;
+  // Against the truth, when one is given: per-vertex distance and the metrics (seed = run seed).
+  std::vector<double> vertex_error_m;
+  std::optional<evaluation::ReconstructionEvaluation> evaluation;
+  double evaluation_seconds = 0.0;
+};
+
+// The map's points that have a normal. A saved map keeps points whose neighbourhood was too thin
+// for a normal (NaN): they cannot orient a surface, so they are left out and counted in `dropped`.
+reconstruction::OrientedPoints orientedPoints(const mapping::SurfaceMap& map, std::size_t& dropped);
+
+// Reconstructs the map's points that have a normal (the map's normals must be estimated) with
+// the scenario's method and parameters, and scores the mesh against `truth_world` (may be null:
+// no scoring), restricted to the region the map's points swept. A failing method is reported in
+// the result (ok = false), not thrown: the session's other outputs stand without it.
+SurfaceProducts makeSurfaceProducts(const mapping::SurfaceMap& map,
+                                    const io::ScenarioConfig& config,
+                                    const scene::TriangleMesh* truth_world);
+
+// Writes mesh.<ext> for each of reconstruction.formats and, with a truth, mesh_error.ply into the
+// folder; returns the names written (none when there is no mesh).
+std::vector<std::string> writeSurfaceProducts(const SurfaceProducts& products,
+                                              const io::ScenarioConfig& config,
+                                              const io::RunFolder& folder);
+
+// The `reconstruction` object of metrics.json, as JSON text.
+std::string surfaceProductsJson(const SurfaceProducts& products, const io::ScenarioConfig& config);
+// The summary's lines about it (empty when not attempted).
+std::string surfaceProductsSummary(const SurfaceProducts& products);
+
+}  // namespace surfmap::session

@@ -1,0 +1,130 @@
+#include "surfmap/session/products.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <chrono>
+#include <nlohmann/json.hpp>
+
+#include "surfmap/scene/scene.hpp"
+
+namespace surfmap::session {
+
+reconstruction::OrientedPoints orientedPoints(const mapping::SurfaceMap& map,
+                                              std::size_t& dropped) {
+  const std::vector<Eigen::Vector3d> points = map.points(), normals = map.normals();
+  reconstruction::OrientedPoints oriented;
+  for (std::size_t i = 0; i < points.size(); ++i)
+    if (points[i].allFinite() && normals[i].allFinite() && normals[i].norm() > 0.0) {
+      oriented.points.push_back(points[i]);
+      oriented.normals.push_back(normals[i]);
+    }
+  dropped = points.size() - oriented.points.size();
+  return oriented;
+}
+
+SurfaceProducts makeSurfaceProducts(const mapping::SurfaceMap& map, const io::ScenarioConfig& cfg,
+                                    const scene::TriangleMesh* truth_world) {
+  SurfaceProducts p;
+  p.method = cfg.reconstruction.method;
+  if (!cfg.reconstruction.enabled) return p;
+  const reconstruction::OrientedPoints input = orientedPoints(map, p.points_without_normal);
+  p.input_points = input.points.size();
+  if (map.size() == 0) return p;
+  p.attempted = true;
+  const reconstruction::Method method = reconstruction::parseMethod(cfg.reconstruction.method);
+  try {
+    p.result = reconstruction::reconstruct(input, method, cfg.reconstruction.params);
+  } catch (const std::exception& e) {  // input the method cannot use, e.g. too few points
+    p.message = e.what();
+    return p;
+  }
+  p.ok = p.result.ok && !p.result.mesh.faces.empty();
+  p.message = p.result.ok && p.result.mesh.faces.empty() ? "the method returned no faces"
+                                                         : p.result.message;
+  if (!p.ok || truth_world == nullptr) return p;
+
+  const auto start = std::chrono::steady_clock::now();
+  const scene::Scene truth(*truth_world);
+  p.vertex_error_m.reserve(p.result.mesh.vertices.size());
+  for (const Eigen::Vector3d& v : p.result.mesh.vertices)
+    p.vertex_error_m.push_back(truth.distance(v));
+  evaluation::ReconstructionMetricsConfig ec = cfg.evaluation;
+  ec.seed = cfg.seed;
+  p.evaluation = evaluation::evaluateReconstruction(p.result.mesh, *truth_world, map.points(), ec);
+  p.evaluation_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return p;
+}
+
+std::vector<std::string> writeSurfaceProducts(const SurfaceProducts& p,
+                                              const io::ScenarioConfig& cfg,
+                                              const io::RunFolder& folder) {
+  std::vector<std::string> written;
+  if (!p.ok) return written;
+  for (const std::string& ext : cfg.reconstruction.formats) {
+    const std::string name = "mesh." + ext;
+    scene::saveMesh(p.result.mesh, folder.path(name));
+    written.push_back(name);
+  }
+  if (!p.vertex_error_m.empty()) {
+    scene::saveMeshWithVertexValues(p.result.mesh, p.vertex_error_m,
+                                    cfg.reconstruction.error_scale_m,
+                                    folder.path("mesh_error.ply"));
+    written.push_back("mesh_error.ply");
+  }
+  return written;
+}
+
+std::string surfaceProductsJson(const SurfaceProducts& p, const io::ScenarioConfig& cfg) {
+  nlohmann::ordered_json j;
+  j["enabled"] = cfg.reconstruction.enabled;
+  j["method"] = p.method;
+  j["ok"] = p.ok;
+  j["message"] = p.message;
+  j["input_points"] = p.input_points;
+  j["points_without_normal"] = p.points_without_normal;
+  if (p.ok) {
+    j["vertices"] = p.result.mesh.vertices.size();
+    j["faces"] = p.result.mesh.faces.size();
+    j["removed_degenerate_faces"] = p.result.removed_degenerate_faces;
+  }
+  if (!p.vertex_error_m.empty()) {
+    double sum = 0.0, worst = 0.0;
+    for (double d : p.vertex_error_m) {
+      sum += d;
+      worst = std::max(worst, d);
+    }
+    j["vertex_error_m"] = {{"mean", sum / static_cast<double>(p.vertex_error_m.size())},
+                           {"max", worst},
+                           {"colour_scale_m", cfg.reconstruction.error_scale_m}};
+  }
+  if (p.evaluation) {
+    evaluation::ReconstructionMetricsConfig ec = cfg.evaluation;
+    ec.seed = cfg.seed;
+    j["metrics"] = nlohmann::ordered_json::parse(evaluation::toJson(*p.evaluation, ec));
+  }
+  return j.dump(2);
+}
+
+std::string surfaceProductsSummary(const SurfaceProducts& p) {
+  if (!p.attempted) return {};
+  if (!p.ok) return "  reconstruction (" + p.method + ") failed: " + p.message + "\n";
+  std::string s =
+      fmt::format("  reconstruction ({}): {} vertices, {} faces from {} points\n", p.method,
+                  p.result.mesh.vertices.size(), p.result.mesh.faces.size(), p.input_points);
+  if (!p.evaluation) return s;
+  const evaluation::ReconstructionMetrics& m =
+      p.evaluation->swept ? *p.evaluation->swept : p.evaluation->unrestricted;
+  s += fmt::format(
+      "  mesh vs truth ({}): accuracy {:.2f} mm, completeness {:.2f} mm, "
+      "Chamfer-L1 {:.2f} mm, F-score",
+      p.evaluation->swept ? "swept region" : "whole truth", 1e3 * m.accuracy_m,
+      1e3 * m.completeness_m, 1e3 * m.chamfer_l1_m);
+  for (std::size_t i = 0; i < m.scores.size(); ++i)
+    s += fmt::format("{} {:.3f} at {:g} mm", i == 0 ? "" : ",", m.scores[i].fscore,
+                     1e3 * m.scores[i].tau_m);
+  return s + "\n";
+}
+
+}  // namespace surfmap::session

@@ -1,0 +1,181 @@
+#include "surfmap/session/replay.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <stdexcept>
+
+#include "surfmap/evaluation/series.hpp"
+#include "surfmap/geometry/types.hpp"
+#include "surfmap/io/run_folder.hpp"
+#include "surfmap/scene/scene.hpp"
+#include "surfmap/session/products.hpp"
+
+namespace surfmap::session {
+
+const std::vector<std::string>& replayColumns() {
+  static const std::vector<std::string> columns = {
+      "t_s", "D_m", "sensor_x_m", "sensor_y_m", "sensor_z_m", "beam_x", "beam_y", "beam_z"};
+  return columns;
+}
+
+ReplayResult replayLog(const io::CsvTable& log, const std::string& log_name,
+                       const io::ScenarioConfig& cfg, const scene::TriangleMesh* truth_world) {
+  std::vector<int> col;
+  for (const std::string& name : replayColumns()) {
+    col.push_back(log.columnIndex(name));
+    if (col.back() < 0)
+      throw std::runtime_error("'" + log_name + "' has no column " + name +
+                               " (replay reads t_s, D_m, sensor_x_m/y/z and beam_x/y/z)");
+  }
+  const int pass_col = log.columnIndex("pass");
+
+  ReplayResult result;
+  result.map = std::make_shared<mapping::SurfaceMap>(cfg.map);
+  mapping::SurfaceMap& map = *result.map;
+  ReplayMetrics& m = result.metrics;
+  std::vector<double> standoff;
+  std::set<int> passes;
+  const double cycle_s = 1.0 / cfg.controller.rate_hz;
+  long cycle = std::numeric_limits<long>::min();
+  double t_first = 0.0, t_last = 0.0;
+  for (size_t i = 0; i < log.rows(); ++i) {
+    const std::vector<double>& row = log.row(i);
+    const double t = row[static_cast<size_t>(col[0])];
+    if (!std::isfinite(t))
+      throw std::runtime_error("'" + log_name + "' row " + std::to_string(i + 1) + ": t_s is nan");
+    if (m.rows == 0) t_first = t;
+    t_last = t;
+    ++m.rows;
+    // A new controller cycle: the rays gathered so far go into the octree, as in a live run.
+    const long c = static_cast<long>(std::floor(t / cycle_s + 1e-9));
+    if (c != cycle) {
+      map.integrate();
+      cycle = c;
+    }
+    const double D = row[static_cast<size_t>(col[1])];
+    if (!std::isfinite(D)) {
+      ++m.dropouts;
+      continue;
+    }
+    const Eigen::Vector3d origin(row[static_cast<size_t>(col[2])], row[static_cast<size_t>(col[3])],
+                                 row[static_cast<size_t>(col[4])]);
+    const Eigen::Vector3d beam(row[static_cast<size_t>(col[5])], row[static_cast<size_t>(col[6])],
+                               row[static_cast<size_t>(col[7])]);
+    // The log keeps 10 significant digits: a unit vector reads back to within ~1e-9.
+    if (!beam.allFinite() || std::abs(beam.norm() - 1.0) > 1e-6)
+      throw std::runtime_error("'" + log_name + "' row " + std::to_string(i + 1) +
+                               ": beam_x/y/z is not a unit vector");
+    const int pass = pass_col >= 0 && std::isfinite(row[static_cast<size_t>(pass_col)])
+                         ? static_cast<int>(row[static_cast<size_t>(pass_col)])
+                         : 0;
+    ++m.samples;
+    passes.insert(pass);
+    standoff.push_back(D - cfg.controller.D_g_m);
+    map.insert({origin + D * beam, origin, t, pass});
+  }
+  map.integrate();
+  if (m.samples == 0)
+    throw std::runtime_error("'" + log_name + "' holds no range sample (every D_m is nan)");
+  m.passes = static_cast<int>(passes.size());
+  m.duration_s = t_last - t_first;
+  const evaluation::ErrorStats s = evaluation::summarize(standoff);
+  m.standoff_mean_m = s.mean;
+  m.standoff_rms_m = s.rms;
+  m.standoff_max_abs_m = s.max_abs;
+  m.standoff_within_20pct = evaluation::fractionWithin(standoff, 0.2 * cfg.controller.D_g_m);
+  const mapping::MapStats stats = map.stats();
+  m.map_points = static_cast<int>(map.size());
+  m.map_refused = static_cast<int>(stats.refused_nonfinite + stats.refused_range);
+  map.estimateNormals();
+
+  if (truth_world != nullptr) {
+    const scene::Scene truth(*truth_world);
+    const std::vector<Eigen::Vector3d> points = map.points(), normals = map.normals();
+    std::vector<double> error, normal_error_deg;
+    for (size_t i = 0; i < points.size(); ++i) {
+      const scene::ClosestPoint cp = truth.closest(points[i]);
+      error.push_back(cp.distance_m);
+      if (!normals[i].allFinite()) continue;
+      // Map normals point toward the sensor, out of the material, as the mesh's do.
+      const double c = std::clamp(normals[i].normalized().dot(cp.normal_world), -1.0, 1.0);
+      normal_error_deg.push_back(rad2deg(std::acos(c)));
+    }
+    const evaluation::ErrorStats e = evaluation::summarize(error);
+    m.scored = true;
+    m.world_error_mean_m = e.mean;
+    m.world_error_rms_m = e.rms;
+    m.world_error_max_m = e.max_abs;
+    m.map_normals = static_cast<int>(normal_error_deg.size());
+    m.map_normal_rms_deg = evaluation::summarize(normal_error_deg).rms;
+  }
+  return result;
+}
+
+namespace {
+
+std::string replayJson(const std::string& log_path, const io::ScenarioConfig& cfg,
+                       const ReplayMetrics& m, const SurfaceProducts& products) {
+  nlohmann::ordered_json j;
+  j["log"] = log_path;
+  j["rows"] = m.rows;
+  j["samples"] = {{"valid", m.samples}, {"dropouts", m.dropouts}, {"passes", m.passes}};
+  j["duration_s"] = m.duration_s;
+  j["standoff"] = {{"D_g_m", cfg.controller.D_g_m},
+                   {"mean_m", m.standoff_mean_m},
+                   {"rms_m", m.standoff_rms_m},
+                   {"max_abs_m", m.standoff_max_abs_m},
+                   {"within_20pct", m.standoff_within_20pct}};
+  j["map"] = {{"points", m.map_points}, {"refused_samples", m.map_refused}};
+  if (m.scored) {
+    j["world_points"] = {{"mean_error_m", m.world_error_mean_m},
+                         {"rms_error_m", m.world_error_rms_m},
+                         {"max_error_m", m.world_error_max_m}};
+    j["map"]["normal_rms_error_deg"] = m.map_normal_rms_deg;
+    j["map"]["normals"] = m.map_normals;
+  }
+  if (products.attempted)
+    j["reconstruction"] = nlohmann::ordered_json::parse(surfaceProductsJson(products, cfg));
+  return j.dump(2) + "\n";
+}
+
+}  // namespace
+
+std::string replay(const std::string& log_path, const io::ScenarioConfig& cfg,
+                   const std::optional<scene::TriangleMesh>& truth_world,
+                   const std::string& out_dir, bool overwrite) {
+  io::validate(cfg);
+  const io::CsvTable log = io::readCsv(log_path);
+  io::RunFolder folder(out_dir, overwrite);
+  const scene::TriangleMesh* truth = truth_world ? &*truth_world : nullptr;
+  const ReplayResult r = replayLog(log, log_path, cfg, truth);
+  const SurfaceProducts products = makeSurfaceProducts(*r.map, cfg, truth);
+  const ReplayMetrics& m = r.metrics;
+  folder.write("metrics.json", replayJson(log_path, cfg, m, products));
+  r.map->savePly(folder.path("points.ply"));
+  r.map->savePcd(folder.path("points.pcd"));
+  r.map->saveOctree(folder.path("map.bt"));
+  const std::vector<std::string> meshes = writeSurfaceProducts(products, cfg, folder);
+
+  std::string text = fmt::format(
+      "replay of {}: {} rows over {:.1f} s, {} samples ({} without a return), {} passes\n",
+      log_path, m.rows, m.duration_s, m.samples, m.dropouts, m.passes);
+  text += fmt::format(
+      "  standoff D - D_g: RMS {:.2f} mm, peak {:.2f} mm; {:.0f} % within +/-20 %\n",
+      1e3 * m.standoff_rms_m, 1e3 * m.standoff_max_abs_m, 100 * m.standoff_within_20pct);
+  text += fmt::format("  map: {} points ({} refused)", m.map_points, m.map_refused);
+  if (m.scored)
+    text +=
+        fmt::format("; off the truth: mean {:.2f} mm, max {:.2f} mm; normal {:.2f} deg RMS",
+                    1e3 * m.world_error_mean_m, 1e3 * m.world_error_max_m, m.map_normal_rms_deg);
+  text += "\n" + surfaceProductsSummary(products);
+  folder.commit();
+  text += "wrote " + folder.finalPath() + "/: metrics.json points.ply points.pcd map.bt";
+  for (const auto& f : meshes) text += " " + f;
+  return text + "\n";
+}
+
+}  // namespace surfmap::session
