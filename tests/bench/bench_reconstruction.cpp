@@ -92,7 +92,7 @@ void BM_EvaluateMesh(benchmark::State& state) {
   for (auto _ : state) {
     const eval::ReconstructionEvaluation e =
         eval::evaluateReconstruction(mesh, truth, swept, config);
-    f1 = e.swept->scores[0].fscore;
+    f1 = e.swept ? e.swept->scores.at(0).fscore : -1.0;
     benchmark::DoNotOptimize(f1);
   }
   state.counters["swept_F_1mm"] = f1;
@@ -107,7 +107,7 @@ void BM_EvaluateCloud(benchmark::State& state) {
   for (auto _ : state) {
     const eval::ReconstructionEvaluation e =
         eval::evaluateReconstruction(cloud, truth, cloud, config);
-    f1 = e.swept->scores[0].fscore;
+    f1 = e.swept ? e.swept->scores.at(0).fscore : -1.0;
     benchmark::DoNotOptimize(f1);
   }
   state.counters["swept_F_1mm"] = f1;
@@ -120,18 +120,21 @@ BENCHMARK(BM_ReconstructAfsr)
     ->Arg(50000)
     ->Arg(100000)
     ->Iterations(1)
+    ->UseRealTime()  // the method runs in a forked child: the parent's CPU time is not its work
     ->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_ReconstructPoisson)
     ->Arg(25000)
     ->Arg(50000)
     ->Arg(100000)
     ->Iterations(1)
+    ->UseRealTime()  // the method runs in a forked child: the parent's CPU time is not its work
     ->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_ReconstructScaleSpace)
     ->Arg(25000)
     ->Arg(50000)
     ->Arg(100000)
     ->Iterations(1)
+    ->UseRealTime()  // the method runs in a forked child: the parent's CPU time is not its work
     ->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_EvaluateMesh)->Iterations(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_EvaluateCloud)->Iterations(1)->Unit(benchmark::kMillisecond);
