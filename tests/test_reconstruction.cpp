@@ -201,6 +201,32 @@ TEST(Reconstruction, DuplicatesAreRemovedAndNoted) {
   EXPECT_NE(r.message.find("removed 100 duplicate points"), std::string::npos) << r.message;
 }
 
+TEST(Reconstruction, CloseRepeatsAreMerged) {
+  // A pass driven back over itself: every point again, 10 um off. The repeats merge into the
+  // first pass (merge_distance_m = 0.05 mm), so the mesh is the single pass's; with merging off
+  // they stay.
+  rec::OrientedPoints scan = barrelScan();
+  const std::size_t n = scan.points.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    scan.points.push_back(scan.points[i] + Eigen::Vector3d(0.0, 0.0, 1e-5));
+    scan.normals.push_back(scan.normals[i]);
+  }
+  const rec::ReconstructionResult r = rec::reconstruct(scan, rec::Method::AdvancingFront, {});
+  ASSERT_TRUE(r.ok) << r.message;
+  EXPECT_NE(r.message.find("merged " + std::to_string(n) + " points within 0.050 mm"),
+            std::string::npos)
+      << r.message;
+  EXPECT_LE(r.mesh.vertices.size(), n);
+  for (const auto& v : r.mesh.vertices) EXPECT_LT(nearestInput(barrelScan(), v), 1e-12);
+  rec::ReconstructionConfig keep;
+  keep.merge_distance_m = 0.0;
+  const rec::ReconstructionResult all = rec::reconstruct(scan, rec::Method::AdvancingFront, keep);
+  ASSERT_TRUE(all.ok) << all.message;
+  EXPECT_EQ(all.message.find("merged"), std::string::npos);
+  keep.merge_distance_m = -1.0;
+  EXPECT_THROW(rec::reconstruct(scan, rec::Method::AdvancingFront, keep), std::invalid_argument);
+}
+
 TEST(Reconstruction, ASlowMethodIsStoppedAtTheTimeLimit) {
   rec::ReconstructionConfig c;
   c.time_limit_s = 0.05;  // far less than Poisson needs for 5000 points (~1 s)
