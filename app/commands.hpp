@@ -5,6 +5,7 @@
 
 namespace surfmap::app {
 
+void addBenchCommand(CLI::App& app);
 void addEvaluateCommand(CLI::App& app);
 void addMeshCommand(CLI::App& app);
 void addReconstructCommand(CLI::App& app);

@@ -11,6 +11,7 @@ int main(int argc, char** argv) {
   surfmap::app::addRunCommand(app);
   surfmap::app::addReconstructCommand(app);
   surfmap::app::addEvaluateCommand(app);
+  surfmap::app::addBenchCommand(app);
   surfmap::app::addReplayCommand(app);
   try {
     app.parse(argc, argv);

@@ -24,6 +24,8 @@ surfmap_test(test_evaluation test_evaluation.cpp LIBS surfmap::evaluation surfma
 surfmap_test(test_io test_io.cpp LIBS surfmap::io)
 surfmap_test(test_session test_session.cpp LIBS surfmap::session)
 surfmap_test(test_following test_following.cpp LIBS surfmap::session)
+surfmap_test(test_bench test_bench.cpp LIBS surfmap::session nlohmann_json::nlohmann_json)
+add_dependencies(test_bench surfmap)
 surfmap_test(test_cli test_cli.cpp LIBS)
 add_dependencies(test_cli surfmap)
 

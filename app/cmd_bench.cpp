@@ -1,0 +1,91 @@
+// `surfmap bench [SUITE.yaml]`: every case of a benchmark suite into one table (bench.md, .csv,
+// .json), with its targets, totals and, optionally, a check against a reference result.
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+
+#include "commands.hpp"
+#include "surfmap/io/run_folder.hpp"
+#include "surfmap/session/bench.hpp"
+
+namespace surfmap::app {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct BenchOptions {
+  std::string suite;
+  std::string out;
+  bool force = false;
+  std::string reference;
+  std::string save_reference;
+};
+
+// The full suite: from the working directory, else from the source tree.
+std::string defaultSuite() {
+  const fs::path rel = "datasets/bench/suite.yaml";
+  if (fs::exists(rel)) return rel.string();
+  return (fs::path(SURFMAP_SOURCE_DIR) / rel).string();
+}
+
+std::string readFile(const std::string& path, const std::string& what) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error(what + " '" + path + "' cannot be read");
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+void benchCommand(const BenchOptions& o) {
+  const session::BenchSuite suite = session::loadSuite(o.suite.empty() ? defaultSuite() : o.suite);
+  // Everything that can be refused is refused before the first simulation.
+  const std::string reference =
+      o.reference.empty() ? std::string() : readFile(o.reference, "reference");
+  if (!o.save_reference.empty() && fs::is_directory(o.save_reference))
+    throw std::runtime_error("--save-reference '" + o.save_reference + "' is a folder");
+  io::RunFolder folder(o.out.empty() ? io::uniqueFolder("runs/bench-" + suite.name) : o.out,
+                       o.force);
+  const session::BenchResult result =
+      session::runSuite(suite, [](int i, int total, const std::string& label) {
+        std::cerr << "[" << i + 1 << "/" << total << "] " << label << "\n";
+      });
+  session::writeBench(result, folder);
+  folder.commit();
+  std::cout << session::benchMarkdown(result) << "\nwrote " << folder.finalPath()
+            << "/: bench.md bench.csv bench.json\n";
+  if (!o.save_reference.empty()) {
+    io::writeFileAtomic(o.save_reference, session::referenceJson(result));
+    std::cout << "wrote the reference " << o.save_reference << "\n";
+  }
+  if (!reference.empty()) {
+    const std::vector<std::string> off = session::compareToReference(result, reference);
+    for (const std::string& line : off) std::cerr << "reference: " << line << "\n";
+    if (!off.empty())
+      throw std::runtime_error(std::to_string(off.size()) + " value(s) outside the tolerance of " +
+                               o.reference);
+    std::cout << "within the tolerances of the reference " << o.reference << "\n";
+  }
+}
+
+}  // namespace
+
+void addBenchCommand(CLI::App& app) {
+  auto o = std::make_shared<BenchOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "bench", "Run a benchmark suite (scenarios/meshes x modes x seeds) into one table");
+  cmd->add_option("suite", o->suite, "Suite YAML (default: datasets/bench/suite.yaml)");
+  cmd->add_option("--out", o->out, "Output folder (default: runs/bench-<suite>, made unique)");
+  cmd->add_flag("--force", o->force, "Replace an existing --out folder");
+  cmd->add_option("--reference", o->reference,
+                  "Compare with a reference result (e.g. datasets/bench/short_reference.json); "
+                  "exit 1 when a value is outside its tolerance");
+  cmd->add_option("--save-reference", o->save_reference,
+                  "Write this result as a reference (metrics and tolerances) to the file");
+  cmd->callback([o] { benchCommand(*o); });
+}
+
+}  // namespace surfmap::app

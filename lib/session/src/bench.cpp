@@ -1,0 +1,662 @@
+#include "surfmap/session/bench.hpp"
+
+#include <fmt/format.h>
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+
+#include "surfmap/session/planner.hpp"
+#include "surfmap/session/products.hpp"
+#include "surfmap/session/session.hpp"
+
+namespace surfmap::session {
+namespace {
+
+namespace fs = std::filesystem;
+using Json = nlohmann::ordered_json;
+
+// The thresholds whose precision, recall and F-score the bench reports (DESIGN.md §5).
+const std::vector<double> kThresholdsMm = {1.0, 2.0, 5.0};
+
+std::string thresholdSuffix(double mm) { return fmt::format("{:g}mm", mm); }
+
+[[noreturn]] void fail(const std::string& where, const std::string& what) {
+  throw std::runtime_error(where + ": " + what);
+}
+
+std::string absolutePath(const std::string& p, const fs::path& dir) {
+  const fs::path path(p);
+  return (path.is_absolute() ? path : dir / path).lexically_normal().string();
+}
+
+// The built-in base scenario of a mesh case: the paper's robot and noise, as `run --mesh`.
+std::string defaultBase() {
+  return (fs::path(SURFMAP_SOURCE_DIR) / "datasets/scenarios/paper_barrel.yaml").string();
+}
+
+std::string scalar(const YAML::Node& n, const std::string& where) {
+  if (!n.IsScalar()) fail(where, "expected a single value");
+  return n.as<std::string>();
+}
+
+// A scalar or a sequence of scalars.
+std::vector<YAML::Node> oneOrMany(const YAML::Node& n, const std::string& where) {
+  std::vector<YAML::Node> out;
+  if (n.IsScalar()) {
+    out.push_back(n);
+  } else if (n.IsSequence()) {
+    for (const auto& e : n) {
+      if (!e.IsScalar()) fail(where, "expected a value or a list of values");
+      out.push_back(e);
+    }
+    if (out.empty()) fail(where, "the list is empty");
+  } else {
+    fail(where, "expected a value or a list of values");
+  }
+  return out;
+}
+
+double number(const YAML::Node& n, const std::string& where) {
+  try {
+    const double v = n.as<double>();
+    if (!std::isfinite(v)) fail(where, "must be a finite number");
+    return v;
+  } catch (const YAML::Exception&) {
+    fail(where, "expected a number, got '" + (n.IsScalar() ? n.as<std::string>() : "?") + "'");
+  }
+}
+
+BenchTarget parseTarget(const YAML::Node& n, const std::string& where) {
+  if (!n.IsMap()) fail(where, "a target is a mapping {metric, at_least | at_most, note}");
+  BenchTarget t;
+  int bounds = 0;
+  for (const auto& kv : n) {
+    const std::string key = kv.first.as<std::string>();
+    if (key == "metric") {
+      t.metric = scalar(kv.second, where + ": metric");
+    } else if (key == "at_least" || key == "at_most") {
+      t.at_least = key == "at_least";
+      t.value = number(kv.second, where + ": " + key);
+      ++bounds;
+    } else if (key == "note") {
+      t.note = scalar(kv.second, where + ": note");
+    } else {
+      fail(where, "unknown key '" + key + "' (a target has metric, at_least or at_most, note)");
+    }
+  }
+  if (t.metric.empty()) fail(where, "the target names no metric");
+  const std::vector<std::string> keys = benchMetricKeys();
+  if (std::find(keys.begin(), keys.end(), t.metric) == keys.end())
+    fail(where, "unknown metric '" + t.metric +
+                    "' (available: " + fmt::format("{}", fmt::join(keys, ", ")) + ")");
+  if (bounds != 1) fail(where, "a target needs exactly one of at_least and at_most");
+  return t;
+}
+
+BenchCase parseCase(const YAML::Node& n, const std::string& where, const fs::path& dir,
+                    const std::string& suite_base) {
+  if (!n.IsMap()) fail(where, "a case is a mapping");
+  BenchCase c;
+  c.base = suite_base;
+  for (const auto& kv : n) {
+    const std::string key = kv.first.as<std::string>();
+    const std::string at = where + ": " + key;
+    if (key == "name") {
+      c.name = scalar(kv.second, at);
+    } else if (key == "scenario") {
+      c.scenario = absolutePath(scalar(kv.second, at), dir);
+    } else if (key == "mesh") {
+      c.mesh = absolutePath(scalar(kv.second, at), dir);
+    } else if (key == "base") {
+      c.base = absolutePath(scalar(kv.second, at), dir);
+    } else if (key == "mode" || key == "modes") {
+      for (const auto& m : oneOrMany(kv.second, at)) {
+        const std::string mode = m.as<std::string>();
+        if (mode != "paper" && mode != "map")
+          fail(at, "unknown controller mode '" + mode + "' (available: paper, map)");
+        c.modes.push_back(mode);
+      }
+    } else if (key == "seed" || key == "seeds") {
+      for (const auto& s : oneOrMany(kv.second, at)) {
+        long long v = -1;
+        try {
+          v = s.as<long long>();
+        } catch (const YAML::Exception&) {
+          fail(at, "expected a non-negative integer, got '" + s.as<std::string>() + "'");
+        }
+        if (v < 0) fail(at, "expected a non-negative integer, got " + std::to_string(v));
+        c.seeds.push_back(static_cast<std::uint64_t>(v));
+      }
+    } else if (key == "set") {
+      for (const auto& s : oneOrMany(kv.second, at)) {
+        const std::string a = s.as<std::string>();
+        const std::string k = a.substr(0, a.find('='));
+        // The run's label says its mode and seed: they come from the case's own keys only.
+        if (k == "mode" || k == "seed")
+          fail(at, "'" + a + "': give the case's " + k + " with its own key, not in set");
+        c.set.push_back(a);
+      }
+    } else if (key == "targets") {
+      if (!kv.second.IsSequence()) fail(at, "expected a list of targets");
+      int i = 0;
+      for (const auto& t : kv.second)
+        c.targets.push_back(parseTarget(t, at + "[" + std::to_string(i++) + "]"));
+    } else if (key == "tolerances") {
+      if (!kv.second.IsMap()) fail(at, "expected a mapping {metric: {abs: A, rel: R}}");
+      const std::vector<std::string> keys = benchMetricKeys();
+      for (const auto& m : kv.second) {
+        const std::string metric = m.first.as<std::string>();
+        const std::string tat = at + ": " + metric;
+        if (std::find(keys.begin(), keys.end(), metric) == keys.end())
+          fail(tat, "unknown metric '" + metric + "'");
+        if (!m.second.IsMap()) fail(tat, "expected {abs: A, rel: R}");
+        Tolerance t;
+        for (const auto& e : m.second) {
+          const std::string k = e.first.as<std::string>();
+          if (k != "abs" && k != "rel")
+            fail(tat, "unknown key '" + k + "' (a tolerance has abs and rel)");
+          const double v = number(e.second, tat + ": " + k);
+          if (v < 0.0) fail(tat + ": " + k, "must not be negative");
+          (k == "abs" ? t.abs : t.rel) = v;
+        }
+        c.tolerances.emplace_back(metric, t);
+      }
+    } else {
+      fail(where, "unknown key '" + key +
+                      "' (a case has name, scenario or mesh, base, mode, seeds, set, targets, "
+                      "tolerances)");
+    }
+  }
+  if (c.scenario.empty() == c.mesh.empty())
+    fail(where, "a case names exactly one of scenario and mesh");
+  if (c.name.empty()) c.name = fs::path(c.scenario.empty() ? c.mesh : c.scenario).stem().string();
+  return c;
+}
+
+std::optional<double> finiteOr(double v) {
+  return std::isfinite(v) ? std::optional<double>(v) : std::nullopt;
+}
+
+Json optionalJson(const std::optional<double>& v) { return v ? Json(*v) : Json(nullptr); }
+
+// Markdown and CSV cells.
+std::string cell(const std::optional<double>& v, const char* format) {
+  return v ? fmt::format(fmt::runtime(format), *v) : "-";
+}
+
+}  // namespace
+
+std::vector<std::string> benchMetricKeys() {
+  std::vector<std::string> k = {"standoff_rms_mm",     "orientation_rms_deg", "map_normal_rms_deg",
+                                "world_error_mean_mm", "drift_final_mm",      "map_points",
+                                "accuracy_mm",         "completeness_mm",     "chamfer_l1_mm"};
+  for (double mm : kThresholdsMm)
+    for (const char* s : {"precision_", "recall_", "fscore_"}) k.push_back(s + thresholdSuffix(mm));
+  k.push_back("vertices");
+  k.push_back("faces");
+  return k;
+}
+
+BenchSuite parseSuite(const std::string& yaml, const std::string& path) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(yaml);
+  } catch (const YAML::Exception& e) {
+    fail(path, std::string("not valid YAML: ") + e.what());
+  }
+  if (!root.IsMap()) fail(path, "a suite must be a YAML mapping with a list of cases");
+  BenchSuite s;
+  s.path = fs::absolute(path).lexically_normal().string();
+  const fs::path dir = fs::path(s.path).parent_path();
+  s.name = fs::path(path).stem().string();
+  std::string base = defaultBase();
+  const YAML::Node* cases = nullptr;
+  for (const auto& kv : root) {
+    const std::string key = kv.first.as<std::string>();
+    if (key == "name") {
+      s.name = scalar(kv.second, path + ": name");
+    } else if (key == "description") {
+      s.description = scalar(kv.second, path + ": description");
+    } else if (key == "base") {
+      base = absolutePath(scalar(kv.second, path + ": base"), dir);
+    } else if (key == "cases") {
+      cases = &kv.second;
+    } else {
+      fail(path, "unknown key '" + key + "' (a suite has name, description, base, cases)");
+    }
+  }
+  // `base` may come after `cases` in the file: parse the cases once every top-level key is read.
+  if (cases == nullptr) fail(path, "the suite has no cases");
+  if (!cases->IsSequence() || cases->size() == 0)
+    fail(path + ": cases", "expected a non-empty list of cases");
+  std::set<std::string> names;
+  int i = 0;
+  for (const auto& n : *cases) {
+    const std::string where = path + ": cases[" + std::to_string(i++) + "]";
+    BenchCase c = parseCase(n, where, dir, base);
+    if (!names.insert(c.name).second)
+      fail(where, "duplicate case name '" + c.name + "' (give each case its own name)");
+    s.cases.push_back(std::move(c));
+  }
+  return s;
+}
+
+BenchSuite loadSuite(const std::string& path) {
+  if (!fs::exists(path)) throw std::runtime_error("suite file '" + path + "' does not exist");
+  if (!fs::is_regular_file(path)) throw std::runtime_error("suite '" + path + "' is not a file");
+  std::ifstream in(path);
+  std::stringstream text;
+  text << in.rdbuf();
+  if (!in) throw std::runtime_error("suite file '" + path + "' cannot be read");
+  return parseSuite(text.str(), path);
+}
+
+io::ScenarioConfig caseConfig(const BenchCase& c, const std::string& mode,
+                              std::optional<std::uint64_t> seed) {
+  try {
+    io::ScenarioConfig cfg = c.mesh.empty() ? io::loadScenario(c.scenario)
+                                            : planForMesh(c.mesh, io::loadScenario(c.base));
+    if (!mode.empty()) cfg.mode = mode;
+    io::applyOverrides(cfg, c.set);
+    if (seed) cfg.seed = *seed;
+    io::validate(cfg);
+    return cfg;
+  } catch (const std::exception& e) {
+    throw std::runtime_error("case '" + c.name + "': " + e.what());
+  }
+}
+
+std::optional<double> BenchRun::metric(const std::string& key) const {
+  for (const auto& [k, v] : metrics)
+    if (k == key) return v;
+  return std::nullopt;
+}
+
+TargetResult checkTarget(const BenchTarget& t, std::optional<double> actual) {
+  TargetResult r;
+  r.target = t;
+  r.actual = actual;
+  if (!actual) {
+    r.text =
+        fmt::format("{} {} {:g}: no value: missed", t.metric, t.at_least ? ">=" : "<=", t.value);
+    return r;
+  }
+  const double a = *actual;
+  r.met = t.at_least ? a >= t.value : a <= t.value;
+  r.by = std::abs(a - t.value);
+  const char* op = t.at_least ? (r.met ? ">=" : "<") : (r.met ? "<=" : ">");
+  r.text = fmt::format("{} {:.4g} {} {:g}: {} by {:.3g}", t.metric, a, op, t.value,
+                       r.met ? "met" : "missed", r.by);
+  return r;
+}
+
+namespace {
+
+double seconds(std::chrono::steady_clock::time_point since) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
+}
+
+BenchRun runConfigured(const BenchCase& c, const io::ScenarioConfig& cfg) {
+  BenchRun run;
+  run.case_name = c.name;
+  run.mode = cfg.mode;
+  run.seed = cfg.seed;
+  run.scenario_name = cfg.name;
+  RunResult r;
+  try {
+    r = simulate(cfg);
+  } catch (const std::exception& e) {
+    throw std::runtime_error("case '" + c.name + "' (" + cfg.mode + ", seed " +
+                             std::to_string(cfg.seed) + "): " + e.what());
+  }
+  const Metrics& m = r.metrics;
+  run.simulated_s = m.simulated_s;
+  run.wall.simulation_s = m.wall_s;
+  run.wall.real_time_factor = m.real_time_factor;
+
+  const auto start = std::chrono::steady_clock::now();
+  r.map->estimateNormals();
+  const SurfaceProducts p = makeSurfaceProducts(*r.map, cfg, &r.truth_world);
+  run.wall.evaluation_s = p.evaluation_seconds;
+  run.wall.reconstruction_s = std::max(0.0, seconds(start) - p.evaluation_seconds);
+  run.reconstruction_method = p.method;
+  run.reconstruction_ok = p.ok;
+  run.reconstruction_message =
+      p.attempted ? p.message : "not attempted (reconstruction.enabled is false or no points)";
+
+  const auto mm = [](double v) { return finiteOr(1e3 * v); };
+  auto& out = run.metrics;
+  out.emplace_back("standoff_rms_mm", mm(m.standoff_rms_m));
+  out.emplace_back("orientation_rms_deg", finiteOr(m.orientation_rms_deg));
+  // Without a single answer from the map its normal error is not a number, not zero.
+  out.emplace_back("map_normal_rms_deg",
+                   m.map_answers > 0 ? finiteOr(m.map_normal_rms_deg) : std::nullopt);
+  out.emplace_back("world_error_mean_mm", mm(m.world_error_mean_m));
+  out.emplace_back("drift_final_mm", mm(m.drift_final_m));
+  out.emplace_back("map_points", static_cast<double>(m.map_points));
+  const evaluation::ReconstructionMetrics* rm =
+      p.evaluation && p.evaluation->swept ? &*p.evaluation->swept : nullptr;
+  // A side without samples has no mean and no share: a single scan line sweeps no area of the
+  // truth (nothing surrounds a truth sample), so completeness and recall do not exist there.
+  const bool has_r = rm && rm->reconstruction_samples > 0, has_g = rm && rm->truth_samples > 0;
+  out.emplace_back("accuracy_mm", has_r ? mm(rm->accuracy_m) : std::nullopt);
+  out.emplace_back("completeness_mm", has_g ? mm(rm->completeness_m) : std::nullopt);
+  out.emplace_back("chamfer_l1_mm", has_r && has_g ? mm(rm->chamfer_l1_m) : std::nullopt);
+  for (double tau : kThresholdsMm) {
+    const evaluation::ThresholdScore* score = nullptr;
+    if (rm)
+      for (const auto& s : rm->scores)
+        if (std::abs(1e3 * s.tau_m - tau) < 1e-9) score = &s;
+    const std::string suffix = thresholdSuffix(tau);
+    out.emplace_back("precision_" + suffix,
+                     score && has_r ? finiteOr(score->precision) : std::nullopt);
+    out.emplace_back("recall_" + suffix, score && has_g ? finiteOr(score->recall) : std::nullopt);
+    out.emplace_back("fscore_" + suffix,
+                     score && has_r && has_g ? finiteOr(score->fscore) : std::nullopt);
+  }
+  out.emplace_back("vertices",
+                   p.ok ? std::optional<double>(p.result.mesh.vertices.size()) : std::nullopt);
+  out.emplace_back("faces",
+                   p.ok ? std::optional<double>(p.result.mesh.faces.size()) : std::nullopt);
+  for (const BenchTarget& t : c.targets)
+    run.targets.push_back(checkTarget(t, run.metric(t.metric)));
+  run.tolerances = c.tolerances;
+  return run;
+}
+
+}  // namespace
+
+BenchRun runCase(const BenchCase& c, const std::string& mode, std::optional<std::uint64_t> seed) {
+  return runConfigured(c, caseConfig(c, mode, seed));
+}
+
+BenchResult runSuite(const BenchSuite& suite, const BenchProgress& progress) {
+  const auto start = std::chrono::steady_clock::now();
+  // Every configuration first: a bad scenario, key or mesh fails before any simulation.
+  std::vector<std::pair<const BenchCase*, io::ScenarioConfig>> planned;
+  for (const BenchCase& c : suite.cases) {
+    const std::vector<std::string> modes = c.modes.empty() ? std::vector<std::string>{""} : c.modes;
+    for (const std::string& mode : modes) {
+      if (c.seeds.empty()) planned.emplace_back(&c, caseConfig(c, mode, std::nullopt));
+      for (std::uint64_t seed : c.seeds) planned.emplace_back(&c, caseConfig(c, mode, seed));
+    }
+  }
+  BenchResult result;
+  result.suite_name = suite.name;
+  result.suite_description = suite.description;
+  result.cases = static_cast<int>(suite.cases.size());
+  const int total = static_cast<int>(planned.size());
+  for (int i = 0; i < total; ++i) {
+    const auto& [c, cfg] = planned[static_cast<std::size_t>(i)];
+    if (progress) progress(i, total, fmt::format("{} {} seed {}", c->name, cfg.mode, cfg.seed));
+    result.runs.push_back(runConfigured(*c, cfg));
+    for (const TargetResult& t : result.runs.back().targets)
+      (t.met ? result.targets_met : result.targets_missed)++;
+  }
+  result.wall_s = seconds(start);
+  return result;
+}
+
+}  // namespace surfmap::session
+
+namespace surfmap::session {
+namespace {
+
+std::string runLabel(const BenchRun& r) {
+  return fmt::format("{} {} seed {}", r.case_name, r.mode, r.seed);
+}
+
+}  // namespace
+
+std::string benchMarkdown(const BenchResult& res) {
+  std::string s = fmt::format("# surfmap bench: {}\n\n", res.suite_name);
+  if (!res.suite_description.empty()) s += res.suite_description + "\n\n";
+  s += "| case | mode | seed | simulated s | stand-off RMS mm | orientation RMS deg | map normal "
+       "RMS deg | world error mm | drift mm | points | accuracy mm | completeness mm | "
+       "Chamfer-L1 mm | F@1mm | F@2mm | F@5mm | vertices | faces | simulation s | "
+       "reconstruction s | evaluation s | real time x |\n";
+  s += "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
+       "---:|---:|---:|---:|\n";
+  for (const BenchRun& r : res.runs) {
+    s += fmt::format("| {} | {} | {} | {:.1f} ", r.case_name, r.mode, r.seed, r.simulated_s);
+    for (const char* k : {"standoff_rms_mm", "orientation_rms_deg", "map_normal_rms_deg",
+                          "world_error_mean_mm", "drift_final_mm"})
+      s += "| " + cell(r.metric(k), "{:.2f}") + " ";
+    s += "| " + cell(r.metric("map_points"), "{:.0f}") + " ";
+    for (const char* k : {"accuracy_mm", "completeness_mm", "chamfer_l1_mm"})
+      s += "| " + cell(r.metric(k), "{:.3f}") + " ";
+    for (const char* k : {"fscore_1mm", "fscore_2mm", "fscore_5mm"})
+      s += "| " + cell(r.metric(k), "{:.3f}") + " ";
+    for (const char* k : {"vertices", "faces"}) s += "| " + cell(r.metric(k), "{:.0f}") + " ";
+    s += fmt::format("| {:.2f} | {:.2f} | {:.2f} | {:.0f} |\n", r.wall.simulation_s,
+                     r.wall.reconstruction_s, r.wall.evaluation_s, r.wall.real_time_factor);
+  }
+  s +=
+      "\nLengths in mm, angles in degrees. Reconstruction metrics (accuracy to F-scores) are those "
+      "of the swept region: the truth the beam scanned. `-`: no value (below). Wall times are "
+      "not deterministic; everything else is a function of the suite and its seeds.\n";
+  std::string notes;
+  for (const BenchRun& r : res.runs)
+    if (!r.reconstruction_ok)
+      notes += fmt::format("- {}: reconstruction ({}) gave no mesh: {}\n", runLabel(r),
+                           r.reconstruction_method, r.reconstruction_message);
+  if (!notes.empty()) s += "\n## Reconstruction\n\n" + notes;
+  std::string targets;
+  for (const BenchRun& r : res.runs)
+    for (const TargetResult& t : r.targets)
+      targets += fmt::format("- {}: {}{}\n", runLabel(r), t.text,
+                             t.target.note.empty() ? "" : " (" + t.target.note + ")");
+  if (!targets.empty()) s += "\n## Targets\n\n" + targets;
+  s +=
+      fmt::format("\n## Totals\n\n{} cases, {} runs in {:.1f} s wall; targets: {} met, {} missed\n",
+                  res.cases, res.runs.size(), res.wall_s, res.targets_met, res.targets_missed);
+  return s;
+}
+
+std::string benchCsv(const BenchResult& res) {
+  std::string s = "case,mode,seed,scenario,simulated_s,reconstruction_method,reconstruction_ok";
+  for (const std::string& k : benchMetricKeys()) s += "," + k;
+  s += ",targets_met,targets_missed,simulation_wall_s,reconstruction_wall_s,evaluation_wall_s,"
+       "real_time_factor\n";
+  for (const BenchRun& r : res.runs) {
+    s += fmt::format("{},{},{},{},{},{},{}", r.case_name, r.mode, r.seed, r.scenario_name,
+                     r.simulated_s, r.reconstruction_method, r.reconstruction_ok ? 1 : 0);
+    for (const auto& [k, v] : r.metrics) s += "," + (v ? fmt::format("{}", *v) : std::string());
+    int met = 0;
+    for (const TargetResult& t : r.targets) met += t.met ? 1 : 0;
+    s += fmt::format(",{},{},{},{},{},{}\n", met, static_cast<int>(r.targets.size()) - met,
+                     r.wall.simulation_s, r.wall.reconstruction_s, r.wall.evaluation_s,
+                     r.wall.real_time_factor);
+  }
+  return s;
+}
+
+std::string benchJson(const BenchResult& res, bool with_wall) {
+  Json j;
+  j["suite"] = res.suite_name;
+  j["description"] = res.suite_description;
+  j["units"] =
+      "lengths in mm, angles in degrees; reconstruction metrics in the swept region; null: no "
+      "value";
+  Json runs = Json::array();
+  for (const BenchRun& r : res.runs) {
+    Json run;
+    run["case"] = r.case_name;
+    run["mode"] = r.mode;
+    run["seed"] = r.seed;
+    run["scenario"] = r.scenario_name;
+    run["simulated_s"] = r.simulated_s;
+    run["reconstruction"] = {{"method", r.reconstruction_method},
+                             {"ok", r.reconstruction_ok},
+                             {"message", r.reconstruction_message}};
+    Json metrics = Json::object();
+    for (const auto& [k, v] : r.metrics) metrics[k] = optionalJson(v);
+    run["metrics"] = metrics;
+    Json targets = Json::array();
+    for (const TargetResult& t : r.targets)
+      targets.push_back({{"metric", t.target.metric},
+                         {"bound", t.target.at_least ? "at_least" : "at_most"},
+                         {"value", t.target.value},
+                         {"actual", optionalJson(t.actual)},
+                         {"met", t.met},
+                         {"by", t.by},
+                         {"text", t.text},
+                         {"note", t.target.note}});
+    run["targets"] = targets;
+    if (with_wall)
+      run["wall"] = {{"simulation_s", r.wall.simulation_s},
+                     {"reconstruction_s", r.wall.reconstruction_s},
+                     {"evaluation_s", r.wall.evaluation_s},
+                     {"real_time_factor", r.wall.real_time_factor}};
+    runs.push_back(run);
+  }
+  j["runs"] = runs;
+  Json totals = {{"cases", res.cases},
+                 {"runs", res.runs.size()},
+                 {"targets_met", res.targets_met},
+                 {"targets_missed", res.targets_missed}};
+  if (with_wall) totals["wall_s"] = res.wall_s;
+  j["totals"] = totals;
+  return j.dump(2) + "\n";
+}
+
+void writeBench(const BenchResult& result, const io::RunFolder& folder) {
+  folder.write("bench.md", benchMarkdown(result));
+  folder.write("bench.csv", benchCsv(result));
+  folder.write("bench.json", benchJson(result));
+}
+
+Tolerance defaultTolerance(const std::string& metric) {
+  // Wide enough for a change in the last digits (a compiler, a library's rounding) to pass,
+  // narrow enough that a real regression fails: a stand-off or error 25 % larger, an F-score,
+  // precision or recall 0.01 lower, a tenth of the mesh gone.
+  // At 1 mm the shares move by up to 0.02 between processes on a noisy scan (CGAL's advancing
+  // front breaks ties by handle address, so the address layout can swap faces): 0.03 there.
+  const bool share = metric.rfind("fscore_", 0) == 0 || metric.rfind("precision_", 0) == 0 ||
+                     metric.rfind("recall_", 0) == 0;
+  if (share)
+    return {metric.size() > 4 && metric.substr(metric.size() - 4) == "_1mm" ? 0.03 : 0.01, 0.0};
+  if (metric == "standoff_rms_mm") return {0.05, 0.25};
+  if (metric == "orientation_rms_deg") return {0.1, 0.25};
+  if (metric == "map_normal_rms_deg") return {0.2, 0.25};
+  if (metric == "world_error_mean_mm") return {0.1, 0.2};
+  if (metric == "drift_final_mm") return {2.0, 0.25};
+  if (metric == "map_points") return {5.0, 0.02};
+  if (metric == "accuracy_mm" || metric == "completeness_mm" || metric == "chamfer_l1_mm")
+    return {0.02, 0.2};
+  if (metric == "vertices" || metric == "faces") return {10.0, 0.1};
+  return {0.0, 0.1};
+}
+
+std::string referenceJson(const BenchResult& res) {
+  Json j;
+  j["suite"] = res.suite_name;
+  j["about"] =
+      "Reference result of `surfmap bench`: each run's metrics (lengths in mm, angles in "
+      "degrees, reconstruction in the swept region; null: no value). tests/test_bench.cpp and "
+      "`surfmap bench --reference` require |value - reference| <= max(abs, rel * |reference|) "
+      "per metric (a run's own tolerances first: its case's in the suite). Refresh with `surfmap "
+      "bench SUITE --save-reference FILE` (Release build) after "
+      "a change that is meant to move the numbers, and say why in the commit.";
+  Json tol;
+  for (const std::string& k : benchMetricKeys()) {
+    const Tolerance t = defaultTolerance(k);
+    tol[k] = {{"abs", t.abs}, {"rel", t.rel}};
+  }
+  j["tolerances"] = tol;
+  Json runs = Json::array();
+  for (const BenchRun& r : res.runs) {
+    Json metrics = Json::object();
+    for (const auto& [k, v] : r.metrics) metrics[k] = optionalJson(v);
+    Json run = {{"case", r.case_name},
+                {"mode", r.mode},
+                {"seed", r.seed},
+                {"reconstruction_ok", r.reconstruction_ok},
+                {"metrics", metrics}};
+    if (!r.tolerances.empty()) {
+      Json t;
+      for (const auto& [k, v] : r.tolerances) t[k] = {{"abs", v.abs}, {"rel", v.rel}};
+      run["tolerances"] = t;  // the case's own, ahead of the suite-wide ones
+    }
+    runs.push_back(run);
+  }
+  j["runs"] = runs;
+  return j.dump(2) + "\n";
+}
+
+std::vector<std::string> compareToReference(const BenchResult& res, const std::string& text) {
+  Json ref;
+  try {
+    ref = Json::parse(text);
+  } catch (const Json::exception& e) {
+    throw std::runtime_error(std::string("the reference is not valid JSON: ") + e.what());
+  }
+  if (!ref.is_object() || !ref.contains("runs") || !ref["runs"].is_array() ||
+      !ref.contains("tolerances") || !ref["tolerances"].is_object())
+    throw std::runtime_error("the reference has no 'runs' list or no 'tolerances'");
+  std::vector<std::string> out;
+  std::set<std::string> seen;
+  try {
+    for (const Json& rr : ref["runs"]) {
+      const std::string label =
+          fmt::format("{} {} seed {}", rr.at("case").get<std::string>(),
+                      rr.at("mode").get<std::string>(), rr.at("seed").get<std::uint64_t>());
+      seen.insert(label);
+      const BenchRun* run = nullptr;
+      for (const BenchRun& r : res.runs)
+        if (runLabel(r) == label) run = &r;
+      if (run == nullptr) {
+        out.push_back(label + ": in the reference but not run");
+        continue;
+      }
+      if (rr.at("reconstruction_ok").get<bool>() != run->reconstruction_ok)
+        out.push_back(fmt::format("{}: reconstruction {} (reference: {}): {}", label,
+                                  run->reconstruction_ok ? "succeeded" : "failed",
+                                  run->reconstruction_ok ? "failed" : "succeeded",
+                                  run->reconstruction_message));
+      for (const auto& [key, value] : rr.at("metrics").items()) {
+        const std::optional<double> now = run->metric(key);
+        if (value.is_null() != !now.has_value()) {
+          out.push_back(fmt::format(
+              "{}: {} is {} (reference: {})", label, key,
+              now ? fmt::format("{:.6g}", *now) : "no value",
+              value.is_null() ? "no value" : fmt::format("{:.6g}", value.get<double>())));
+          continue;
+        }
+        if (value.is_null()) continue;
+        const bool own = rr.contains("tolerances") && rr["tolerances"].contains(key);
+        if (!own && !ref["tolerances"].contains(key)) {
+          out.push_back(fmt::format("{}: {}: the reference states no tolerance", label, key));
+          continue;
+        }
+        const Json& t = own ? rr["tolerances"][key] : ref["tolerances"][key];
+        const double r = value.get<double>();
+        const double allowed =
+            std::max(t.at("abs").get<double>(), t.at("rel").get<double>() * std::abs(r));
+        const double d = *now - r;
+        if (!(std::abs(d) <= allowed))
+          out.push_back(
+              fmt::format("{}: {} {:.6g}, reference {:.6g}: off by {:+.3g}, tolerance "
+                          "{:.3g}",
+                          label, key, *now, r, d, allowed));
+      }
+    }
+  } catch (const Json::exception& e) {
+    throw std::runtime_error(std::string("the reference is malformed: ") + e.what());
+  }
+  for (const BenchRun& r : res.runs)
+    if (seen.count(runLabel(r)) == 0)
+      out.push_back(runLabel(r) + ": not in the reference (refresh it)");
+  return out;
+}
+
+}  // namespace surfmap::session

@@ -1,0 +1,473 @@
+// surfmap bench: the suite parser's errors, target reporting and the reference comparison on
+// hand-made numbers; the short suite against its committed reference (so accuracy regressions
+// fail CI); the simulation's determinism; and the command through the executable.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <algorithm>
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <sstream>
+#include <string>
+
+#include "surfmap/session/bench.hpp"
+
+namespace fs = std::filesystem;
+using namespace surfmap;
+using session::BenchResult;
+using session::BenchRun;
+using session::BenchTarget;
+
+namespace {
+
+const fs::path kSource = SURFMAP_SOURCE_DIR;
+const std::string kSuiteName = (kSource / "datasets/bench/mine.yaml").string();
+
+std::string readFile(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// The message parseSuite throws for the text (empty when it parses).
+std::string suiteError(const std::string& yaml) {
+  try {
+    session::parseSuite(yaml, kSuiteName);
+  } catch (const std::runtime_error& e) {
+    return e.what();
+  }
+  return {};
+}
+
+#define EXPECT_CONTAINS(haystack, needle) \
+  EXPECT_NE(std::string(haystack).find(needle), std::string::npos) << (haystack)
+
+const char* kCase = "cases:\n  - {name: a, scenario: ../scenarios/box.yaml, mode: paper}\n";
+
+// A run with the given metrics, all other keys without a value.
+BenchRun handMadeRun(const std::string& name,
+                     const std::vector<std::pair<std::string, double>>& values) {
+  BenchRun r;
+  r.case_name = name;
+  r.mode = "map";
+  r.seed = 1;
+  r.reconstruction_ok = true;
+  for (const std::string& k : session::benchMetricKeys()) {
+    std::optional<double> v;
+    for (const auto& [key, value] : values)
+      if (key == k) v = value;
+    r.metrics.emplace_back(k, v);
+  }
+  return r;
+}
+
+struct Result {
+  int code = 0;
+  std::string output;  // stdout and stderr together
+};
+
+// The executable, run from the source tree.
+Result runSurfmap(const std::string& args) {
+  const std::string cmd =
+      std::string("cd '") + SURFMAP_SOURCE_DIR + "' && '" + SURFMAP_EXE + "' " + args + " 2>&1";
+  Result r;
+  FILE* p = popen(cmd.c_str(), "r");
+  std::array<char, 4096> buf{};
+  while (fgets(buf.data(), buf.size(), p)) r.output += buf.data();
+  const int status = pclose(p);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+fs::path scratch(const std::string& name) {
+  const std::string test = ::testing::UnitTest::GetInstance()->current_test_info()->name();
+  const fs::path p = fs::temp_directory_path() / ("surfmap_test_bench_" + test + "_" + name);
+  fs::remove_all(p);
+  fs::create_directories(p);
+  return p;
+}
+
+}  // namespace
+
+// ---- the suite file
+
+TEST(BenchSuite, ParsesCasesWithPathsRelativeToTheFile) {
+  const session::BenchSuite s = session::parseSuite(
+      "name: mine\n"
+      "cases:\n"
+      "  - name: a\n"
+      "    scenario: ../scenarios/box.yaml\n"
+      "    modes: [paper, map]\n"
+      "    seeds: [1, 7]\n"
+      "    set: [duration_s=3]\n"
+      "    targets:\n"
+      "      - {metric: fscore_2mm, at_least: 0.95, note: issue 4}\n"
+      "      - {metric: chamfer_l1_mm, at_most: 1.0}\n"
+      "    tolerances: {fscore_1mm: {abs: 0.04}, faces: {rel: 0.2, abs: 3}}\n"
+      "  - mesh: /abs/sphere.ply\n"
+      "    mode: map\n"
+      "    seed: 3\n",
+      kSuiteName);
+  EXPECT_EQ(s.name, "mine");
+  ASSERT_EQ(s.cases.size(), 2u);
+  const session::BenchCase& a = s.cases[0];
+  EXPECT_EQ(a.scenario, (kSource / "datasets/scenarios/box.yaml").string());
+  EXPECT_EQ(a.modes, (std::vector<std::string>{"paper", "map"}));
+  EXPECT_EQ(a.seeds, (std::vector<std::uint64_t>{1, 7}));
+  EXPECT_EQ(a.set, (std::vector<std::string>{"duration_s=3"}));
+  ASSERT_EQ(a.targets.size(), 2u);
+  EXPECT_EQ(a.targets[0].metric, "fscore_2mm");
+  EXPECT_TRUE(a.targets[0].at_least);
+  EXPECT_DOUBLE_EQ(a.targets[0].value, 0.95);
+  EXPECT_EQ(a.targets[0].note, "issue 4");
+  EXPECT_FALSE(a.targets[1].at_least);
+  ASSERT_EQ(a.tolerances.size(), 2u);
+  EXPECT_EQ(a.tolerances[0].first, "fscore_1mm");
+  EXPECT_DOUBLE_EQ(a.tolerances[0].second.abs, 0.04);
+  EXPECT_DOUBLE_EQ(a.tolerances[0].second.rel, 0.0);
+  EXPECT_DOUBLE_EQ(a.tolerances[1].second.rel, 0.2);
+  // A case without a name is named after its mesh; the default base is paper_barrel.
+  EXPECT_EQ(s.cases[1].name, "sphere");
+  EXPECT_EQ(s.cases[1].mesh, "/abs/sphere.ply");
+  EXPECT_EQ(s.cases[1].base, (kSource / "datasets/scenarios/paper_barrel.yaml").string());
+  EXPECT_EQ(s.cases[1].seeds, (std::vector<std::uint64_t>{3}));
+}
+
+TEST(BenchSuite, UnknownKeysAreErrorsNamingTheKeyAndTheFile) {
+  std::string e = suiteError(std::string("nmae: x\n") + kCase);
+  EXPECT_CONTAINS(e, "mine.yaml");
+  EXPECT_CONTAINS(e, "unknown key 'nmae'");
+  e = suiteError("cases:\n  - {name: a, scenario: s.yaml, sedds: [1]}\n");
+  EXPECT_CONTAINS(e, "mine.yaml: cases[0]");
+  EXPECT_CONTAINS(e, "unknown key 'sedds'");
+  e = suiteError(
+      "cases:\n  - {name: a, scenario: s.yaml, targets: [{metric: faces, at_most: 1, by: 2}]}\n");
+  EXPECT_CONTAINS(e, "cases[0]: targets[0]");
+  EXPECT_CONTAINS(e, "unknown key 'by'");
+}
+
+TEST(BenchSuite, MalformedCasesAreErrorsNamingTheCase) {
+  EXPECT_CONTAINS(suiteError("name: x\n"), "no cases");
+  EXPECT_CONTAINS(suiteError("cases: []\n"), "non-empty list");
+  EXPECT_CONTAINS(suiteError("cases: [\n"), "not valid YAML");
+  EXPECT_CONTAINS(suiteError("- a\n- b\n"), "a suite must be a YAML mapping");
+  EXPECT_CONTAINS(suiteError("cases:\n  - {name: a}\n"), "exactly one of scenario and mesh");
+  EXPECT_CONTAINS(suiteError("cases:\n  - {name: a, scenario: s.yaml, mesh: m.ply}\n"),
+                  "exactly one of scenario and mesh");
+  EXPECT_CONTAINS(suiteError("cases:\n  - {name: a, scenario: s.yaml, mode: both}\n"),
+                  "unknown controller mode 'both'");
+  EXPECT_CONTAINS(suiteError("cases:\n  - {name: a, scenario: s.yaml, seeds: [1, -2]}\n"),
+                  "non-negative integer");
+  EXPECT_CONTAINS(suiteError("cases:\n  - {name: a, scenario: s.yaml, seeds: [one]}\n"),
+                  "non-negative integer, got 'one'");
+  EXPECT_CONTAINS(suiteError("cases:\n  - {name: a, scenario: s.yaml, set: [seed=2]}\n"),
+                  "give the case's seed with its own key");
+  EXPECT_CONTAINS(suiteError("cases:\n  - {name: a, scenario: s.yaml}\n"
+                             "  - {name: a, scenario: t.yaml}\n"),
+                  "cases[1]: duplicate case name 'a'");
+  const std::string e = suiteError(
+      "cases:\n  - {name: a, scenario: s.yaml, targets: [{metric: f2, at_least: 0.9}]}\n");
+  EXPECT_CONTAINS(e, "unknown metric 'f2'");
+  EXPECT_CONTAINS(e, "fscore_2mm");  // the message lists the metrics there are
+  EXPECT_CONTAINS(suiteError("cases:\n  - {name: a, scenario: s.yaml, targets: [{metric: faces, "
+                             "at_least: 1, at_most: 2}]}\n"),
+                  "exactly one of at_least and at_most");
+  EXPECT_CONTAINS(
+      suiteError("cases:\n  - {name: a, scenario: s.yaml, tolerances: {faces: {ab: 1}}}\n"),
+      "tolerances: faces: unknown key 'ab'");
+  EXPECT_CONTAINS(
+      suiteError("cases:\n  - {name: a, scenario: s.yaml, tolerances: {fs: {abs: 1}}}\n"),
+      "unknown metric 'fs'");
+  EXPECT_CONTAINS(suiteError("cases:\n  - {name: a, scenario: s.yaml, targets: [{metric: faces, "
+                             "at_least: lots}]}\n"),
+                  "expected a number, got 'lots'");
+}
+
+TEST(BenchSuite, MissingFileIsAnError) {
+  try {
+    session::loadSuite("/nonexistent/suite.yaml");
+    FAIL() << "no error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_CONTAINS(e.what(), "suite file '/nonexistent/suite.yaml' does not exist");
+  }
+}
+
+TEST(BenchSuite, ABadCaseFailsBeforeAnySimulation) {
+  // The first case is valid and long; the second sets an unknown key. Nothing may run.
+  const session::BenchSuite s = session::parseSuite(
+      "cases:\n"
+      "  - {name: long, scenario: ../scenarios/paper_barrel.yaml, mode: paper}\n"
+      "  - {name: typo, scenario: ../scenarios/box.yaml, set: [controler.mu=0.2]}\n",
+      kSuiteName);
+  int runs = 0;
+  try {
+    session::runSuite(s, [&runs](int, int, const std::string&) { ++runs; });
+    FAIL() << "no error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_CONTAINS(e.what(), "case 'typo'");
+    EXPECT_CONTAINS(e.what(), "unknown key 'controler.mu'");
+  }
+  EXPECT_EQ(runs, 0);
+}
+
+TEST(BenchSuite, CommittedSuitesParseAndHaveTheIssuesTargets) {
+  for (const char* f : {"suite.yaml", "short.yaml"}) {
+    const session::BenchSuite s = session::loadSuite((kSource / "datasets/bench" / f).string());
+    EXPECT_FALSE(s.cases.empty()) << f;
+    for (const auto& c : s.cases)
+      for (std::uint64_t seed : c.seeds)
+        for (const std::string& mode : c.modes) EXPECT_NO_THROW(session::caseConfig(c, mode, seed));
+  }
+  // Issue 4, Deliver 8: on the drum band in map mode, F@2mm >= 0.95 and Chamfer-L1 <= 1 mm with
+  // the default noise; F@1mm >= 0.99 with the noise off.
+  const session::BenchSuite full =
+      session::loadSuite((kSource / "datasets/bench/suite.yaml").string());
+  std::set<std::string> targets;
+  for (const auto& c : full.cases)
+    for (const auto& t : c.targets)
+      targets.insert(c.name + " " + t.metric + (t.at_least ? " >= " : " <= ") +
+                     std::to_string(t.value));
+  EXPECT_EQ(targets.count("barrel_band fscore_2mm >= 0.950000"), 1u);
+  EXPECT_EQ(targets.count("barrel_band chamfer_l1_mm <= 1.000000"), 1u);
+  EXPECT_EQ(targets.count("barrel_band_noiseless fscore_1mm >= 0.990000"), 1u);
+}
+
+// ---- targets
+
+TEST(BenchTargets, MetAndMissedWithTheMargin) {
+  const session::TargetResult missed = session::checkTarget({"fscore_2mm", true, 0.95, ""}, 0.912);
+  EXPECT_FALSE(missed.met);
+  EXPECT_NEAR(missed.by, 0.038, 1e-12);
+  EXPECT_EQ(missed.text, "fscore_2mm 0.912 < 0.95: missed by 0.038");
+
+  const session::TargetResult met = session::checkTarget({"fscore_2mm", true, 0.95, ""}, 0.973);
+  EXPECT_TRUE(met.met);
+  EXPECT_NEAR(met.by, 0.023, 1e-12);
+  EXPECT_EQ(met.text, "fscore_2mm 0.973 >= 0.95: met by 0.023");
+
+  const session::TargetResult over = session::checkTarget({"chamfer_l1_mm", false, 1.0, ""}, 1.25);
+  EXPECT_FALSE(over.met);
+  EXPECT_NEAR(over.by, 0.25, 1e-12);
+  EXPECT_EQ(over.text, "chamfer_l1_mm 1.25 > 1: missed by 0.25");
+
+  const session::TargetResult under = session::checkTarget({"chamfer_l1_mm", false, 1.0, ""}, 0.4);
+  EXPECT_TRUE(under.met);
+  EXPECT_EQ(under.text, "chamfer_l1_mm 0.4 <= 1: met by 0.6");
+
+  // Exactly on the bound is met, by nothing.
+  const session::TargetResult edge = session::checkTarget({"fscore_1mm", true, 0.99, ""}, 0.99);
+  EXPECT_TRUE(edge.met);
+  EXPECT_EQ(edge.by, 0.0);
+
+  // No value (e.g. the reconstruction failed) is a miss, said as such.
+  const session::TargetResult none =
+      session::checkTarget({"fscore_1mm", true, 0.99, ""}, std::nullopt);
+  EXPECT_FALSE(none.met);
+  EXPECT_EQ(none.text, "fscore_1mm >= 0.99: no value: missed");
+}
+
+TEST(BenchTargets, TheTableStatesEachTargetAndTheTotals) {
+  BenchResult res;
+  res.suite_name = "mine";
+  res.cases = 1;
+  BenchRun r = handMadeRun("band", {{"fscore_2mm", 0.912}, {"chamfer_l1_mm", 0.8}});
+  r.targets.push_back(session::checkTarget({"fscore_2mm", true, 0.95, "slip"}, 0.912));
+  r.targets.push_back(session::checkTarget({"chamfer_l1_mm", false, 1.0, ""}, 0.8));
+  res.runs.push_back(r);
+  res.targets_met = 1;
+  res.targets_missed = 1;
+  const std::string md = session::benchMarkdown(res);
+  EXPECT_CONTAINS(md, "- band map seed 1: fscore_2mm 0.912 < 0.95: missed by 0.038 (slip)");
+  EXPECT_CONTAINS(md, "- band map seed 1: chamfer_l1_mm 0.8 <= 1: met by 0.2");
+  EXPECT_CONTAINS(md, "1 cases, 1 runs");
+  EXPECT_CONTAINS(md, "targets: 1 met, 1 missed");
+  EXPECT_CONTAINS(md, "| 0.912 |");
+  const nlohmann::json j = nlohmann::json::parse(session::benchJson(res));
+  EXPECT_EQ(j["totals"]["targets_missed"], 1);
+  EXPECT_EQ(j["runs"][0]["targets"][0]["met"], false);
+  EXPECT_NEAR(j["runs"][0]["targets"][0]["by"].get<double>(), 0.038, 1e-12);
+  EXPECT_TRUE(j["runs"][0]["metrics"]["standoff_rms_mm"].is_null());
+  // The CSV has a header and one row of the same number of fields.
+  const std::string csv = session::benchCsv(res);
+  const std::string header = csv.substr(0, csv.find('\n'));
+  const std::string row =
+      csv.substr(header.size() + 1, csv.find('\n', header.size() + 1) - header.size() - 1);
+  EXPECT_EQ(std::count(header.begin(), header.end(), ','), std::count(row.begin(), row.end(), ','));
+}
+
+// ---- the reference comparison, on hand-made numbers
+
+TEST(BenchReference, CatchesARegressionButNotTheLastDigits) {
+  BenchResult ref;
+  ref.suite_name = "mine";
+  ref.runs.push_back(handMadeRun(
+      "band",
+      {{"standoff_rms_mm", 0.40}, {"fscore_2mm", 0.97}, {"chamfer_l1_mm", 0.60}, {"faces", 4000}}));
+  const std::string reference = session::referenceJson(ref);
+  EXPECT_TRUE(session::compareToReference(ref, reference).empty());
+
+  BenchResult last_digits = ref;
+  for (auto& [k, v] : last_digits.runs[0].metrics)
+    if (v) *v *= 1.0 + 1e-9;
+  EXPECT_TRUE(session::compareToReference(last_digits, reference).empty());
+
+  BenchResult doubled = ref;
+  for (auto& [k, v] : doubled.runs[0].metrics)
+    if (k == "standoff_rms_mm") *v = 0.80;
+  auto off = session::compareToReference(doubled, reference);
+  ASSERT_EQ(off.size(), 1u);
+  EXPECT_CONTAINS(off[0], "band map seed 1: standoff_rms_mm 0.8, reference 0.4");
+
+  BenchResult f_drop = ref;
+  for (auto& [k, v] : f_drop.runs[0].metrics)
+    if (k == "fscore_2mm") *v = 0.95;
+  off = session::compareToReference(f_drop, reference);
+  ASSERT_EQ(off.size(), 1u);
+  EXPECT_CONTAINS(off[0], "fscore_2mm 0.95, reference 0.97");
+
+  BenchResult no_mesh = ref;
+  no_mesh.runs[0].reconstruction_ok = false;
+  for (auto& [k, v] : no_mesh.runs[0].metrics)
+    if (k == "faces" || k == "chamfer_l1_mm" || k == "fscore_2mm") v.reset();
+  off = session::compareToReference(no_mesh, reference);
+  EXPECT_EQ(off.size(), 4u);  // the failure and the three values that vanished
+
+  // A case's own tolerance goes into the reference and wins over the suite-wide one.
+  BenchResult loose = ref;
+  loose.runs[0].tolerances = {{"fscore_2mm", {0.04, 0.0}}};
+  EXPECT_TRUE(session::compareToReference(f_drop, session::referenceJson(loose)).empty());
+
+  BenchResult renamed = ref;
+  renamed.runs[0].case_name = "other";
+  off = session::compareToReference(renamed, reference);
+  ASSERT_EQ(off.size(), 2u);
+  EXPECT_CONTAINS(off[0], "band map seed 1: in the reference but not run");
+  EXPECT_CONTAINS(off[1], "other map seed 1: not in the reference");
+
+  EXPECT_THROW(session::compareToReference(ref, "{"), std::runtime_error);
+  EXPECT_THROW(session::compareToReference(ref, "{\"runs\": []}"), std::runtime_error);
+}
+
+TEST(BenchReference, TolerancesCatchTheIssuesExamples) {
+  // A doubled stand-off RMS and an F-score 0.02 lower are regressions by every tolerance.
+  for (const std::string& k : session::benchMetricKeys()) {
+    const session::Tolerance t = session::defaultTolerance(k);
+    EXPECT_GT(t.abs + t.rel, 0.0) << k;
+    EXPECT_LT(t.rel, 0.5) << k;  // a doubling (or halving) of any value is caught
+  }
+  const session::Tolerance f = session::defaultTolerance("fscore_2mm");
+  EXPECT_LT(std::max(f.abs, f.rel * 1.0), 0.02);
+}
+
+// ---- the short suite against its committed reference
+
+TEST(BenchShortSuite, StaysWithinTheToleranceOfTheReference) {
+  const session::BenchSuite suite =
+      session::loadSuite((kSource / "datasets/bench/short.yaml").string());
+  const BenchResult res = session::runSuite(suite);
+  const std::vector<std::string> off =
+      session::compareToReference(res, readFile(kSource / "datasets/bench/short_reference.json"));
+  std::string all;
+  for (const std::string& line : off) all += line + "\n";
+  EXPECT_TRUE(off.empty()) << all << "\n(refresh the reference only for an intended change: "
+                           << "surfmap bench datasets/bench/short.yaml --save-reference "
+                              "datasets/bench/short_reference.json)\n"
+                           << session::benchMarkdown(res);
+  // Every run is scored and its targets are stated met or missed with the margin.
+  for (const BenchRun& r : res.runs)
+    for (const auto& t : r.targets) EXPECT_CONTAINS(t.text, t.met ? ": met by " : ": missed by ");
+}
+
+session::BenchSuite boxSuite(std::uint64_t seed) {
+  session::BenchSuite suite;
+  suite.name = "det";
+  session::BenchCase c;
+  c.name = "box";
+  c.scenario = (kSource / "datasets/scenarios/box.yaml").string();
+  c.modes = {"paper"};
+  c.seeds = {seed};
+  c.set = {"duration_s=4"};
+  suite.cases.push_back(c);
+  return suite;
+}
+
+TEST(BenchShortSuite, SameSeedSameSimulationOtherSeedOtherRun) {
+  const BenchResult a = session::runSuite(boxSuite(2)), b = session::runSuite(boxSuite(2));
+  EXPECT_EQ(session::benchJson(a, false).find("wall"), std::string::npos);
+  // The simulation's metrics are bit for bit the same. The reconstruction's may move in the
+  // last digits: CGAL's advancing front orders equal candidates by handle address, so the
+  // address-space layout can swap a face; the reference's tolerances cover that.
+  for (const char* k : {"standoff_rms_mm", "orientation_rms_deg", "world_error_mean_mm",
+                        "drift_final_mm", "map_points"}) {
+    ASSERT_TRUE(a.runs[0].metric(k).has_value()) << k;
+    EXPECT_EQ(*a.runs[0].metric(k), *b.runs[0].metric(k)) << k;
+  }
+  EXPECT_TRUE(session::compareToReference(b, session::referenceJson(a)).empty());
+  const BenchResult c = session::runSuite(boxSuite(3));
+  EXPECT_NE(*c.runs[0].metric("drift_final_mm"), *a.runs[0].metric("drift_final_mm"));
+}
+
+// ---- the command
+
+TEST(BenchCli, WritesTheTableAndRefusesBadInput) {
+  const fs::path dir = scratch("cli");
+  {
+    std::ofstream f(dir / "tiny.yaml");
+    f << "name: tiny\ncases:\n  - {name: box, scenario: "
+      << (kSource / "datasets/scenarios/box.yaml").string()
+      << ", mode: paper, seeds: [1], set: [duration_s=3],\n"
+         "     targets: [{metric: standoff_rms_mm, at_most: 100}]}\n";
+  }
+  const fs::path out = dir / "out";
+  Result r = runSurfmap("bench '" + (dir / "tiny.yaml").string() + "' --out '" + out.string() +
+                        "' --save-reference '" + (dir / "ref.json").string() + "'");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_CONTAINS(r.output, "| box | paper | 1 |");
+  EXPECT_CONTAINS(r.output, "standoff_rms_mm");
+  EXPECT_CONTAINS(r.output, ": met by ");
+  for (const char* f : {"bench.md", "bench.csv", "bench.json"})
+    EXPECT_TRUE(fs::exists(out / f)) << f;
+  EXPECT_TRUE(fs::exists(dir / "ref.json"));
+
+  // The same run is within its own reference; an existing folder needs --force.
+  r = runSurfmap("bench '" + (dir / "tiny.yaml").string() + "' --out '" + out.string() +
+                 "' --reference '" + (dir / "ref.json").string() + "'");
+  EXPECT_NE(r.code, 0);
+  EXPECT_CONTAINS(r.output, "exists");
+  r = runSurfmap("bench '" + (dir / "tiny.yaml").string() + "' --out '" + out.string() +
+                 "' --force --reference '" + (dir / "ref.json").string() + "'");
+  EXPECT_EQ(r.code, 0) << r.output;
+  EXPECT_CONTAINS(r.output, "within the tolerances of the reference");
+
+  // A reference the run is far from: exit 1 and the metric named.
+  {
+    nlohmann::json ref = nlohmann::json::parse(readFile(dir / "ref.json"));
+    ref["runs"][0]["metrics"]["standoff_rms_mm"] = 10.0;
+    std::ofstream(dir / "bad_ref.json") << ref.dump();
+  }
+  r = runSurfmap("bench '" + (dir / "tiny.yaml").string() + "' --out '" + (dir / "out2").string() +
+                 "' --reference '" + (dir / "bad_ref.json").string() + "'");
+  EXPECT_EQ(r.code, 1) << r.output;
+  EXPECT_CONTAINS(r.output, "reference: box paper seed 1: standoff_rms_mm");
+
+  // A bad suite: one line naming the key and the file, non-zero, no output folder.
+  {
+    std::ofstream f(dir / "bad.yaml");
+    f << "cases:\n  - {name: box, scenario: x.yaml, mdoe: paper}\n";
+  }
+  const fs::path none = dir / "none";
+  r = runSurfmap("bench '" + (dir / "bad.yaml").string() + "' --out '" + none.string() + "'");
+  EXPECT_NE(r.code, 0);
+  EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << r.output;
+  EXPECT_CONTAINS(r.output, "bad.yaml: cases[0]: unknown key 'mdoe'");
+  EXPECT_FALSE(fs::exists(none));
+  r = runSurfmap("bench '" + (dir / "missing.yaml").string() + "' --out '" + none.string() + "'");
+  EXPECT_NE(r.code, 0);
+  EXPECT_CONTAINS(r.output, "does not exist");
+  EXPECT_FALSE(fs::exists(none));
+}
