@@ -1,8 +1,10 @@
 // Reconstruction: a noiseless scan of the barrel band comes back on the barrel with each method,
 // open where the scan ended; bad input is a one-line error; a slow method is stopped.
+#include <CGAL/Random.h>
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <map>
 #include <stdexcept>
@@ -169,6 +171,22 @@ TEST(Reconstruction, StackedPassesAreNotBridged) {
       rec::reconstruct(scan, rec::Method::AdvancingFront, unbounded);
   ASSERT_TRUE(r.ok) << r.message;
   EXPECT_GT(longestEdge(r.mesh), 0.1);
+}
+
+// CGAL's spatial sorts draw from its process-wide generator; a call must not depend on what the
+// process drew before it (a bench or a map-mode run reconstructs after other CGAL work).
+TEST(Reconstruction, SameInputSameMeshWhateverRanBefore) {
+  const rec::OrientedPoints scan = stackedPasses(3, 0.003, 0.002);
+  // (Poisson, slower, goes through the same ordering.)
+  for (rec::Method method : {rec::Method::AdvancingFront, rec::Method::ScaleSpace}) {
+    const rec::ReconstructionResult a = rec::reconstruct(scan, method, {});
+    for (int i = 0; i < 1000; ++i) (void)CGAL::get_default_random().get_int(0, 1 << 30);
+    const rec::ReconstructionResult b = rec::reconstruct(scan, method, {});
+    ASSERT_TRUE(a.ok && b.ok) << a.message << b.message;
+    // Byte for byte: the same faces in the same order.
+    EXPECT_EQ(a.mesh.faces, b.mesh.faces) << rec::methodName(method);
+    EXPECT_EQ(a.mesh.vertices, b.mesh.vertices) << rec::methodName(method);
+  }
 }
 
 TEST(Reconstruction, PoissonIsTrimmedToTheScan) {

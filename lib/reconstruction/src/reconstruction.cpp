@@ -1,6 +1,7 @@
 // Input checks, the time limit (a child process), and the choice of method.
 #include "surfmap/reconstruction/reconstruction.hpp"
 
+#include <CGAL/Random.h>
 #include <poll.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -29,6 +30,37 @@ std::string fixed(double v, int digits) {
   char buf[64];
   std::snprintf(buf, sizeof buf, "%.*f", digits, v);
   return buf;
+}
+
+// CGAL hands out vertices and facets in the order of their handles' addresses, which depend on
+// what the process allocated before: the same points give the same faces in another order.
+// Vertices sorted by position and faces by their vertices (each rotated to start at its least,
+// orientation kept) make the mesh a function of the input alone, byte for byte.
+void canonicalOrder(scene::TriangleMesh& mesh) {
+  const auto less = [&](int a, int b) {
+    const Eigen::Vector3d &p = mesh.vertices[static_cast<std::size_t>(a)],
+                          &q = mesh.vertices[static_cast<std::size_t>(b)];
+    return std::lexicographical_compare(p.data(), p.data() + 3, q.data(), q.data() + 3);
+  };
+  std::vector<int> order(mesh.vertices.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), less);
+  std::vector<int> rank(order.size());
+  std::vector<Eigen::Vector3d> vertices(order.size());
+  for (std::size_t i = 0; i < order.size(); ++i) {
+    rank[static_cast<std::size_t>(order[i])] = static_cast<int>(i);
+    vertices[i] = mesh.vertices[static_cast<std::size_t>(order[i])];
+  }
+  for (Eigen::Vector3i& f : mesh.faces) {
+    for (int k = 0; k < 3; ++k) f[k] = rank[static_cast<std::size_t>(f[k])];
+    const int first = f[0] <= f[1] && f[0] <= f[2] ? 0 : (f[1] <= f[2] ? 1 : 2);
+    f = Eigen::Vector3i(f[first], f[(first + 1) % 3], f[(first + 2) % 3]);
+  }
+  std::sort(mesh.faces.begin(), mesh.faces.end(),
+            [](const Eigen::Vector3i& a, const Eigen::Vector3i& b) {
+              return std::lexicographical_compare(a.data(), a.data() + 3, b.data(), b.data() + 3);
+            });
+  mesh.vertices = std::move(vertices);
 }
 
 void checkConfig(const ReconstructionConfig& c) {
@@ -233,6 +265,10 @@ void writeString(int fd, const std::string& s) {
 [[noreturn]] void childMain(int fd, const OrientedPoints& pts, Method method,
                             const ReconstructionConfig& c) {
   std::uint8_t status = 1;
+  // CGAL's spatial sorts draw from its process-wide default generator, which the parent's earlier
+  // calls have advanced: the same points would mesh differently in a later call. Reseeded here,
+  // the result depends on the input and the seed only.
+  CGAL::get_default_random() = CGAL::Random(static_cast<unsigned int>(c.seed));
   try {
     const Computed r = compute(pts, method, c);
     status = 0;
@@ -404,6 +440,7 @@ ReconstructionResult reconstruct(const OrientedPoints& input, Method method,
     result.removed_degenerate_faces = static_cast<int>(counts[2]);
     for (auto& v : result.mesh.vertices) r.get(v.data(), 3 * sizeof(double));
     for (auto& f : result.mesh.faces) r.get(f.data(), 3 * sizeof(int));
+    canonicalOrder(result.mesh);
     result.ok = true;
   } catch (const std::runtime_error&) {
     result.ok = false;

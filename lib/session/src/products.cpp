@@ -33,8 +33,10 @@ SurfaceProducts makeSurfaceProducts(const mapping::SurfaceMap& map, const io::Sc
   if (map.size() == 0) return p;
   p.attempted = true;
   const reconstruction::Method method = reconstruction::parseMethod(cfg.reconstruction.method);
+  reconstruction::ReconstructionConfig params = cfg.reconstruction.params;
+  params.seed = cfg.seed;
   try {
-    p.result = reconstruction::reconstruct(input, method, cfg.reconstruction.params);
+    p.result = reconstruction::reconstruct(input, method, params);
   } catch (const std::exception& e) {  // input the method cannot use, e.g. too few points
     p.message = e.what();
     return p;
