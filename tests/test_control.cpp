@@ -217,6 +217,27 @@ TEST(MapController, FallBackOnALevelTrackKeepsTheLastPitch) {
   EXPECT_LT((ctl.normalEstimate() - before).norm(), 1e-12);
 }
 
+TEST(MapController, FallBackOnACurvedNoisyLevelTrackStaysLevel) {
+  // The paper's drum seen along one level pass: the hits bend round the drum and scatter 0.5 mm
+  // across the track, none in z. The heading follows the line fit's yaw and the beam stays level
+  // (a normal taken as the direction most orthogonal to these chords would be vertical).
+  MapControllerConfig c;
+  c.delta_rad = 1.0;
+  MapController ctl(c);
+  ctl.reset({1.0, 0.0, 0.0});
+  const double r = 0.286;
+  for (int k = 0; k < 40; ++k) {
+    const double a = kPi + 0.015 * k;  // the hit walks round the drum, 4.3 mm per cycle
+    const double wobble = 0.0005 * ((k % 3) - 1);
+    const Eigen::Vector3d p((r + wobble) * std::cos(a), (r + wobble) * std::sin(a), 0.45);
+    ctl.fallBack(p, a - kPi, 0.45);  // the beam's heading: towards the axis
+  }
+  const double a = kPi + 0.015 * 39;
+  EXPECT_NEAR(ctl.normalEstimate().z(), 0.0, 1e-9);
+  EXPECT_NEAR(ctl.normalEstimate().x(), std::cos(a), 1e-9);
+  EXPECT_NEAR(ctl.normalEstimate().y(), std::sin(a), 1e-9);
+}
+
 TEST(Coverage, PassesAtSeveralHeightsAndARaster) {
   ArcTrajectoryConfig a;
   a.sweep_deg = 30.0;

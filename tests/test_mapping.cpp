@@ -607,6 +607,34 @@ TEST(SurfaceMapQuery, TwoLayersThatDisagreeAreInvalid) {
   EXPECT_TRUE(near.query(Eigen::Vector3d(0.0, 0.0, 0.001), view).valid);
 }
 
+TEST(SurfaceMapQuery, APlaneTheBeamCouldNotHaveSeenIsInvalid) {
+  // One level scan line on a wall x = 0 seen from +x, with 1.5 mm of scatter across it (the
+  // world points' horizontal noise): wide enough to pass as a patch, but its plane is the
+  // horizontal one through the line, 79 degrees off the direction to the sensor slightly above.
+  const Eigen::Vector3d view(0.1, 0.0, 0.52);
+  SurfaceMapConfig config;
+  SurfaceMap line(config);
+  for (int i = -10; i <= 10; ++i)
+    line.insert({Eigen::Vector3d(0.0015 * ((i % 3) - 1) * 1.2247, 0.001 * i, 0.5), view, 0, 0});
+  const LocalSurface refused = line.query(Eigen::Vector3d(0.0, 0.0, 0.5), view);
+  EXPECT_GE(refused.support, 8);
+  EXPECT_FALSE(refused.valid);
+  EXPECT_GT(std::abs(refused.normal_world.z()), 0.99);  // the horizontal plane
+  config.max_view_angle_deg = 90.0;
+  SurfaceMap lenient(config);
+  for (int i = -10; i <= 10; ++i)
+    lenient.insert({Eigen::Vector3d(0.0015 * ((i % 3) - 1) * 1.2247, 0.001 * i, 0.5), view, 0, 0});
+  EXPECT_TRUE(lenient.query(Eigen::Vector3d(0.0, 0.0, 0.5), view).valid);
+  // A wall patch facing the view is answered.
+  SurfaceMap wall(SurfaceMapConfig{});
+  for (int i = -7; i <= 7; ++i)
+    for (int j = -7; j <= 7; ++j)
+      wall.insert({Eigen::Vector3d(0.0, 0.002 * i, 0.5 + 0.002 * j), view, 0, 0});
+  const LocalSurface ok = wall.query(Eigen::Vector3d(0.0, 0.0, 0.5), view);
+  EXPECT_TRUE(ok.valid);
+  EXPECT_GT(ok.normal_world.x(), 0.99);
+}
+
 TEST(SurfaceMapConfigTest, BadFieldsAreNamed) {
   struct Case {
     const char* field;

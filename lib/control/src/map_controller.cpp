@@ -35,6 +35,8 @@ MapController::MapController(const MapControllerConfig& c) : config_(c) {
   if (!(c.track_memory >= 0.0 && c.track_memory < 1.0))
     bad("track_memory", c.track_memory, "must lie in [0, 1)");
   if (!(c.track_prior > 0.0)) bad("track_prior", c.track_prior, "must be positive");
+  if (!(c.track_min_rise >= 0.0 && c.track_min_rise < 1.0))
+    bad("track_min_rise", c.track_min_rise, "must lie in [0, 1)");
 }
 
 void MapController::reset(const Eigen::Vector3d& beam) {
@@ -62,26 +64,38 @@ bool MapController::addTrackPoint(const Eigen::Vector3d& p) {
 }
 
 MapGoal MapController::fallBack(const Eigen::Vector3d& p, double yaw, double z_target) {
+  // No new hit since the last cycle: nothing new is known, so the last normal stands.
+  const bool repeated = track_count_ > 0 && (p - track_[0]).squaredNorm() == 0.0;
   addTrackPoint(p);
   Eigen::Vector3d beam;
-  if (chords_.trace() < 0.5) {
+  if (repeated) {
+    beam = -normal_;
+  } else if (chords_.trace() < 0.5) {
     // No track yet (the platform has not moved the hit): the paper's yaw, the elevation held.
     const double elevation = std::asin(std::clamp(beam_c_.z(), -1.0, 1.0));
     beam = {std::cos(elevation) * std::cos(yaw), std::cos(elevation) * std::sin(yaw),
             std::sin(elevation)};
     normal_ = -beam;
   } else {
-    // The unit normal n that minimises sum_k w_k (n . c_k)^2 + prior * (1 - (n . n_last)^2): the
-    // smallest eigenvector of the chords' scatter plus a prior that is zero along n_last. Chords
-    // in two directions fix n; chords in one direction leave a circle of normals, of which the
-    // one nearest n_last wins. A 3x3 solve per cycle; no map or library call fits a plane here,
-    // since the points are a curve the map rejects by design.
-    const Eigen::Matrix3d A = chords_ + config_.track_prior * (Eigen::Matrix3d::Identity() -
-                                                               normal_ * normal_.transpose());
-    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(A);
-    Eigen::Vector3d n = eig.eigenvectors().col(0);  // eigenvalues ascending
-    if (n.dot(normal_) < 0.0) n = -n;               // towards the sensor, as the last one was
-    normal_ = n.normalized();
+    // The normal's heading is the paper's line fit of the last M points, which averages the
+    // scatter of single hits; only its slope s (n ~ h + s z) comes from the track. A chord c
+    // is a tangent, n . c = 0, i.e. (h . c) + s c_z = 0: the least-squares s over the decayed
+    // chords, with the last slope as a prior of weight track_prior, so a level track (no c_z)
+    // keeps the last pitch and a rastering one pins it. The chords are not asked for the heading:
+    // on a level track their scatter across it is the hits' horizontal noise, and the direction
+    // most orthogonal to them would then be vertical. A 1-D solve per cycle; no map or library
+    // call fits a plane here, since the points are a curve the map rejects by design.
+    const Eigen::Vector3d h(-std::cos(yaw), -std::sin(yaw), 0.0);
+    const Eigen::Vector3d z = Eigen::Vector3d::UnitZ();
+    const double horizontal = std::hypot(normal_.x(), normal_.y());
+    const double s_last = horizontal > 1e-9 ? normal_.z() / horizontal : 0.0;
+    // The chords must rise or fall for the slope to be seen at all: on a level track c_z is
+    // the hits' noise, and the regression would follow it.
+    const bool rising = chords_(2, 2) >= config_.track_min_rise * chords_.trace();
+    const double s = rising ? (-h.dot(chords_ * z) + config_.track_prior * s_last) /
+                                  (chords_(2, 2) + config_.track_prior)
+                            : s_last;
+    normal_ = (h + s * z).normalized();
     beam = -normal_;
   }
   beam_g_ = beam_c_ = rotateTowards(beam_c_, beam, config_.delta_rad);

@@ -189,6 +189,9 @@ std::vector<Field> fields(ScenarioConfig& c) {
       num("map.max_range_m", c.map.max_range_m),
       num("map.normal_radius_m", c.map.normal_radius_m),
       integer("map.min_support", c.map.min_support),
+      num("map.min_width_m", c.map.min_width_m),
+      num("map.max_thickness_m", c.map.max_thickness_m),
+      num("map.max_view_angle_deg", c.map.max_view_angle_deg),
       num("map.mu", c.map_control.mu),
       num("map.delta_rad", c.map_control.delta_rad),
       num("map.max_z_shift_m", c.map_control.max_z_shift_m),
@@ -381,6 +384,10 @@ void validate(const ScenarioConfig& c) {
   positive("map.resolution_m", c.map.resolution_m);
   positive("map.max_range_m", c.map.max_range_m);
   positive("map.normal_radius_m", c.map.normal_radius_m);
+  nonNegative("map.min_width_m", c.map.min_width_m);
+  positive("map.max_thickness_m", c.map.max_thickness_m);
+  if (!(c.map.max_view_angle_deg > 0.0 && c.map.max_view_angle_deg <= 90.0))
+    outOfRange("map.max_view_angle_deg", c.map.max_view_angle_deg, "must lie in (0, 90]");
   if (c.map.min_support < 3)
     outOfRange("map.min_support", c.map.min_support, "a plane needs at least 3 points");
   if (!(c.map_control.mu > 0.0 && c.map_control.mu <= 1.0))

@@ -33,6 +33,8 @@ void validate(const SurfaceMapConfig& c) {
   if (!(c.min_width_m >= 0.0) || !std::isfinite(c.min_width_m))
     badConfig("min_width_m", ">= 0", c.min_width_m);
   if (!(c.max_thickness_m > 0.0)) badConfig("max_thickness_m", "> 0", c.max_thickness_m);
+  if (!(c.max_view_angle_deg > 0.0 && c.max_view_angle_deg <= 90.0))
+    badConfig("max_view_angle_deg", "in (0, 90]", c.max_view_angle_deg);
   // Outside these intervals a hit would not raise, or a miss not lower, the log-odds.
   if (!(c.prob_hit > 0.5 && c.prob_hit < 1.0)) badConfig("prob_hit", "in (0.5, 1)", c.prob_hit);
   if (!(c.prob_miss > 0.0 && c.prob_miss < 0.5)) badConfig("prob_miss", "in (0, 0.5)", c.prob_miss);
@@ -149,8 +151,12 @@ LocalSurface SurfaceMap::query(const Eigen::Vector3d& p_world,
   out.curvature = curvature;
   const double width_m = std::sqrt(std::max(0.0f, eigenvalues[1]));
   const double thickness_m = std::sqrt(std::max(0.0f, eigenvalues[0]));
+  const Eigen::Vector3d to_view = view_origin_world - out.centroid_world;
+  const bool facing =
+      out.normal_world.dot(to_view) >= std::cos(m.config.max_view_angle_deg * M_PI / 180.0) *
+                                           to_view.norm() * out.normal_world.norm();
   out.valid = out.normal_world.allFinite() && width_m >= m.config.min_width_m &&
-              thickness_m <= m.config.max_thickness_m;
+              thickness_m <= m.config.max_thickness_m && facing;
   return out;
 }
 

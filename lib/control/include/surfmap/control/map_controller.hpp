@@ -15,11 +15,14 @@ struct MapControllerConfig {
       0.02;  // largest move of the hit along the surface towards z_target, per cycle
   // The fall-back's track constraint (not scenario keys): chords of the hit's own track between
   // min and max length are tangents of the surface; their outer products decay by track_memory
-  // per cycle, and the last normal is kept with weight track_prior where they leave it open.
+  // per cycle, and the last slope is kept with weight track_prior where they leave it open.
   double track_min_chord_m = 0.004;
   double track_max_chord_m = 0.05;
   double track_memory = 0.5;
   double track_prior = 0.05;
+  // The slope is taken from the chords only when this share of their scatter is vertical
+  // (0.05: chords rising ~13 deg on average); below, the last slope is kept.
+  double track_min_rise = 0.05;
 };
 
 // What the session hands over from the map for the current surface point (control never sees the
@@ -46,11 +49,10 @@ class MapController {
   // the surface. Call only with estimate.valid.
   MapGoal update(const SurfaceEstimate& estimate, double z_target_m);
   // The fall-back when the map cannot answer (too few neighbours, or one scan line whose plane is
-  // undetermined across it). The surface contains the hit's own recent track: every chord of it
-  // is a tangent, so the normal is the direction most orthogonal to the recent chords, with the
-  // last normal deciding only what they leave open (a straight level track keeps the last pitch,
-  // a rastering track pins the pitch too). Before the track has any chord, the paper's line fit
-  // gives the yaw (yaw_world, the beam's heading in the world) and the elevation is held.
+  // undetermined across it). The paper's line fit gives the normal's heading (yaw_world, the
+  // beam's heading in the world); its slope comes from the hit's own recent track, whose chords
+  // are tangents of the surface: a rastering track pins the pitch, a level track keeps the last
+  // one. Before the track has any chord, the elevation is held.
   MapGoal fallBack(const Eigen::Vector3d& point_world, double yaw_world, double z_target_m);
   const Eigen::Vector3d& beamTarget() const { return beam_c_; }
   // The normal (towards the sensor) the last cycle used: the map's, or the track's estimate.

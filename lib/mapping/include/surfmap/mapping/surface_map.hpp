@@ -19,8 +19,13 @@ struct SurfaceMapConfig {
   double min_width_m = 0.001;
   // A neighbourhood whose smallest principal standard deviation exceeds this is not one surface
   // but several layers that disagree (passes mapped with odometry that drifted in between): its
-  // plane tilts towards the layers' offset, so the query says invalid. Not a scenario key.
+  // plane tilts towards the layers' offset, so the query says invalid.
   double max_thickness_m = 0.0015;
+  // A plane whose normal is farther than this from the direction to the view origin cannot be
+  // what the beam saw (the sensor returns nothing beyond ~75 deg of incidence). A single noisy
+  // scan line at one height passes the width test with its scatter across the track, and its
+  // plane is then the horizontal one through the line: this refuses it.
+  double max_view_angle_deg = 75.0;
   double prob_hit = 0.7;   // OctoMap hit probability, in (0.5, 1)
   double prob_miss = 0.4;  // OctoMap miss probability, in (0, 0.5)
 };
