@@ -116,6 +116,15 @@ std::string surfaceProductsSummary(const SurfaceProducts& p) {
       fmt::format("  reconstruction ({}): {} vertices, {} faces from {} points\n", p.method,
                   p.result.mesh.vertices.size(), p.result.mesh.faces.size(), p.input_points);
   if (!p.evaluation) return s;
+  if (p.evaluation->swept && p.evaluation->swept->truth_samples == 0) {
+    // One scan line surrounds no truth sample: only the mesh-to-truth direction exists.
+    const evaluation::ReconstructionMetrics& m = *p.evaluation->swept;
+    s += fmt::format("  mesh vs truth: accuracy {:.2f} mm, precision", 1e3 * m.accuracy_m);
+    for (std::size_t i = 0; i < m.scores.size(); ++i)
+      s += fmt::format("{} {:.3f} at {:g} mm", i == 0 ? "" : ",", m.scores[i].precision,
+                       1e3 * m.scores[i].tau_m);
+    return s + "; the scan sweeps no area of the truth, so no completeness or recall\n";
+  }
   const evaluation::ReconstructionMetrics& m =
       p.evaluation->swept ? *p.evaluation->swept : p.evaluation->unrestricted;
   s += fmt::format(

@@ -92,10 +92,16 @@ std::string summary(const io::ScenarioConfig& cfg, const Metrics& m,
       "(max {:.1f} mm)\n",
       1e3 * m.world_error_mean_m, 1e3 * m.world_error_max_m, 1e3 * m.drift_final_m,
       1e3 * m.drift_max_m);
-  s += fmt::format(
-      "  map: {} points ({} refused), normal {:.2f} deg RMS off the truth; drove the arm "
-      "in {} of {} cycles\n",
-      m.map_points, m.map_refused, m.map_normal_rms_deg, m.map_cycles_used, m.cycles);
+  if (m.map_answers > 0)
+    s += fmt::format(
+        "  map: {} points ({} refused), normal {:.2f} deg RMS off the truth; drove the arm "
+        "in {} of {} cycles\n",
+        m.map_points, m.map_refused, m.map_normal_rms_deg, m.map_cycles_used, m.cycles);
+  else
+    s += fmt::format(
+        "  map: {} points ({} refused); no local plane anywhere (one scan line has no 3-D "
+        "normal)\n",
+        m.map_points, m.map_refused);
   if (paper) {
     const auto a = comparable(m), b = comparable(*paper);
     s += fmt::format(
