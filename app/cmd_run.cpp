@@ -71,7 +71,13 @@ void runCommand(const RunOptions& o) {
   // The paper's robot and noise come from the scenario (default: paper_barrel); --mesh then plans
   // the path for the mesh, and --set has the last word.
   io::ScenarioConfig cfg = io::loadScenario(o.scenario.empty() ? defaultScenario() : o.scenario);
-  if (!o.mesh.empty()) cfg = session::planForMesh(o.mesh, cfg);
+  if (!o.mesh.empty()) {
+    // The plan needs the object as the user places it (--set object.scale=0.001 for a mesh in
+    // millimetres, object.position_m for one on a stand); the overrides are applied again below
+    // so that a key the user set also wins over what the planner chose.
+    io::applyOverrides(cfg, o.set);
+    cfg = session::planForMesh(o.mesh, cfg);
+  }
   if (!o.resume.empty()) {
     cfg.map_initial_points = fs::absolute(fs::path(o.resume) / "points.pcd").string();
     cfg.map_initial_octree = fs::absolute(fs::path(o.resume) / "map.bt").string();

@@ -238,6 +238,19 @@ TEST(Cli, MeshRunMapsTheSphereAndContinues) {
   expectRunError("--continue '" + (d / "a").string() + "'", "points.pcd");
 }
 
+TEST(Cli, MeshRunPlansForTheObjectAsPlaced) {
+  // --set object.* reaches the planner: the bowl on a 0.35 m stand is met where it now is.
+  const fs::path d = scratch("placed");
+  const Result r = surfmap(
+      "run --mesh meshes/bowl.ply --set 'object.position_m=[0, 0, 0.35]' --set duration_s=10 "
+      "--set reconstruction.enabled=false --out '" +
+      (d / "run").string() + "'");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find(" 0 without a return"), std::string::npos) << r.output;
+  const std::string config = readText(d / "run" / "config.yaml");
+  EXPECT_NE(config.find("position_m: [0, 0, 0.35]"), std::string::npos) << config;
+}
+
 TEST(Cli, EvaluateIdenticalMeshesScoresOne) {
   const fs::path d = scratch("evaluate");
   const std::string json = (d / "m.json").string();

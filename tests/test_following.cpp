@@ -23,18 +23,22 @@ const std::vector<std::string> kAllOff = {"noise.sensor=false", "noise.slip=fals
 io::ScenarioConfig byMesh(const std::string& mesh, std::vector<std::string> overrides) {
   const std::string src = SURFMAP_SOURCE_DIR;
   io::ScenarioConfig c = io::loadScenario(src + "/datasets/scenarios/paper_barrel.yaml");
+  io::applyOverrides(c, overrides);
   c = session::planForMesh(src + "/meshes/" + mesh + ".ply", c);
   io::applyOverrides(c, overrides);
   io::validate(c);
   return c;
 }
 
-const session::Metrics& run(const std::string& mesh, bool noise, const std::string& mode) {
+const session::Metrics& run(const std::string& mesh, bool noise, const std::string& mode,
+                            const std::vector<std::string>& extra = {}) {
   static std::map<std::string, session::Metrics> cache;
-  const std::string key = mesh + (noise ? "+noise" : "-noise") + mode;
+  std::string key = mesh + (noise ? "+noise" : "-noise") + mode;
+  for (const auto& e : extra) key += " " + e;
   auto it = cache.find(key);
   if (it == cache.end()) {
     std::vector<std::string> o = noise ? std::vector<std::string>{} : kAllOff;
+    o.insert(o.end(), extra.begin(), extra.end());
     o.push_back("mode=" + mode);
     it = cache.emplace(key, session::simulate(byMesh(mesh, o)).metrics).first;
   }
@@ -102,4 +106,22 @@ TEST(Following, PlannerKeepsTheBowlsRasterBelowTheRim) {
   EXPECT_LE(top, 0.29 + 1e-9);
   EXPECT_GT(first - c.coverage.raster_amplitude_m, 0.2);
   EXPECT_GT(c.coverage.raster_amplitude_m, 0.0);
+}
+
+// The bowl on a 0.35 m stand: the arm now serves its lower outside, which faces down by up to
+// ~45 deg (an overhang). The paper's level beam meets it far off its normal and loses the
+// distance; the map's 3-D normal keeps both. Measured: noise off, stand-off RMS 0.60 vs 5.29 mm
+// and beam 5.6 vs 21.0 deg off the normal; default noise 1.04 vs 5.43 mm, 6.1 vs 22.0 deg.
+TEST(Following, BowlOnAStandIsFollowedByTheMapAndNotByThePaper) {
+  const std::vector<std::string> stand = {"object.position_m=[0, 0, 0.35]"};
+  for (bool noise : {false, true}) {
+    SCOPED_TRACE(noise ? "default noise" : "noise off");
+    const auto& map = run("bowl", noise, "map", stand);
+    const auto& paper = run("bowl", noise, "paper", stand);
+    EXPECT_LT(map.standoff_rms_m, noise ? 2e-3 : 1e-3);
+    EXPECT_GT(paper.standoff_rms_m, 4e-3);
+    EXPECT_LT(map.orientation_rms_deg, 8.0);
+    EXPECT_GT(paper.orientation_rms_deg, 15.0);
+    EXPECT_EQ(map.dropouts, 0);
+  }
 }
