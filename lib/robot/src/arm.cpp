@@ -436,6 +436,14 @@ ArmDrive::ArmDrive(int num_joints, double tick_s, const ArmDriveConfig& config)
     bad("ArmDriveConfig.compliance_bandwidth_hz must be > 0", cfg_.compliance_bandwidth_hz);
   }
   delay_ticks_ = static_cast<int>(std::lround(cfg_.servo_delay_s / tick_s_));
+  // First-order lag and a unit-variance Ornstein-Uhlenbeck process with corner frequency f
+  // (correlation time 1/(2 pi f)); the rattle is a random walk that would take ~1/rate to
+  // diffuse across the backlash band.
+  const double tau = cfg_.servo_time_constant_s;
+  alpha_ = tau > 0.0 ? 1.0 - std::exp(-tick_s_ / tau) : 1.0;
+  a_ou_ = std::exp(-2.0 * kPi * cfg_.compliance_bandwidth_hz * tick_s_);
+  s_ou_ = std::sqrt(1.0 - a_ou_ * a_ou_);
+  rattle_ = cfg_.wrist_backlash_rad * std::sqrt(tick_s_ * cfg_.wrist_rattle_rate_hz);
   first_wrist_joint_ = std::max(0, n_ - 3);  // the spherical wrist: joints 5-7 of 7
   delay_line_.resize(n_, std::max(delay_ticks_, 1));
   motor_.resize(n_);
@@ -468,15 +476,9 @@ void ArmDrive::step(double dt_s, const Eigen::VectorXd& setpoint, std::mt19937_6
     throw std::invalid_argument("ArmDrive::step: set-point has " + std::to_string(setpoint.size()) +
                                 " entries, the drive has " + std::to_string(n_));
   }
-  // Exact discretisations for the fixed tick: first-order lag and a unit-variance
-  // Ornstein-Uhlenbeck process with corner frequency f (correlation time 1/(2 pi f)).
-  const double tau = cfg_.servo_time_constant_s;
-  const double alpha = tau > 0.0 ? 1.0 - std::exp(-dt_s / tau) : 1.0;
-  const double a_ou = std::exp(-2.0 * kPi * cfg_.compliance_bandwidth_hz * dt_s);
-  const double s_ou = std::sqrt(1.0 - a_ou * a_ou);
+  // dt_s is the tick (checked above), so the constructor's discretisations apply.
+  const double alpha = alpha_, a_ou = a_ou_, s_ou = s_ou_, rattle = rattle_;
   const double half = 0.5 * cfg_.wrist_backlash_rad;
-  // Rattle: a random walk that would take ~1/rate to diffuse across the band.
-  const double rattle = cfg_.wrist_backlash_rad * std::sqrt(dt_s * cfg_.wrist_rattle_rate_hz);
   // A fresh distribution each call, so the draws depend only on the engine's state.
   std::normal_distribution<double> normal(0.0, 1.0);
 

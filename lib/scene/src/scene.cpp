@@ -10,6 +10,7 @@
 #include <CGAL/Simple_cartesian.h>
 
 #include <cmath>
+#include <mutex>
 #include <stdexcept>
 
 namespace surfmap::scene {
@@ -33,6 +34,12 @@ struct Scene::Impl {
   Triangles triangles;                   // the non-degenerate faces
   std::vector<int> input_face;           // triangle index -> input face index
   Tree tree;
+  // The kd-tree that seeds unhinted closest-point queries costs more to build than a whole
+  // session's hinted queries (from the ray's hit) need: it is built on the first unhinted one.
+  std::once_flag search_tree_built;
+  void needSearchTree() {
+    std::call_once(search_tree_built, [this] { tree.accelerate_distance_queries(); });
+  }
 
   int faceOf(Triangles::const_iterator t) const {
     return input_face[static_cast<std::size_t>(t - triangles.begin())];
@@ -62,7 +69,7 @@ Scene::Scene(const TriangleMesh& mesh_world) : impl_(std::make_unique<Impl>()) {
   if (s.input_face.empty()) throw std::invalid_argument("scene mesh has no triangles");
   s.tree.insert(s.triangles.cbegin(), s.triangles.cend());
   s.tree.build();
-  s.tree.accelerate_distance_queries();
+  s.tree.do_not_accelerate_distance_queries();
 }
 
 Scene::~Scene() = default;
@@ -102,6 +109,7 @@ std::optional<RayHit> Scene::raycast(const Eigen::Vector3d& origin, const Eigen:
 }
 
 ClosestPoint Scene::closest(const Eigen::Vector3d& p) const {
+  impl_->needSearchTree();
   const auto [point, f] = impl_->tree.closest_point_and_primitive(toPoint(p));
   const Eigen::Vector3d q = toEigen(point);
   const int face = impl_->faceOf(f);
@@ -109,6 +117,7 @@ ClosestPoint Scene::closest(const Eigen::Vector3d& p) const {
 }
 
 double Scene::distance(const Eigen::Vector3d& p) const {
+  impl_->needSearchTree();
   return std::sqrt(impl_->tree.squared_distance(toPoint(p)));
 }
 

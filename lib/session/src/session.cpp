@@ -183,7 +183,12 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
     const Eigen::Vector3d base_world =
         (toIsometry(cfg.robot.start_world) * T_platform_arm).translation();
     const double reach = armReach(kin);
-    const double nearest = world.distance(base_world);
+    // Hinted by the nearest vertex: the run asks no unhinted query, so the scene never builds
+    // its search tree.
+    const Eigen::Vector3d* hint = &mesh.vertices.front();
+    for (const Eigen::Vector3d& v : mesh.vertices)
+      if ((v - base_world).squaredNorm() < (*hint - base_world).squaredNorm()) hint = &v;
+    const double nearest = world.distance(base_world, *hint);
     if (nearest > reach + cfg.sensor.length_m + cfg.sensor.max_range_m) {
       std::ostringstream m;
       m.precision(3);

@@ -167,6 +167,8 @@ class ArmDrive {
   Eigen::MatrixXd delay_line_;  // n x delay_ticks ring buffer of set-points
   int delay_head_ = 0;
   Eigen::VectorXd motor_, link_, backlash_, compliance_state_;
+  // The exact discretisations for the tick, computed once (step is called at 300 Hz).
+  double alpha_ = 1.0, a_ou_ = 0.0, s_ou_ = 1.0, rattle_ = 0.0;
 };
 
 }  // namespace surfmap::robot
