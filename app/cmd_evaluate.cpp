@@ -82,16 +82,23 @@ void printTable(const evaluation::ReconstructionEvaluation& e,
       std::to_string(s.reconstruction_samples), sw);
   row(out, "truth samples", std::to_string(a.truth_samples), std::to_string(s.truth_samples), sw);
   row(out, "accuracy", mm(a.accuracy_m), mm(s.accuracy_m), sw);
-  row(out, "completeness", mm(a.completeness_m), mm(s.completeness_m), sw);
-  row(out, "Chamfer-L1", mm(a.chamfer_l1_m), mm(s.chamfer_l1_m), sw);
+  // A side without truth samples (a scan line sweeps no area) has no completeness or recall.
+  const auto truthSide = [](const evaluation::ReconstructionMetrics& m, const std::string& v) {
+    return m.truth_samples > 0 ? v : std::string("-");
+  };
+  row(out, "completeness", truthSide(a, mm(a.completeness_m)), truthSide(s, mm(s.completeness_m)),
+      sw);
+  row(out, "Chamfer-L1", truthSide(a, mm(a.chamfer_l1_m)), truthSide(s, mm(s.chamfer_l1_m)), sw);
   row(out, "Hausdorff", mm(a.hausdorff_m), mm(s.hausdorff_m), sw);
   row(out, "95th percentile", mm(a.p95_m), mm(s.p95_m), sw);
   for (std::size_t i = 0; i < a.scores.size(); ++i) {
     const std::string at = " @ " + fixed(a.scores[i].tau_m * 1e3, 2) + " mm";
     row(out, "precision" + at, fixed(a.scores[i].precision, 4), fixed(s.scores[i].precision, 4),
         sw);
-    row(out, "recall" + at, fixed(a.scores[i].recall, 4), fixed(s.scores[i].recall, 4), sw);
-    row(out, "F-score" + at, fixed(a.scores[i].fscore, 4), fixed(s.scores[i].fscore, 4), sw);
+    row(out, "recall" + at, truthSide(a, fixed(a.scores[i].recall, 4)),
+        truthSide(s, fixed(s.scores[i].recall, 4)), sw);
+    row(out, "F-score" + at, truthSide(a, fixed(a.scores[i].fscore, 4)),
+        truthSide(s, fixed(s.scores[i].fscore, 4)), sw);
   }
 }
 

@@ -80,6 +80,9 @@ TEST(Cli, DefaultRunWritesTheRunFolder) {
     const std::string metrics((std::istreambuf_iterator<char>(m)), {});
     EXPECT_NE(metrics.find("\"reconstruction\""), std::string::npos);
     EXPECT_NE(metrics.find("\"chamfer_l1_m\""), std::string::npos);
+    // One scan line sweeps no truth area: no completeness (null), not a perfect 0.
+    EXPECT_NE(metrics.find("\"completeness_m\": null"), std::string::npos);
+    EXPECT_NE(metrics.find("\"normal_rms_error_deg\": null"), std::string::npos);
   }
   // The effective config runs again and gives the same log, byte for byte.
   const fs::path again = out.parent_path() / "again";
@@ -130,9 +133,10 @@ double jsonNumber(const std::string& json, const std::string& key) {
 
 TEST(Cli, ReplayRebuildsTheRunFromItsLog) {
   const fs::path d = scratch("replay");
-  // Logged at the sensor's rate, the log holds every sample the live map got.
+  // Logged at the clock's rate, faster than the sensor, the log holds every sample the live map
+  // got, each once (the beam columns only on the ticks the sensor measured).
   const Result run =
-      surfmap("run --set duration_s=8 --set rates.log_hz=100 --out '" + (d / "run").string() + "'");
+      surfmap("run --set duration_s=8 --set rates.log_hz=300 --out '" + (d / "run").string() + "'");
   ASSERT_EQ(run.code, 0) << run.output;
   const Result r = surfmap("replay '" + (d / "run" / "log.csv").string() + "'");
   ASSERT_EQ(r.code, 0) << r.output;
@@ -147,6 +151,12 @@ TEST(Cli, ReplayRebuildsTheRunFromItsLog) {
     EXPECT_NEAR(jsonNumber(again, key), jsonNumber(live, key), 1e-8) << key;
   EXPECT_EQ(jsonNumber(again, "points"), jsonNumber(live, "points"));
   EXPECT_GT(jsonNumber(again, "points"), 700);
+  // The rays are integrated in the same batches as live, so the octree is the same, byte for byte.
+  EXPECT_EQ(readText(d / "run" / "replay" / "map.bt"), readText(d / "run" / "map.bt"));
+  // Its own folder can be replaced.
+  const Result forced = surfmap("replay '" + (d / "run" / "log.csv").string() + "' --out '" +
+                                (d / "run" / "replay").string() + "' --force");
+  EXPECT_EQ(forced.code, 0) << forced.output;
 
   // Without a config beside it or given, nothing is scored; a missing column is named.
   fs::create_directories(d / "bare");

@@ -100,7 +100,11 @@ TEST(Scenario, ValuesOutOfRangeNameTheirKey) {
       {"evaluation.sample_density_per_m2=0", "evaluation.sample_density_per_m2"},
       {"evaluation.thresholds_mm=[]", "evaluation.thresholds_mm"},
       {"evaluation.thresholds_mm=[1, -2]", "evaluation.thresholds_mm"},
-      {"evaluation.swept_radius_m=-0.01", "evaluation.swept_radius_m"}};
+      {"evaluation.swept_radius_m=-0.01", "evaluation.swept_radius_m"},
+      {"evaluation.min_samples=0", "evaluation.min_samples"},
+      {"evaluation.sample_density_per_m2=1e30", "evaluation.sample_density_per_m2"},
+      {"reconstruction.merge_distance_m=1e-30", "reconstruction.merge_distance_m"},
+      {"reconstruction.time_limit_s=1e12", "reconstruction.time_limit_s"}};
   for (const auto& [set, key] : cases) {
     io::ScenarioConfig c;
     io::applyOverrides(c, {set});

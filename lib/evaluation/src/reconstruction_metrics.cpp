@@ -385,9 +385,15 @@ scene::TriangleMesh loadMeshOrPoints(const std::string& path) {
 std::string toJson(const ReconstructionEvaluation& e, const ReconstructionMetricsConfig& config) {
   const auto metrics = [](const ReconstructionMetrics& m) {
     nlohmann::ordered_json j;
+    // Without truth samples (a scan line sweeps no area) there is no completeness, recall or
+    // F-score: null, not a perfect 0.
+    const bool truth = m.truth_samples > 0;
+    const auto orNull = [truth](double v) {
+      return truth ? nlohmann::ordered_json(v) : nlohmann::ordered_json(nullptr);
+    };
     j["accuracy_m"] = m.accuracy_m;
-    j["completeness_m"] = m.completeness_m;
-    j["chamfer_l1_m"] = m.chamfer_l1_m;
+    j["completeness_m"] = orNull(m.completeness_m);
+    j["chamfer_l1_m"] = orNull(m.chamfer_l1_m);
     j["hausdorff_m"] = m.hausdorff_m;
     j["p95_m"] = m.p95_m;
     j["reconstruction_samples"] = m.reconstruction_samples;
@@ -396,8 +402,8 @@ std::string toJson(const ReconstructionEvaluation& e, const ReconstructionMetric
     for (const auto& s : m.scores)
       scores.push_back({{"tau_m", s.tau_m},
                         {"precision", s.precision},
-                        {"recall", s.recall},
-                        {"fscore", s.fscore}});
+                        {"recall", orNull(s.recall)},
+                        {"fscore", orNull(s.fscore)}});
     j["scores"] = scores;
     return j;
   };

@@ -420,6 +420,12 @@ void validate(const ScenarioConfig& c) {
     throw std::runtime_error(e.what());
   }
   positive("evaluation.sample_density_per_m2", c.evaluation.sample_density_per_m2);
+  if (c.evaluation.sample_density_per_m2 > 1e8)
+    outOfRange("evaluation.sample_density_per_m2", c.evaluation.sample_density_per_m2,
+               "must be at most 1e8 per m² (0.1 mm between samples)");
+  if (c.evaluation.min_samples < 1)
+    outOfRange("evaluation.min_samples", static_cast<double>(c.evaluation.min_samples),
+               "must be at least 1");
   if (c.evaluation.thresholds_m.empty())
     throw std::runtime_error("evaluation.thresholds_mm: give at least one threshold");
   for (double tau : c.evaluation.thresholds_m) positive("evaluation.thresholds_mm", tau * 1000.0);

@@ -67,7 +67,8 @@ void checkConfig(const ReconstructionConfig& c) {
   auto bad = [](const std::string& field, double v, const std::string& why) {
     throw std::invalid_argument("reconstruction." + field + " = " + fixed(v, 6) + ": " + why);
   };
-  if (!(c.time_limit_s > 0.0)) bad("time_limit_s", c.time_limit_s, "must be > 0");
+  if (!(c.time_limit_s > 0.0 && c.time_limit_s <= 1e6))
+    bad("time_limit_s", c.time_limit_s, "must lie in (0, 1e6] s");
   if (!(c.afsr_radius_ratio_bound > 0.0))
     bad("afsr_radius_ratio_bound", c.afsr_radius_ratio_bound, "must be > 0");
   if (!(c.afsr_beta_rad > 0.0 && c.afsr_beta_rad < M_PI))
@@ -86,8 +87,9 @@ void checkConfig(const ReconstructionConfig& c) {
     bad("scale_space_iterations", c.scale_space_iterations, "must be >= 0");
   if (c.scale_space_neighbors < 3)
     bad("scale_space_neighbors", c.scale_space_neighbors, "must be >= 3");
-  if (!(c.merge_distance_m >= 0.0) || !std::isfinite(c.merge_distance_m))
-    bad("merge_distance_m", c.merge_distance_m, "must be >= 0");
+  // Its grid keys are p / d as integers: below a nanometre they would overflow.
+  if (!(c.merge_distance_m == 0.0 || (c.merge_distance_m >= 1e-9 && c.merge_distance_m <= 1.0)))
+    bad("merge_distance_m", c.merge_distance_m, "must be 0 (off) or in [1e-9, 1] m");
   if (!std::isfinite(c.afsr_jitter_factor) || c.afsr_jitter_factor > 0.1)
     bad("afsr_jitter_factor", c.afsr_jitter_factor, "must be at most 0.1");
   if (!std::isfinite(c.afsr_max_edge_factor))

@@ -324,7 +324,8 @@ void saveMeshWithVertexValues(const TriangleMesh& mesh, const std::vector<double
   {
     std::ofstream file(tmp, std::ios::binary);
     file.write(out.data(), static_cast<std::streamsize>(out.size()));
-    if (!file.good()) {
+    file.close();  // a flush that fails at close is a failed write too
+    if (!file) {
       std::error_code ec;
       fs::remove(tmp, ec);
       throw fail("the file cannot be written");

@@ -263,8 +263,15 @@ BenchSuite loadSuite(const std::string& path) {
 io::ScenarioConfig caseConfig(const BenchCase& c, const std::string& mode,
                               std::optional<std::uint64_t> seed) {
   try {
-    io::ScenarioConfig cfg = c.mesh.empty() ? io::loadScenario(c.scenario)
-                                            : planForMesh(c.mesh, io::loadScenario(c.base));
+    io::ScenarioConfig cfg;
+    if (c.mesh.empty()) {
+      cfg = io::loadScenario(c.scenario);
+    } else {
+      // As `surfmap run --mesh`: the overrides place the object before the plan, and win after.
+      cfg = io::loadScenario(c.base);
+      io::applyOverrides(cfg, c.set);
+      cfg = planForMesh(c.mesh, cfg);
+    }
     if (!mode.empty()) cfg.mode = mode;
     io::applyOverrides(cfg, c.set);
     if (seed) cfg.seed = *seed;

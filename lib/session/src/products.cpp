@@ -32,6 +32,10 @@ SurfaceProducts makeSurfaceProducts(const mapping::SurfaceMap& map, const io::Sc
   p.input_points = input.points.size();
   if (map.size() == 0) return p;
   p.attempted = true;
+  if (input.points.empty()) {
+    p.message = "no map point has a normal (too few neighbours everywhere)";
+    return p;
+  }
   const reconstruction::Method method = reconstruction::parseMethod(cfg.reconstruction.method);
   reconstruction::ReconstructionConfig params = cfg.reconstruction.params;
   params.seed = cfg.seed;

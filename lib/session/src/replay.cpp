@@ -50,14 +50,20 @@ ReplayResult replayLog(const io::CsvTable& log, const std::string& log_name,
     if (m.rows == 0) t_first = t;
     t_last = t;
     ++m.rows;
-    // A new controller cycle: the rays gathered so far go into the octree, as in a live run.
-    const long c = static_cast<long>(std::floor(t / cycle_s + 1e-9));
+    if (std::abs(t) > 1e9)
+      throw std::runtime_error("'" + log_name + "' row " + std::to_string(i + 1) +
+                               ": t_s is out of range");
+    // A new controller cycle: the rays gathered so far go into the octree, as in a live run,
+    // where the sample taken on a controller tick joins the batch integrated on that tick: a
+    // cycle is (k-1, k] controller periods.
+    const long c = static_cast<long>(std::ceil(t / cycle_s - 1e-9));
     if (c != cycle) {
       map.integrate();
       cycle = c;
     }
     const double D = row[static_cast<size_t>(col[1])];
-    if (!std::isfinite(D)) {
+    // No return: nan, or a distance that is not one (a robot may log 0 or -1 for "none").
+    if (!std::isfinite(D) || D <= 0.0) {
       ++m.dropouts;
       continue;
     }
@@ -65,13 +71,18 @@ ReplayResult replayLog(const io::CsvTable& log, const std::string& log_name,
                                  row[static_cast<size_t>(col[4])]);
     const Eigen::Vector3d beam(row[static_cast<size_t>(col[5])], row[static_cast<size_t>(col[6])],
                                row[static_cast<size_t>(col[7])]);
+    // A distance without a beam is a reading held from an earlier row (a log faster than the
+    // sensor): not a new sample.
+    if (beam.array().isNaN().all() && origin.array().isNaN().all()) continue;
     // The log keeps 10 significant digits: a unit vector reads back to within ~1e-9.
     if (!beam.allFinite() || std::abs(beam.norm() - 1.0) > 1e-6)
       throw std::runtime_error("'" + log_name + "' row " + std::to_string(i + 1) +
                                ": beam_x/y/z is not a unit vector");
-    const int pass = pass_col >= 0 && std::isfinite(row[static_cast<size_t>(pass_col)])
-                         ? static_cast<int>(row[static_cast<size_t>(pass_col)])
-                         : 0;
+    const double pass_value = pass_col >= 0 ? row[static_cast<size_t>(pass_col)] : 0.0;
+    if (std::isfinite(pass_value) && (pass_value < 0.0 || pass_value > 1e6))
+      throw std::runtime_error("'" + log_name + "' row " + std::to_string(i + 1) +
+                               ": pass must lie in [0, 1e6]");
+    const int pass = std::isfinite(pass_value) ? static_cast<int>(pass_value) : 0;
     ++m.samples;
     passes.insert(pass);
     standoff.push_back(D - cfg.controller.D_g_m);
@@ -134,8 +145,10 @@ std::string replayJson(const std::string& log_path, const io::ScenarioConfig& cf
     j["world_points"] = {{"mean_error_m", m.world_error_mean_m},
                          {"rms_error_m", m.world_error_rms_m},
                          {"max_error_m", m.world_error_max_m}};
-    j["map"]["normal_rms_error_deg"] = m.map_normal_rms_deg;
-    j["map"]["normals"] = m.map_normals;
+    // The saved (PCL) normals of every point, against the truth's at the closest point: not the
+    // live query normals a run's map.normal_rms_error_deg scores.
+    j["map"]["point_normal_rms_error_deg"] = m.map_normal_rms_deg;
+    j["map"]["point_normals"] = m.map_normals;
   }
   if (products.attempted)
     j["reconstruction"] = nlohmann::ordered_json::parse(surfaceProductsJson(products, cfg));
@@ -155,6 +168,7 @@ std::string replay(const std::string& log_path, const io::ScenarioConfig& cfg,
   const SurfaceProducts products = makeSurfaceProducts(*r.map, cfg, truth);
   const ReplayMetrics& m = r.metrics;
   folder.write("metrics.json", replayJson(log_path, cfg, m, products));
+  folder.write("config.yaml", io::toYaml(cfg));  // the settings the replay used
   r.map->savePly(folder.path("points.ply"));
   r.map->savePcd(folder.path("points.pcd"));
   r.map->saveOctree(folder.path("map.bt"));
@@ -169,11 +183,12 @@ std::string replay(const std::string& log_path, const io::ScenarioConfig& cfg,
   text += fmt::format("  map: {} points ({} refused)", m.map_points, m.map_refused);
   if (m.scored)
     text +=
-        fmt::format("; off the truth: mean {:.2f} mm, max {:.2f} mm; normal {:.2f} deg RMS",
+        fmt::format("; off the truth: mean {:.2f} mm, max {:.2f} mm; point normals {:.2f} deg RMS",
                     1e3 * m.world_error_mean_m, 1e3 * m.world_error_max_m, m.map_normal_rms_deg);
   text += "\n" + surfaceProductsSummary(products);
   folder.commit();
-  text += "wrote " + folder.finalPath() + "/: metrics.json points.ply points.pcd map.bt";
+  text +=
+      "wrote " + folder.finalPath() + "/: config.yaml metrics.json points.ply points.pcd map.bt";
   for (const auto& f : meshes) text += " " + f;
   return text + "\n";
 }

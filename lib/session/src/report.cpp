@@ -56,12 +56,17 @@ std::string metricsJson(const io::ScenarioConfig& cfg, const Metrics& m,
   j["platform_drift"] = {{"final_m", m.drift_final_m},
                          {"max_m", m.drift_max_m},
                          {"final_heading_deg", m.drift_heading_final_deg}};
-  j["map"] = {{"points", m.map_points},
-              {"refused_samples", m.map_refused},
-              {"normal_rms_error_deg", m.map_normal_rms_deg},
-              {"normal_highfreq_std_deg", m.map_normal_highfreq_std_deg},
-              {"cycles_answered", m.map_answers},
-              {"cycles_driving_the_arm", m.map_cycles_used}};
+  j["map"] = {
+      {"points", m.map_points},
+      {"refused_samples", m.map_refused},
+      // null where the map never answered (one scan line): no error, not a zero one
+      {"normal_rms_error_deg", m.map_answers > 0 ? nlohmann::ordered_json(m.map_normal_rms_deg)
+                                                 : nlohmann::ordered_json(nullptr)},
+      {"normal_highfreq_std_deg", m.map_answers > 0
+                                      ? nlohmann::ordered_json(m.map_normal_highfreq_std_deg)
+                                      : nlohmann::ordered_json(nullptr)},
+      {"cycles_answered", m.map_answers},
+      {"cycles_driving_the_arm", m.map_cycles_used}};
   if (paper) j["comparison"] = {{"map", comparable(m)}, {"paper", comparable(*paper)}};
   j["samples"] = {{"valid", m.samples}, {"dropouts", m.dropouts}};
   if (!reconstruction.empty()) j["reconstruction"] = nlohmann::ordered_json::parse(reconstruction);

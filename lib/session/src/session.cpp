@@ -316,8 +316,11 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
       }
       const double D = reading.distance_m ? *reading.distance_m : kNaN;
       const bool fresh = reading.distance_m.has_value();
+      // The beam columns only on the tick the sensor measured, so a log faster than the sensor
+      // does not repeat a sample for replay.
+      const bool sensed = fresh && control::Clock::due(n, div_sensor);
       const Eigen::Vector3d beam_dir =
-          fresh ? Eigen::Vector3d((*point_W - *origin_W).normalized()) : Eigen::Vector3d::Zero();
+          sensed ? Eigen::Vector3d((*point_W - *origin_W).normalized()) : Eigen::Vector3d::Zero();
       result.log.addRow({t,
                          ref.pose_world.x,
                          ref.pose_world.y,
@@ -357,12 +360,12 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
                          static_cast<double>(local.support),
                          source,
                          static_cast<double>(plan.pass(t)),
-                         fresh ? origin_W->x() : kNaN,
-                         fresh ? origin_W->y() : kNaN,
-                         fresh ? origin_W->z() : kNaN,
-                         fresh ? beam_dir.x() : kNaN,
-                         fresh ? beam_dir.y() : kNaN,
-                         fresh ? beam_dir.z() : kNaN});
+                         sensed ? origin_W->x() : kNaN,
+                         sensed ? origin_W->y() : kNaN,
+                         sensed ? origin_W->z() : kNaN,
+                         sensed ? beam_dir.x() : kNaN,
+                         sensed ? beam_dir.y() : kNaN,
+                         sensed ? beam_dir.z() : kNaN});
       const double goal_theta_b = robot::ArmKinematics::planar(T_goal).theta;
       series.addCycle(out, true_theta_s, goal_theta_b, hand_meas.theta, truth, odo);
       if (local.valid && reading.true_hit)
