@@ -45,8 +45,16 @@ void benchCommand(const BenchOptions& o) {
   // Everything that can be refused is refused before the first simulation.
   const std::string reference =
       o.reference.empty() ? std::string() : readFile(o.reference, "reference");
+  // A reference that is not one (bad JSON, no runs or tolerances) throws here, not after the runs.
+  if (!reference.empty()) (void)session::compareToReference(session::BenchResult{}, reference);
   if (!o.save_reference.empty() && fs::is_directory(o.save_reference))
     throw std::runtime_error("--save-reference '" + o.save_reference + "' is a folder");
+  if (!o.save_reference.empty()) {
+    const fs::path parent = fs::absolute(o.save_reference).parent_path();
+    if (!fs::is_directory(parent))
+      throw std::runtime_error("--save-reference '" + o.save_reference + "': folder '" +
+                               parent.string() + "' does not exist");
+  }
   io::RunFolder folder(o.out.empty() ? io::uniqueFolder("runs/bench-" + suite.name) : o.out,
                        o.force);
   const session::BenchResult result =

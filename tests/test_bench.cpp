@@ -298,6 +298,11 @@ TEST(BenchTargets, TheTableStatesEachTargetAndTheTotals) {
   const std::string row =
       csv.substr(header.size() + 1, csv.find('\n', header.size() + 1) - header.size() - 1);
   EXPECT_EQ(std::count(header.begin(), header.end(), ','), std::count(row.begin(), row.end(), ','));
+  // A name with a comma or a quote is quoted, so the row keeps its field count.
+  session::BenchResult named = res;
+  named.runs[0].case_name = "drum, \"big\"";
+  const std::string quoted = session::benchCsv(named);
+  EXPECT_NE(quoted.find("\"drum, \"\"big\"\"\""), std::string::npos) << quoted;
 }
 
 // ---- the reference comparison, on hand-made numbers
@@ -469,5 +474,13 @@ TEST(BenchCli, WritesTheTableAndRefusesBadInput) {
   r = runSurfmap("bench '" + (dir / "missing.yaml").string() + "' --out '" + none.string() + "'");
   EXPECT_NE(r.code, 0);
   EXPECT_CONTAINS(r.output, "does not exist");
+  EXPECT_FALSE(fs::exists(none));
+  // A reference that is not one is refused before the first run: one line, no folder.
+  std::ofstream(dir / "not_a_ref.json") << "{\"x\": 1}";
+  r = runSurfmap("bench '" + (dir / "tiny.yaml").string() + "' --reference '" +
+                 (dir / "not_a_ref.json").string() + "' --out '" + none.string() + "'");
+  EXPECT_NE(r.code, 0);
+  EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << r.output;
+  EXPECT_CONTAINS(r.output, "no 'runs' list");
   EXPECT_FALSE(fs::exists(none));
 }

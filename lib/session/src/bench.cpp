@@ -469,14 +469,25 @@ std::string benchMarkdown(const BenchResult& res) {
   return s;
 }
 
+namespace {
+// A text field as RFC 4180 has it: quoted, inner quotes doubled, when it holds , " or a newline.
+std::string csvText(const std::string& v) {
+  if (v.find_first_of(",\"\n\r") == std::string::npos) return v;
+  std::string q = "\"";
+  for (char c : v) q += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return q + "\"";
+}
+}  // namespace
+
 std::string benchCsv(const BenchResult& res) {
   std::string s = "case,mode,seed,scenario,simulated_s,reconstruction_method,reconstruction_ok";
   for (const std::string& k : benchMetricKeys()) s += "," + k;
   s += ",targets_met,targets_missed,simulation_wall_s,reconstruction_wall_s,evaluation_wall_s,"
        "real_time_factor\n";
   for (const BenchRun& r : res.runs) {
-    s += fmt::format("{},{},{},{},{},{},{}", r.case_name, r.mode, r.seed, r.scenario_name,
-                     r.simulated_s, r.reconstruction_method, r.reconstruction_ok ? 1 : 0);
+    s += fmt::format("{},{},{},{},{},{},{}", csvText(r.case_name), csvText(r.mode), r.seed,
+                     csvText(r.scenario_name), r.simulated_s, csvText(r.reconstruction_method),
+                     r.reconstruction_ok ? 1 : 0);
     for (const auto& [k, v] : r.metrics) s += "," + (v ? fmt::format("{}", *v) : std::string());
     int met = 0;
     for (const TargetResult& t : r.targets) met += t.met ? 1 : 0;
