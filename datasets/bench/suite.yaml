@@ -12,7 +12,7 @@
 #       scenario: <scenario.yaml>   exactly one of scenario and mesh
 #       mesh: <mesh file>           planned like `surfmap run --mesh` (map mode, full circle)
 #       base: <scenario.yaml>       optional; overrides the suite's base for this mesh
-#       mode: paper | map | [paper, map]    optional; default: the scenario's own
+#       mode: paper | decoupled | map | [paper, map]   optional; default: the scenario's own
 #       seeds: N | [N, ...]         optional; default: the scenario's own
 #       set: [key=value, ...]       optional; `surfmap run --set` overrides (not mode or seed)
 #       targets:                    optional; checked on every run of the case
@@ -47,15 +47,15 @@ cases:
   # The committed scenarios.
   - name: paper_barrel
     scenario: ../scenarios/paper_barrel.yaml
-    mode: [paper, map]
+    mode: [paper, decoupled, map]
     seeds: [1, 2]
   - name: concave
     scenario: ../scenarios/concave.yaml
-    mode: [paper, map]
+    mode: [paper, decoupled, map]
     seeds: [1, 2]
   - name: box
     scenario: ../scenarios/box.yaml
-    mode: [paper, map]
+    mode: [paper, decoupled, map]
     seeds: [1, 2]
   # The committed meshes, each planned like `surfmap run --mesh`.
   - name: mesh_barrel

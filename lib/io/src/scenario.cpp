@@ -324,9 +324,9 @@ void applyOverrides(ScenarioConfig& c, const std::vector<std::string>& assignmen
 }
 
 void validate(const ScenarioConfig& c) {
-  if (c.mode != "paper" && c.mode != "map")
+  if (c.mode != "paper" && c.mode != "map" && c.mode != "decoupled")
     throw std::runtime_error("mode = '" + c.mode +
-                             "': unknown controller mode (available: paper, map)");
+                             "': unknown controller mode (available: paper, decoupled, map)");
   nonNegative("duration_s", c.duration_s);
   // Upper bounds so that a typo cannot ask for hours of simulation or gigabytes of buffers.
   if (c.duration_s > 36000.0) outOfRange("duration_s", c.duration_s, "must be at most 36000 s");

@@ -121,8 +121,8 @@ BenchCase parseCase(const YAML::Node& n, const std::string& where, const fs::pat
     } else if (key == "mode" || key == "modes") {
       for (const auto& m : oneOrMany(kv.second, at)) {
         const std::string mode = m.as<std::string>();
-        if (mode != "paper" && mode != "map")
-          fail(at, "unknown controller mode '" + mode + "' (available: paper, map)");
+        if (mode != "paper" && mode != "decoupled" && mode != "map")
+          fail(at, "unknown controller mode '" + mode + "' (available: paper, decoupled, map)");
         c.modes.push_back(mode);
       }
     } else if (key == "seed" || key == "seeds") {

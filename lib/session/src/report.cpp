@@ -12,6 +12,7 @@ namespace {
 nlohmann::ordered_json comparable(const Metrics& m) {
   return {{"standoff_rms_m", m.standoff_rms_m},
           {"standoff_max_abs_m", m.standoff_max_abs_m},
+          {"standoff_lowfreq_peak_m", m.standoff_lowfreq_peak_m},
           {"orientation_rms_deg", m.orientation_rms_deg},
           {"normal_highfreq_std_deg",
            m.map_cycles_used > 0 ? m.map_normal_highfreq_std_deg : m.theta_s_highfreq_std_deg},
@@ -67,7 +68,7 @@ std::string metricsJson(const io::ScenarioConfig& cfg, const Metrics& m,
                                       : nlohmann::ordered_json(nullptr)},
       {"cycles_answered", m.map_answers},
       {"cycles_driving_the_arm", m.map_cycles_used}};
-  if (paper) j["comparison"] = {{"map", comparable(m)}, {"paper", comparable(*paper)}};
+  if (paper) j["comparison"] = {{cfg.mode, comparable(m)}, {"paper", comparable(*paper)}};
   j["samples"] = {{"valid", m.samples}, {"dropouts", m.dropouts}};
   if (!reconstruction.empty()) j["reconstruction"] = nlohmann::ordered_json::parse(reconstruction);
   j["time"] = {{"simulated_s", m.simulated_s},
@@ -110,9 +111,9 @@ std::string summary(const io::ScenarioConfig& cfg, const Metrics& m,
   if (paper) {
     const auto a = comparable(m), b = comparable(*paper);
     s += fmt::format(
-        "  map vs paper: standoff RMS {:.2f} vs {:.2f} mm, normal high-frequency {:.2f} vs "
+        "  {} vs paper: standoff RMS {:.2f} vs {:.2f} mm, normal high-frequency {:.2f} vs "
         "{:.2f} deg, beam off the normal {:.1f} vs {:.1f} deg RMS\n",
-        1e3 * a["standoff_rms_m"].get<double>(), 1e3 * b["standoff_rms_m"].get<double>(),
+        cfg.mode, 1e3 * a["standoff_rms_m"].get<double>(), 1e3 * b["standoff_rms_m"].get<double>(),
         a["normal_highfreq_std_deg"].get<double>(), b["normal_highfreq_std_deg"].get<double>(),
         a["orientation_rms_deg"].get<double>(), b["orientation_rms_deg"].get<double>());
   }

@@ -210,7 +210,12 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
   mapping::SurfaceMap map = initialMap(cfg);
   control::MapController map_ctl(mapControllerConfig(cfg));
   const bool map_mode = cfg.mode == "map";
+  // decoupled (the paper's proposal, DESIGN §1): the distance loop runs in the arm frame on each
+  // raw D, at the sensor's rate, and never through odometry; the normal stays the world-frame line
+  // fit's theta_c of eqs. (6)-(10).
+  const bool decoupled = cfg.mode == "decoupled";
   const double home_z_world = cfg.robot.arm_base_height_m + cfg.robot.home_z_m;
+  double z_target_now = home_z_world;
   map_ctl.reset(
       (toIsometry(cfg.robot.start_world) * T_platform_arm * kin.fk(home.q)).linear().col(0));
 
@@ -262,6 +267,14 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
         const Eigen::Vector2d p_d =
             paper::surfaceInPlatform(hand_p, D, cfg.controller.L_m);               // (4)-(5)
         const Eigen::Vector2d p_s = paper::platformToWorld(odometry.pose(), p_d);  // (6)-(7)
+        if (decoupled && out.has_goal) {
+          // Eqs. (11)-(12) on this sample's own platform-frame point: no odometry in the loop.
+          const Eigen::Vector2d c =
+              paper::handGoal(p_d, out.theta_c, cfg.controller.D_g_m, cfg.controller.L_m);
+          const Pose2 goal_arm = paper::handInArm({c.x(), c.y(), out.theta_c}, B);
+          T_goal =
+              robot::ArmKinematics::handFrame(goal_arm, z_target_now - cfg.robot.arm_base_height_m);
+        }
         const double beam = odometry.pose().theta + hand_p.theta;
         controller.addSample({t, p_s, Eigen::Vector2d(std::cos(beam), std::sin(beam)), D});
         last_world_point = p_s;
@@ -283,6 +296,7 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
       map.integrate();
       out = controller.update(odometry.pose());
       const double z_target = home_z_world + plan.zOffset(t);
+      z_target_now = z_target;
       local = point_W ? map.query(*point_W, *origin_W) : mapping::LocalSurface{};
       source = out.normal_updated ? kSourceLineFit : kSourceHold;
       const Eigen::Isometry3d T_arm_W = (toIsometry(odometry.pose()) * T_platform_arm).inverse();
@@ -407,7 +421,7 @@ std::string run(const io::ScenarioConfig& config, const std::string& out_dir, bo
   const RunResult r = simulate(config, progress);
   // The map mode is judged against the paper's controller on the same scenario and seed.
   std::optional<Metrics> paper;
-  if (config.mode == "map") {
+  if (config.mode != "paper") {
     io::ScenarioConfig pc = config;
     pc.mode = "paper";
     paper = simulate(pc).metrics;
