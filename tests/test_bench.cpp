@@ -2,11 +2,8 @@
 // hand-made numbers; the short suite against its committed reference (so accuracy regressions
 // fail CI); the simulation's determinism; and the command through the executable.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
 #include <algorithm>
-#include <array>
-#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -14,6 +11,7 @@
 #include <sstream>
 #include <string>
 
+#include "run_surfmap.hpp"
 #include "surfmap/session/bench.hpp"
 
 namespace fs = std::filesystem;
@@ -66,23 +64,8 @@ BenchRun handMadeRun(const std::string& name,
   return r;
 }
 
-struct Result {
-  int code = 0;
-  std::string output;  // stdout and stderr together
-};
-
-// The executable, run from the source tree.
-Result runSurfmap(const std::string& args) {
-  const std::string cmd =
-      std::string("cd '") + SURFMAP_SOURCE_DIR + "' && '" + SURFMAP_EXE + "' " + args + " 2>&1";
-  Result r;
-  FILE* p = popen(cmd.c_str(), "r");
-  std::array<char, 4096> buf{};
-  while (fgets(buf.data(), buf.size(), p)) r.output += buf.data();
-  const int status = pclose(p);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+using surfmap_test::Result;
+using surfmap_test::runSurfmap;
 
 fs::path scratch(const std::string& name) {
   const std::string test = ::testing::UnitTest::GetInstance()->current_test_info()->name();

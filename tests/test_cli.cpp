@@ -1,36 +1,21 @@
 // The surfmap executable: bad input gets one line naming the problem, a non-zero exit, and no
 // run folder; the default run writes everything the README promises.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
-#include <array>
 #include <cmath>
-#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <string>
 #include <vector>
 
+#include "run_surfmap.hpp"
+
 namespace fs = std::filesystem;
 
 namespace {
 
-struct Result {
-  int code = 0;
-  std::string output;  // stdout and stderr together
-};
-
-Result surfmap(const std::string& args) {
-  const std::string cmd =
-      std::string("cd '") + SURFMAP_SOURCE_DIR + "' && '" + SURFMAP_EXE + "' " + args + " 2>&1";
-  Result r;
-  FILE* p = popen(cmd.c_str(), "r");
-  std::array<char, 4096> buf{};
-  while (fgets(buf.data(), buf.size(), p)) r.output += buf.data();
-  const int status = pclose(p);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+using surfmap_test::Result;
+Result surfmap(const std::string& args) { return surfmap_test::runSurfmap(args); }
 
 // A folder of its own per test and call: ctest runs the tests of this file in parallel.
 fs::path scratch(const std::string& name) {

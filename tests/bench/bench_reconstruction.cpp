@@ -115,27 +115,15 @@ void BM_EvaluateCloud(benchmark::State& state) {
 
 }  // namespace
 
-BENCHMARK(BM_ReconstructAfsr)
-    ->Arg(25000)
-    ->Arg(50000)
-    ->Arg(100000)
-    ->Iterations(1)
-    ->UseRealTime()  // the method runs in a forked child: the parent's CPU time is not its work
-    ->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_ReconstructPoisson)
-    ->Arg(25000)
-    ->Arg(50000)
-    ->Arg(100000)
-    ->Iterations(1)
-    ->UseRealTime()  // the method runs in a forked child: the parent's CPU time is not its work
-    ->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_ReconstructScaleSpace)
-    ->Arg(25000)
-    ->Arg(50000)
-    ->Arg(100000)
-    ->Iterations(1)
-    ->UseRealTime()  // the method runs in a forked child: the parent's CPU time is not its work
-    ->Unit(benchmark::kMillisecond);
+// Each method at 25k, 50k and 100k points, once each. It runs in a forked child, so the
+// parent's CPU time is not its work: wall time.
+void pointCounts(benchmark::internal::Benchmark* b) {
+  b->Arg(25000)->Arg(50000)->Arg(100000)->Iterations(1)->UseRealTime()->Unit(
+      benchmark::kMillisecond);
+}
+BENCHMARK(BM_ReconstructAfsr)->Apply(pointCounts);
+BENCHMARK(BM_ReconstructPoisson)->Apply(pointCounts);
+BENCHMARK(BM_ReconstructScaleSpace)->Apply(pointCounts);
 BENCHMARK(BM_EvaluateMesh)->Iterations(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_EvaluateCloud)->Iterations(1)->Unit(benchmark::kMillisecond);
 

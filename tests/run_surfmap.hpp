@@ -1,0 +1,29 @@
+// The surfmap executable run from the source tree, for the command-line tests.
+#pragma once
+
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
+#include <string>
+
+namespace surfmap_test {
+
+struct Result {
+  int code = 0;
+  std::string output;  // stdout and stderr together
+};
+
+inline Result runSurfmap(const std::string& args) {
+  const std::string cmd =
+      std::string("cd '") + SURFMAP_SOURCE_DIR + "' && '" + SURFMAP_EXE + "' " + args + " 2>&1";
+  Result r;
+  FILE* p = popen(cmd.c_str(), "r");
+  std::array<char, 4096> buf{};
+  while (fgets(buf.data(), buf.size(), p)) r.output += buf.data();
+  const int status = pclose(p);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+}  // namespace surfmap_test
