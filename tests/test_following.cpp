@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "surfmap/geometry/types.hpp"
 #include "surfmap/io/scenario.hpp"
 #include "surfmap/session/planner.hpp"
 #include "surfmap/session/session.hpp"
@@ -124,4 +125,65 @@ TEST(Following, BowlOnAStandIsFollowedByTheMapAndNotByThePaper) {
     EXPECT_GT(paper.orientation_rms_deg, 15.0);
     EXPECT_EQ(map.dropouts, 0);
   }
+}
+
+// The walls are open: no circle about them keeps the beam on a face, so the planner drives an arc
+// along the face the sensor sees, out and back, centred where a circle fitted to that face puts
+// it. Closed objects (the drum, the sphere, the bowl, the box) still get a full circle.
+TEST(Planner, OpenWallsGetAnArcAlongTheirFaceAndClosedObjectsAFullCircle) {
+  const auto concave = byMesh("concave_wall", {});
+  // The wall is an arc of 120 deg about the z axis (inner r 0.6, outer 0.62): the path turns about
+  // that axis (measured within 1e-6 m) and sweeps the wall less 3 cm at each end (113.7 deg).
+  EXPECT_LT(concave.trajectory.center_m.norm(), 1e-3);
+  EXPECT_GT(concave.trajectory.sweep_deg, 105.0);
+  EXPECT_LT(concave.trajectory.sweep_deg, 120.0);
+  EXPECT_TRUE(concave.trajectory.return_to_start);
+
+  const auto wavy = byMesh("wavy_wall", {});
+  // A face 1.2 m wide, facing -x, waving +-3 cm: straighter than any circle through it fits, so
+  // the arc is 10 m in radius, centred behind the wall, and covers at least 1 m of the face.
+  const Eigen::Vector2d centre = wavy.trajectory.center_m;
+  EXPECT_GT(centre.x(), 5.0);
+  EXPECT_LT(std::abs(centre.y()), 0.05);
+  EXPECT_TRUE(wavy.trajectory.return_to_start);
+  EXPECT_GE(wavy.trajectory.sweep_deg * kPi / 180.0 * centre.x(), 1.0);
+  EXPECT_LE(wavy.trajectory.sweep_deg * kPi / 180.0 * centre.x(), 1.2);
+  // Its normal turns up to 7.4 rad per metre, faster than the beam may turn (map.delta_rad a
+  // cycle) at the default speed: the planner slows the platform (measured 0.040 m/s).
+  EXPECT_LT(wavy.trajectory.speed_mps, 0.1);
+
+  for (const std::string closed : {"barrel", "box", "sphere", "bowl"}) {
+    SCOPED_TRACE(closed);
+    const auto c = byMesh(closed, {});
+    EXPECT_DOUBLE_EQ(c.trajectory.sweep_deg, 360.0);
+    EXPECT_FALSE(c.trajectory.return_to_start);
+    EXPECT_DOUBLE_EQ(c.trajectory.speed_mps, 0.3);  // the scenario's: no normal turns too fast
+  }
+}
+
+// `surfmap run --mesh meshes/wavy_wall.ply`: the waves turn the normal by +-25 deg every 0.2 m.
+// The paper's filter (delta 0.01 rad a cycle) cannot turn the beam that fast and meets the face
+// 15 deg off its normal; the map's normal keeps it within about 5. Measured, default noise: map
+// stand-off 1.77 mm RMS, beam 5.3 deg off the normal, the map driving 1981 of 2045 cycles; paper
+// 1.78 mm, 15.5 deg. Noise off: map 0.76 mm, 4.0 deg; paper 0.68 mm, 14.7 deg.
+TEST(Following, WavyWallIsFollowedAlongItsFaceWithTheBeamOnTheNormal) {
+  for (bool noise : {false, true}) {
+    SCOPED_TRACE(noise ? "default noise" : "noise off");
+    const auto& map = run("wavy_wall", noise, "map");
+    const auto& paper = run("wavy_wall", noise, "paper");
+    EXPECT_LT(map.standoff_rms_m, noise ? 3e-3 : 1.5e-3);
+    EXPECT_LT(map.orientation_rms_deg, 8.0);
+    EXPECT_LT(map.orientation_rms_deg, paper.orientation_rms_deg / 2.0);
+    EXPECT_GE(map.map_cycles_used, 0.9 * map.cycles);
+    EXPECT_GE(returnShare(map), noise ? 0.99 : 1.0);  // measured: 72 of 20441 lost with noise
+  }
+}
+
+// The concave wall by --mesh: its outer (convex) face, followed about its axis.
+TEST(Following, ConcaveWallByMeshKeepsItsDistance) {
+  const auto& map = run("concave_wall", true, "map");
+  // Measured: 1.00 mm RMS; 233 of 10192 samples lost near the ends, where 8 cm of slip drift
+  // eats into the 3 cm the plan keeps clear.
+  EXPECT_LT(map.standoff_rms_m, 2e-3);
+  EXPECT_GE(returnShare(map), 0.95);
 }

@@ -10,7 +10,7 @@
 #   cases:                          one or more
 #     - name: <unique name>         optional; default: the scenario's or mesh's stem
 #       scenario: <scenario.yaml>   exactly one of scenario and mesh
-#       mesh: <mesh file>           planned like `surfmap run --mesh` (map mode, full circle)
+#       mesh: <mesh file>           planned like `surfmap run --mesh` (map mode)
 #       base: <scenario.yaml>       optional; overrides the suite's base for this mesh
 #       mode: paper | decoupled | map | [paper, map]   optional; default: the scenario's own
 #       seeds: N | [N, ...]         optional; default: the scenario's own

@@ -1,9 +1,12 @@
 #include "surfmap/session/planner.hpp"
 
+#include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <optional>
 #include <stdexcept>
+#include <vector>
 
 #include "session_internal.hpp"
 #include "surfmap/geometry/paper.hpp"
@@ -40,6 +43,176 @@ bool reachable(const io::ScenarioConfig& c, const robot::ArmIk& ik, const Pose2&
   return ok;
 }
 
+Eigen::Vector2d unit(double angle) { return {std::cos(angle), std::sin(angle)}; }
+
+// A level beam: from `origin` (x, y) along `dir` (unit), at any height.
+struct LevelRay {
+  Eigen::Vector2d origin, dir;
+};
+
+// The first hit of the level ray at height h within `range`, or none when there is none or the
+// surface there is too oblique to the beam (more than 60 degrees off it) to follow.
+std::optional<scene::RayHit> levelHit(const scene::Scene& world, const LevelRay& ray, double h,
+                                      double range) {
+  const Eigen::Vector3d dir(ray.dir.x(), ray.dir.y(), 0.0);
+  auto hit = world.raycast(Eigen::Vector3d(ray.origin.x(), ray.origin.y(), h), dir, range);
+  if (hit && std::abs(hit->normal_world.dot(dir)) < 0.5) hit.reset();
+  return hit;
+}
+
+// Where the platform drives: turning rigidly about `center`, starting with the beam along
+// `start`, through `sweep_deg` (counter-clockwise), and back when `back`.
+struct Path {
+  Eigen::Vector2d center;
+  LevelRay start;
+  double sweep_deg = 360.0;
+  bool back = false;
+  // How fast the surface normal at the beam turns in the world, per radian the platform turns
+  // about the centre: 1 on a drum about its axis, 0 on a flat face, far more on a wavy wall.
+  double normal_turn = 1.0;
+};
+
+// The 90th percentile over [a0, a1] of |d(normal heading) / d(azimuth)|, from the hits every `da`
+// differenced over `window` (so a mesh's facets do not count as turns). A percentile, not the
+// largest, so that a box's corners, which no controller follows smoothly, do not set the speed.
+template <typename HitAt>
+double normalTurn(const HitAt& hitAt, double a0, double a1, double da, double window) {
+  std::vector<std::pair<double, double>> headings;  // azimuth, the normal's heading
+  for (double a = a0; a <= a1 + 1e-12; a += da)
+    if (const auto hit = hitAt(a))
+      headings.emplace_back(a, std::atan2(hit->normal_world.y(), hit->normal_world.x()));
+  std::vector<double> rates;
+  for (std::size_t i = 0, j = 0; i < headings.size(); ++i) {
+    while (j < headings.size() && headings[j].first - headings[i].first < window) ++j;
+    if (j == headings.size()) break;
+    rates.push_back(std::abs(wrapAngle(headings[j].second - headings[i].second)) /
+                    (headings[j].first - headings[i].first));
+  }
+  if (rates.empty()) return 1.0;
+  const auto k = rates.begin() + static_cast<std::ptrdiff_t>(0.9 * (rates.size() - 1));
+  std::nth_element(rates.begin(), k, rates.end());
+  return *k;
+}
+
+// An object whose surface faces away from its vertical axis on every side at height z (a drum, a
+// sphere, a bowl, a box) is circled once about that axis. A wall or a shell is not: from some
+// side the beam meets a face that looks towards the axis or past it.
+bool closedAround(const scene::Scene& world, const Eigen::Vector2d& axis, double z, double far) {
+  constexpr int kAround = 72;  // every 5 degrees
+  for (int k = 0; k < kAround; ++k) {
+    const Eigen::Vector2d dir = unit(2.0 * kPi * k / kAround);
+    const auto hit = levelHit(world, {axis - far * dir, dir}, z, 2.0 * far);
+    if (!hit) return false;
+    const Eigen::Vector2d out = hit->point_world.head<2>() - axis;
+    if (hit->normal_world.head<2>().dot(out) <
+        0.5 * hit->normal_world.head<2>().norm() * out.norm())
+      return false;  // the face there turns more than 60 degrees from the axis's outward direction
+  }
+  return true;
+}
+
+// An open object (a wall, a shell) is followed along one face, out and back. The face is what a
+// level view from one of 16 directions sees of it (the view that sees most); a circle fitted to
+// it gives the arc's centre (a face flatter than a 10 m radius is followed along a 10 m arc, which
+// is straight to within 18 mm over 1.2 m), and the arc runs along the circle for as long as the
+// beam meets that face near it.
+Path arcAlongOneFace(const scene::Scene& world, const Eigen::AlignedBox3d& box, double z,
+                     double far, const std::string& mesh_path) {
+  const Eigen::Vector2d axis = box.center().head<2>();
+  const double half = 0.5 * box.diagonal().head<2>().norm();
+  constexpr double kStep = 0.005;  // faces are sampled every 5 mm
+  std::vector<Eigen::Vector2d> points, normals;
+  for (int k = 0; k < 16; ++k) {
+    const Eigen::Vector2d dir = unit(k * kPi / 8.0);
+    const Eigen::Vector2d across(-dir.y(), dir.x());
+    std::vector<Eigen::Vector2d> p, n;
+    for (double s = -half; s <= half; s += kStep)
+      if (auto hit = levelHit(world, {axis + s * across - far * dir, dir}, z, 2.0 * far)) {
+        p.push_back(hit->point_world.head<2>());
+        n.push_back(hit->normal_world.head<2>().normalized());
+      }
+    if (p.size() > points.size()) {
+      points = std::move(p);
+      normals = std::move(n);
+    }
+  }
+  if (points.size() < 3)
+    throw std::runtime_error("no side of the mesh '" + mesh_path +
+                             "' faces a level sensor at height " + std::to_string(z) + " m");
+
+  // Kasa's algebraic circle fit: x^2 + y^2 + a x + b y + c = 0 in the least-squares sense.
+  Eigen::MatrixXd A(points.size(), 3);
+  Eigen::VectorXd rhs(points.size());
+  Eigen::Vector2d mean_p = Eigen::Vector2d::Zero(), mean_n = Eigen::Vector2d::Zero();
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const Eigen::Vector2d q = points[i] - axis;  // centred, for conditioning
+    A.row(i) << q.x(), q.y(), 1.0;
+    rhs(i) = -q.squaredNorm();
+    mean_p += points[i];
+    mean_n += normals[i];
+  }
+  mean_p /= static_cast<double>(points.size());
+  mean_n.normalize();
+  const Eigen::Vector3d abc = A.colPivHouseholderQr().solve(rhs);
+  Eigen::Vector2d center = axis - 0.5 * abc.head<2>();
+  double radius = std::sqrt(0.25 * abc.head<2>().squaredNorm() - abc(2));
+  // The algebraic fit draws a small circle through a nearly straight face, so it is kept only
+  // when its points lie closer to it than to their least-squares line.
+  double circle_ss = 0.0, outward = 0.0;
+  Eigen::Matrix2d scatter = Eigen::Matrix2d::Zero();
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const Eigen::Vector2d r = points[i] - center;
+    circle_ss += std::pow(r.norm() - radius, 2);
+    outward += normals[i].dot(r.normalized());  // normals pointing away from the centre: convex
+    scatter += (points[i] - mean_p) * (points[i] - mean_p).transpose();
+  }
+  const double line_ss = Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(scatter).eigenvalues()(0);
+  constexpr double kMaxRadius = 10.0;
+  bool convex = outward > 0.0;
+  if (!std::isfinite(radius) || radius > kMaxRadius || !(circle_ss < line_ss)) {
+    radius = kMaxRadius;
+    center = mean_p - kMaxRadius * mean_n;
+    convex = true;
+  }
+
+  // The beam at azimuth a about the centre: from outside towards the centre on a convex face, from
+  // the centre outwards on a concave one. It counts while it meets the face within 6 cm of the
+  // circle (a wavy wall's waves, a flat face's departure from its 10 m arc).
+  auto rayAt = [&](double a) -> LevelRay {
+    const Eigen::Vector2d u = unit(a);
+    return convex ? LevelRay{center + (radius + far) * u, -u} : LevelRay{center, u};
+  };
+  auto onFace = [&](double a) {
+    const auto hit = levelHit(world, rayAt(a), z, radius + 2.0 * far);
+    return hit && std::abs((hit->point_world.head<2>() - center).norm() - radius) < 0.06;
+  };
+  const Eigen::Vector2d mid = points[points.size() / 2] - center;
+  const double a_mid = std::atan2(mid.y(), mid.x());
+  const double da = kStep / radius;
+  double lo = a_mid, hi = a_mid;
+  while (hi - a_mid < kPi && onFace(hi + da)) hi += da;
+  while (a_mid - lo < kPi && onFace(lo - da)) lo -= da;
+  Path path;
+  path.center = center;
+  auto hitAt = [&](double a) { return levelHit(world, rayAt(a), z, radius + 2.0 * far); };
+  const double window = 0.02 / radius;    // 2 cm of the face
+  if (hi - lo >= 2.0 * kPi - 2.0 * da) {  // the face goes all the way round
+    path.start = rayAt(a_mid);
+    path.normal_turn = normalTurn(hitAt, a_mid, a_mid + 2.0 * kPi, da, window);
+    return path;
+  }
+  // 3 cm of the face kept clear at each end, for slip and the beam's footprint.
+  const double margin = 0.03 / radius;
+  if ((hi - lo - 2.0 * margin) * radius < 0.05)
+    throw std::runtime_error("the face of the mesh '" + mesh_path + "' that the sensor sees at " +
+                             std::to_string(z) + " m is under 11 cm wide: too small to follow");
+  path.start = rayAt(lo + margin);
+  path.sweep_deg = (hi - lo - 2.0 * margin) * 180.0 / kPi;
+  path.back = true;
+  path.normal_turn = normalTurn(hitAt, lo + margin, hi - margin, da, window);
+  return path;
+}
+
 }  // namespace
 
 io::ScenarioConfig planForMesh(const std::string& mesh_path, const io::ScenarioConfig& base) {
@@ -62,92 +235,102 @@ io::ScenarioConfig planForMesh(const std::string& mesh_path, const io::ScenarioC
         std::to_string(home_z_world - 0.25) + " to " + std::to_string(home_z_world + 0.25) + " m)");
   c.robot.home_z_m = z - c.robot.arm_base_height_m;
 
-  // Look at the mesh from the first of eight directions whose beam meets a surface.
   const double far = box.diagonal().norm() + 1.0;
+  Path path;
+  if (closedAround(world, axis, z, far)) {
+    path.center = axis;
+    path.start = {axis - far * Eigen::Vector2d::UnitX(), Eigen::Vector2d::UnitX()};
+    auto hitAt = [&](double a) {
+      const Eigen::Vector2d u = unit(a);
+      return levelHit(world, {axis + far * u, -u}, z, 2.0 * far);
+    };
+    path.normal_turn = normalTurn(hitAt, kPi, 3.0 * kPi, kPi / 360.0, kPi / 36.0);
+  } else {
+    path = arcAlongOneFace(world, box, z, far, mesh_path);
+  }
+  const double range = (path.start.origin - path.center).norm() + 2.0 * far;
+  auto hitAt = [&](double h) { return levelHit(world, path.start, h, range); };
+
   const robot::ArmKinematics kin({io::resolvePath(c, c.robot.urdf), "arm_base", "hand"});
   const robot::ArmIk ik(kin, c.ik);
   const double standoff = c.controller.D_g_m + c.sensor.length_m;
-  for (int k = 0; k < 8; ++k) {
-    const double heading = k * kPi / 4.0;  // beam direction, from outside towards the axis
-    const Eigen::Vector3d dir(std::cos(heading), std::sin(heading), 0.0);
-    auto hitAt = [&](double h) {
-      const Eigen::Vector3d from = Eigen::Vector3d(axis.x(), axis.y(), h) - far * dir;
-      auto hit = world.raycast(from, dir, 2.0 * far);
-      if (hit && std::abs(hit->normal_world.dot(dir)) < 0.5) hit.reset();  // too oblique
-      return hit;
-    };
-    // The platform placed so that the level beam at height h meets the surface at D_g at home.
-    auto placeAt = [&](double h) {
-      const auto hit = hitAt(h);
-      if (!hit) return false;
-      c.robot.home_z_m = h - c.robot.arm_base_height_m;
-      const Eigen::Vector2d hand = hit->point_world.head<2>() - standoff * dir.head<2>();
-      const Pose2 hand_p = paper::handInPlatform(c.robot.home_arm, c.controller.B_m);
-      const double phi = heading - hand_p.theta;
-      const Eigen::Vector2d offset = Eigen::Rotation2Dd(phi) * Eigen::Vector2d(hand_p.x, hand_p.y);
-      c.robot.start_world = {hand.x() - offset.x(), hand.y() - offset.y(), wrapAngle(phi)};
-      return true;
-    };
-    if (!placeAt(z)) continue;
-    // A surface, not a curve: three passes climbing the mesh, with a z raster between them so the
-    // map sees patches, not lines (a single scan line leaves its 3-D normal undetermined). The
-    // band they cover is where, seen from the start, the surface faces the beam and the arm can
-    // hold the sensor at D_g along its normal: a bowl's outside faces down, so the hand goes
-    // below the hit and the arm's lowest reach sets the bottom of the band, not the hit's. The
-    // raster stays inside the band, so it does not run off a rim.
-    auto usable = [&](double h, Eigen::VectorXd& seed) {
-      const auto hit = hitAt(h);
-      if (!hit) return false;
-      const Eigen::Vector3d n = hit->normal_world.normalized();  // out of the material
-      return reachable(c, ik, c.robot.start_world, hit->point_world + standoff * n, -n, seed);
-    };
-    constexpr double kStep = 0.005;  // the band is searched in 5 mm steps
-    const double top = std::min(box.max().z(), home_z_world + 0.25);
-    double lo = z, hi = z;
-    bool any = false;
-    for (double h = z; h <= top && !any; h += kStep) {  // the lowest usable height from z up
-      Eigen::VectorXd seed = robot::ArmKinematics::homeJoints();
-      if (usable(h, seed)) {
-        any = true;
-        lo = hi = h;
-        Eigen::VectorXd up = seed;
-        while (hi + kStep <= top && usable(hi + kStep, up)) hi += kStep;
-        while (h == z && lo - kStep >= box.min().z() && usable(lo - kStep, seed)) lo -= kStep;
-      }
+  const double heading = std::atan2(path.start.dir.y(), path.start.dir.x());
+  // The platform placed so that the level beam at height h meets the surface at D_g at home.
+  auto placeAt = [&](double h) {
+    const auto hit = hitAt(h);
+    if (!hit) return false;
+    c.robot.home_z_m = h - c.robot.arm_base_height_m;
+    const Eigen::Vector2d hand = hit->point_world.head<2>() - standoff * path.start.dir;
+    const Pose2 hand_p = paper::handInPlatform(c.robot.home_arm, c.controller.B_m);
+    const double phi = heading - hand_p.theta;
+    const Eigen::Vector2d offset = Eigen::Rotation2Dd(phi) * Eigen::Vector2d(hand_p.x, hand_p.y);
+    c.robot.start_world = {hand.x() - offset.x(), hand.y() - offset.y(), wrapAngle(phi)};
+    return true;
+  };
+  if (!placeAt(z))
+    throw std::runtime_error("no side of the mesh '" + mesh_path + "' faces the sensor at height " +
+                             std::to_string(z) + " m");
+  // A surface, not a curve: three passes climbing the mesh, with a z raster between them so the
+  // map sees patches, not lines (a single scan line leaves its 3-D normal undetermined). The
+  // band they cover is where, seen from the start, the surface faces the beam and the arm can
+  // hold the sensor at D_g along its normal: a bowl's outside faces down, so the hand goes
+  // below the hit and the arm's lowest reach sets the bottom of the band, not the hit's. The
+  // raster stays inside the band, so it does not run off a rim.
+  auto usable = [&](double h, Eigen::VectorXd& seed) {
+    const auto hit = hitAt(h);
+    if (!hit) return false;
+    const Eigen::Vector3d n = hit->normal_world.normalized();  // out of the material
+    return reachable(c, ik, c.robot.start_world, hit->point_world + standoff * n, -n, seed);
+  };
+  constexpr double kStep = 0.005;  // the band is searched in 5 mm steps
+  const double top = std::min(box.max().z(), home_z_world + 0.25);
+  double lo = z, hi = z;
+  bool any = false;
+  for (double h = z; h <= top && !any; h += kStep) {  // the lowest usable height from z up
+    Eigen::VectorXd seed = robot::ArmKinematics::homeJoints();
+    if (usable(h, seed)) {
+      any = true;
+      lo = hi = h;
+      Eigen::VectorXd up = seed;
+      while (hi + kStep <= top && usable(hi + kStep, up)) hi += kStep;
+      while (h == z && lo - kStep >= box.min().z() && usable(lo - kStep, seed)) lo -= kStep;
     }
-    double amplitude = 0.02, first = z, room = 0.0;
-    if (any) {
-      // 1 cm kept clear at each end for what the plan cannot see: slip, lag, the arm's jitter.
-      constexpr double kMargin = 0.01;
-      if (hi - lo > 4.0 * kMargin) {
-        lo += kMargin;
-        hi -= kMargin;
-      }
-      amplitude = std::clamp(0.25 * (hi - lo), 0.005, 0.02);
-      first = std::clamp(z, lo + amplitude, std::max(lo + amplitude, hi - amplitude));
-      room = std::max(0.0, hi - amplitude - first);
-      if (first != z && !placeAt(first)) placeAt(z);
-    }
-    c.trajectory.center_m = axis;
-    c.trajectory.sweep_deg = 360.0;
-    c.trajectory.return_to_start = false;
-    // The fastest wheel is the one farthest from the axis; keep it at 80 % of its limit.
-    double r_max = 0.0;
-    for (const auto& w : c.platform.wheel_positions_m)
-      r_max = std::max(r_max, (transformPoint(c.robot.start_world, w) - axis).norm());
-    const double r_origin =
-        std::hypot(c.robot.start_world.x - axis.x(), c.robot.start_world.y - axis.y());
-    c.trajectory.speed_mps =
-        std::min(c.trajectory.speed_mps, 0.8 * c.platform.max_wheel_speed_mps * r_origin / r_max);
-    c.coverage.passes = 3;
-    c.coverage.z_step_m = std::clamp(room / 2.0, 0.0, 0.08);
-    c.coverage.raster_amplitude_m = amplitude;
-    c.coverage.raster_period_s = 0.6;
-    c.map.normal_radius_m = 0.02;
-    return c;
   }
-  throw std::runtime_error("no side of the mesh '" + mesh_path + "' faces the sensor at height " +
-                           std::to_string(z) + " m");
+  double amplitude = 0.02, first = z, room = 0.0;
+  if (any) {
+    // 1 cm kept clear at each end for what the plan cannot see: slip, lag, the arm's jitter.
+    constexpr double kMargin = 0.01;
+    if (hi - lo > 4.0 * kMargin) {
+      lo += kMargin;
+      hi -= kMargin;
+    }
+    amplitude = std::clamp(0.25 * (hi - lo), 0.005, 0.02);
+    first = std::clamp(z, lo + amplitude, std::max(lo + amplitude, hi - amplitude));
+    room = std::max(0.0, hi - amplitude - first);
+    if (first != z && !placeAt(first)) placeAt(z);
+  }
+  c.trajectory.center_m = path.center;
+  c.trajectory.sweep_deg = path.sweep_deg;
+  c.trajectory.return_to_start = path.back;
+  // The fastest wheel is the one farthest from the centre; keep it at 80 % of its limit.
+  double r_max = 0.0;
+  for (const auto& w : c.platform.wheel_positions_m)
+    r_max = std::max(r_max, (transformPoint(c.robot.start_world, w) - path.center).norm());
+  const double r_origin =
+      std::hypot(c.robot.start_world.x - path.center.x(), c.robot.start_world.y - path.center.y());
+  c.trajectory.speed_mps =
+      std::min(c.trajectory.speed_mps, 0.8 * c.platform.max_wheel_speed_mps * r_origin / r_max);
+  // The map controller turns the beam by at most map.delta_rad a cycle; the surface's normal may
+  // turn at half that, so the beam keeps up. Not below 2 cm/s, where a pass would take too long.
+  const double turn_limit = 0.5 * c.map_control.delta_rad * c.controller.rate_hz;  // rad/s
+  if (path.normal_turn * c.trajectory.speed_mps / r_origin > turn_limit)
+    c.trajectory.speed_mps = std::max(0.02, turn_limit * r_origin / path.normal_turn);
+  c.coverage.passes = 3;
+  c.coverage.z_step_m = std::clamp(room / 2.0, 0.0, 0.08);
+  c.coverage.raster_amplitude_m = amplitude;
+  c.coverage.raster_period_s = 0.6;
+  c.map.normal_radius_m = 0.02;
+  return c;
 }
 
 }  // namespace surfmap::session

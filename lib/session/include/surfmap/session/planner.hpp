@@ -8,10 +8,14 @@
 namespace surfmap::session {
 
 // Returns `base` with the object set to the mesh and the robot placed to map it: the beam at the
-// mesh's mid-height, the platform facing the mesh's vertical axis with the sensor at D_g from the
-// first surface it meets, a full circle about that axis at a speed every wheel can drive, three
-// passes climbing the mesh with a z raster, and the `map` controller.
-// Throws std::runtime_error when the mesh does not load or no side of it can be reached.
+// mesh's mid-height, and the `map` controller. An object whose surface faces away from its
+// vertical axis all round (a drum, a sphere, a box) is circled once about that axis; an open one
+// (a wall, a shell) is followed along the face a level view sees most of, on an arc about the
+// centre of a circle fitted to that face (10 m when the face is straighter), out and back. The
+// platform starts with the sensor at D_g from the surface, at a speed every wheel can drive and
+// slow enough for the beam to turn with the surface's normal; three passes climb the height band
+// where the arm can hold the sensor along the normal, with a z raster.
+// Throws std::runtime_error when the mesh does not load or no side of it can be followed.
 io::ScenarioConfig planForMesh(const std::string& mesh_path, const io::ScenarioConfig& base);
 
 }  // namespace surfmap::session
