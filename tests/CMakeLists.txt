@@ -19,6 +19,8 @@ surfmap_test(test_arm test_arm.cpp LIBS surfmap::robot)
 surfmap_test(test_robot test_robot.cpp LIBS surfmap::robot)
 surfmap_test(test_control test_control.cpp LIBS surfmap::control)
 surfmap_test(test_mapping test_mapping.cpp LIBS surfmap::mapping)
+# RayBatch's byte-equality test against OctoMap needs the module's private header.
+target_include_directories(test_mapping PRIVATE ${PROJECT_SOURCE_DIR}/lib/mapping/src)
 surfmap_test(test_reconstruction test_reconstruction.cpp LIBS surfmap::reconstruction)
 surfmap_test(test_evaluation test_evaluation.cpp LIBS surfmap::evaluation surfmap::scene)
 surfmap_test(test_io test_io.cpp LIBS surfmap::io)

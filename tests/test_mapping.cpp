@@ -11,10 +11,13 @@
 #include <limits>
 #include <random>
 #include <set>
+#include <sstream>
 #include <string>
 #include <vector>
 
 #include "surfmap/mapping/surface_map.hpp"
+// RayBatch is the module's private class; its exact-equality test needs it directly.
+#include "ray_batch.hpp"
 
 namespace fs = std::filesystem;
 using surfmap::mapping::LocalSurface;
@@ -342,6 +345,67 @@ TEST(SurfaceMapOccupancy, IntegrateMatchesOctomapLazyUpdates) {
             static_cast<std::size_t>(occupied));
 }
 
+// Stricter than the test above, on RayBatch itself: its own ray walk and tree pass must leave the
+// very tree OctoMap's own non-lazy calls leave (computeRayKeys, occupied wins, updateNode per
+// unique key, pruning on the way up): every node, inner ones included, with the same log-odds,
+// compared as OctoMap's full serialisation. Rays of every slope, along axes, inside one voxel,
+// and from voxel corners; three passes so that free space saturates, is pruned and revisited.
+TEST(RayBatchTest, TreeIdenticalToOctomapNonLazyUpdates) {
+  const SurfaceMapConfig config;
+  octomap::OcTree batched(config.resolution_m), reference(config.resolution_m);
+  for (octomap::OcTree* tree : {&batched, &reference}) {
+    tree->setProbHit(config.prob_hit);
+    tree->setProbMiss(config.prob_miss);
+  }
+  surfmap::mapping::RayBatch batch;
+  octomap::KeyRay ray;
+  octomap::KeySet free_keys, occupied_keys;
+  for (int pass = 0; pass < 3; ++pass) {
+    std::mt19937 rng(5);  // the same rays every pass
+    std::uniform_real_distribution<float> spread(-0.02f, 0.02f);
+    std::uniform_int_distribution<int> kind(0, 5), count(1, 30);
+    for (int cycle = 0; cycle < 400; ++cycle) {
+      const octomap::point3d origin(0.05f * std::sin(0.02f * cycle),
+                                    0.05f * std::cos(0.02f * cycle), 0.0f);
+      for (int r = count(rng); r > 0; --r) {
+        octomap::point3d end(spread(rng), spread(rng), -0.1f + spread(rng));
+        switch (kind(rng)) {
+          case 0:
+            end = octomap::point3d(origin.x(), origin.y(), end.z());
+            break;  // along z
+          case 1:
+            end = octomap::point3d(end.x(), origin.y(), origin.z());
+            break;  // along x
+          case 2:
+            end = origin + octomap::point3d(0.0005f, 0.0f, 0.0f);
+            break;  // one voxel
+          case 3:
+            end = octomap::point3d(0.002f * std::round(end.x() / 0.002f),
+                                   0.002f * std::round(end.y() / 0.002f), end.z());
+            break;  // on voxel borders
+          default:
+            break;
+        }
+        batch.add(origin, end);
+        if (reference.computeRayKeys(origin, end, ray)) free_keys.insert(ray.begin(), ray.end());
+        occupied_keys.insert(reference.coordToKey(end));
+      }
+      batch.integrate(batched);
+      for (const auto& key : free_keys)
+        if (occupied_keys.find(key) == occupied_keys.end()) reference.updateNode(key, false);
+      for (const auto& key : occupied_keys) reference.updateNode(key, true);
+      free_keys.clear();
+      occupied_keys.clear();
+    }
+    std::ostringstream got, want;
+    batched.write(got);
+    reference.write(want);
+    EXPECT_GT(reference.size(), 10000u);
+    EXPECT_EQ(batched.size(), reference.size()) << "pass " << pass;
+    EXPECT_TRUE(got.str() == want.str()) << "pass " << pass;
+  }
+}
+
 // ---- (d) orientation ----
 
 TEST(SurfaceMapOrientation, NormalsFollowTheOriginSide) {
@@ -665,3 +729,4 @@ TEST(SurfaceMapConfigTest, BadFieldsAreNamed) {
   }
   EXPECT_NO_THROW(SurfaceMap(SurfaceMapConfig{}));
 }
+

@@ -27,13 +27,15 @@ class RayBatch {
  private:
   bool apply(octomap::OcTreeNode* node, bool just_created, unsigned depth,
              const std::uint64_t* begin, const std::uint64_t* end);
+  void updateLeaf(octomap::OcTreeNode* leaf, bool occupied) const;
+  bool updateInner(octomap::OcTreeNode* node, float before) const;
 
   std::vector<std::pair<octomap::point3d, octomap::point3d>> rays_;
   // Scratch kept between cycles so that a cycle does not allocate.
-  octomap::KeyRay key_ray_;
   std::vector<std::uint64_t> codes_;  // (Morton code << 1) | occupied
   std::vector<std::uint64_t> scratch_;
   octomap::OcTree* tree_ = nullptr;  // during integrate() only
+  unsigned tree_depth_ = 0;
   float hit_ = 0.0f, miss_ = 0.0f, clamp_min_ = 0.0f, clamp_max_ = 0.0f;
 };
 
