@@ -104,7 +104,13 @@ TEST(Scenario, ValuesOutOfRangeNameTheirKey) {
       {"evaluation.min_samples=0", "evaluation.min_samples"},
       {"evaluation.sample_density_per_m2=1e30", "evaluation.sample_density_per_m2"},
       {"reconstruction.merge_distance_m=1e-30", "reconstruction.merge_distance_m"},
-      {"reconstruction.time_limit_s=1e12", "reconstruction.time_limit_s"}};
+      {"reconstruction.time_limit_s=1e12", "reconstruction.time_limit_s"},
+      {"map.register_every_s=0", "map.register_every_s"},
+      {"map.register_window_s=-1", "map.register_window_s"},
+      {"map.register_min_age_s=0.5", "map.register_min_age_s"},
+      {"map.register_max_residual_m=0", "map.register_max_residual_m"},
+      {"map.register_gain=0", "map.register_gain"},
+      {"map.register_gain=1.5", "map.register_gain"}};
   for (const auto& [set, key] : cases) {
     io::ScenarioConfig c;
     io::applyOverrides(c, {set});

@@ -23,6 +23,7 @@ namespace fs = std::filesystem;
 using surfmap::mapping::LocalSurface;
 using surfmap::mapping::MapSample;
 using surfmap::mapping::Occupancy;
+using surfmap::mapping::PlanarAlignment;
 using surfmap::mapping::SurfaceMap;
 using surfmap::mapping::SurfaceMapConfig;
 
@@ -730,3 +731,79 @@ TEST(SurfaceMapConfigTest, BadFieldsAreNamed) {
   EXPECT_NO_THROW(SurfaceMap(SurfaceMapConfig{}));
 }
 
+// Scan-to-map registration: recent points that drifted off the surface are moved back onto it
+// along what the surface pins, and not along what it leaves open.
+namespace {
+
+std::vector<Eigen::Vector3d> moved(const std::vector<Eigen::Vector3d>& points,
+                                   const Eigen::Isometry3d& T) {
+  std::vector<Eigen::Vector3d> out;
+  for (const auto& p : points) out.push_back(T * p);
+  return out;
+}
+
+double meanOffDrum(const std::vector<Eigen::Vector3d>& points) {
+  double sum = 0.0;
+  for (const auto& p : points) sum += std::abs(p.head<2>().norm() - kRadius_m);
+  return sum / static_cast<double>(points.size());
+}
+
+}  // namespace
+
+TEST(SurfaceMapAlign, ADrumLineMovedOffTheSurfaceIsMovedBack) {
+  std::mt19937 rng(7);
+  SurfaceMap map(SurfaceMapConfig{});
+  insertAll(map, scanCylinder(rng));
+  // A scan line at z = 21 mm over 40 degrees of the drum, then 3 mm and 1 mm off in x and y.
+  std::vector<Eigen::Vector3d> line;
+  for (double a = 0.0; a <= 40.0 * kPi / 180.0; a += 0.002 / kRadius_m)
+    line.emplace_back(kRadius_m * std::cos(a), kRadius_m * std::sin(a), 0.021);
+  const Eigen::Isometry3d drift(Eigen::Translation3d(0.003, 0.001, 0.0));
+  const auto off = moved(line, drift);
+  const PlanarAlignment a = map.alignPlanar(off, map.size());
+  ASSERT_TRUE(a.valid);
+  EXPECT_EQ(a.matched, static_cast<int>(line.size()));
+  // Measured: 2.6 mm off the drum on average before, 0.05 mm after.
+  EXPECT_GT(meanOffDrum(off), 2e-3);
+  EXPECT_LT(meanOffDrum(moved(off, a.correction)), 0.3e-3);
+  EXPECT_LT(a.rms_after_m, 0.2 * a.rms_before_m);
+  // The same line turned 5 degrees about the drum's axis still lies on the drum: no correction.
+  const auto turned =
+      moved(line, Eigen::Isometry3d(Eigen::AngleAxisd(0.087, Eigen::Vector3d::UnitZ())));
+  const PlanarAlignment b = map.alignPlanar(turned, map.size());
+  ASSERT_TRUE(b.valid);
+  EXPECT_LT(b.correction.translation().norm(), 0.5e-3);
+}
+
+TEST(SurfaceMapAlign, AWallPinsOnlyItsNormal) {
+  // The wall x = 0, 8 x 8 cm, seen from x = -0.1.
+  SurfaceMap map(SurfaceMapConfig{});
+  std::vector<MapSample> wall;
+  for (double y = -0.04; y <= 0.04 + 1e-9; y += 0.002)
+    for (double z = -0.04; z <= 0.04 + 1e-9; z += 0.002)
+      wall.push_back({{0.0, y, z}, {-0.1, y, z}, 0.0, 0});
+  insertAll(map, wall);
+  std::vector<Eigen::Vector3d> line;
+  for (double y = -0.03; y <= 0.03; y += 0.002) line.emplace_back(0.002, y + 0.005, 0.001);
+  const PlanarAlignment a = map.alignPlanar(line, map.size());
+  ASSERT_TRUE(a.valid);
+  for (const auto& p : moved(line, a.correction)) EXPECT_NEAR(p.x(), 0.0, 0.1e-3);
+  // Along the wall the points could be anywhere: they stay where they were.
+  EXPECT_LT(std::abs(a.correction.translation().y()), 0.5e-3);
+}
+
+TEST(SurfaceMapAlign, NoReferenceOrNoMatchIsNoAnswer) {
+  std::mt19937 rng(7);
+  SurfaceMap map(SurfaceMapConfig{});
+  insertAll(map, scanCylinder(rng));
+  std::vector<Eigen::Vector3d> near_drum(30, Eigen::Vector3d(kRadius_m, 0.0, 0.02));
+  EXPECT_FALSE(map.alignPlanar(near_drum, 0).valid);  // nothing older to align to
+  std::vector<Eigen::Vector3d> far(30, Eigen::Vector3d(1.0, 1.0, 1.0));
+  const PlanarAlignment a = map.alignPlanar(far, map.size());
+  EXPECT_FALSE(a.valid);
+  EXPECT_EQ(a.matched, 0);
+  EXPECT_TRUE(a.correction.isApprox(Eigen::Isometry3d::Identity()));
+  // Fewer matches than min_matched: no answer either.
+  std::vector<Eigen::Vector3d> few(5, Eigen::Vector3d(kRadius_m + 0.001, 0.0, 0.02));
+  EXPECT_FALSE(map.alignPlanar(few, map.size()).valid);
+}

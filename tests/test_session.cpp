@@ -358,3 +358,24 @@ TEST(Replay, PointsComeFromOriginBeamAndDistance) {
     EXPECT_NE(std::string(e.what()).find("unit vector"), std::string::npos) << e.what();
   }
 }
+
+// map.register on barrel_band: 8 passes of the same 120 deg arc, 11 cm of slip drift over 248 s.
+// Each pass is aligned to the ones before it, so it lands on them instead of beside them.
+TEST(Registration, PassesLandOnTheMapInsteadOfBesideIt) {
+  auto band = [](const std::vector<std::string>& overrides) {
+    auto c = io::loadScenario(SURFMAP_SOURCE_DIR "/datasets/scenarios/barrel_band.yaml");
+    io::applyOverrides(c, overrides);
+    io::validate(c);
+    return session::simulate(c).metrics;
+  };
+  const auto off = band({});
+  const auto on = band({"map.register=true"});
+  // Measured, seed 1: world points 13.15 mm off the drum on average without, 4.37 mm with; 179
+  // corrections, the matched points' point-to-plane RMS 3.3 -> 2.2 mm each time.
+  EXPECT_EQ(off.registration_updates, 0);
+  EXPECT_GT(on.registration_updates, 100);
+  EXPECT_LT(on.world_error_mean_m, off.world_error_mean_m / 2.0);
+  EXPECT_LT(on.registration_rms_after_m, on.registration_rms_before_m);
+  // The odometry is what it was: registration moves the map, not the robot's estimate of itself.
+  EXPECT_DOUBLE_EQ(on.drift_final_m, off.drift_final_m);
+}

@@ -36,6 +36,12 @@ cases:
     targets:
       - {metric: fscore_2mm, at_least: 0.95, note: "issue 4 target, default noise"}
       - {metric: chamfer_l1_mm, at_most: 1.0, note: "issue 4 target, default noise"}
+  # The same band with scan-to-map registration (README, "Registration").
+  - name: barrel_band_registered
+    scenario: ../scenarios/barrel_band.yaml
+    mode: map
+    seeds: [1, 2]
+    set: [map.register=true]
   - name: barrel_band_noiseless
     scenario: ../scenarios/barrel_band.yaml
     mode: map

@@ -1,5 +1,5 @@
 surfmap_library(mapping
-  SOURCES src/surface_map.cpp src/surface_map_io.cpp src/ray_batch.cpp
+  SOURCES src/surface_map.cpp src/surface_map_io.cpp src/surface_map_align.cpp src/ray_batch.cpp
   PUBLIC surfmap::geometry Eigen3::Eigen
   PRIVATE ${PCL_LIBRARIES} ${OCTOMAP_LIBRARIES})
 # PCL and OctoMap stay private: the public header exposes only Eigen and the module's structs.

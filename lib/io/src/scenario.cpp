@@ -197,6 +197,12 @@ std::vector<Field> fields(ScenarioConfig& c) {
       num("map.max_z_shift_m", c.map_control.max_z_shift_m),
       text("map.initial_points", c.map_initial_points),
       text("map.initial_octree", c.map_initial_octree),
+      flag("map.register", c.registration.enabled),
+      num("map.register_every_s", c.registration.every_s),
+      num("map.register_window_s", c.registration.window_s),
+      num("map.register_min_age_s", c.registration.min_age_s),
+      num("map.register_max_residual_m", c.registration.align.max_residual_m),
+      num("map.register_gain", c.registration.align.gain),
       flag("reconstruction.enabled", c.reconstruction.enabled),
       text("reconstruction.method", c.reconstruction.method),
       textList("reconstruction.formats", c.reconstruction.formats),
@@ -397,6 +403,14 @@ void validate(const ScenarioConfig& c) {
     outOfRange("map.mu", c.map_control.mu, "must lie in (0, 1]");
   positive("map.delta_rad", c.map_control.delta_rad);
   nonNegative("map.max_z_shift_m", c.map_control.max_z_shift_m);
+  positive("map.register_every_s", c.registration.every_s);
+  positive("map.register_window_s", c.registration.window_s);
+  positive("map.register_max_residual_m", c.registration.align.max_residual_m);
+  if (!(c.registration.align.gain > 0.0 && c.registration.align.gain <= 1.0))
+    outOfRange("map.register_gain", c.registration.align.gain, "must lie in (0, 1]");
+  if (!(c.registration.min_age_s >= c.registration.window_s))
+    outOfRange("map.register_min_age_s", c.registration.min_age_s,
+               "must be at least map.register_window_s (the window must not align to itself)");
   try {
     (void)reconstruction::parseMethod(c.reconstruction.method);
   } catch (const std::invalid_argument& e) {

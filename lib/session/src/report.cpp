@@ -68,6 +68,12 @@ std::string metricsJson(const io::ScenarioConfig& cfg, const Metrics& m,
                                       : nlohmann::ordered_json(nullptr)},
       {"cycles_answered", m.map_answers},
       {"cycles_driving_the_arm", m.map_cycles_used}};
+  if (cfg.registration.enabled)
+    j["map"]["registration"] = {{"updates", m.registration_updates},
+                                {"final_shift_m", m.registration_shift_m},
+                                {"final_yaw_deg", m.registration_yaw_deg},
+                                {"rms_before_m", m.registration_rms_before_m},
+                                {"rms_after_m", m.registration_rms_after_m}};
   if (paper) j["comparison"] = {{cfg.mode, comparable(m)}, {"paper", comparable(*paper)}};
   j["samples"] = {{"valid", m.samples}, {"dropouts", m.dropouts}};
   if (!reconstruction.empty()) j["reconstruction"] = nlohmann::ordered_json::parse(reconstruction);
@@ -108,6 +114,12 @@ std::string summary(const io::ScenarioConfig& cfg, const Metrics& m,
         "  map: {} points ({} refused); no local plane anywhere (one scan line has no 3-D "
         "normal)\n",
         m.map_points, m.map_refused);
+  if (cfg.registration.enabled)
+    s += fmt::format(
+        "  registration: {} corrections, last {:.1f} mm and {:.2f} deg; point-to-plane RMS "
+        "{:.2f} -> {:.2f} mm\n",
+        m.registration_updates, 1e3 * m.registration_shift_m, m.registration_yaw_deg,
+        1e3 * m.registration_rms_before_m, 1e3 * m.registration_rms_after_m);
   if (paper) {
     const auto a = comparable(m), b = comparable(*paper);
     s += fmt::format(

@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <deque>
 #include <filesystem>
 #include <limits>
 #include <optional>
@@ -237,6 +238,15 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
   Eigen::Vector2d last_world_point(kNaN, kNaN);
   // The latest 3-D surface point and detector position, from measurements only.
   std::optional<Eigen::Vector3d> point_W, origin_W;
+  // Scan-to-map registration: the map frame is the odometry frame corrected by T_map_odom; the
+  // recent samples (map frame) are aligned to the map's older points every registration.every_s.
+  Eigen::Isometry3d T_map_odom = Eigen::Isometry3d::Identity();
+  std::deque<std::pair<double, Eigen::Vector3d>> recent;  // (t, point in the map frame)
+  std::deque<std::pair<double, long>> map_sizes;          // (t, map size) per controller cycle
+  long reference = 0;  // how many of the map's points are older than min_age_s
+  double next_registration_t = cfg.registration.every_s;
+  double reg_before_sum = 0.0, reg_after_sum = 0.0;
+  int reg_updates = 0;
   mapping::LocalSurface local;
   double source = kSourceHold;
 
@@ -281,10 +291,14 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
         // The same measurement in 3-D for the map: the full encoder FK, not just its yaw.
         const Eigen::Isometry3d T_W_hand =
             toIsometry(odometry.pose()) * T_platform_arm * T_arm_hand_meas;
-        const Eigen::Vector3d beam_W = T_W_hand.linear().col(0);
-        origin_W = T_W_hand.translation() + cfg.sensor.length_m * beam_W;
+        const Eigen::Vector3d beam_W = T_map_odom.linear() * T_W_hand.linear().col(0);
+        origin_W =
+            T_map_odom * (T_W_hand.translation() + cfg.sensor.length_m * T_W_hand.linear().col(0));
         point_W = *origin_W + D * beam_W;
-        map.insert({*point_W, *origin_W, t, plan.pass(t)});
+        if (map.insert({*point_W, *origin_W, t, plan.pass(t)}) && cfg.registration.enabled) {
+          recent.emplace_back(t, *point_W);
+          while (recent.front().first < t - cfg.registration.window_s) recent.pop_front();
+        }
         series.addSample(D - cfg.controller.D_g_m, reading.incidence_rad,
                          world.distance(*point_W, reading.true_hit->point_world),
                          reading.true_hit->point_world.z());
@@ -294,12 +308,45 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
     }
     if (control::Clock::due(n, div_ctrl)) {
       map.integrate();
+      if (cfg.registration.enabled) {
+        map_sizes.emplace_back(t, map.size());
+        while (!map_sizes.empty() && map_sizes.front().first <= t - cfg.registration.min_age_s) {
+          reference = map_sizes.front().second;
+          map_sizes.pop_front();
+        }
+        if (t >= next_registration_t - 1e-9 && reference > 0) {
+          next_registration_t = t + cfg.registration.every_s;
+          // At most 100 of the window's points, evenly spread (a second of samples at 100 Hz):
+          // the fit has 3 unknowns, and the neighbour searches are the cost.
+          constexpr std::size_t kMaxPoints = 100;
+          const std::size_t stride =
+              std::max<std::size_t>(1, (recent.size() + kMaxPoints - 1) / kMaxPoints);
+          std::vector<Eigen::Vector3d> window;
+          window.reserve(kMaxPoints);
+          for (std::size_t i = 0; i < recent.size(); i += stride)
+            window.push_back(recent[i].second);
+          const mapping::PlanarAlignment a =
+              map.alignPlanar(window, reference, cfg.registration.align);
+          if (a.valid) {
+            T_map_odom = a.correction * T_map_odom;
+            for (auto& r : recent) r.second = a.correction * r.second;
+            if (point_W) point_W = a.correction * *point_W;
+            if (origin_W) origin_W = a.correction * *origin_W;
+            ++reg_updates;
+            reg_before_sum += a.rms_before_m;
+            reg_after_sum += a.rms_after_m;
+          }
+        }
+      }
       out = controller.update(odometry.pose());
       const double z_target = home_z_world + plan.zOffset(t);
       z_target_now = z_target;
       local = point_W ? map.query(*point_W, *origin_W) : mapping::LocalSurface{};
       source = out.normal_updated ? kSourceLineFit : kSourceHold;
-      const Eigen::Isometry3d T_arm_W = (toIsometry(odometry.pose()) * T_platform_arm).inverse();
+      // The arm seen from the map frame (the odometry frame when registration is off).
+      const Eigen::Isometry3d T_arm_W =
+          (T_map_odom * toIsometry(odometry.pose()) * T_platform_arm).inverse();
+      const double yaw_map_odom = std::atan2(T_map_odom.linear()(1, 0), T_map_odom.linear()(0, 0));
       if (map_mode && local.valid) {
         // The map knows the surface around the point: aim along its normal, in 3-D.
         const control::MapGoal g = map_ctl.update(mapEstimate(local, *point_W), z_target);
@@ -307,8 +354,8 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
         source = kSourceMap;
       } else if (map_mode && point_W && out.has_goal) {
         // The map cannot answer here yet: the paper's line fit steers the yaw (logged as such).
-        const control::MapGoal g =
-            map_ctl.fallBack(*point_W, odometry.pose().theta + out.theta_c, z_target);
+        const control::MapGoal g = map_ctl.fallBack(
+            *point_W, odometry.pose().theta + yaw_map_odom + out.theta_c, z_target);
         T_goal = handGoalFrame(T_arm_W * g.hand_world, T_arm_W.linear() * g.beam_world);
       } else if (out.has_goal) {
         // The paper's controller: eqs. (11)-(12) in the plane, the hand at the wanted height.
@@ -408,6 +455,14 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
   const mapping::MapStats stats = map.stats();
   result.metrics.map_points = static_cast<int>(map.size());
   result.metrics.map_refused = static_cast<int>(stats.refused_nonfinite + stats.refused_range);
+  result.metrics.registration_updates = reg_updates;
+  if (reg_updates > 0) {
+    result.metrics.registration_shift_m = T_map_odom.translation().head<2>().norm();
+    result.metrics.registration_yaw_deg =
+        std::atan2(T_map_odom.linear()(1, 0), T_map_odom.linear()(0, 0)) * 180.0 / kPi;
+    result.metrics.registration_rms_before_m = reg_before_sum / reg_updates;
+    result.metrics.registration_rms_after_m = reg_after_sum / reg_updates;
+  }
   result.map = std::make_shared<mapping::SurfaceMap>(std::move(map));
   result.section_csv = sectionCsv(mesh, series.meanHitHeight());
   result.truth_world = mesh;

@@ -61,6 +61,19 @@ struct ReconstructionRunConfig {
   reconstruction::ReconstructionConfig params;
 };
 
+// Scan-to-map registration of the live map: every every_s, the points of the last window_s are
+// aligned (x, y, yaw) to the map's points older than min_age_s, and the correction (times
+// align.gain) then places every new sample. It
+// takes out the slip drift between passes that odometry cannot see; the map, the controller's goals
+// and the logged beam are in the corrected (map) frame.
+struct RegistrationConfig {
+  bool enabled = false;
+  double every_s = 1.0;
+  double window_s = 1.0;
+  double min_age_s = 5.0;
+  mapping::PlanarAlignmentConfig align;
+};
+
 struct ScenarioConfig {
   // The module configs start from their own defaults; the constructor then sets the calibrated
   // error magnitudes (README, "Calibration"), so every scenario starts from the paper's robot.
@@ -83,6 +96,7 @@ struct ScenarioConfig {
   control::MapControllerConfig map_control;
   std::string map_initial_points;  // continue a session: its points.pcd/.ply ...
   std::string map_initial_octree;  // ... and its map.bt
+  RegistrationConfig registration;
   ReconstructionRunConfig reconstruction;
   // Scores the mesh against the truth; its seed is the run's seed.
   evaluation::ReconstructionMetricsConfig evaluation;

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <memory>
 #include <string>
 #include <vector>
@@ -58,6 +59,27 @@ struct MapStats {
 
 enum class Occupancy { Unknown, Free, Occupied };
 
+// Scan-to-map registration in the plane: the drift a platform's odometry cannot see is a rigid
+// motion in x, y and yaw, so recent points are moved onto the surface the map already holds.
+struct PlanarAlignmentConfig {
+  int min_matched = 20;          // fewer matched points: no answer
+  double max_residual_m = 0.01;  // a point farther than this from its reference plane is skipped
+  // The step is taken only along directions the surface pins with at least this share of a
+  // matched point's information (x, y in m; yaw in rad times 0.1 m): the ones it leaves open
+  // (along a wall, about a drum's axis) do not wander with the noise.
+  double min_information = 0.5;
+  double gain = 1.0;  // the share of the solved step returned as the correction, in (0, 1]
+};
+
+struct PlanarAlignment {
+  bool valid = false;  // at least min_matched points matched a reference plane
+  // Moves the points onto the reference surface: a turn about z and a shift in x and y.
+  Eigen::Isometry3d correction = Eigen::Isometry3d::Identity();
+  int matched = 0;
+  double rms_before_m = 0.0;  // point-to-plane residual of the matched points, before and after
+  double rms_after_m = 0.0;
+};
+
 class SurfaceMap {
  public:
   // Throws std::invalid_argument naming the field for a bad config.
@@ -78,6 +100,14 @@ class SurfaceMap {
   // toward view_origin_world.
   LocalSurface query(const Eigen::Vector3d& p_world,
                      const Eigen::Vector3d& view_origin_world) const;
+  // The planar rigid motion (x, y and yaw about the points' centroid) that best puts `points` on
+  // the surface made of the map's first `reference_count` points (in insertion order, so: the
+  // points older than some time). Point-to-plane, one Gauss-Newton step (the step is small and
+  // the planes are fixed): each point against the plane of its reference neighbours within
+  // normal_radius_m, skipped when they are fewer than min_support, a line (narrower than
+  // min_width_m) or farther than max_residual_m from it.
+  PlanarAlignment alignPlanar(const std::vector<Eigen::Vector3d>& points, long reference_count,
+                              const PlanarAlignmentConfig& config = {}) const;
   // Normals of the whole cloud, each turned toward its own ray origin. Points inserted later, or
   // with fewer than 3 neighbours, have NaN normals.
   void estimateNormals();
