@@ -76,7 +76,9 @@ void runCommand(const RunOptions& o) {
     // millimetres, object.position_m for one on a stand); the overrides are applied again below
     // so that a key the user set also wins over what the planner chose.
     io::applyOverrides(cfg, o.set);
-    cfg = session::planForMesh(o.mesh, cfg);
+    std::string plan;
+    cfg = session::planForMesh(o.mesh, cfg, &plan);
+    std::cout << plan << "\n";
   }
   if (!o.resume.empty()) {
     cfg.map_initial_points = fs::absolute(fs::path(o.resume) / "points.pcd").string();
@@ -112,7 +114,8 @@ void addRunCommand(CLI::App& app) {
   cmd->add_option("--out", o->out, "Run folder (default: runs/<name>-seed<N>, made unique)");
   cmd->add_option(
       "--mesh", o->mesh,
-      "Map any mesh (OBJ, STL, PLY, OFF, glTF): plans a full circle about it, mode map");
+      "Map any mesh (OBJ, STL, PLY, OFF, glTF): plans a circle about a closed object or an arc "
+      "along an open one's face, mode map");
   cmd->add_option("--continue", o->resume,
                   "Start from a previous run folder's map (its points.pcd and map.bt)");
   cmd->add_option("--seed", o->seed, "Random seed (overrides the scenario's)")

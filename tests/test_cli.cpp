@@ -218,6 +218,8 @@ TEST(Cli, MeshRunMapsTheSphereAndContinues) {
   const fs::path d = scratch("sphere");
   const Result r = surfmap("run --mesh meshes/sphere.ply --out '" + (d / "a").string() + "'");
   ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("planned: a full circle about (0.000, 0.000)"), std::string::npos)
+      << r.output;
   EXPECT_NE(r.output.find("mode map"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("map vs paper"), std::string::npos) << r.output;
   for (const char* f : {"points.ply", "points.pcd", "map.bt", "metrics.json"})
@@ -231,6 +233,19 @@ TEST(Cli, MeshRunMapsTheSphereAndContinues) {
   expectRunError("--continue /nonexistent/run", "/nonexistent/run");
   std::ofstream(d / "a" / "points.pcd") << "garbage";
   expectRunError("--continue '" + (d / "a").string() + "'", "points.pcd");
+}
+
+TEST(Cli, MeshRunSaysWhatItPlanned) {
+  // An open wall: an arc along its face, out and back, slowed for its waves.
+  const fs::path d = scratch("wavy");
+  const Result r = surfmap(
+      "run --mesh meshes/wavy_wall.ply --set duration_s=2 "
+      "--set reconstruction.enabled=false --out '" +
+      (d / "run").string() + "'");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("planned: an arc of 6.5 deg and back about (10.000, 0.001) at 0.04 m/s"),
+            std::string::npos)
+      << r.output;
 }
 
 TEST(Cli, MeshRunPlansForTheObjectAsPlaced) {

@@ -1,5 +1,7 @@
 #include "surfmap/session/planner.hpp"
 
+#include <fmt/format.h>
+
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
@@ -215,7 +217,8 @@ Path arcAlongOneFace(const scene::Scene& world, const Eigen::AlignedBox3d& box, 
 
 }  // namespace
 
-io::ScenarioConfig planForMesh(const std::string& mesh_path, const io::ScenarioConfig& base) {
+io::ScenarioConfig planForMesh(const std::string& mesh_path, const io::ScenarioConfig& base,
+                               std::string* description) {
   io::ScenarioConfig c = base;
   c.object.mesh = std::filesystem::absolute(mesh_path).lexically_normal().string();
   c.name = std::filesystem::path(mesh_path).stem().string();
@@ -330,6 +333,19 @@ io::ScenarioConfig planForMesh(const std::string& mesh_path, const io::ScenarioC
   c.coverage.raster_amplitude_m = amplitude;
   c.coverage.raster_period_s = 0.6;
   c.map.normal_radius_m = 0.02;
+  if (description) {
+    const double first_z = c.robot.arm_base_height_m + c.robot.home_z_m;
+    *description = fmt::format(
+        "planned: {} about ({:.3f}, {:.3f}) at {:.2f} m/s; {} passes from z {:.3f} m, {:.3f} m "
+        "apart, z raster +-{:.3f} m",
+        path.back ? fmt::format("an arc of {:.1f} deg and back", path.sweep_deg) : "a full circle",
+        path.center.x(), path.center.y(), c.trajectory.speed_mps, c.coverage.passes, first_z,
+        c.coverage.z_step_m, c.coverage.raster_amplitude_m);
+    if (!any)
+      *description +=
+          "; the arm holds the sensor along the surface's normal at no height in "
+          "view, so the passes stay at one height";
+  }
   return c;
 }
 
