@@ -4,13 +4,17 @@
 #include <cmath>
 #include <filesystem>
 #include <map>
+#include <random>
 #include <string>
 #include <vector>
 
 #include "surfmap/io/scenario.hpp"
+#include "surfmap/mapping/surface_map.hpp"
+#include "surfmap/reconstruction/reconstruction.hpp"
 #include "surfmap/scene/mesh.hpp"
 #include "surfmap/scene/shapes.hpp"
 #include "surfmap/session/planner.hpp"
+#include "surfmap/session/products.hpp"
 #include "surfmap/session/replay.hpp"
 #include "surfmap/session/session.hpp"
 
@@ -378,4 +382,29 @@ TEST(Registration, PassesLandOnTheMapInsteadOfBesideIt) {
   EXPECT_LT(on.registration_rms_after_m, on.registration_rms_before_m);
   // The odometry is what it was: registration moves the map, not the robot's estimate of itself.
   EXPECT_DOUBLE_EQ(on.drift_final_m, off.drift_final_m);
+}
+
+// The advancing front breaks some ties by handle address, and its forked worker inherits the
+// parent's heap: without a heap of its own, 30 s of the sphere meshed into 5168 or 5170 faces
+// depending on what the process had allocated before. Now the same points give the same bytes.
+TEST(Reconstruction, TheSpheresMeshDoesNotDependOnThePrecedingHeap) {
+  const auto r = session::simulate(sphereByMesh({"duration_s=30"}));
+  r.map->estimateNormals();
+  std::size_t dropped = 0;
+  const reconstruction::OrientedPoints points = session::orientedPoints(*r.map, dropped);
+  const auto first =
+      reconstruction::reconstruct(points, reconstruction::Method::AdvancingFront, {});
+  ASSERT_TRUE(first.ok) << first.message;
+  std::vector<std::vector<char>> kept;
+  for (int round = 0; round < 4; ++round) {
+    std::mt19937 rng(round);  // fragment the heap: blocks of many sizes, every other one kept
+    for (int i = 0; i < 20000; ++i) {
+      std::vector<char> block(16 + rng() % 4000);
+      if (i % 2) kept.push_back(std::move(block));
+    }
+    const auto again =
+        reconstruction::reconstruct(points, reconstruction::Method::AdvancingFront, {});
+    EXPECT_EQ(again.mesh.faces, first.mesh.faces) << "round " << round;
+    EXPECT_EQ(again.mesh.vertices, first.mesh.vertices) << "round " << round;
+  }
 }

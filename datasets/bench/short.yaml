@@ -14,16 +14,6 @@ cases:
     mode: paper
     seeds: [1]
     set: [duration_s=10]
-    # The mesh of a single scan line or a partial sphere moves between runs by up to 0.022 in
-    # precision and F (CGAL's advancing front breaks ties by handle address, so the address
-    # layout can swap faces): held to 0.04 instead of 0.01.
-    tolerances:
-      precision_1mm: {abs: 0.04}
-      precision_2mm: {abs: 0.04}
-      precision_5mm: {abs: 0.04}
-      fscore_1mm: {abs: 0.04}
-      fscore_2mm: {abs: 0.04}
-      fscore_5mm: {abs: 0.04}
   # Issue 4's targets on a shortened band: 3 stacked passes of a 30 deg arc (out and back).
   - name: barrel_band_short
     scenario: ../scenarios/barrel_band.yaml
@@ -50,28 +40,8 @@ cases:
     mode: map
     seeds: [1]
     set: [duration_s=15]
-    # The mesh of a single scan line or a partial sphere moves between runs by up to 0.022 in
-    # precision and F (CGAL's advancing front breaks ties by handle address, so the address
-    # layout can swap faces): held to 0.04 instead of 0.01.
-    tolerances:
-      precision_1mm: {abs: 0.04}
-      precision_2mm: {abs: 0.04}
-      precision_5mm: {abs: 0.04}
-      fscore_1mm: {abs: 0.04}
-      fscore_2mm: {abs: 0.04}
-      fscore_5mm: {abs: 0.04}
   - name: box_paper
     scenario: ../scenarios/box.yaml
     mode: paper
     seeds: [1]
     set: [duration_s=8]
-    # The mesh of a single scan line or a partial sphere moves between runs by up to 0.022 in
-    # precision and F (CGAL's advancing front breaks ties by handle address, so the address
-    # layout can swap faces): held to 0.04 instead of 0.01.
-    tolerances:
-      precision_1mm: {abs: 0.04}
-      precision_2mm: {abs: 0.04}
-      precision_5mm: {abs: 0.04}
-      fscore_1mm: {abs: 0.04}
-      fscore_2mm: {abs: 0.04}
-      fscore_5mm: {abs: 0.04}

@@ -21,6 +21,7 @@
 #include <stdexcept>
 #include <unordered_map>
 
+#include "child_heap.hpp"
 #include "methods.hpp"
 
 namespace surfmap::reconstruction {
@@ -271,6 +272,9 @@ void writeString(int fd, const std::string& s) {
   // calls have advanced: the same points would mesh differently in a later call. Reseeded here,
   // the result depends on the input and the seed only.
   CGAL::get_default_random() = CGAL::Random(static_cast<unsigned int>(c.seed));
+  // And its allocations from a heap of its own, so that their addresses, by which the advancing
+  // front breaks some ties, do not depend on the parent's heap either.
+  detail::useFreshHeap();
   try {
     const Computed r = compute(pts, method, c);
     status = 0;
