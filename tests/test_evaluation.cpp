@@ -109,7 +109,11 @@ TEST(ReconstructionMetrics, PlaneOffsetByOneMillimetre) {
   // directions' distances are exactly 1 mm.
   const TriangleMesh truth = rectangle(0, 0.1, 0, 0.1);
   const TriangleMesh recon = rectangle(0, 0.1, 0, 0.1, 0.001);
-  const auto e = evaluateReconstruction(recon, truth, {}, planeConfig());
+  std::vector<double> vertex_distance;
+  const auto e = evaluateReconstruction(recon, truth, {}, planeConfig(), &vertex_distance);
+  // Each vertex of the mesh, 1 mm above the truth (what mesh_error.ply colours).
+  ASSERT_EQ(vertex_distance.size(), recon.vertices.size());
+  for (double d : vertex_distance) EXPECT_NEAR(d, 0.001, 1e-9);
   const ReconstructionMetrics& m = e.unrestricted;
   EXPECT_NEAR(m.accuracy_m, 0.001, 0.00002);
   EXPECT_NEAR(m.completeness_m, 0.001, 0.00002);

@@ -318,7 +318,8 @@ ReconstructionMetrics metricsFromDistances(const std::vector<double>& d_rg,
 ReconstructionEvaluation evaluateReconstruction(const scene::TriangleMesh& reconstruction,
                                                 const scene::TriangleMesh& truth,
                                                 const std::vector<Eigen::Vector3d>& swept,
-                                                const ReconstructionMetricsConfig& config) {
+                                                const ReconstructionMetricsConfig& config,
+                                                std::vector<double>* vertex_distance_m) {
   checkConfig(config);
   std::mt19937_64 rng(config.seed);
   const TruthSide g = sampleTruth(truth, config, rng);
@@ -333,6 +334,12 @@ ReconstructionEvaluation evaluateReconstruction(const scene::TriangleMesh& recon
   d_gr.reserve(g.samples.size());
   for (const auto& p : r) d_rg.push_back(truth_scene.distance(p));
   for (const auto& p : g.samples) d_gr.push_back(recon_scene.distance(p));
+  if (vertex_distance_m) {
+    vertex_distance_m->clear();
+    vertex_distance_m->reserve(reconstruction.vertices.size());
+    for (const auto& v : reconstruction.vertices)
+      vertex_distance_m->push_back(truth_scene.distance(v));
+  }
   ReconstructionEvaluation e = finish(std::move(d_rg), g, d_gr, swept, config);
   e.reconstruction_area_m2 = area_r;
   return e;

@@ -6,8 +6,6 @@
 #include <chrono>
 #include <nlohmann/json.hpp>
 
-#include "surfmap/scene/scene.hpp"
-
 namespace surfmap::session {
 
 reconstruction::OrientedPoints orientedPoints(const mapping::SurfaceMap& map,
@@ -51,13 +49,10 @@ SurfaceProducts makeSurfaceProducts(const mapping::SurfaceMap& map, const io::Sc
   if (!p.ok || truth_world == nullptr) return p;
 
   const auto start = std::chrono::steady_clock::now();
-  const scene::Scene truth(*truth_world);
-  p.vertex_error_m.reserve(p.result.mesh.vertices.size());
-  for (const Eigen::Vector3d& v : p.result.mesh.vertices)
-    p.vertex_error_m.push_back(truth.distance(v));
   evaluation::ReconstructionMetricsConfig ec = cfg.evaluation;
   ec.seed = cfg.seed;
-  p.evaluation = evaluation::evaluateReconstruction(p.result.mesh, *truth_world, map.points(), ec);
+  p.evaluation = evaluation::evaluateReconstruction(p.result.mesh, *truth_world, map.points(), ec,
+                                                    &p.vertex_error_m);
   p.evaluation_seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return p;

@@ -85,11 +85,13 @@ ReconstructionMetrics metricsFromDistances(const std::vector<double>& reconstruc
 
 // A reconstruction mesh against the truth mesh. `swept_points_world` (e.g. a run's world points)
 // restricts the truth for the `swept` metrics; empty means no restriction and no `swept` result.
+// With `vertex_distance_m`, also each reconstruction vertex's distance to the truth (for an
+// error-coloured mesh), from the same AABB tree.
 // Throws std::invalid_argument for a mesh without area or a bad config value.
 ReconstructionEvaluation evaluateReconstruction(
     const scene::TriangleMesh& reconstruction, const scene::TriangleMesh& truth,
     const std::vector<Eigen::Vector3d>& swept_points_world,
-    const ReconstructionMetricsConfig& config);
+    const ReconstructionMetricsConfig& config, std::vector<double>* vertex_distance_m = nullptr);
 
 // The same for a point cloud taken as is: d(g, R) is the distance to the nearest cloud point.
 // Throws std::invalid_argument for an empty cloud.
