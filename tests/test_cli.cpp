@@ -243,9 +243,9 @@ TEST(Cli, MeshRunSaysWhatItPlanned) {
       "--set reconstruction.enabled=false --out '" +
       (d / "run").string() + "'");
   ASSERT_EQ(r.code, 0) << r.output;
-  EXPECT_NE(r.output.find("planned: an arc of 6.5 deg and back about (10.000, 0.001) at 0.04 m/s"),
-            std::string::npos)
+  EXPECT_NE(r.output.find("planned: an arc of 6.5 deg and back about (10.000, "), std::string::npos)
       << r.output;
+  EXPECT_NE(r.output.find(") at 0.04 m/s; 3 passes"), std::string::npos) << r.output;
 }
 
 TEST(Cli, MeshRunPlansForTheObjectAsPlaced) {

@@ -8,6 +8,8 @@
 
 #include "surfmap/geometry/types.hpp"
 #include "surfmap/io/scenario.hpp"
+#include "surfmap/scene/mesh.hpp"
+#include "surfmap/scene/shapes.hpp"
 #include "surfmap/session/planner.hpp"
 #include "surfmap/session/session.hpp"
 
@@ -151,6 +153,27 @@ TEST(Planner, OpenWallsGetAnArcAlongTheirFaceAndClosedObjectsAFullCircle) {
   // Its normal turns up to 7.4 rad per metre, faster than the beam may turn (map.delta_rad a
   // cycle) at the default speed: the planner slows the platform (measured 0.040 m/s).
   EXPECT_LT(wavy.trajectory.speed_mps, 0.1);
+
+  // A 300 degree C, 0.8 m in radius (a thick slab, closed): the beam passes through its opening,
+  // so no circle about it; its outer face is followed round almost all of its 300 degrees.
+  const std::string dir = ::testing::TempDir();
+  scene::saveMesh(scene::makeConcaveWall(0.8, 300.0, 0.8, 0.02), dir + "/c300.ply");
+  const auto c300 = session::planForMesh(dir + "/c300.ply", byMesh("barrel", {}));
+  EXPECT_TRUE(c300.trajectory.return_to_start);
+  EXPECT_GT(c300.trajectory.sweep_deg, 280.0);  // measured 295.4
+  EXPECT_LT(c300.trajectory.sweep_deg, 300.0);
+  EXPECT_LT(c300.trajectory.center_m.norm(), 1e-3);
+  // A box 1.8 x 1.2 m: closed, but 0.48 m nearer its axis on its faces than at its corners, more
+  // than the arm absorbs round a circle: one face instead, on a 10 m arc along it (1.73 m).
+  scene::saveMesh(scene::makeBox(1.8, 1.2, 2.4), dir + "/big_box.ply");
+  std::string said;
+  const auto big = session::planForMesh(dir + "/big_box.ply", byMesh("barrel", {}), &said);
+  EXPECT_TRUE(big.trajectory.return_to_start);
+  EXPECT_NEAR(big.trajectory.sweep_deg * kPi / 180.0 * 10.0, 1.74, 0.06) << said;
+  // Its mid-height (1.2 m) is above what the arm reaches comfortably, so the passes start at the
+  // top of the band and climb down.
+  EXPECT_LT(big.coverage.z_step_m, 0.0) << said;
+  EXPECT_NE(said.find("apart"), std::string::npos);
 
   for (const std::string closed : {"barrel", "box", "sphere", "bowl"}) {
     SCOPED_TRACE(closed);

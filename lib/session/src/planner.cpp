@@ -52,13 +52,15 @@ struct LevelRay {
   Eigen::Vector2d origin, dir;
 };
 
-// The first hit of the level ray at height h within `range`, or none when there is none or the
-// surface there is too oblique to the beam (more than 60 degrees off it) to follow.
+// The first hit of the level ray at height h within `range`, or none when there is none, or it
+// is the back of a face (the sensor returns nothing from a face's back: a single-sheet mesh is
+// seen from the side its normals point to), or, with `followable`, the surface there is too
+// oblique to the beam (more than 60 degrees off it) to follow.
 std::optional<scene::RayHit> levelHit(const scene::Scene& world, const LevelRay& ray, double h,
-                                      double range) {
+                                      double range, bool followable = true) {
   const Eigen::Vector3d dir(ray.dir.x(), ray.dir.y(), 0.0);
   auto hit = world.raycast(Eigen::Vector3d(ray.origin.x(), ray.origin.y(), h), dir, range);
-  if (hit && std::abs(hit->normal_world.dot(dir)) < 0.5) hit.reset();
+  if (hit && hit->normal_world.dot(dir) > (followable ? -0.5 : 0.0)) hit.reset();
   return hit;
 }
 
@@ -96,25 +98,32 @@ double normalTurn(const HitAt& hitAt, double a0, double a1, double da, double wi
   return *k;
 }
 
-// An object whose surface faces away from its vertical axis on every side at height z (a drum, a
-// sphere, a bowl, a box) is circled once about that axis. A wall or a shell is not: from some
-// side the beam meets a face that looks towards the axis or past it.
+// An object that a level ray from every side meets before its vertical axis, on a face turned
+// away from the axis, and at nearly the same distance from it all round (a drum, a sphere, a
+// bowl, a box not far from square), is circled once about that axis. A wall or a shell is not:
+// from some side the ray passes the axis, through an opening, or meets a face that looks towards
+// it; and a long box or a wall's slab, though closed, keeps a circle's sensor far from its long
+// sides.
 bool closedAround(const scene::Scene& world, const Eigen::Vector2d& axis, double z, double far) {
+  // How much the distance from the axis may change round the circle: what the arm absorbs. The
+  // committed box (0.6 x 0.4 m: 0.16 m) is followed within +-20 % of D_g 98 % of the time.
+  constexpr double kMaxRadialSpread = 0.25;
   constexpr int kAround = 72;  // every 5 degrees
+  double r_min = far, r_max = 0.0;
   for (int k = 0; k < kAround; ++k) {
     const Eigen::Vector2d dir = unit(2.0 * kPi * k / kAround);
-    const auto hit = levelHit(world, {axis - far * dir, dir}, z, 2.0 * far);
-    if (!hit) return false;
+    const auto hit = levelHit(world, {axis - far * dir, dir}, z, 2.0 * far, false);
+    if (!hit || hit->distance_m >= far) return false;
     const Eigen::Vector2d out = hit->point_world.head<2>() - axis;
-    if (hit->normal_world.head<2>().dot(out) <
-        0.5 * hit->normal_world.head<2>().norm() * out.norm())
-      return false;  // the face there turns more than 60 degrees from the axis's outward direction
+    if (hit->normal_world.head<2>().dot(out) <= 0.0) return false;
+    r_min = std::min(r_min, out.norm());
+    r_max = std::max(r_max, out.norm());
   }
-  return true;
+  return r_max - r_min <= kMaxRadialSpread;
 }
 
-// An open object (a wall, a shell) is followed along one face, out and back. The face is what a
-// level view from one of 16 directions sees of it (the view that sees most); a circle fitted to
+// An open object (a wall, a shell) is followed along one face, out and back. The face is the
+// longest one that a level view from one of 16 directions sees; a circle fitted to
 // it gives the arc's centre (a face flatter than a 10 m radius is followed along a 10 m arc, which
 // is straight to within 18 mm over 1.2 m), and the arc runs along the circle for as long as the
 // beam meets that face near it.
@@ -127,20 +136,33 @@ Path arcAlongOneFace(const scene::Scene& world, const Eigen::AlignedBox3d& box, 
   for (int k = 0; k < 16; ++k) {
     const Eigen::Vector2d dir = unit(k * kPi / 8.0);
     const Eigen::Vector2d across(-dir.y(), dir.x());
+    // The view's longest run of neighbouring hits whose normal turns by under 20 degrees from one
+    // to the next: one face, not two faces meeting at an edge (a box seen across its corner).
     std::vector<Eigen::Vector2d> p, n;
-    for (double s = -half; s <= half; s += kStep)
-      if (auto hit = levelHit(world, {axis + s * across - far * dir, dir}, z, 2.0 * far)) {
-        p.push_back(hit->point_world.head<2>());
-        n.push_back(hit->normal_world.head<2>().normalized());
+    auto keep = [&] {
+      if (p.size() > points.size()) {
+        points = p;
+        normals = n;
       }
-    if (p.size() > points.size()) {
-      points = std::move(p);
-      normals = std::move(n);
+      p.clear();
+      n.clear();
+    };
+    for (double s = -half; s <= half; s += kStep) {
+      const auto hit = levelHit(world, {axis + s * across - far * dir, dir}, z, 2.0 * far);
+      if (!hit) {
+        keep();
+        continue;
+      }
+      const Eigen::Vector2d normal = hit->normal_world.head<2>().normalized();
+      if (!n.empty() && n.back().dot(normal) < std::cos(20.0 * kPi / 180.0)) keep();
+      p.push_back(hit->point_world.head<2>());
+      n.push_back(normal);
     }
+    keep();
   }
   if (points.size() < 3)
-    throw std::runtime_error("no side of the mesh '" + mesh_path +
-                             "' faces a level sensor at height " + std::to_string(z) + " m");
+    throw std::runtime_error(
+        fmt::format("no side of the mesh '{}' faces a level sensor at z {:.3f} m", mesh_path, z));
 
   // Kasa's algebraic circle fit: x^2 + y^2 + a x + b y + c = 0 in the least-squares sense.
   Eigen::MatrixXd A(points.size(), 3);
@@ -186,14 +208,17 @@ Path arcAlongOneFace(const scene::Scene& world, const Eigen::AlignedBox3d& box, 
   };
   auto onFace = [&](double a) {
     const auto hit = levelHit(world, rayAt(a), z, radius + 2.0 * far);
-    return hit && std::abs((hit->point_world.head<2>() - center).norm() - radius) < 0.06;
+    // On the near side of the centre (not the far side of a C seen through its opening), and
+    // near the circle.
+    return hit && (!convex || hit->distance_m < far + radius) &&
+           std::abs((hit->point_world.head<2>() - center).norm() - radius) < 0.06;
   };
   const Eigen::Vector2d mid = points[points.size() / 2] - center;
   const double a_mid = std::atan2(mid.y(), mid.x());
   const double da = kStep / radius;
   double lo = a_mid, hi = a_mid;
-  while (hi - a_mid < kPi && onFace(hi + da)) hi += da;
-  while (a_mid - lo < kPi && onFace(lo - da)) lo -= da;
+  while (hi - lo < 2.0 * kPi && onFace(hi + da)) hi += da;
+  while (hi - lo < 2.0 * kPi && onFace(lo - da)) lo -= da;
   Path path;
   path.center = center;
   auto hitAt = [&](double a) { return levelHit(world, rayAt(a), z, radius + 2.0 * far); };
@@ -206,8 +231,10 @@ Path arcAlongOneFace(const scene::Scene& world, const Eigen::AlignedBox3d& box, 
   // 3 cm of the face kept clear at each end, for slip and the beam's footprint.
   const double margin = 0.03 / radius;
   if ((hi - lo - 2.0 * margin) * radius < 0.05)
-    throw std::runtime_error("the face of the mesh '" + mesh_path + "' that the sensor sees at " +
-                             std::to_string(z) + " m is under 11 cm wide: too small to follow");
+    throw std::runtime_error(fmt::format(
+        "the face of the mesh '{}' that the sensor sees at z {:.3f} m is under 11 cm wide: too "
+        "small to follow",
+        mesh_path, z));
   path.start = rayAt(lo + margin);
   path.sweep_deg = (hi - lo - 2.0 * margin) * 180.0 / kPi;
   path.back = true;
@@ -233,9 +260,10 @@ io::ScenarioConfig planForMesh(const std::string& mesh_path, const io::ScenarioC
   const double home_z_world = c.robot.arm_base_height_m + c.robot.home_z_m;
   const double z = std::clamp(box.center().z(), home_z_world - 0.25, home_z_world + 0.25);
   if (z < box.min().z() || z > box.max().z())
-    throw std::runtime_error(
-        "the mesh '" + mesh_path + "' lies outside the heights the arm reaches (" +
-        std::to_string(home_z_world - 0.25) + " to " + std::to_string(home_z_world + 0.25) + " m)");
+    throw std::runtime_error(fmt::format(
+        "the mesh '{}' spans z {:.3f} to {:.3f} m, outside the heights the arm reaches ({:.3f} "
+        "to {:.3f} m): place it with object.position_m, or check its units (object.scale)",
+        mesh_path, box.min().z(), box.max().z(), home_z_world - 0.25, home_z_world + 0.25));
   c.robot.home_z_m = z - c.robot.arm_base_height_m;
 
   const double far = box.diagonal().norm() + 1.0;
@@ -247,7 +275,11 @@ io::ScenarioConfig planForMesh(const std::string& mesh_path, const io::ScenarioC
       const Eigen::Vector2d u = unit(a);
       return levelHit(world, {axis + far * u, -u}, z, 2.0 * far);
     };
-    path.normal_turn = normalTurn(hitAt, kPi, 3.0 * kPi, kPi / 360.0, kPi / 36.0);
+    // Differenced over 2 cm of the surface, so that a coarse mesh's facets do not count as turns.
+    const auto start_hit = hitAt(kPi);
+    const double r = start_hit ? (start_hit->point_world.head<2>() - axis).norm() : 0.0;
+    const double window = std::clamp(0.02 / std::max(r, 1e-3), kPi / 360.0, kPi / 4.0);
+    path.normal_turn = normalTurn(hitAt, kPi, 3.0 * kPi, kPi / 360.0, window);
   } else {
     path = arcAlongOneFace(world, box, z, far, mesh_path);
   }
@@ -271,8 +303,8 @@ io::ScenarioConfig planForMesh(const std::string& mesh_path, const io::ScenarioC
     return true;
   };
   if (!placeAt(z))
-    throw std::runtime_error("no side of the mesh '" + mesh_path + "' faces the sensor at height " +
-                             std::to_string(z) + " m");
+    throw std::runtime_error(
+        fmt::format("no side of the mesh '{}' faces the sensor at z {:.3f} m", mesh_path, z));
   // A surface, not a curve: three passes climbing the mesh, with a z raster between them so the
   // map sees patches, not lines (a single scan line leaves its 3-D normal undetermined). The
   // band they cover is where, seen from the start, the surface faces the beam and the arm can
@@ -310,6 +342,10 @@ io::ScenarioConfig planForMesh(const std::string& mesh_path, const io::ScenarioC
     amplitude = std::clamp(0.25 * (hi - lo), 0.005, 0.02);
     first = std::clamp(z, lo + amplitude, std::max(lo + amplitude, hi - amplitude));
     room = std::max(0.0, hi - amplitude - first);
+    // Started at the top of the band (a tall object, whose mid-height is above what the arm
+    // reaches comfortably): the passes climb down instead.
+    const double below = std::max(0.0, first - amplitude - lo);
+    if (below > room) room = -below;
     if (first != z && !placeAt(first)) placeAt(z);
   }
   c.trajectory.center_m = path.center;
@@ -327,16 +363,17 @@ io::ScenarioConfig planForMesh(const std::string& mesh_path, const io::ScenarioC
   // turn at half that, so the beam keeps up. Not below 2 cm/s, where a pass would take too long.
   const double turn_limit = 0.5 * c.map_control.delta_rad * c.controller.rate_hz;  // rad/s
   if (path.normal_turn * c.trajectory.speed_mps / r_origin > turn_limit)
-    c.trajectory.speed_mps = std::max(0.02, turn_limit * r_origin / path.normal_turn);
+    c.trajectory.speed_mps =
+        std::min(c.trajectory.speed_mps, std::max(0.02, turn_limit * r_origin / path.normal_turn));
   c.coverage.passes = 3;
-  c.coverage.z_step_m = std::clamp(room / 2.0, 0.0, 0.08);
+  c.coverage.z_step_m = std::clamp(room / 2.0, -0.08, 0.08);
   c.coverage.raster_amplitude_m = amplitude;
   c.coverage.raster_period_s = 0.6;
   c.map.normal_radius_m = 0.02;
   if (description) {
     const double first_z = c.robot.arm_base_height_m + c.robot.home_z_m;
     *description = fmt::format(
-        "planned: {} about ({:.3f}, {:.3f}) at {:.2f} m/s; {} passes from z {:.3f} m, {:.3f} m "
+        "planned: {} about ({:.3f}, {:.3f}) at {:.2f} m/s; {} passes from z {:.3f} m, {:+.3f} m "
         "apart, z raster +-{:.3f} m",
         path.back ? fmt::format("an arc of {:.1f} deg and back", path.sweep_deg) : "a full circle",
         path.center.x(), path.center.y(), c.trajectory.speed_mps, c.coverage.passes, first_z,
@@ -345,6 +382,12 @@ io::ScenarioConfig planForMesh(const std::string& mesh_path, const io::ScenarioC
       *description +=
           "; the arm holds the sensor along the surface's normal at no height in "
           "view, so the passes stay at one height";
+    const double size = box.diagonal().norm();
+    if (size > 20.0)
+      *description += fmt::format(
+          "; the mesh is {:.0f} m across: if its units are millimetres, add "
+          "--set object.scale=0.001",
+          size);
   }
   return c;
 }
