@@ -138,6 +138,19 @@ TEST(Cli, ReplayRebuildsTheRunFromItsLog) {
   EXPECT_GT(jsonNumber(again, "points"), 700);
   // The rays are integrated in the same batches as live, so the octree is the same, byte for byte.
   EXPECT_EQ(readText(d / "run" / "replay" / "map.bt"), readText(d / "run" / "map.bt"));
+  // With registration the log holds each sample as the map got it, in the corrected frame: the
+  // replay (which does not register again) rebuilds the same map.
+  const Result reg = surfmap(
+      "run datasets/scenarios/barrel_band.yaml --set duration_s=40 --set rates.log_hz=300 "
+      "--set map.register=true --set reconstruction.enabled=false --out '" +
+      (d / "registered").string() + "'");
+  ASSERT_EQ(reg.code, 0) << reg.output;
+  EXPECT_NE(reg.output.find("registration: "), std::string::npos) << reg.output;
+  EXPECT_EQ(reg.output.find("registration: 0 corrections"), std::string::npos) << reg.output;
+  const Result reg_replay = surfmap("replay '" + (d / "registered" / "log.csv").string() + "'");
+  ASSERT_EQ(reg_replay.code, 0) << reg_replay.output;
+  EXPECT_EQ(readText(d / "registered" / "replay" / "map.bt"),
+            readText(d / "registered" / "map.bt"));
   // Its own folder can be replaced.
   const Result forced = surfmap("replay '" + (d / "run" / "log.csv").string() + "' --out '" +
                                 (d / "run" / "replay").string() + "' --force");

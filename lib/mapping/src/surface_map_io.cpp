@@ -225,6 +225,11 @@ void SurfaceMap::savePcd(const std::string& path) const {
     // The typed writer packs the registered fields; the PCLPointCloud2 one would also write the
     // struct's alignment padding as "_" fields.
     pcl::PCDWriter writer;
+    if (cloud.empty()) {  // the writer refuses an empty cloud (and says so on stderr)
+      std::ofstream out(tmp, std::ios::binary);
+      out << pcl::PCDWriter::generateHeader(cloud, 0) << "DATA binary\n";
+      return static_cast<bool>(out.flush());
+    }
     return writer.writeBinary(tmp, cloud) == 0;
   });
 }

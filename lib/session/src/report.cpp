@@ -70,7 +70,7 @@ std::string metricsJson(const io::ScenarioConfig& cfg, const Metrics& m,
       {"cycles_driving_the_arm", m.map_cycles_used}};
   if (cfg.registration.enabled)
     j["map"]["registration"] = {{"updates", m.registration_updates},
-                                {"final_shift_m", m.registration_shift_m},
+                                {"final_shift_at_robot_m", m.registration_shift_m},
                                 {"final_yaw_deg", m.registration_yaw_deg},
                                 {"rms_before_m", m.registration_rms_before_m},
                                 {"rms_after_m", m.registration_rms_after_m}};
@@ -116,7 +116,8 @@ std::string summary(const io::ScenarioConfig& cfg, const Metrics& m,
         m.map_points, m.map_refused);
   if (cfg.registration.enabled)
     s += fmt::format(
-        "  registration: {} corrections, last {:.1f} mm and {:.2f} deg; point-to-plane RMS "
+        "  registration: {} corrections, the map frame {:.1f} mm and {:.2f} deg off odometry at "
+        "the end; point-to-plane RMS "
         "{:.2f} -> {:.2f} mm\n",
         m.registration_updates, 1e3 * m.registration_shift_m, m.registration_yaw_deg,
         1e3 * m.registration_rms_before_m, 1e3 * m.registration_rms_after_m);

@@ -199,6 +199,20 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
         << "and robot.start)";
       throw std::runtime_error(m.str());
     }
+    // The map's octree spans 2^15 voxels either side of the world origin: beyond it every sample
+    // would be refused. A mesh in millimetres read as metres puts the robot there.
+    const double extent = cfg.map.resolution_m * 32768.0;
+    const double farthest =
+        base_world.cwiseAbs().maxCoeff() + reach + cfg.sensor.length_m + cfg.sensor.max_range_m;
+    if (farthest >= extent) {
+      std::ostringstream m;
+      m.precision(4);
+      m << "the robot works up to " << farthest << " m from the world origin, beyond the map's +-"
+        << extent << " m at map.resolution_m = " << cfg.map.resolution_m
+        << " (a mesh in millimetres? --set object.scale=0.001; or move the object nearer the "
+           "origin with object.position_m)";
+      throw std::runtime_error(m.str());
+    }
   }
 
   // --- control and the map
@@ -243,7 +257,8 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
   Eigen::Isometry3d T_map_odom = Eigen::Isometry3d::Identity();
   std::deque<std::pair<double, Eigen::Vector3d>> recent;  // (t, point in the map frame)
   std::deque<std::pair<double, long>> map_sizes;          // (t, map size) per controller cycle
-  long reference = 0;  // how many of the map's points are older than min_age_s
+  long reference = 0;         // how many of the map's points are older than min_age_s
+  double yaw_map_odom = 0.0;  // the map frame's turn from the odometry frame
   double next_registration_t = cfg.registration.every_s;
   double reg_before_sum = 0.0, reg_after_sum = 0.0;
   int reg_updates = 0;
@@ -314,6 +329,9 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
           reference = map_sizes.front().second;
           map_sizes.pop_front();
         }
+        // After a gap in the returns the window could reach into the reference: trim it here too.
+        while (!recent.empty() && recent.front().first < t - cfg.registration.window_s)
+          recent.pop_front();
         if (t >= next_registration_t - 1e-9 && reference > 0) {
           next_registration_t = t + cfg.registration.every_s;
           // At most 100 of the window's points, evenly spread (a second of samples at 100 Hz):
@@ -330,8 +348,8 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
           if (a.valid) {
             T_map_odom = a.correction * T_map_odom;
             for (auto& r : recent) r.second = a.correction * r.second;
-            if (point_W) point_W = a.correction * *point_W;
-            if (origin_W) origin_W = a.correction * *origin_W;
+            // The latest sample stays as the map holds it (and as the log writes it); the
+            // correction places the next one.
             ++reg_updates;
             reg_before_sum += a.rms_before_m;
             reg_after_sum += a.rms_after_m;
@@ -346,7 +364,7 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
       // The arm seen from the map frame (the odometry frame when registration is off).
       const Eigen::Isometry3d T_arm_W =
           (T_map_odom * toIsometry(odometry.pose()) * T_platform_arm).inverse();
-      const double yaw_map_odom = std::atan2(T_map_odom.linear()(1, 0), T_map_odom.linear()(0, 0));
+      yaw_map_odom = std::atan2(T_map_odom.linear()(1, 0), T_map_odom.linear()(0, 0));
       if (map_mode && local.valid) {
         // The map knows the surface around the point: aim along its normal, in 3-D.
         const control::MapGoal g = map_ctl.update(mapEstimate(local, *point_W), z_target);
@@ -430,8 +448,8 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
       const double goal_theta_b = robot::ArmKinematics::planar(T_goal).theta;
       series.addCycle(out, true_theta_s, goal_theta_b, hand_meas.theta, truth, odo);
       if (local.valid && reading.true_hit)
-        series.addMapNormal(local.normal_world, reading.true_hit->normal_world, odo.theta,
-                            truth.theta, source == kSourceMap);
+        series.addMapNormal(local.normal_world, reading.true_hit->normal_world,
+                            odo.theta + yaw_map_odom, truth.theta, source == kSourceMap);
     }
     if (control::Clock::due(n, div_ik))
       setpoint = ik.step(drive.encoderJoints(), T_goal, div_ik * dt);
@@ -457,7 +475,9 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
   result.metrics.map_refused = static_cast<int>(stats.refused_nonfinite + stats.refused_range);
   result.metrics.registration_updates = reg_updates;
   if (reg_updates > 0) {
-    result.metrics.registration_shift_m = T_map_odom.translation().head<2>().norm();
+    // Where the robot ends: how far the map frame has moved from odometry there.
+    const Eigen::Vector3d robot = toIsometry(odometry.pose()).translation();
+    result.metrics.registration_shift_m = (T_map_odom * robot - robot).head<2>().norm();
     result.metrics.registration_yaw_deg =
         std::atan2(T_map_odom.linear()(1, 0), T_map_odom.linear()(0, 0)) * 180.0 / kPi;
     result.metrics.registration_rms_before_m = reg_before_sum / reg_updates;

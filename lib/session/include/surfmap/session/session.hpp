@@ -36,8 +36,9 @@ struct Metrics {
   // high-frequency part of its yaw in the platform frame, and how often it drove the arm.
   double map_normal_rms_deg = 0, map_normal_highfreq_std_deg = 0;
   int map_answers = 0, map_cycles_used = 0, map_points = 0, map_refused = 0;
-  // Scan-to-map registration (map.register): the corrections applied, the last one's total
-  // shift and turn, and the matched points' point-to-plane RMS before and after each (mean).
+  // Scan-to-map registration (map.register): the corrections applied, how far the map frame
+  // sits from odometry at the end (the shift at the robot's final position, and the turn), and
+  // the matched points' point-to-plane RMS before and after each correction (mean).
   int registration_updates = 0;
   double registration_shift_m = 0, registration_yaw_deg = 0;
   double registration_rms_before_m = 0, registration_rms_after_m = 0;
