@@ -43,19 +43,22 @@ std::size_t& sizeOf(void* payload) {
   return *reinterpret_cast<std::size_t*>(static_cast<char*>(payload) - kHeader);
 }
 
+// A fresh block from the arena's top, or nullptr when the arena is full.
 void* bump(std::size_t bytes, std::size_t align) {
   const auto at = reinterpret_cast<std::uintptr_t>(arena.top) + kHeader;
   const std::uintptr_t payload = (at + align - 1) / align * align;
-  if (payload + bytes > reinterpret_cast<std::uintptr_t>(arena.end)) throw std::bad_alloc();
+  if (payload + bytes > reinterpret_cast<std::uintptr_t>(arena.end)) return nullptr;
   arena.top = reinterpret_cast<char*>(payload + bytes);
   void* p = reinterpret_cast<void*>(payload);
   sizeOf(p) = bytes;
   return p;
 }
 
+// nullptr when the arena is full: the caller falls back to malloc (release() tells the two apart
+// by address), so a long reconstruction is never refused for the arena's sake.
 void* arenaAlloc(std::size_t n, std::size_t align) {
   const std::size_t bytes = (n == 0 ? 16 : (n + 15) / 16 * 16);
-  if (align > 16) return bump(bytes, align);  // rare; such blocks are not reused
+  if (align > 16) return bump(bytes, align);  // rare; freed, they join the lists by size
   if (bytes <= kSmallLimit) {
     FreeBlock*& list = arena.small[bytes / 16];
     if (list) {
@@ -65,12 +68,17 @@ void* arenaAlloc(std::size_t n, std::size_t align) {
     }
     return bump(bytes, 16);
   }
-  for (FreeBlock** link = &arena.large; *link; link = &(*link)->next)
-    if (sizeOf(*link) >= bytes) {
-      FreeBlock* b = *link;
-      *link = b->next;
-      return b;
-    }
+  // Large blocks: the smallest freed one that fits, if it is at most twice the request.
+  FreeBlock** best = nullptr;
+  for (FreeBlock** link = &arena.large; *link; link = &(*link)->next) {
+    const std::size_t size = sizeOf(*link);
+    if (size >= bytes && size <= 2 * bytes && (!best || size < sizeOf(*best))) best = link;
+  }
+  if (best) {
+    FreeBlock* b = *best;
+    *best = b->next;
+    return b;
+  }
   return bump(bytes, 16);
 }
 
@@ -87,7 +95,9 @@ void arenaFree(void* p) {
 }
 
 void* allocate(std::size_t n, std::size_t align) {
-  if (arena.active) return arenaAlloc(n, align);
+  if (n > (std::size_t{1} << 60) || align > (std::size_t{1} << 30)) throw std::bad_alloc();
+  if (arena.active)
+    if (void* p = arenaAlloc(n, align)) return p;
   void* p = align > alignof(std::max_align_t)
                 ? std::aligned_alloc(align, (n + align - 1) / align * align)
                 : std::malloc(n == 0 ? 1 : n);

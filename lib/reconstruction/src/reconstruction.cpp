@@ -274,12 +274,18 @@ void writeString(int fd, const std::string& s) {
   CGAL::get_default_random() = CGAL::Random(static_cast<unsigned int>(c.seed));
   // And its allocations from a heap of its own, so that their addresses, by which the advancing
   // front breaks some ties, do not depend on the parent's heap either.
-  detail::useFreshHeap();
+  const bool own_heap = detail::useFreshHeap();
   try {
     const Computed r = compute(pts, method, c);
     status = 0;
     writeAll(fd, &status, 1);
-    writeString(fd, r.note);
+    std::string note = r.note;
+    if (!own_heap)
+      note =
+          "the worker's own heap could not be reserved, so ties may break differently from "
+          "another call's" +
+          (note.empty() ? std::string() : "; " + note);
+    writeString(fd, note);
     const std::int64_t counts[3] = {static_cast<std::int64_t>(r.mesh.vertices.size()),
                                     static_cast<std::int64_t>(r.mesh.faces.size()), r.removed};
     writeAll(fd, counts, sizeof counts);
