@@ -807,3 +807,111 @@ TEST(SurfaceMapAlign, NoReferenceOrNoMatchIsNoAnswer) {
   std::vector<Eigen::Vector3d> few(5, Eigen::Vector3d(kRadius_m + 0.001, 0.0, 0.02));
   EXPECT_FALSE(map.alignPlanar(few, map.size()).valid);
 }
+
+// ---- (h) the pooled octree ----
+
+namespace {
+
+octomap::point3d toOctoPoint(const Eigen::Vector3d& v) {
+  return octomap::point3d(static_cast<float>(v.x()), static_cast<float>(v.y()),
+                          static_cast<float>(v.z()));
+}
+
+std::string binaryOf(const octomap::AbstractOccupancyOcTree& tree) {
+  std::ostringstream os;
+  tree.writeBinaryConst(os);
+  return os.str();
+}
+
+}  // namespace
+
+// SurfaceMap keeps its voxels in a PooledOcTree: the same batches must leave it node for node the
+// tree they leave in an octomap::OcTree (which the test above ties to OctoMap's own updates), its
+// .bt bytes must be OcTree's and load into one, and trees created and destroyed beside it (the
+// pool is shared) must not disturb it.
+TEST(RayBatchTest, PooledTreeIdenticalToOcTreeAndItsFilesLoadIntoOcTree) {
+  const SurfaceMapConfig config;
+  std::mt19937 rng(11);
+  auto samples = scanCylinder(rng);
+  samples.resize(samples.size() / 3);  // a third of the drum is enough, and three times faster
+  octomap::OcTree plain(config.resolution_m);
+  surfmap::mapping::PooledOcTree pooled(config.resolution_m);
+  plain.setProbHit(config.prob_hit);
+  plain.setProbMiss(config.prob_miss);
+  pooled.setProbHit(config.prob_hit);
+  pooled.setProbMiss(config.prob_miss);
+  surfmap::mapping::RayBatch plain_batch, pooled_batch;
+  for (int pass = 0; pass < 3; ++pass) {
+    for (std::size_t i = 0; i < samples.size(); ++i) {
+      const octomap::point3d o = toOctoPoint(samples[i].origin_world);
+      const octomap::point3d p = toOctoPoint(samples[i].point_world);
+      plain_batch.add(o, p);
+      pooled_batch.add(o, p);
+      if ((i + 1) % 10 == 0) {
+        plain_batch.integrate(plain);
+        pooled_batch.integrate(pooled);
+      }
+    }
+    plain_batch.integrate(plain);
+    pooled_batch.integrate(pooled);
+    {
+      // A second pooled tree lives and dies in between.
+      surfmap::mapping::PooledOcTree other(config.resolution_m);
+      surfmap::mapping::RayBatch other_batch;
+      for (int i = 0; i < 50; ++i)
+        other_batch.add(toOctoPoint(samples[i].origin_world), toOctoPoint(samples[i].point_world));
+      other_batch.integrate(other);
+      EXPECT_GT(other.size(), 1000u);
+    }
+    std::ostringstream got, want;
+    pooled.write(got);
+    plain.write(want);
+    EXPECT_GT(plain.size(), 30000u);
+    EXPECT_EQ(pooled.size(), plain.size()) << "pass " << pass;
+    EXPECT_TRUE(got.str() == want.str()) << "pass " << pass;
+  }
+
+  const std::string bytes = binaryOf(pooled);
+  EXPECT_TRUE(bytes == binaryOf(plain));
+  EXPECT_NE(bytes.find("\nid OcTree\n"), std::string::npos);
+  octomap::OcTree as_octree(0.1);
+  std::istringstream in(bytes);
+  ASSERT_TRUE(as_octree.readBinary(in));
+  EXPECT_EQ(as_octree.size(), plain.size());
+  EXPECT_TRUE(binaryOf(as_octree) == bytes);
+  surfmap::mapping::PooledOcTree reloaded(0.1);
+  std::istringstream in_again(bytes);
+  ASSERT_TRUE(reloaded.readBinary(in_again));
+  EXPECT_TRUE(binaryOf(reloaded) == bytes);
+}
+
+// The file SurfaceMap writes is the one an octomap::OcTree fed the same batches writes, byte for
+// byte, and OctoMap's own reader (octovis, OcTree::readBinary) takes it.
+TEST_F(SurfaceMapFiles, SavedOctreeIsOctomapsOwnFile) {
+  const SurfaceMapConfig config;
+  std::mt19937 rng(12);
+  const auto samples = scanPlane(0.0, 0.1, true, rng, 0.02);
+  SurfaceMap map(config);
+  octomap::OcTree plain(config.resolution_m);
+  plain.setProbHit(config.prob_hit);
+  plain.setProbMiss(config.prob_miss);
+  surfmap::mapping::RayBatch batch;
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    ASSERT_TRUE(map.insert(samples[i]));
+    batch.add(toOctoPoint(samples[i].origin_world), toOctoPoint(samples[i].point_world));
+    if ((i + 1) % 10 == 0) {
+      map.integrate();
+      batch.integrate(plain);
+    }
+  }
+  batch.integrate(plain);
+  map.saveOctree(path("map.bt"));
+  std::ifstream file(path("map.bt"), std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(file)), std::istreambuf_iterator<char>());
+  EXPECT_GT(plain.size(), 1000u);
+  EXPECT_TRUE(bytes == binaryOf(plain));
+  octomap::OcTree loaded(0.1);
+  ASSERT_TRUE(loaded.readBinary(path("map.bt")));
+  EXPECT_EQ(loaded.size(), plain.size());
+  EXPECT_TRUE(binaryOf(loaded) == bytes);
+}

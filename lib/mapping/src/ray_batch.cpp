@@ -3,8 +3,12 @@
 
 #include <algorithm>
 #include <array>
+#include <boost/pool/singleton_pool.hpp>
+#include <cassert>
 #include <cmath>
 #include <limits>
+#include <mutex>
+#include <new>
 
 namespace surfmap::mapping {
 namespace {
@@ -36,16 +40,30 @@ std::uint64_t mortonStep(std::uint64_t code, int axis, int step) {
   return along | (code & ~mask);
 }
 
-// LSD radix sort, one byte a pass, skipping the bytes all codes share: a cycle's rays span a few
-// dozen voxels, so only the low three or four bytes of its codes differ. On a cycle's ~1000 codes
-// this takes ~6 us against ~37 us for std::sort.
+// Entries of the code vector: one 2x2x2 block of finest voxels, i.e. a leaf's parent, as
+// (Morton code >> 3) << 16 | occupied mask << 8 | free mask, bit i of a mask for child i. Merging
+// the voxels of a block while walking halves what is sorted and lets the tree pass stop one level
+// above the leaves.
+constexpr unsigned kBlockShift = 16;
+std::uint64_t blockEntry(std::uint64_t code, bool occupied) {
+  const std::uint64_t bit = std::uint64_t{1} << (code & 7u);
+  return (code >> 3) << kBlockShift | (occupied ? bit << 8 : bit);
+}
+std::uint64_t blockOf(std::uint64_t entry) { return entry >> kBlockShift; }
+unsigned occupiedMask(std::uint64_t entry) { return (entry >> 8) & 0xffu; }
+unsigned freeMask(std::uint64_t entry) { return entry & 0xffu; }
+
+// LSD radix sort on the block code, one byte a pass, skipping the bytes all codes share: a cycle's
+// rays span a few dozen voxels, so only the low three or four bytes of its codes differ. On a
+// cycle's ~1000 codes this takes ~6 us against ~37 us for std::sort. The masks are not sorted on:
+// entries of one block are merged afterwards whatever their order.
 void radixSort(std::vector<std::uint64_t>& codes, std::vector<std::uint64_t>& scratch) {
-  constexpr int kPasses = 7;  // 49 bits used: 3 x 16 key bits and the occupied flag
+  constexpr int kFirst = kBlockShift / 8, kPasses = 8;  // 45 block code bits above the masks
   std::array<std::array<std::uint32_t, 256>, kPasses> counts{};
   for (const std::uint64_t c : codes)
-    for (int p = 0; p < kPasses; ++p) ++counts[p][(c >> (8 * p)) & 0xffu];
+    for (int p = kFirst; p < kPasses; ++p) ++counts[p][(c >> (8 * p)) & 0xffu];
   scratch.resize(codes.size());
-  for (int p = 0; p < kPasses; ++p) {
+  for (int p = kFirst; p < kPasses; ++p) {
     if (counts[p][(codes.front() >> (8 * p)) & 0xffu] == codes.size()) continue;
     std::uint32_t offset = 0;
     for (std::uint32_t& count : counts[p]) {
@@ -61,16 +79,17 @@ void radixSort(std::vector<std::uint64_t>& codes, std::vector<std::uint64_t>& sc
 // octomap's computeRayKeys (OcTreeBaseImpl.hxx: Amanatides & Woo's 3-D DDA) step for step and in
 // the same floating-point arithmetic, so that it visits the same voxels, but stepping the current
 // voxel's Morton code directly instead of filling a KeyRay whose keys are then each spread into a
-// code: that round trip was a fifth of a cycle. Appends (code << 1) of the ray's free voxels,
-// i.e. all but the end voxel.
-void appendFreeCodes(const octomap::OcTree& tree, const octomap::point3d& origin,
-                     const octomap::point3d& end, std::vector<std::uint64_t>& codes) {
+// code: that round trip was a fifth of a cycle. Appends the ray's free voxels (all but the end
+// voxel) as block entries, consecutive voxels of one block in one entry.
+template <class Tree>
+void appendFreeCodes(const Tree& tree, const octomap::point3d& origin, const octomap::point3d& end,
+                     std::vector<std::uint64_t>& codes) {
   octomap::OcTreeKey key_origin, key_end;
   if (!tree.coordToKeyChecked(origin, key_origin) || !tree.coordToKeyChecked(end, key_end)) return;
   if (key_origin == key_end) return;
   std::uint64_t code = morton(key_origin);
   const std::uint64_t end_code = morton(key_end);
-  codes.push_back(code << 1);
+  std::uint64_t entry = blockEntry(code, false);
 
   octomap::point3d direction = end - origin;
   const float length = static_cast<float>(direction.norm());
@@ -95,30 +114,76 @@ void appendFreeCodes(const octomap::OcTree& tree, const octomap::point3d& origin
         t_max[0] < t_max[1] ? (t_max[0] < t_max[2] ? 0 : 2) : (t_max[1] < t_max[2] ? 1 : 2);
     code = mortonStep(code, dim, step[dim]);
     t_max[dim] += t_delta[dim];
-    if (code == end_code) return;
     // Discretisation errors can step past the end voxel: stop at the ray's length, as octomap does.
-    if (std::min(std::min(t_max[0], t_max[1]), t_max[2]) > length) return;
-    codes.push_back(code << 1);
+    if (code == end_code || std::min(std::min(t_max[0], t_max[1]), t_max[2]) > length) break;
+    const std::uint64_t next = blockEntry(code, false);
+    if (blockOf(next) == blockOf(entry)) {
+      entry |= next;
+    } else {
+      codes.push_back(entry);
+      entry = next;
+    }
   }
+  codes.push_back(entry);
 }
+
+// Boost.Pool rather than an arena of our own: fixed-size chunks carved from blocks of up to 1 MiB,
+// one free store for every tree of the process behind its own mutex, so that maps may live in
+// different threads. A map's nodes are only ever freed by its own tree, so once no PooledOcTree is
+// left every chunk is free and the blocks go back to the system.
+struct NodePoolTag {};
+using NodePool = boost::singleton_pool<NodePoolTag, sizeof(PooledOcTreeNode),
+                                       boost::default_user_allocator_new_delete,
+                                       boost::details::pool::default_mutex, 4096, 65536>;
+std::mutex live_trees_mutex;
+long live_trees = 0;
 
 }  // namespace
 
-void RayBatch::integrate(octomap::OcTree& tree) {
+void* PooledOcTreeNode::operator new(std::size_t size) {
+  assert(size == sizeof(PooledOcTreeNode));
+  (void)size;
+  void* p = NodePool::malloc();
+  if (p == nullptr) throw std::bad_alloc();
+  return p;
+}
+
+void PooledOcTreeNode::operator delete(void* p) noexcept {
+  if (p != nullptr) NodePool::free(p);
+}
+
+PooledOcTree::PooledOcTree(double resolution_m)
+    : octomap::OccupancyOcTreeBase<PooledOcTreeNode>(resolution_m) {
+  const std::lock_guard<std::mutex> lock(live_trees_mutex);
+  ++live_trees;
+}
+
+PooledOcTree::~PooledOcTree() {
+  clear();  // now, while the pool is certainly alive; the base destructor finds the tree empty
+  const std::lock_guard<std::mutex> lock(live_trees_mutex);
+  if (--live_trees == 0) NodePool::purge_memory();
+}
+
+template <class Tree>
+void RayBatch::integrate(Tree& tree) {
   if (rays_.empty()) return;
   codes_.clear();
   for (const auto& [origin, end] : rays_) {
     appendFreeCodes(tree, origin, end, codes_);
-    codes_.push_back(morton(tree.coordToKey(end)) << 1 | 1u);
+    codes_.push_back(blockEntry(morton(tree.coordToKey(end)), true));
   }
-  // Unique voxels; sorting puts a voxel's occupied code after its free ones, and keeping the last
-  // of each run makes a voxel that holds an endpoint of this cycle occupied even if another ray of
-  // the cycle passes through it (the hit is evidence of surface, the pass a nearby grazing ray).
+  // One entry per block. A voxel that holds an endpoint of this cycle is occupied even if another
+  // ray of the cycle passes through it (the hit is evidence of surface, the pass a nearby grazing
+  // ray).
   radixSort(codes_, scratch_);
   std::size_t kept = 0;
-  for (std::size_t i = 0; i < codes_.size(); ++i)
-    if (i + 1 == codes_.size() || (codes_[i] >> 1) != (codes_[i + 1] >> 1))
-      codes_[kept++] = codes_[i];
+  for (std::size_t i = 0; i < codes_.size();) {
+    std::uint64_t merged = codes_[i];
+    for (++i; i < codes_.size() && blockOf(codes_[i]) == blockOf(merged); ++i) merged |= codes_[i];
+    const unsigned occupied = occupiedMask(merged);
+    codes_[kept++] =
+        blockOf(merged) << kBlockShift | occupied << 8 | (freeMask(merged) & ~occupied);
+  }
   codes_.resize(kept);
 
   if (tree.getRoot() == nullptr) {
@@ -126,14 +191,12 @@ void RayBatch::integrate(octomap::OcTree& tree) {
     // without changing any value.
     tree.updateNode(tree.coordToKey(rays_.front().second), 0.0f, true);
   }
-  tree_ = &tree;
   tree_depth_ = tree.getTreeDepth();
   hit_ = tree.getProbHitLog();
   miss_ = tree.getProbMissLog();
   clamp_min_ = tree.getClampingThresMinLog();
   clamp_max_ = tree.getClampingThresMaxLog();
-  apply(tree.getRoot(), false, 0, codes_.data(), codes_.data() + codes_.size());
-  tree_ = nullptr;
+  apply(tree, tree.getRoot(), false, 0, codes_.data(), codes_.data() + codes_.size());
   rays_.clear();
 }
 
@@ -149,27 +212,29 @@ void RayBatch::updateLeaf(octomap::OcTreeNode* leaf, bool occupied) const {
 // touched paths is visited once, and pruned on the way up as a non-lazy updateNode would. Returns
 // whether the node's value or shape changed, so that unchanged parents (all leaves below already
 // clamped) skip their recomputation.
-bool RayBatch::apply(octomap::OcTreeNode* node, bool just_created, unsigned depth,
+template <class Tree>
+bool RayBatch::apply(Tree& tree, typename Tree::NodeType* node, bool just_created, unsigned depth,
                      const std::uint64_t* begin, const std::uint64_t* end) {
-  octomap::OcTree& tree = *tree_;
   const float before = node->getLogOdds();
   bool changed = just_created;
   if (!just_created && !tree.nodeHasChildren(node)) {
     // A pruned block. Like updateNode's early abort: leave it when every update would only push
     // it further into its clamp (most free space, passed again and again), else expand it.
-    const bool all_hits = std::all_of(begin, end, [](std::uint64_t c) { return (c & 1u) != 0; });
-    const bool all_misses = std::none_of(begin, end, [](std::uint64_t c) { return (c & 1u) != 0; });
+    const bool all_hits =
+        std::none_of(begin, end, [](std::uint64_t c) { return freeMask(c) != 0; });
+    const bool all_misses =
+        std::none_of(begin, end, [](std::uint64_t c) { return occupiedMask(c) != 0; });
     if ((all_misses && before <= clamp_min_) || (all_hits && before >= clamp_max_)) return false;
     tree.expandNode(node);
     changed = true;
   }
-  const unsigned shift = 1 + 3 * (tree_depth_ - 1 - depth);
   if (depth + 1 == tree_depth_) {
-    // The children are voxels of the finest level, one unique code each: updated here rather
-    // than one call each.
-    for (const std::uint64_t* c = begin; c != end; ++c) {
-      const unsigned child = static_cast<unsigned>((*c >> shift) & 7u);
-      octomap::OcTreeNode* leaf;
+    // The children are voxels of the finest level, all in the one entry of this block: updated
+    // here rather than one call each.
+    const unsigned occupied = occupiedMask(*begin);
+    for (unsigned mask = occupied | freeMask(*begin); mask != 0; mask &= mask - 1) {
+      const unsigned child = static_cast<unsigned>(__builtin_ctz(mask));
+      typename Tree::NodeType* leaf;
       if (tree.nodeChildExists(node, child)) {
         leaf = tree.getNodeChild(node, child);
       } else {
@@ -177,11 +242,13 @@ bool RayBatch::apply(octomap::OcTreeNode* node, bool just_created, unsigned dept
         changed = true;
       }
       const float leaf_before = leaf->getLogOdds();
-      updateLeaf(leaf, (*c & 1u) != 0);
+      updateLeaf(leaf, (occupied >> child & 1u) != 0);
       changed |= leaf->getLogOdds() != leaf_before;
     }
   } else {
-    const std::uint64_t below = (std::uint64_t{1} << shift) - 1;  // bits of deeper levels
+    // Bits of the entries' block codes below this level's child index.
+    const unsigned shift = kBlockShift + 3 * (tree_depth_ - 2 - depth);
+    const std::uint64_t below = (std::uint64_t{1} << shift) - 1;
     for (const std::uint64_t* run = begin; run != end;) {
       const unsigned child = static_cast<unsigned>((*run >> shift) & 7u);
       // The run is sorted and shares every bit above this level: its codes for this child end at
@@ -193,19 +260,19 @@ bool RayBatch::apply(octomap::OcTreeNode* node, bool just_created, unsigned dept
         tree.createNodeChild(node, child);
         created = true;
       }
-      changed |= apply(tree.getNodeChild(node, child), created, depth + 1, run, stop);
+      changed |= apply(tree, tree.getNodeChild(node, child), created, depth + 1, run, stop);
       run = stop;
     }
   }
   if (!changed) return false;
-  return updateInner(node, before);
+  return updateInner(tree, node, before);
 }
 
 // pruneNode, else updateOccupancyChildren, in one look at the children instead of up to three
 // (isNodeCollapsible, pruneNode's own check, getMaxChildLogOdds out of line in liboctomap).
 // Returns whether the node's value or shape changed.
-bool RayBatch::updateInner(octomap::OcTreeNode* node, float before) const {
-  octomap::OcTree& tree = *tree_;
+template <class Tree>
+bool RayBatch::updateInner(Tree& tree, typename Tree::NodeType* node, float before) const {
   float max = -std::numeric_limits<float>::max();
   bool collapsible = true;
   float first = 0.0f;
@@ -214,7 +281,7 @@ bool RayBatch::updateInner(octomap::OcTreeNode* node, float before) const {
       collapsible = false;
       continue;
     }
-    const octomap::OcTreeNode* child = tree.getNodeChild(node, i);
+    const typename Tree::NodeType* child = tree.getNodeChild(node, i);
     const float value = child->getLogOdds();
     if (value > max) max = value;
     if (i == 0) first = value;
@@ -227,5 +294,8 @@ bool RayBatch::updateInner(octomap::OcTreeNode* node, float before) const {
   node->setLogOdds(max);
   return max != before;
 }
+
+template void RayBatch::integrate(octomap::OcTree&);
+template void RayBatch::integrate(PooledOcTree&);
 
 }  // namespace surfmap::mapping

@@ -3,11 +3,37 @@
 
 #include <octomap/OcTree.h>
 
+#include <cstddef>
 #include <cstdint>
+#include <string>
 #include <utility>
 #include <vector>
 
 namespace surfmap::mapping {
+
+// octomap::OcTreeNode whose memory comes from a pool: a map of a few million voxels otherwise
+// costs a malloc and a free per node, a quarter of a fresh map's integration time and most of its
+// teardown. Only the nodes themselves: OcTreeBaseImpl::allocNodeChildren's `new
+// AbstractOcTreeNode*[8]` cannot be redirected. Adds no members, so every node keeps OcTreeNode's
+// layout and the tree's serialisation is OcTree's, byte for byte.
+class PooledOcTreeNode final : public octomap::OcTreeNode {
+ public:
+  static void* operator new(std::size_t size);
+  static void operator delete(void* p) noexcept;
+};
+
+// An OcTree of pooled nodes: the same updates, files and queries as octomap::OcTree (its .bt files
+// say "OcTree" and load into one). Not copyable: OcTreeDataNode's copy constructor would clone
+// children as plain nodes.
+class PooledOcTree : public octomap::OccupancyOcTreeBase<PooledOcTreeNode> {
+ public:
+  explicit PooledOcTree(double resolution_m);
+  PooledOcTree(const PooledOcTree&) = delete;
+  PooledOcTree& operator=(const PooledOcTree&) = delete;
+  ~PooledOcTree() override;
+  PooledOcTree* create() const override { return new PooledOcTree(resolution); }
+  std::string getTreeType() const override { return "OcTree"; }
+};
 
 // Equivalent to, per cycle: collect the free keys (computeRayKeys) and end keys (coordToKey) of
 // all rays in KeySets, let occupied win over free, updateNode(key, ..., lazy) each unique key,
@@ -21,20 +47,22 @@ class RayBatch {
   }
   std::size_t size() const { return rays_.size(); }
   bool empty() const { return rays_.empty(); }
-  // Applies and forgets the queued rays.
-  void integrate(octomap::OcTree& tree);
+  // Applies and forgets the queued rays. Tree: octomap::OcTree or PooledOcTree.
+  template <class Tree>
+  void integrate(Tree& tree);
 
  private:
-  bool apply(octomap::OcTreeNode* node, bool just_created, unsigned depth,
+  template <class Tree>
+  bool apply(Tree& tree, typename Tree::NodeType* node, bool just_created, unsigned depth,
              const std::uint64_t* begin, const std::uint64_t* end);
   void updateLeaf(octomap::OcTreeNode* leaf, bool occupied) const;
-  bool updateInner(octomap::OcTreeNode* node, float before) const;
+  template <class Tree>
+  bool updateInner(Tree& tree, typename Tree::NodeType* node, float before) const;
 
   std::vector<std::pair<octomap::point3d, octomap::point3d>> rays_;
   // Scratch kept between cycles so that a cycle does not allocate.
-  std::vector<std::uint64_t> codes_;  // (Morton code << 1) | occupied
+  std::vector<std::uint64_t> codes_;  // one entry per 2x2x2 block, see ray_batch.cpp
   std::vector<std::uint64_t> scratch_;
-  octomap::OcTree* tree_ = nullptr;  // during integrate() only
   unsigned tree_depth_ = 0;
   float hit_ = 0.0f, miss_ = 0.0f, clamp_min_ = 0.0f, clamp_max_ = 0.0f;
 };

@@ -213,7 +213,7 @@ Occupancy SurfaceMap::occupancy(const Eigen::Vector3d& p_world) const {
 }
 
 std::vector<Eigen::Vector3d> SurfaceMap::occupiedVoxelCentres() const {
-  const octomap::OcTree& tree = impl_->tree;
+  const PooledOcTree& tree = impl_->tree;
   std::vector<Eigen::Vector3d> out;
   for (auto it = tree.begin_leafs(), end = tree.end_leafs(); it != end; ++it) {
     if (!tree.isNodeOccupied(*it)) continue;

@@ -27,7 +27,7 @@ struct SurfaceMap::Impl {
   pcl::octree::OctreePointCloudSearch<pcl::PointXYZ> index;
   std::vector<Eigen::Vector3f> origins;       // ray origin of cloud point i
   pcl::PointCloud<pcl::Normal>::Ptr normals;  // NaN until estimateNormals()
-  octomap::OcTree tree;
+  PooledOcTree tree;
   RayBatch batch;  // rays inserted since the last integrate()
   MapStats stats;
 };
