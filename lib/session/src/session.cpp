@@ -257,7 +257,9 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
   Eigen::Isometry3d T_map_odom = Eigen::Isometry3d::Identity();
   std::deque<std::pair<double, Eigen::Vector3d>> recent;  // (t, point in the map frame)
   std::deque<std::pair<double, long>> map_sizes;          // (t, map size) per controller cycle
-  long reference = 0;         // how many of the map's points are older than min_age_s
+  // How many of the map's points are older than min_age_s: a continued session's loaded map
+  // is older than anything this run adds.
+  long reference = map.size();
   double yaw_map_odom = 0.0;  // the map frame's turn from the odometry frame
   double next_registration_t = cfg.registration.every_s;
   double reg_before_sum = 0.0, reg_after_sum = 0.0;
