@@ -199,7 +199,7 @@ TEST(BenchSuite, ABadCaseFailsBeforeAnySimulation) {
 }
 
 TEST(BenchSuite, CommittedSuitesParseAndHaveTheIssuesTargets) {
-  for (const char* f : {"suite.yaml", "short.yaml"}) {
+  for (const char* f : {"suite.yaml", "short.yaml", "controller_params.yaml"}) {
     const session::BenchSuite s = session::loadSuite((kSource / "datasets/bench" / f).string());
     EXPECT_FALSE(s.cases.empty()) << f;
     for (const auto& c : s.cases)

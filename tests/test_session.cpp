@@ -408,3 +408,22 @@ TEST(Reconstruction, TheSpheresMeshDoesNotDependOnThePrecedingHeap) {
     EXPECT_EQ(again.mesh.vertices, first.mesh.vertices) << "round " << round;
   }
 }
+
+// The paper's "systematic experiments for the optimum" of M, mu and delta
+// (datasets/bench/controller_params.yaml): on the box's edge, where the normal jumps by 90 deg,
+// the paper's rate bound delta = 0.01 rad a cycle holds the beam ~30 deg off the normal; 0.02
+// lets it follow the edge, and costs the drum nothing. Measured, seeds 1 and 2: box 31.2 / 30.4
+// deg with 0.01, 7.2 / 10.3 with 0.02; drum 1.23 / 1.47 and 1.24 / 1.48.
+TEST(ControllerParams, ALooserRateBoundFollowsTheBoxEdge) {
+  auto orientation = [](const std::string& scenario, const std::string& delta, int seed) {
+    auto c = io::loadScenario(SURFMAP_SOURCE_DIR "/datasets/scenarios/" + scenario + ".yaml");
+    io::applyOverrides(c, {"controller.delta_rad=" + delta, "seed=" + std::to_string(seed)});
+    return session::simulate(c).metrics.orientation_rms_deg;
+  };
+  for (int seed : {1, 2}) {
+    SCOPED_TRACE(seed);
+    EXPECT_LT(orientation("box", "0.02", seed), orientation("box", "0.01", seed) / 2.0);
+    EXPECT_LT(orientation("paper_barrel", "0.02", seed),
+              orientation("paper_barrel", "0.01", seed) + 0.1);
+  }
+}
