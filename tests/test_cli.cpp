@@ -215,6 +215,11 @@ TEST(Cli, ObjectOutOfReachAndSurfaceNeverSeen) {
   expectRunError("--set 'object.position_m=[6, 6, 0]'", "out of the arm's reach");
   expectRunError("--set 'object.position_m=[-1.33, 0.95, 0]' --set duration_s=3",
                  "never saw the surface");
+  // A mesh in millimetres read as metres: refused before planning, with the fix.
+  expectRunError("--mesh meshes/barrel.ply --set object.scale=1000", "object.scale=0.001");
+  // A robot working beyond the map's octree (+-65.5 m at 2 mm) would have every sample refused.
+  expectRunError("--set 'object.position_m=[100, 0, 0]' --set robot.start.x_m=98.096",
+                 "beyond the map's +-65.54 m");
 }
 
 TEST(Cli, MeshCommand) {

@@ -255,6 +255,16 @@ io::ScenarioConfig planForMesh(const std::string& mesh_path, const io::ScenarioC
   const scene::Scene world(mesh);
   const Eigen::AlignedBox3d box = world.bounds();
   const Eigen::Vector2d axis = box.center().head<2>();
+  // The map's octree spans 2^15 voxels either side of the origin (the session refuses a robot
+  // working beyond it); a mesh reaching far past it is most likely in millimetres, and planning
+  // round it would take long for nothing.
+  const double extent = c.map.resolution_m * 32768.0;
+  const double reach = std::max(box.min().cwiseAbs().maxCoeff(), box.max().cwiseAbs().maxCoeff());
+  if (reach > 2.0 * extent)
+    throw std::runtime_error(fmt::format(
+        "the mesh '{}' reaches {:.0f} m from the world origin, beyond the map's +-{:.1f} m at "
+        "map.resolution_m = {}: a mesh in millimetres? --set object.scale=0.001",
+        mesh_path, reach, extent, c.map.resolution_m));
 
   // The beam at mid-height, within what the arm reaches comfortably about its home height.
   const double home_z_world = c.robot.arm_base_height_m + c.robot.home_z_m;
