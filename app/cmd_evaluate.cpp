@@ -84,7 +84,7 @@ void printTable(const evaluation::ReconstructionEvaluation& e,
   row(out, "accuracy", mm(a.accuracy_m), mm(s.accuracy_m), sw);
   // A side without truth samples (a scan line sweeps no area) has no completeness or recall.
   const auto truthSide = [](const evaluation::ReconstructionMetrics& m, const std::string& v) {
-    return m.truth_samples > 0 ? v : std::string("-");
+    return m.hasTruthSide() ? v : std::string("-");
   };
   row(out, "completeness", truthSide(a, mm(a.completeness_m)), truthSide(s, mm(s.completeness_m)),
       sw);

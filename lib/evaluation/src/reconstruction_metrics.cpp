@@ -392,9 +392,7 @@ scene::TriangleMesh loadMeshOrPoints(const std::string& path) {
 std::string toJson(const ReconstructionEvaluation& e, const ReconstructionMetricsConfig& config) {
   const auto metrics = [](const ReconstructionMetrics& m) {
     nlohmann::ordered_json j;
-    // Without truth samples (a scan line sweeps no area) there is no completeness, recall or
-    // F-score: null, not a perfect 0.
-    const bool truth = m.truth_samples > 0;
+    const bool truth = m.hasTruthSide();  // null where it does not exist
     const auto orNull = [truth](double v) {
       return truth ? nlohmann::ordered_json(v) : nlohmann::ordered_json(nullptr);
     };

@@ -352,9 +352,8 @@ BenchRun runConfigured(const BenchCase& c, const io::ScenarioConfig& cfg) {
   out.emplace_back("map_points", static_cast<double>(m.map_points));
   const evaluation::ReconstructionMetrics* rm =
       p.evaluation && p.evaluation->swept ? &*p.evaluation->swept : nullptr;
-  // A side without samples has no mean and no share: a single scan line sweeps no area of the
-  // truth (nothing surrounds a truth sample), so completeness and recall do not exist there.
-  const bool has_r = rm && rm->reconstruction_samples > 0, has_g = rm && rm->truth_samples > 0;
+  // A side without samples has no mean and no share (a single scan line has no truth side).
+  const bool has_r = rm && rm->hasReconstructionSide(), has_g = rm && rm->hasTruthSide();
   out.emplace_back("accuracy_mm", has_r ? mm(rm->accuracy_m) : std::nullopt);
   out.emplace_back("completeness_mm", has_g ? mm(rm->completeness_m) : std::nullopt);
   out.emplace_back("chamfer_l1_mm", has_r && has_g ? mm(rm->chamfer_l1_m) : std::nullopt);

@@ -115,7 +115,7 @@ std::string surfaceProductsSummary(const SurfaceProducts& p) {
       fmt::format("  reconstruction ({}): {} vertices, {} faces from {} points\n", p.method,
                   p.result.mesh.vertices.size(), p.result.mesh.faces.size(), p.input_points);
   if (!p.evaluation) return s;
-  if (p.evaluation->swept && p.evaluation->swept->truth_samples == 0) {
+  if (p.evaluation->swept && !p.evaluation->swept->hasTruthSide()) {
     // One scan line surrounds no truth sample: only the mesh-to-truth direction exists.
     const evaluation::ReconstructionMetrics& m = *p.evaluation->swept;
     s += fmt::format("  mesh vs truth: accuracy {:.2f} mm, precision", 1e3 * m.accuracy_m);

@@ -49,6 +49,11 @@ struct ReconstructionMetrics {
   std::vector<ThresholdScore> scores;  // one per configured threshold, in the same order
   std::size_t reconstruction_samples = 0;
   std::size_t truth_samples = 0;
+  // Without truth samples (a single scan line sweeps no area of the truth: nothing surrounds a
+  // truth sample) there is no completeness, Chamfer-L1, recall or F-score: not a perfect 0, no
+  // value. Every report (JSON null, table "-", summary) asks this.
+  bool hasTruthSide() const { return truth_samples > 0; }
+  bool hasReconstructionSide() const { return reconstruction_samples > 0; }
 };
 
 struct ReconstructionEvaluation {
