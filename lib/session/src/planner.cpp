@@ -26,20 +26,11 @@ namespace {
 bool reachable(const io::ScenarioConfig& c, const robot::ArmIk& ik, const Pose2& platform,
                const Eigen::Vector3d& hand_world, const Eigen::Vector3d& beam_world,
                Eigen::VectorXd& seed) {
-  const Eigen::Isometry3d T_world_arm =
-      toIsometry(platform) *
-      Eigen::Translation3d(c.controller.B_m, 0.0, c.robot.arm_base_height_m) *
-      Eigen::AngleAxisd(kPi, Eigen::Vector3d::UnitZ());
-  const Eigen::Vector3d x = beam_world.normalized();
-  Eigen::Vector3d z = Eigen::Vector3d::UnitZ() - x.z() * x;
-  if (z.norm() < 1e-6) return false;  // beam straight up or down: never planned for
-  z.normalize();
-  Eigen::Isometry3d T_world_hand = Eigen::Isometry3d::Identity();
-  T_world_hand.linear().col(0) = x;
-  T_world_hand.linear().col(1) = z.cross(x);
-  T_world_hand.linear().col(2) = z;
-  T_world_hand.translation() = hand_world;
-  const robot::IkResult r = ik.solve(seed, T_world_arm.inverse() * T_world_hand, 600);
+  const double up = beam_world.normalized().z();
+  if (1.0 - up * up < 1e-12) return false;  // beam straight up or down: never planned for
+  const Eigen::Isometry3d T_world_arm = toIsometry(platform) * platformToArm(c);
+  const robot::IkResult r =
+      ik.solve(seed, T_world_arm.inverse() * handGoalFrame(hand_world, beam_world), 600);
   const bool ok = r.converged || (r.position_error_m < 5e-4 && r.orientation_error_rad < 5e-3);
   if (ok) seed = r.q;
   return ok;

@@ -72,6 +72,24 @@ io::ScenarioConfig effective(const io::ScenarioConfig& in) {
 
 }  // namespace
 
+Eigen::Isometry3d handGoalFrame(const Eigen::Vector3d& hand, const Eigen::Vector3d& beam) {
+  const Eigen::Vector3d x = beam.normalized();
+  Eigen::Vector3d z = Eigen::Vector3d::UnitZ() - x.z() * x;
+  if (z.norm() < 1e-6) z = Eigen::Vector3d::UnitX() - x.x() * x;  // beam straight up or down
+  z.normalize();
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear().col(0) = x;
+  T.linear().col(1) = z.cross(x);
+  T.linear().col(2) = z;
+  T.translation() = hand;
+  return T;
+}
+
+Eigen::Isometry3d platformToArm(const io::ScenarioConfig& c) {
+  return Eigen::Translation3d(c.controller.B_m, 0.0, c.robot.arm_base_height_m) *
+         Eigen::AngleAxisd(kPi, Eigen::Vector3d::UnitZ());
+}
+
 Eigen::Isometry3d objectPose(const io::ObjectConfig& o) {
   const Eigen::Vector3d r = o.rpy_deg * (kPi / 180.0);
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
@@ -106,20 +124,6 @@ control::MapControllerConfig mapControllerConfig(const io::ScenarioConfig& c) {
 control::SurfaceEstimate mapEstimate(const mapping::LocalSurface& l, const Eigen::Vector3d& p) {
   const Eigen::Vector3d& n = l.normal_world;
   return {true, p - (n.dot(p) + l.plane.w()) * n, n, l.support};
-}
-
-// A hand frame with the beam (x) along `beam` and z as close to up as the beam allows.
-Eigen::Isometry3d handGoalFrame(const Eigen::Vector3d& hand, const Eigen::Vector3d& beam) {
-  const Eigen::Vector3d x = beam.normalized();
-  Eigen::Vector3d z = Eigen::Vector3d::UnitZ() - x.z() * x;
-  if (z.norm() < 1e-6) z = Eigen::Vector3d::UnitX() - x.x() * x;  // beam straight up or down
-  z.normalize();
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  T.linear().col(0) = x;
-  T.linear().col(1) = z.cross(x);
-  T.linear().col(2) = z;
-  T.translation() = hand;
-  return T;
 }
 
 // Independent random streams per module, all from the run's one seed, so switching one error
@@ -175,9 +179,7 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
   const robot::RangeSensor sensor(cfg.sensor);
   const double B = cfg.controller.B_m;
   // T_platform_arm: arm base at (B, 0, height), turned 180 degrees about z (eqs. 1-3).
-  const Eigen::Isometry3d T_platform_arm =
-      Eigen::Translation3d(B, 0.0, cfg.robot.arm_base_height_m) *
-      Eigen::AngleAxisd(kPi, Eigen::Vector3d::UnitZ());
+  const Eigen::Isometry3d T_platform_arm = platformToArm(cfg);
 
   // Reach: the object must come within the stretched arm plus the sensor's range.
   {
@@ -312,10 +314,8 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
         origin_W =
             T_map_odom * (T_W_hand.translation() + cfg.sensor.length_m * T_W_hand.linear().col(0));
         point_W = *origin_W + D * beam_W;
-        if (map.insert({*point_W, *origin_W, t, plan.pass(t)}) && cfg.registration.enabled) {
+        if (map.insert({*point_W, *origin_W, t, plan.pass(t)}) && cfg.registration.enabled)
           recent.emplace_back(t, *point_W);
-          while (recent.front().first < t - cfg.registration.window_s) recent.pop_front();
-        }
         series.addSample(D - cfg.controller.D_g_m, reading.incidence_rad,
                          world.distance(*point_W, reading.true_hit->point_world),
                          reading.true_hit->point_world.z());
@@ -331,7 +331,8 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
           reference = map_sizes.front().second;
           map_sizes.pop_front();
         }
-        // After a gap in the returns the window could reach into the reference: trim it here too.
+        // Trimmed here, every cycle, so that after a gap in the returns it does not reach back
+        // into the reference.
         while (!recent.empty() && recent.front().first < t - cfg.registration.window_s)
           recent.pop_front();
         if (t >= next_registration_t - 1e-9 && reference > 0) {

@@ -42,6 +42,13 @@ double armReach(const robot::ArmKinematics& kin);
 // Throws when the trajectory would drive a wheel faster than the platform can.
 void checkWheelSpeeds(const io::ScenarioConfig& cfg, const control::ArcTrajectory& trajectory);
 
+// A hand frame with the beam (x) along `beam` and z as close to up as the beam allows (the
+// session sends the arm such goals; the --mesh planner checks them with IK).
+Eigen::Isometry3d handGoalFrame(const Eigen::Vector3d& hand, const Eigen::Vector3d& beam);
+
+// The arm base in the platform frame: B ahead, at its height, turned by pi (eqs. 1-3).
+Eigen::Isometry3d platformToArm(const io::ScenarioConfig& config);
+
 // The object's placement from the scenario (position, roll-pitch-yaw in degrees).
 Eigen::Isometry3d objectPose(const io::ObjectConfig& object);
 
