@@ -18,8 +18,6 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(MPI COMPONENTS C)
 find_package(PCL 1.12 REQUIRED COMPONENTS common io features kdtree search octree)
 find_package(octomap REQUIRED)
-# Boost.Pool for the map's octree nodes (header-only; PCL depends on Boost too).
-find_package(Boost 1.74 REQUIRED)
 find_package(CGAL REQUIRED)
 find_package(assimp REQUIRED)
 find_package(orocos_kdl REQUIRED)

@@ -5,7 +5,7 @@ export DEBIAN_FRONTEND=noninteractive
 apt-get update -qq
 apt-get install -y -qq --no-install-recommends \
   build-essential cmake \
-  libeigen3-dev libpcl-dev liboctomap-dev libcgal-dev libassimp-dev libboost-dev \
+  libeigen3-dev libpcl-dev liboctomap-dev libcgal-dev libassimp-dev \
   liborocos-kdl-dev liburdfdom-dev libyaml-cpp-dev libcli11-dev \
   nlohmann-json3-dev libspdlog-dev libfmt-dev \
   libgtest-dev libgmock-dev libbenchmark-dev \

@@ -9,6 +9,7 @@
 #include <fstream>
 #include <iostream>
 #include <limits>
+#include <memory>
 #include <random>
 #include <set>
 #include <sstream>
@@ -883,6 +884,46 @@ TEST(RayBatchTest, PooledTreeIdenticalToOcTreeAndItsFilesLoadIntoOcTree) {
   std::istringstream in_again(bytes);
   ASSERT_TRUE(reloaded.readBinary(in_again));
   EXPECT_TRUE(binaryOf(reloaded) == bytes);
+}
+
+// The pools behind PooledOcTree start carving their kept blocks again once the last pooled tree is
+// gone, and reuse freed nodes and child arrays while trees live (pruning frees both). A tree built
+// after that restart, and one built while another is being torn down and pruned, must hold the
+// same bytes as the plain OcTree fed the same rays.
+TEST(RayBatchTest, PooledTreesRebuiltOverTheirPoolsFreedMemoryAreUnchanged) {
+  const SurfaceMapConfig config;
+  std::mt19937 rng(13);
+  auto samples = scanCylinder(rng);
+  samples.resize(samples.size() / 4);
+  const auto feed = [&](auto& tree) {
+    tree.setProbHit(config.prob_hit);
+    tree.setProbMiss(config.prob_miss);
+    surfmap::mapping::RayBatch batch;
+    for (int pass = 0; pass < 2; ++pass)
+      for (std::size_t i = 0; i < samples.size(); ++i) {
+        batch.add(toOctoPoint(samples[i].origin_world), toOctoPoint(samples[i].point_world));
+        if ((i + 1) % 10 == 0) batch.integrate(tree);
+      }
+    batch.integrate(tree);
+    return binaryOf(tree);
+  };
+  octomap::OcTree plain(config.resolution_m);
+  const std::string want = feed(plain);
+  ASSERT_GT(plain.size(), 20000u);
+  for (int round = 0; round < 2; ++round) {
+    // The only pooled tree: its destruction restarts the pools.
+    surfmap::mapping::PooledOcTree tree(config.resolution_m);
+    EXPECT_TRUE(feed(tree) == want) << "round " << round;
+  }
+  auto first = std::make_unique<surfmap::mapping::PooledOcTree>(config.resolution_m);
+  EXPECT_TRUE(feed(*first) == want);
+  first->prune();
+  first->clear();  // every chunk of the first tree back on the free lists, the pools still held
+  surfmap::mapping::PooledOcTree second(config.resolution_m);
+  EXPECT_TRUE(feed(second) == want);
+  EXPECT_TRUE(feed(*first) == want);
+  first.reset();
+  EXPECT_EQ(second.size(), plain.size());
 }
 
 // The file SurfaceMap writes is the one an octomap::OcTree fed the same batches writes, byte for

@@ -3,10 +3,11 @@
 
 #include <algorithm>
 #include <array>
-#include <boost/pool/singleton_pool.hpp>
 #include <cassert>
 #include <cmath>
+#include <cstddef>
 #include <limits>
+#include <memory>
 #include <mutex>
 #include <new>
 
@@ -127,30 +128,148 @@ void appendFreeCodes(const Tree& tree, const octomap::point3d& origin, const oct
   codes.push_back(entry);
 }
 
-// Boost.Pool rather than an arena of our own: fixed-size chunks carved from blocks of up to 1 MiB,
-// one free store for every tree of the process behind its own mutex, so that maps may live in
-// different threads. A map's nodes are only ever freed by its own tree, so once no PooledOcTree is
-// left every chunk is free and the blocks go back to the system.
-struct NodePoolTag {};
-using NodePool = boost::singleton_pool<NodePoolTag, sizeof(PooledOcTreeNode),
-                                       boost::default_user_allocator_new_delete,
-                                       boost::details::pool::default_mutex, 4096, 65536>;
+// Fixed-size chunks for the tree's nodes and child arrays. Our own rather than Boost.Pool, which
+// was used before: Boost.Pool writes a free-list link into every chunk of a block as it grows, and
+// its purge hands the blocks back, so that each new map faulted in all its pages again. Where a
+// page fault costs ~10 us (the 2-core development VM), a fresh 2000-sample map took 25 ms with the
+// child arrays in Boost.Pool against 8.4 ms with them in malloc, and 7 ms with this pool. Here a block is carved in
+// order as chunks are needed (a fresh tree's nodes lie in the order they were made, as they would
+// from a fresh heap), freed chunks are reused last-in first-out, and when no pooled tree is left
+// every chunk is free: carving starts again at the first block, whose pages are already mapped.
+// Up to kKeptBytes of blocks stay for the next map, as malloc keeps its heap; the rest go back.
+// One pool for every tree of the process, behind a mutex, so that maps may live in different
+// threads.
+template <std::size_t kChunk>
+class ChunkPool {
+ public:
+  static_assert(kChunk >= sizeof(void*) && kChunk % alignof(std::max_align_t) == 0);
+
+  // Never destroyed, so that a tree destroyed during static destruction still finds it.
+  static ChunkPool& instance() {
+    static ChunkPool* const pool = new ChunkPool;
+    return *pool;
+  }
+
+  void* allocate() {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    if (free_ != nullptr) {
+      void* p = free_;
+      free_ = *static_cast<void**>(p);
+      return p;
+    }
+    if (next_ == end_) nextBlock();
+    void* p = next_;
+    next_ += kChunk;
+    return p;
+  }
+
+  void deallocate(void* p) noexcept {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    *static_cast<void**>(p) = free_;
+    free_ = p;
+  }
+
+  // Only when every chunk is free, i.e. no pooled tree is alive.
+  void reset() {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    free_ = nullptr;
+    if (blocks_.size() > kKeptBlocks) blocks_.resize(kKeptBlocks);
+    used_ = 0;
+    next_ = end_ = nullptr;
+  }
+
+ private:
+  static constexpr std::size_t kBlockBytes = std::size_t{1} << 20;
+  static constexpr std::size_t kKeptBytes = std::size_t{64} << 20;
+  static constexpr std::size_t kKeptBlocks = kKeptBytes / kBlockBytes;
+  static constexpr std::size_t kChunksPerBlock = kBlockBytes / kChunk;
+
+  void nextBlock() {
+    // Not value-initialised: zeroing would touch every page of the block at once.
+    if (used_ == blocks_.size()) blocks_.emplace_back(new Chunk[kChunksPerBlock]);
+    next_ = reinterpret_cast<std::byte*>(blocks_[used_].get());
+    end_ = next_ + kChunksPerBlock * kChunk;
+    ++used_;
+  }
+
+  struct alignas(std::max_align_t) Chunk {
+    std::byte bytes[kChunk];
+  };
+  std::mutex mutex_;
+  std::vector<std::unique_ptr<Chunk[]>> blocks_;
+  std::size_t used_ = 0;  // blocks carved from, the last of them up to next_
+  std::byte* next_ = nullptr;
+  std::byte* end_ = nullptr;
+  void* free_ = nullptr;  // freed chunks, each holding the next one's address
+};
+
+using NodePool = ChunkPool<sizeof(PooledOcTreeNode)>;
+using ChildArray = octomap::AbstractOcTreeNode* [8];
+using ChildArrayPool = ChunkPool<sizeof(ChildArray)>;
 std::mutex live_trees_mutex;
 long live_trees = 0;
+
+octomap::AbstractOcTreeNode** allocChildArray() {
+  auto** children =
+      static_cast<octomap::AbstractOcTreeNode**>(ChildArrayPool::instance().allocate());
+  std::fill(children, children + 8, nullptr);
+  return children;
+}
+
+void freeChildArray(octomap::AbstractOcTreeNode** children) {
+  if (children != nullptr) ChildArrayPool::instance().deallocate(children);
+}
 
 }  // namespace
 
 void* PooledOcTreeNode::operator new(std::size_t size) {
   assert(size == sizeof(PooledOcTreeNode));
   (void)size;
-  void* p = NodePool::malloc();
-  if (p == nullptr) throw std::bad_alloc();
-  return p;
+  return NodePool::instance().allocate();
 }
 
 void PooledOcTreeNode::operator delete(void* p) noexcept {
-  if (p != nullptr) NodePool::free(p);
+  if (p != nullptr) NodePool::instance().deallocate(p);
 }
+
+}  // namespace surfmap::mapping
+
+// OcTreeBaseImpl.hxx's three members for the pooled tree: the same code with the pool's arrays.
+namespace octomap {
+using surfmap::mapping::PooledOcTreeNode;
+using PooledTreeBase = OcTreeBaseImpl<PooledOcTreeNode, AbstractOccupancyOcTree>;
+
+template <>
+void PooledTreeBase::allocNodeChildren(PooledOcTreeNode* node) {
+  node->children = surfmap::mapping::allocChildArray();
+}
+
+template <>
+bool PooledTreeBase::pruneNode(PooledOcTreeNode* node) {
+  if (!isNodeCollapsible(node)) return false;
+  node->copyData(*getNodeChild(node, 0));
+  for (unsigned i = 0; i < 8; ++i) deleteNodeChild(node, i);
+  surfmap::mapping::freeChildArray(node->children);
+  node->children = nullptr;
+  return true;
+}
+
+template <>
+void PooledTreeBase::deleteNodeRecurs(PooledOcTreeNode* node) {
+  assert(node != nullptr);
+  if (node->children != nullptr) {
+    for (unsigned i = 0; i < 8; ++i)
+      if (node->children[i] != nullptr)
+        deleteNodeRecurs(static_cast<PooledOcTreeNode*>(node->children[i]));
+    surfmap::mapping::freeChildArray(node->children);
+    node->children = nullptr;
+  }
+  delete node;
+}
+
+}  // namespace octomap
+
+namespace surfmap::mapping {
 
 PooledOcTree::PooledOcTree(double resolution_m)
     : octomap::OccupancyOcTreeBase<PooledOcTreeNode>(resolution_m) {
@@ -161,7 +280,10 @@ PooledOcTree::PooledOcTree(double resolution_m)
 PooledOcTree::~PooledOcTree() {
   clear();  // now, while the pool is certainly alive; the base destructor finds the tree empty
   const std::lock_guard<std::mutex> lock(live_trees_mutex);
-  if (--live_trees == 0) NodePool::purge_memory();
+  if (--live_trees == 0) {
+    NodePool::instance().reset();
+    ChildArrayPool::instance().reset();
+  }
 }
 
 template <class Tree>

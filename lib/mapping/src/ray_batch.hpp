@@ -13,14 +13,40 @@ namespace surfmap::mapping {
 
 // octomap::OcTreeNode whose memory comes from a pool: a map of a few million voxels otherwise
 // costs a malloc and a free per node, a quarter of a fresh map's integration time and most of its
-// teardown. Only the nodes themselves: OcTreeBaseImpl::allocNodeChildren's `new
-// AbstractOcTreeNode*[8]` cannot be redirected. Adds no members, so every node keeps OcTreeNode's
+// teardown. Its arrays of eight child pointers come from a second pool, through the three
+// OcTreeBaseImpl members specialised below. Adds no members, so every node keeps OcTreeNode's
 // layout and the tree's serialisation is OcTree's, byte for byte.
 class PooledOcTreeNode final : public octomap::OcTreeNode {
  public:
+  PooledOcTreeNode() = default;
+  // OcTreeDataNode's copy would give the copy's children a plain `new[]` array.
+  PooledOcTreeNode(const PooledOcTreeNode&) = delete;
+  PooledOcTreeNode& operator=(const PooledOcTreeNode&) = delete;
   static void* operator new(std::size_t size);
   static void operator delete(void* p) noexcept;
 };
+
+}  // namespace surfmap::mapping
+
+// OctoMap allocates a node's child array with `new AbstractOcTreeNode*[8]` in allocNodeChildren
+// and frees it with `delete[]` in pruneNode and deleteNodeRecurs, all three members of the tree
+// template; nothing else in OctoMap touches the arrays of a tree whose copy is deleted. For
+// PooledOcTree's instantiation these are specialised (ray_batch.cpp) to use a pool: a fresh map
+// allocates an array for most nodes it creates, a tenth of its integration time with malloc.
+// Declared here, before anything can instantiate them.
+namespace octomap {
+template <>
+void OcTreeBaseImpl<surfmap::mapping::PooledOcTreeNode, AbstractOccupancyOcTree>::allocNodeChildren(
+    surfmap::mapping::PooledOcTreeNode* node);
+template <>
+bool OcTreeBaseImpl<surfmap::mapping::PooledOcTreeNode, AbstractOccupancyOcTree>::pruneNode(
+    surfmap::mapping::PooledOcTreeNode* node);
+template <>
+void OcTreeBaseImpl<surfmap::mapping::PooledOcTreeNode, AbstractOccupancyOcTree>::deleteNodeRecurs(
+    surfmap::mapping::PooledOcTreeNode* node);
+}  // namespace octomap
+
+namespace surfmap::mapping {
 
 // An OcTree of pooled nodes: the same updates, files and queries as octomap::OcTree (its .bt files
 // say "OcTree" and load into one). Not copyable: OcTreeDataNode's copy constructor would clone
