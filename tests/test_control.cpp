@@ -177,6 +177,40 @@ TEST(MapController, BoundsTheTurnAndSlidesTowardsTheHeight) {
   EXPECT_THROW(MapController(MapControllerConfig{0.0}), std::invalid_argument);
 }
 
+// The search for a lost surface aims from the hand at the point search_depth_m behind the last hit,
+// fixed when the search starts; the next update turns from the search's beam, not the old one.
+TEST(MapController, SearchAimsBehindTheLastHitAndTheFiltersRestartFromIt) {
+  MapControllerConfig c;
+  c.delta_rad = 0.05;
+  c.search_depth_m = 0.03;
+  MapController ctl(c);
+  ctl.reset({1.0, 0.0, 0.0});
+  SurfaceEstimate e;
+  e.valid = true;
+  e.point_world = {1.0, 0.0, 0.5};
+  e.normal_world = {-1.0, 0.0, 0.0};
+  ctl.update(e, 0.5);
+  const Eigen::Vector3d behind(1.03, 0.0, 0.5);
+  const Eigen::Vector3d hand(0.8, 0.2, 0.5);
+  const MapGoal g = ctl.search(hand);
+  EXPECT_NEAR((g.hand_world - hand).norm(), 0.0, 1e-12);
+  EXPECT_NEAR((g.beam_world - (behind - hand).normalized()).norm(), 0.0, 1e-12);
+  // Carried on by the platform, the hand keeps aiming at the same point.
+  const Eigen::Vector3d later(0.85, 0.3, 0.5);
+  EXPECT_NEAR((ctl.search(later).beam_world - (behind - later).normalized()).norm(), 0.0, 1e-12);
+  // Found again: a face whose normal is the search beam's opposite needs no turn at all.
+  e.point_world = {1.0, 0.1, 0.5};
+  e.normal_world = -(behind - later).normalized();
+  EXPECT_NEAR((ctl.update(e, 0.5).beam_world + e.normal_world).norm(), 0.0, 1e-12);
+  EXPECT_THROW(
+      [] {
+        MapControllerConfig bad;
+        bad.search_depth_m = 0.0;
+        MapController{bad};
+      }(),
+      std::invalid_argument);
+}
+
 TEST(MapController, FallBackFindsThePitchFromARasteringTrack) {
   // A plane facing -x and tilted 20 degrees down (a bowl's outside); the beam starts level. The
   // hit rasters in z while moving along y, as a pass with coverage.raster does.

@@ -202,6 +202,24 @@ TEST(Following, WavyWallIsFollowedAlongItsFaceWithTheBeamOnTheNormal) {
   }
 }
 
+// The box by --mesh: a full circle past four vertical edges on each of three passes. Where the beam
+// runs off an edge the map mode searches (the hand rides with the platform, the beam aims behind
+// the last hit) and finds the next face. Measured (seed 1): 12142 of 13158 samples valid, the
+// paper mode 12991; without the search (map.search_after_s beyond the run) 3664. The stand-off
+// RMS is 12.8 mm against the paper's 4.8 mm: the first returns after a search come 5-15 cm out.
+TEST(Following, BoxEdgesAreFoundAgainByTheMapsSearch) {
+  const auto& map = run("box", true, "map");
+  const auto& paper = run("box", true, "paper");
+  const auto& held = run("box", true, "map", {"map.search_after_s=1000"});
+  EXPECT_GE(returnShare(map), 0.88);
+  EXPECT_GE(returnShare(map), 0.9 * returnShare(paper));
+  EXPECT_LT(returnShare(held), 0.5);
+  EXPECT_GT(map.map_search_cycles, 0);
+  EXPECT_EQ(held.map_search_cycles, 0);
+  EXPECT_LT(map.orientation_rms_deg, paper.orientation_rms_deg);
+  EXPECT_LT(map.standoff_rms_m, 0.02);
+}
+
 // The concave wall by --mesh: its outer (convex) face, followed about its axis.
 TEST(Following, ConcaveWallByMeshKeepsItsDistance) {
   const auto& map = run("concave_wall", true, "map");

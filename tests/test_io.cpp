@@ -110,7 +110,9 @@ TEST(Scenario, ValuesOutOfRangeNameTheirKey) {
       {"map.register_min_age_s=0.5", "map.register_min_age_s"},
       {"map.register_max_residual_m=0", "map.register_max_residual_m"},
       {"map.register_gain=0", "map.register_gain"},
-      {"map.register_gain=1.5", "map.register_gain"}};
+      {"map.register_gain=1.5", "map.register_gain"},
+      {"map.search_after_s=0", "map.search_after_s"},
+      {"map.search_depth_m=-0.01", "map.search_depth_m"}};
   for (const auto& [set, key] : cases) {
     io::ScenarioConfig c;
     io::applyOverrides(c, {set});

@@ -30,6 +30,8 @@ MapController::MapController(const MapControllerConfig& c) : config_(c) {
   if (!(c.mu > 0.0 && c.mu <= 1.0)) bad("mu", c.mu, "must lie in (0, 1]");
   if (!(c.delta_rad > 0.0)) bad("delta_rad", c.delta_rad, "must be positive");
   if (!(c.max_z_shift_m >= 0.0)) bad("max_z_shift_m", c.max_z_shift_m, "must not be negative");
+  if (!(c.search_after_s > 0.0)) bad("search_after_s", c.search_after_s, "must be positive");
+  if (!(c.search_depth_m > 0.0)) bad("search_depth_m", c.search_depth_m, "must be positive");
   if (!(c.track_min_chord_m > 0.0 && c.track_max_chord_m > c.track_min_chord_m))
     bad("track_max_chord_m", c.track_max_chord_m, "must exceed track_min_chord_m > 0");
   if (!(c.track_memory >= 0.0 && c.track_memory < 1.0))
@@ -44,6 +46,7 @@ void MapController::reset(const Eigen::Vector3d& beam) {
   normal_ = -beam_c_;
   track_count_ = 0;
   chords_.setZero();
+  searching_ = false;
 }
 
 bool MapController::addTrackPoint(const Eigen::Vector3d& p) {
@@ -64,6 +67,7 @@ bool MapController::addTrackPoint(const Eigen::Vector3d& p) {
 }
 
 MapGoal MapController::fallBack(const Eigen::Vector3d& p, double yaw, double z_target) {
+  searching_ = false;
   // No new hit since the last cycle: nothing new is known, so the last normal stands.
   const bool repeated = track_count_ > 0 && (p - track_[0]).squaredNorm() == 0.0;
   addTrackPoint(p);
@@ -103,6 +107,7 @@ MapGoal MapController::fallBack(const Eigen::Vector3d& p, double yaw, double z_t
 }
 
 MapGoal MapController::update(const SurfaceEstimate& e, double z_target) {
+  searching_ = false;
   addTrackPoint(e.point_world);
   normal_ = e.normal_world.normalized();
   const Eigen::Vector3d beam_s = -normal_;
@@ -113,6 +118,19 @@ MapGoal MapController::update(const SurfaceEstimate& e, double z_target) {
   beam_c_ = rotateTowards(beam_c_, config_.mu >= 1.0 ? beam_g_ : beam_g_prev, config_.delta_rad);
 
   return goalFrom(e.point_world, e.normal_world, z_target);
+}
+
+MapGoal MapController::search(const Eigen::Vector3d& hand) {
+  if (!searching_) {
+    searching_ = true;
+    search_target_ = track_[0] - config_.search_depth_m * normal_;
+    // The surface found next is not the one the track ran along: its chords would span the edge.
+    track_count_ = 0;
+    chords_.setZero();
+  }
+  const Eigen::Vector3d to = search_target_ - hand;
+  if (to.norm() > 1e-9) beam_g_ = beam_c_ = to.normalized();
+  return {hand, beam_c_};
 }
 
 MapGoal MapController::goalFrom(Eigen::Vector3d aim, const Eigen::Vector3d& n,

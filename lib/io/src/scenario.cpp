@@ -195,6 +195,8 @@ std::vector<Field> fields(ScenarioConfig& c) {
       num("map.mu", c.map_control.mu),
       num("map.delta_rad", c.map_control.delta_rad),
       num("map.max_z_shift_m", c.map_control.max_z_shift_m),
+      num("map.search_after_s", c.map_control.search_after_s),
+      num("map.search_depth_m", c.map_control.search_depth_m),
       text("map.initial_points", c.map_initial_points),
       text("map.initial_octree", c.map_initial_octree),
       flag("map.register", c.registration.enabled),
@@ -403,6 +405,8 @@ void validate(const ScenarioConfig& c) {
     outOfRange("map.mu", c.map_control.mu, "must lie in (0, 1]");
   positive("map.delta_rad", c.map_control.delta_rad);
   nonNegative("map.max_z_shift_m", c.map_control.max_z_shift_m);
+  positive("map.search_after_s", c.map_control.search_after_s);
+  positive("map.search_depth_m", c.map_control.search_depth_m);
   positive("map.register_every_s", c.registration.every_s);
   positive("map.register_window_s", c.registration.window_s);
   positive("map.register_max_residual_m", c.registration.align.max_residual_m);

@@ -67,7 +67,8 @@ std::string metricsJson(const io::ScenarioConfig& cfg, const Metrics& m,
                                       ? nlohmann::ordered_json(m.map_normal_highfreq_std_deg)
                                       : nlohmann::ordered_json(nullptr)},
       {"cycles_answered", m.map_answers},
-      {"cycles_driving_the_arm", m.map_cycles_used}};
+      {"cycles_driving_the_arm", m.map_cycles_used},
+      {"cycles_searching", m.map_search_cycles}};
   if (cfg.registration.enabled)
     j["map"]["registration"] = {{"updates", m.registration_updates},
                                 {"final_shift_at_robot_m", m.registration_shift_m},
@@ -107,8 +108,11 @@ std::string summary(const io::ScenarioConfig& cfg, const Metrics& m,
   if (m.map_answers > 0)
     s += fmt::format(
         "  map: {} points ({} refused), normal {:.2f} deg RMS off the truth; drove the arm "
-        "in {} of {} cycles\n",
-        m.map_points, m.map_refused, m.map_normal_rms_deg, m.map_cycles_used, m.cycles);
+        "in {} of {} cycles{}\n",
+        m.map_points, m.map_refused, m.map_normal_rms_deg, m.map_cycles_used, m.cycles,
+        m.map_search_cycles > 0
+            ? fmt::format(", searched for a lost surface in {}", m.map_search_cycles)
+            : std::string());
   else
     s += fmt::format(
         "  map: {} points ({} refused); no local plane anywhere (one scan line has no 3-D "

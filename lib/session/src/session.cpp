@@ -54,6 +54,7 @@ const std::vector<std::string> kLogColumns = {
 constexpr double kSourceHold = 0.0;     // no new normal: the paper's filters hold theta_s
 constexpr double kSourceLineFit = 1.0;  // the paper's line fit of the last M points
 constexpr double kSourceMap = 2.0;      // the live map's normal
+constexpr double kSourceSearch = 3.0;   // no return for map.search_after_s: searching
 
 // Error sources switched off are zeroed here, once, so every module sees plain magnitudes.
 io::ScenarioConfig effective(const io::ScenarioConfig& in) {
@@ -268,6 +269,11 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
   int reg_updates = 0;
   mapping::LocalSurface local;
   double source = kSourceHold;
+  // The map mode's search for a lost surface: when the last return was, and the hand position
+  // (arm frame) the search holds.
+  double last_return_t = 0.0;
+  std::optional<Eigen::Vector3d> search_hand_arm;
+  int search_cycles = 0;
 
   const auto ticks = static_cast<std::int64_t>(std::llround(duration / dt));
   const std::int64_t progress_every = std::max<std::int64_t>(1, ticks / 200);
@@ -291,6 +297,7 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
           toIsometry(platform.truePose()) * T_platform_arm * kin.fk(drive.linkJoints());
       reading = sensor.measure(world, T_world_hand, rng_sensor);
       if (reading.distance_m) {
+        last_return_t = t;
         const double D = *reading.distance_m;
         const Pose2 hand_p = paper::handInPlatform(hand_meas, B);  // (1)-(3)
         const Eigen::Vector2d p_d =
@@ -368,7 +375,19 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
       const Eigen::Isometry3d T_arm_W =
           (T_map_odom * toIsometry(odometry.pose()) * T_platform_arm).inverse();
       yaw_map_odom = std::atan2(T_map_odom.linear()(1, 0), T_map_odom.linear()(0, 0));
-      if (map_mode && local.valid) {
+      const bool lost =
+          map_mode && point_W && t - last_return_t >= cfg.map_control.search_after_s - 1e-9;
+      if (!lost) search_hand_arm.reset();
+      if (lost) {
+        // Held at a world pose, the goal would be carried out of reach by the platform with the
+        // beam still aimed past the edge it ran off: the hand rides with the platform instead,
+        // and the beam aims behind the last hit (MapController::search).
+        if (!search_hand_arm) search_hand_arm = T_goal.translation();
+        const control::MapGoal g = map_ctl.search(T_arm_W.inverse() * *search_hand_arm);
+        T_goal = handGoalFrame(*search_hand_arm, T_arm_W.linear() * g.beam_world);
+        source = kSourceSearch;
+        ++search_cycles;
+      } else if (map_mode && local.valid) {
         // The map knows the surface around the point: aim along its normal, in 3-D.
         const control::MapGoal g = map_ctl.update(mapEstimate(local, *point_W), z_target);
         T_goal = handGoalFrame(T_arm_W * g.hand_world, T_arm_W.linear() * g.beam_world);
@@ -477,6 +496,7 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
   result.metrics.map_points = static_cast<int>(map.size());
   result.metrics.map_refused = static_cast<int>(stats.refused_nonfinite + stats.refused_range);
   result.metrics.registration_updates = reg_updates;
+  result.metrics.map_search_cycles = search_cycles;
   if (reg_updates > 0) {
     // Where the robot ends: how far the map frame has moved from odometry there.
     const Eigen::Vector3d robot = toIsometry(odometry.pose()).translation();

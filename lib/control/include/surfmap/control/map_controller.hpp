@@ -13,6 +13,10 @@ struct MapControllerConfig {
   double L_m = 0.062;       // sensor length
   double max_z_shift_m =
       0.02;  // largest move of the hit along the surface towards z_target, per cycle
+  // With no return for search_after_s, the session searches (see search()): the beam aims at a
+  // point search_depth_m behind the last hit, along its normal.
+  double search_after_s = 0.5;
+  double search_depth_m = 0.03;
   // The fall-back's track constraint (not scenario keys): chords of the hit's own track between
   // min and max length are tangents of the surface; their outer products decay by track_memory
   // per cycle, and the last slope is kept with weight track_prior where they leave it open.
@@ -54,6 +58,14 @@ class MapController {
   // are tangents of the surface: a rastering track pins the pitch, a level track keeps the last
   // one. Before the track has any chord, the elevation is held.
   MapGoal fallBack(const Eigen::Vector3d& point_world, double yaw_world, double z_target_m);
+  // The search for a surface the beam has lost (run off a convex edge, or the end of a wall): the
+  // beam from hand_world towards the point search_depth_m behind the last hit, along the last
+  // normal. Whatever lies beyond the hit, the surface there is between that point and the sensor,
+  // so as the platform carries the hand on (the session holds it in the arm's frame) the beam
+  // sweeps onto the continuation, or, at a wall's end, stays aimed at it for the way back. The
+  // filters and the track restart from this beam when returns resume. Call only after update() or
+  // fallBack().
+  MapGoal search(const Eigen::Vector3d& hand_world);
   const Eigen::Vector3d& beamTarget() const { return beam_c_; }
   // The normal (towards the sensor) the last cycle used: the map's, or the track's estimate.
   const Eigen::Vector3d& normalEstimate() const { return normal_; }
@@ -70,6 +82,8 @@ class MapController {
   Eigen::Vector3d track_[kTrackPoints];
   int track_count_ = 0;
   Eigen::Matrix3d chords_ = Eigen::Matrix3d::Zero();  // decayed sum of unit chord outer products
+  bool searching_ = false;
+  Eigen::Vector3d search_target_{0, 0, 0};  // what search() aims at, fixed when it starts
 };
 
 // Turns unit vector `from` towards unit vector `to` by at most max_angle_rad.
