@@ -195,9 +195,15 @@ TEST(MapController, SearchAimsBehindTheLastHitAndTheFiltersRestartFromIt) {
   const MapGoal g = ctl.search(hand);
   EXPECT_NEAR((g.hand_world - hand).norm(), 0.0, 1e-12);
   EXPECT_NEAR((g.beam_world - (behind - hand).normalized()).norm(), 0.0, 1e-12);
-  // Carried on by the platform, the hand keeps aiming at the same point.
+  // Carried on by the platform, the hand keeps aiming at the same point; a registration moves it
+  // with the frame.
   const Eigen::Vector3d later(0.85, 0.3, 0.5);
   EXPECT_NEAR((ctl.search(later).beam_world - (behind - later).normalized()).norm(), 0.0, 1e-12);
+  const Eigen::Isometry3d shift(Eigen::Translation3d(0.0, 0.01, 0.0));
+  ctl.correctFrame(shift);
+  EXPECT_NEAR((ctl.search(later).beam_world - (shift * behind - later).normalized()).norm(), 0.0,
+              1e-12);
+  ctl.correctFrame(shift.inverse());
   // Found again: a face whose normal is the search beam's opposite needs no turn at all.
   e.point_world = {1.0, 0.1, 0.5};
   e.normal_world = -(behind - later).normalized();

@@ -133,6 +133,11 @@ MapGoal MapController::search(const Eigen::Vector3d& hand) {
   return {hand, beam_c_};
 }
 
+void MapController::correctFrame(const Eigen::Isometry3d& correction) {
+  for (int k = 0; k < track_count_; ++k) track_[k] = correction * track_[k];
+  search_target_ = correction * search_target_;
+}
+
 MapGoal MapController::goalFrom(Eigen::Vector3d aim, const Eigen::Vector3d& n,
                                 double z_target) const {
   // Slide the aim point along the surface towards the wanted height: the up direction in the

@@ -105,19 +105,20 @@ std::string summary(const io::ScenarioConfig& cfg, const Metrics& m,
       "(max {:.1f} mm)\n",
       1e3 * m.world_error_mean_m, 1e3 * m.world_error_max_m, 1e3 * m.drift_final_m,
       1e3 * m.drift_max_m);
+  const std::string searched =
+      m.map_search_cycles > 0
+          ? fmt::format("; searched for a lost surface in {} cycles", m.map_search_cycles)
+          : std::string();
   if (m.map_answers > 0)
     s += fmt::format(
         "  map: {} points ({} refused), normal {:.2f} deg RMS off the truth; drove the arm "
         "in {} of {} cycles{}\n",
-        m.map_points, m.map_refused, m.map_normal_rms_deg, m.map_cycles_used, m.cycles,
-        m.map_search_cycles > 0
-            ? fmt::format(", searched for a lost surface in {}", m.map_search_cycles)
-            : std::string());
+        m.map_points, m.map_refused, m.map_normal_rms_deg, m.map_cycles_used, m.cycles, searched);
   else
     s += fmt::format(
         "  map: {} points ({} refused); no local plane anywhere (one scan line has no 3-D "
-        "normal)\n",
-        m.map_points, m.map_refused);
+        "normal){}\n",
+        m.map_points, m.map_refused, searched);
   if (cfg.registration.enabled)
     s += fmt::format(
         "  registration: {} corrections, the map frame {:.1f} mm and {:.2f} deg off odometry at "

@@ -358,6 +358,7 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
           if (a.valid) {
             T_map_odom = a.correction * T_map_odom;
             for (auto& r : recent) r.second = a.correction * r.second;
+            map_ctl.correctFrame(a.correction);
             // The latest sample stays as the map holds it (and as the log writes it); the
             // correction places the next one.
             ++reg_updates;
@@ -381,12 +382,17 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
       if (lost) {
         // Held at a world pose, the goal would be carried out of reach by the platform with the
         // beam still aimed past the edge it ran off: the hand rides with the platform instead,
-        // and the beam aims behind the last hit (MapController::search).
-        if (!search_hand_arm) search_hand_arm = T_goal.translation();
+        // from where it is measured, and the beam aims behind the last hit
+        // (MapController::search). Its height is held too: a pass change or the raster waits
+        // until returns resume.
+        if (!search_hand_arm) search_hand_arm = T_arm_hand_meas.translation();
         const control::MapGoal g = map_ctl.search(T_arm_W.inverse() * *search_hand_arm);
         T_goal = handGoalFrame(*search_hand_arm, T_arm_W.linear() * g.beam_world);
         source = kSourceSearch;
-        ++search_cycles;
+        // The paper's filters, which give the fall-back its yaw when returns resume, restart from
+        // the search's beam (platform frame) instead of turning back towards the face it left.
+        const Eigen::Vector3d beam_odo = T_map_odom.linear().transpose() * g.beam_world;
+        controller.reset(wrapAngle(std::atan2(beam_odo.y(), beam_odo.x()) - odometry.pose().theta));
       } else if (map_mode && local.valid) {
         // The map knows the surface around the point: aim along its normal, in 3-D.
         const control::MapGoal g = map_ctl.update(mapEstimate(local, *point_W), z_target);
@@ -469,6 +475,7 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
                          sensed ? beam_dir.z() : kNaN});
       const double goal_theta_b = robot::ArmKinematics::planar(T_goal).theta;
       series.addCycle(out, true_theta_s, goal_theta_b, hand_meas.theta, truth, odo);
+      if (source == kSourceSearch) ++search_cycles;
       if (local.valid && reading.true_hit)
         series.addMapNormal(local.normal_world, reading.true_hit->normal_world,
                             odo.theta + yaw_map_odom, truth.theta, source == kSourceMap);

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 
 namespace surfmap::control {
 
@@ -66,6 +67,9 @@ class MapController {
   // filters and the track restart from this beam when returns resume. Call only after update() or
   // fallBack().
   MapGoal search(const Eigen::Vector3d& hand_world);
+  // The world (map) frame was corrected by `correction` (scan-to-map registration): the points
+  // the controller holds (its track, the search's aim) move with it.
+  void correctFrame(const Eigen::Isometry3d& correction);
   const Eigen::Vector3d& beamTarget() const { return beam_c_; }
   // The normal (towards the sensor) the last cycle used: the map's, or the track's estimate.
   const Eigen::Vector3d& normalEstimate() const { return normal_; }
