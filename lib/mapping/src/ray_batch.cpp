@@ -136,7 +136,8 @@ void appendFreeCodes(const Tree& tree, const octomap::point3d& origin, const oct
 // order as chunks are needed (a fresh tree's nodes lie in the order they were made, as they would
 // from a fresh heap), freed chunks are reused last-in first-out, and when no pooled tree is left
 // every chunk is free: carving starts again at the first block, whose pages are already mapped.
-// Up to kKeptBytes of blocks stay for the next map, as malloc keeps its heap; the rest go back.
+// Up to kKeptBytes of blocks (each pool: 128 MiB in all) stay for the next map, as malloc keeps
+// its heap; the rest go back.
 // One pool for every tree of the process, behind a mutex, so that maps may live in different
 // threads.
 template <std::size_t kChunk>
