@@ -365,7 +365,7 @@ TEST(RayBatchTest, TreeIdenticalToOctomapNonLazyUpdates) {
   for (int pass = 0; pass < 3; ++pass) {
     std::mt19937 rng(5);  // the same rays every pass
     std::uniform_real_distribution<float> spread(-0.02f, 0.02f);
-    std::uniform_int_distribution<int> kind(0, 5), count(1, 30);
+    std::uniform_int_distribution<int> kind(0, 6), count(1, 30), voxel(0, 3);
     for (int cycle = 0; cycle < 400; ++cycle) {
       const octomap::point3d origin(0.05f * std::sin(0.02f * cycle),
                                     0.05f * std::cos(0.02f * cycle), 0.0f);
@@ -385,6 +385,12 @@ TEST(RayBatchTest, TreeIdenticalToOctomapNonLazyUpdates) {
             end = octomap::point3d(0.002f * std::round(end.x() / 0.002f),
                                    0.002f * std::round(end.y() / 0.002f), end.z());
             break;  // on voxel borders
+          case 4:
+            // Into a cube of 4x4x4 voxels, hit so often that whole blocks clamp occupied and
+            // collapse (a thin surface never fills one).
+            end = octomap::point3d(0.011f + 0.002f * voxel(rng), 0.011f + 0.002f * voxel(rng),
+                                   -0.089f + 0.002f * voxel(rng));
+            break;
           default:
             break;
         }
