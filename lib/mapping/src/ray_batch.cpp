@@ -132,14 +132,13 @@ void appendFreeCodes(const Tree& tree, const octomap::point3d& origin, const oct
 // was used before: Boost.Pool writes a free-list link into every chunk of a block as it grows, and
 // its purge hands the blocks back, so that each new map faulted in all its pages again. Where a
 // page fault costs ~10 us (the 2-core development VM), a fresh 2000-sample map took 25 ms with the
-// child arrays in Boost.Pool against 8.4 ms with them in malloc, and 7 ms with this pool. Here a block is carved in
-// order as chunks are needed (a fresh tree's nodes lie in the order they were made, as they would
-// from a fresh heap), freed chunks are reused last-in first-out, and when no pooled tree is left
-// every chunk is free: carving starts again at the first block, whose pages are already mapped.
-// Up to kKeptBytes of blocks (each pool: 128 MiB in all) stay for the next map, as malloc keeps
-// its heap; the rest go back.
-// One pool for every tree of the process, behind a mutex, so that maps may live in different
-// threads.
+// child arrays in Boost.Pool against 8.4 ms with them in malloc, and 7 ms with this pool. Here a
+// block is carved in order as chunks are needed (a fresh tree's nodes lie in the order they were
+// made, as they would from a fresh heap), freed chunks are reused last-in first-out, and when no
+// pooled tree is left every chunk is free: carving starts again at the first block, whose pages are
+// already mapped. Up to kKeptBytes of blocks (each pool: 128 MiB in all) stay for the next map, as
+// malloc keeps its heap; the rest go back. One pool for every tree of the process, behind a mutex,
+// so that maps may live in different threads.
 template <std::size_t kChunk>
 class ChunkPool {
  public:
