@@ -217,6 +217,47 @@ TEST(MapController, SearchAimsBehindTheLastHitAndTheFiltersRestartFromIt) {
       std::invalid_argument);
 }
 
+// The stand-off trim: each cycle adds range_gain times the measured D - D_g, bounded, and the goal
+// puts the hand that much nearer along the beam; a search starts the next surface from none.
+TEST(MapController, StandoffTrimIntegratesTheMeasuredErrorAndTheSearchClearsIt) {
+  MapControllerConfig c;
+  c.delta_rad = 1.0;  // the beam goes straight to the normal
+  c.range_gain = 0.1;
+  c.range_trim_max_m = 0.02;
+  MapController ctl(c);
+  ctl.reset({1.0, 0.0, 0.0});
+  SurfaceEstimate e;
+  e.valid = true;
+  e.point_world = {1.0, 0.0, 0.5};
+  e.normal_world = {-1.0, 0.0, 0.0};
+  const double reach = c.D_g_m + c.L_m;
+  EXPECT_NEAR(ctl.update(e, 0.5).hand_world.x(), 1.0 - reach, 1e-12);
+  ctl.observeStandoff(0.004);  // 4 mm too far, twice: 0.8 mm nearer
+  ctl.observeStandoff(0.004);
+  EXPECT_NEAR(ctl.rangeTrim(), 0.0008, 1e-12);
+  EXPECT_NEAR(ctl.update(e, 0.5).hand_world.x(), 1.0 - (reach - 0.0008), 1e-12);
+  ctl.observeStandoff(-0.002);  // too near: back by 0.2 mm
+  EXPECT_NEAR(ctl.rangeTrim(), 0.0006, 1e-12);
+  ctl.observeStandoff(1.0);  // one wild cycle cannot take more than the bound
+  EXPECT_NEAR(ctl.rangeTrim(), 0.02, 1e-12);
+  ctl.search({0.8, 0.0, 0.5});
+  EXPECT_EQ(ctl.rangeTrim(), 0.0);
+  ctl.observeStandoff(0.004);
+  ctl.reset({1.0, 0.0, 0.0});
+  EXPECT_EQ(ctl.rangeTrim(), 0.0);
+
+  MapControllerConfig off = c;
+  off.range_gain = 0.0;
+  MapController untrimmed(off);
+  untrimmed.observeStandoff(0.004);
+  EXPECT_EQ(untrimmed.rangeTrim(), 0.0);
+  for (const double gain : {-0.1, 1.5}) {
+    MapControllerConfig bad;
+    bad.range_gain = gain;
+    EXPECT_THROW(MapController{bad}, std::invalid_argument) << gain;
+  }
+}
+
 TEST(MapController, FallBackFindsThePitchFromARasteringTrack) {
   // A plane facing -x and tilted 20 degrees down (a bowl's outside); the beam starts level. The
   // hit rasters in z while moving along y, as a pass with coverage.raster does.

@@ -2,6 +2,7 @@
 // paper's. Each configuration is simulated once per binary (runs are deterministic, seed 1).
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <map>
 #include <string>
 #include <vector>
@@ -97,6 +98,18 @@ TEST(Following, SphereWithDefaultNoiseIsFollowedByTheMapAndNotByThePaper) {
   EXPECT_GT(paper.standoff_rms_m, 4e-3);
   EXPECT_LT(map.orientation_rms_deg, paper.orientation_rms_deg / 3.0);
   EXPECT_EQ(map.dropouts, 0);
+}
+
+// The map mode's stand-off trim (map.range_gain): on the sphere the goal's geometry alone leaves
+// the hand a steady third of a millimetre too far (the aim slides along the tangent plane towards
+// the raster's height, off the curved surface); the range sensor sees it and the trim takes it out.
+TEST(Following, TheStandoffTrimTakesOutTheSpheresSteadyError) {
+  const auto& trimmed = run("sphere", true, "map");
+  const auto& untrimmed = run("sphere", true, "map", {"map.range_gain=0"});
+  // Measured: mean D - D_g +0.02 mm with the trim, +0.34 mm without; RMS 0.56 and 0.88 mm.
+  EXPECT_LT(std::abs(trimmed.standoff_mean_m), 1e-4);
+  EXPECT_GT(untrimmed.standoff_mean_m, 2e-4);
+  EXPECT_LT(trimmed.standoff_rms_m, 0.8 * untrimmed.standoff_rms_m);
 }
 
 TEST(Following, PlannerKeepsTheBowlsRasterBelowTheRim) {

@@ -32,6 +32,10 @@ MapController::MapController(const MapControllerConfig& c) : config_(c) {
   if (!(c.max_z_shift_m >= 0.0)) bad("max_z_shift_m", c.max_z_shift_m, "must not be negative");
   if (!(c.search_after_s > 0.0)) bad("search_after_s", c.search_after_s, "must be positive");
   if (!(c.search_depth_m > 0.0)) bad("search_depth_m", c.search_depth_m, "must be positive");
+  if (!(c.range_gain >= 0.0 && c.range_gain <= 1.0))
+    bad("range_gain", c.range_gain, "must lie in [0, 1]");
+  if (!(c.range_trim_max_m >= 0.0))
+    bad("range_trim_max_m", c.range_trim_max_m, "must not be negative");
   if (!(c.track_min_chord_m > 0.0 && c.track_max_chord_m > c.track_min_chord_m))
     bad("track_max_chord_m", c.track_max_chord_m, "must exceed track_min_chord_m > 0");
   if (!(c.track_memory >= 0.0 && c.track_memory < 1.0))
@@ -47,6 +51,7 @@ void MapController::reset(const Eigen::Vector3d& beam) {
   track_count_ = 0;
   chords_.setZero();
   searching_ = false;
+  range_trim_m_ = 0.0;
 }
 
 bool MapController::addTrackPoint(const Eigen::Vector3d& p) {
@@ -127,10 +132,16 @@ MapGoal MapController::search(const Eigen::Vector3d& hand) {
     // The surface found next is not the one the track ran along: its chords would span the edge.
     track_count_ = 0;
     chords_.setZero();
+    range_trim_m_ = 0.0;
   }
   const Eigen::Vector3d to = search_target_ - hand;
   if (to.norm() > 1e-9) beam_g_ = beam_c_ = to.normalized();
   return {hand, beam_c_};
+}
+
+void MapController::observeStandoff(double mean_error_m) {
+  range_trim_m_ = std::clamp(range_trim_m_ + config_.range_gain * mean_error_m,
+                             -config_.range_trim_max_m, config_.range_trim_max_m);
 }
 
 void MapController::correctFrame(const Eigen::Isometry3d& correction) {
@@ -147,7 +158,7 @@ MapGoal MapController::goalFrom(Eigen::Vector3d aim, const Eigen::Vector3d& n,
     const double dz = std::clamp(z_target - aim.z(), -config_.max_z_shift_m, config_.max_z_shift_m);
     aim += (dz / up_tangent.z()) * up_tangent;
   }
-  return {aim - (config_.D_g_m + config_.L_m) * beam_c_, beam_c_};
+  return {aim - (config_.D_g_m + config_.L_m - range_trim_m_) * beam_c_, beam_c_};
 }
 
 }  // namespace surfmap::control

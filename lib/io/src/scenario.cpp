@@ -197,6 +197,7 @@ std::vector<Field> fields(ScenarioConfig& c) {
       num("map.max_z_shift_m", c.map_control.max_z_shift_m),
       num("map.search_after_s", c.map_control.search_after_s),
       num("map.search_depth_m", c.map_control.search_depth_m),
+      num("map.range_gain", c.map_control.range_gain),
       text("map.initial_points", c.map_initial_points),
       text("map.initial_octree", c.map_initial_octree),
       flag("map.register", c.registration.enabled),
@@ -407,6 +408,8 @@ void validate(const ScenarioConfig& c) {
   nonNegative("map.max_z_shift_m", c.map_control.max_z_shift_m);
   positive("map.search_after_s", c.map_control.search_after_s);
   positive("map.search_depth_m", c.map_control.search_depth_m);
+  if (!(c.map_control.range_gain >= 0.0 && c.map_control.range_gain <= 1.0))
+    outOfRange("map.range_gain", c.map_control.range_gain, "must lie in [0, 1]");
   positive("map.register_every_s", c.registration.every_s);
   positive("map.register_window_s", c.registration.window_s);
   positive("map.register_max_residual_m", c.registration.align.max_residual_m);

@@ -272,6 +272,9 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
   // The map mode's search for a lost surface: when the last return was, and the hand position
   // (arm frame) the search holds.
   double last_return_t = 0.0;
+  // This control cycle's returns, for the map controller's stand-off trim.
+  double cycle_error_sum = 0.0;
+  int cycle_returns = 0;
   std::optional<Eigen::Vector3d> search_hand_arm;
   int search_cycles = 0;
 
@@ -299,6 +302,8 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
       if (reading.distance_m) {
         last_return_t = t;
         const double D = *reading.distance_m;
+        cycle_error_sum += D - cfg.controller.D_g_m;
+        ++cycle_returns;
         const Pose2 hand_p = paper::handInPlatform(hand_meas, B);  // (1)-(3)
         const Eigen::Vector2d p_d =
             paper::surfaceInPlatform(hand_p, D, cfg.controller.L_m);               // (4)-(5)
@@ -379,6 +384,10 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
       const bool lost =
           map_mode && point_W && t - last_return_t >= cfg.map_control.search_after_s - 1e-9;
       if (!lost) search_hand_arm.reset();
+      if (map_mode && !lost && cycle_returns > 0)
+        map_ctl.observeStandoff(cycle_error_sum / cycle_returns);
+      cycle_error_sum = 0.0;
+      cycle_returns = 0;
       if (lost) {
         // Held at a world pose, the goal would be carried out of reach by the platform with the
         // beam still aimed past the edge it ran off: the hand rides with the platform instead,

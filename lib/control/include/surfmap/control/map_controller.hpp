@@ -18,6 +18,13 @@ struct MapControllerConfig {
   // point search_depth_m behind the last hit, along its normal.
   double search_after_s = 0.5;
   double search_depth_m = 0.03;
+  // Integral action on the measured stand-off: each cycle with returns adds this share of the
+  // cycle's mean D - D_g to a trim that brings the goal's hand nearer (0 turns it off). The goal
+  // places the hand from the hit's geometry alone, so what that geometry leaves out stays as a
+  // steady error the range sensor sees: the aim slid along the tangent plane departs a curved
+  // surface, the fitted plane sits inside it. Bounded by range_trim_max_m (not a scenario key).
+  double range_gain = 0.1;
+  double range_trim_max_m = 0.02;
   // The fall-back's track constraint (not scenario keys): chords of the hit's own track between
   // min and max length are tangents of the surface; their outer products decay by track_memory
   // per cycle, and the last slope is kept with weight track_prior where they leave it open.
@@ -67,6 +74,10 @@ class MapController {
   // filters and the track restart from this beam when returns resume. Call only after update() or
   // fallBack().
   MapGoal search(const Eigen::Vector3d& hand_world);
+  // The cycle's mean measured D - D_g, before update() or fallBack() of a cycle with returns: the
+  // trim (see range_gain) that their goal applies. search() clears it, for the surface found next.
+  void observeStandoff(double mean_error_m);
+  double rangeTrim() const { return range_trim_m_; }
   // The world (map) frame was corrected by `correction` (scan-to-map registration): the points
   // the controller holds (its track, the search's aim) move with it.
   void correctFrame(const Eigen::Isometry3d& correction);
@@ -87,6 +98,7 @@ class MapController {
   int track_count_ = 0;
   Eigen::Matrix3d chords_ = Eigen::Matrix3d::Zero();  // decayed sum of unit chord outer products
   bool searching_ = false;
+  double range_trim_m_ = 0.0;               // subtracted from D_g + L in the goal
   Eigen::Vector3d search_target_{0, 0, 0};  // what search() aims at, fixed when it starts
 };
 
