@@ -58,7 +58,7 @@ double returnShare(const session::Metrics& m) {
 TEST(Following, BowlWithNoiseOffIsFollowedByTheMap) {
   const auto& map = run("bowl", false, "map");
   const auto& paper = run("bowl", false, "paper");
-  // Measured: map stand-off 0.16 mm RMS, the map driving 1298 of 1315 cycles, no lost return.
+  // Measured: map stand-off 0.15 mm RMS, the map driving 1298 of 1315 cycles, no lost return.
   EXPECT_LT(map.standoff_rms_m, 2e-3);
   EXPECT_GE(map.map_cycles_used, 0.8 * map.cycles);
   EXPECT_EQ(map.dropouts, 0);
@@ -71,8 +71,8 @@ TEST(Following, BowlWithNoiseOffIsFollowedByTheMap) {
 
 TEST(Following, BowlWithDefaultNoiseKeepsItsReturns) {
   const auto& map = run("bowl", true, "map");
-  // Measured: stand-off 1.39 mm RMS, the map driving 646 of 1315 cycles (slip drift between the
-  // passes makes layers the map declines), 84 % of the samples with a return, beam 4.6 deg off.
+  // Measured: stand-off 0.88 mm RMS, the map driving 695 of 1315 cycles (slip drift between the
+  // passes makes layers the map declines), 11 of 13144 samples without a return, beam 4.0 deg off.
   EXPECT_LT(map.standoff_rms_m, 3e-3);
   EXPECT_GE(map.map_cycles_used, map.cycles / 3);
   EXPECT_GE(returnShare(map), 0.75);
@@ -82,7 +82,7 @@ TEST(Following, BowlWithDefaultNoiseKeepsItsReturns) {
 TEST(Following, SphereWithNoiseOffIsFollowedByTheMapAndNotByThePaper) {
   const auto& map = run("sphere", false, "map");
   const auto& paper = run("sphere", false, "paper");
-  // Measured: map 0.64 mm RMS, beam 3.8 deg off the normal; paper 5.47 mm and 21.3 deg.
+  // Measured: map 0.49 mm RMS, beam 3.8 deg off the normal; paper 5.47 mm and 21.3 deg.
   EXPECT_LT(map.standoff_rms_m, 2e-3);
   EXPECT_GT(paper.standoff_rms_m, 4e-3);
   EXPECT_GE(paper.orientation_rms_deg, 15.0);
@@ -93,7 +93,7 @@ TEST(Following, SphereWithNoiseOffIsFollowedByTheMapAndNotByThePaper) {
 TEST(Following, SphereWithDefaultNoiseIsFollowedByTheMapAndNotByThePaper) {
   const auto& map = run("sphere", true, "map");
   const auto& paper = run("sphere", true, "paper");
-  // Measured: map 0.89 mm RMS, paper 5.86 mm; beam 4.3 vs 21.5 deg off the normal.
+  // Measured: map 0.56 mm RMS, paper 5.86 mm; beam 3.8 vs 21.5 deg off the normal.
   EXPECT_LT(map.standoff_rms_m, 2e-3);
   EXPECT_GT(paper.standoff_rms_m, 4e-3);
   EXPECT_LT(map.orientation_rms_deg, paper.orientation_rms_deg / 3.0);
@@ -106,7 +106,7 @@ TEST(Following, SphereWithDefaultNoiseIsFollowedByTheMapAndNotByThePaper) {
 TEST(Following, TheStandoffTrimTakesOutTheSpheresSteadyError) {
   const auto& trimmed = run("sphere", true, "map");
   const auto& untrimmed = run("sphere", true, "map", {"map.range_gain=0"});
-  // Measured: mean D - D_g +0.02 mm with the trim, +0.34 mm without; RMS 0.56 and 0.88 mm.
+  // Measured: mean D - D_g +0.002 mm with the trim, +0.34 mm without; RMS 0.56 and 0.88 mm.
   EXPECT_LT(std::abs(trimmed.standoff_mean_m), 1e-4);
   EXPECT_GT(untrimmed.standoff_mean_m, 2e-4);
   EXPECT_LT(trimmed.standoff_rms_m, 0.8 * untrimmed.standoff_rms_m);
@@ -126,8 +126,8 @@ TEST(Following, PlannerKeepsTheBowlsRasterBelowTheRim) {
 
 // The bowl on a 0.35 m stand: the arm now serves its lower outside, which faces down by up to
 // ~45 deg (an overhang). The paper's level beam meets it far off its normal and loses the
-// distance; the map's 3-D normal keeps both. Measured: noise off, stand-off RMS 0.60 vs 5.29 mm
-// and beam 5.6 vs 21.0 deg off the normal; default noise 1.04 vs 5.43 mm, 6.1 vs 22.0 deg.
+// distance; the map's 3-D normal keeps both. Measured: noise off, stand-off RMS 0.46 vs 5.29 mm
+// and beam 5.6 vs 21.0 deg off the normal; default noise 0.71 vs 5.43 mm, 6.1 vs 22.0 deg.
 TEST(Following, BowlOnAStandIsFollowedByTheMapAndNotByThePaper) {
   const std::vector<std::string> stand = {"object.position_m=[0, 0, 0.35]"};
   for (bool noise : {false, true}) {
@@ -200,8 +200,8 @@ TEST(Planner, OpenWallsGetAnArcAlongTheirFaceAndClosedObjectsAFullCircle) {
 // `surfmap run --mesh meshes/wavy_wall.ply`: the waves turn the normal by +-25 deg every 0.2 m.
 // The paper's filter (delta 0.01 rad a cycle) cannot turn the beam that fast and meets the face
 // 15 deg off its normal; the map's normal keeps it within about 5. Measured, default noise: map
-// stand-off 1.77 mm RMS, beam 5.3 deg off the normal, the map driving 1981 of 2045 cycles; paper
-// 1.78 mm, 15.5 deg. Noise off: map 0.76 mm, 4.0 deg; paper 0.68 mm, 14.7 deg.
+// stand-off 1.13 mm RMS, beam 5.5 deg off the normal, the map driving 1979 of 2045 cycles; paper
+// 1.78 mm, 15.5 deg. Noise off: map 0.47 mm, 4.0 deg; paper 0.68 mm, 14.7 deg.
 TEST(Following, WavyWallIsFollowedAlongItsFaceWithTheBeamOnTheNormal) {
   for (bool noise : {false, true}) {
     SCOPED_TRACE(noise ? "default noise" : "noise off");
@@ -217,28 +217,28 @@ TEST(Following, WavyWallIsFollowedAlongItsFaceWithTheBeamOnTheNormal) {
 
 // The box by --mesh: a full circle past four vertical edges on each of three passes. Where the beam
 // runs off an edge the map mode searches (the hand rides with the platform, the beam aims behind
-// the last hit) and finds the next face. Measured (seed 1): 12237 of 13158 samples valid, the
-// paper mode 12991; without the search (map.search_after_s beyond the run) 3664. The stand-off
-// RMS is 12.1 mm against the paper's 4.8 mm: the first returns after a search come 5-15 cm out.
+// the last hit) and finds the next face. Measured (seed 1): 12147 of 13158 samples valid, the
+// paper mode 12991; without the search (map.search_after_s beyond the run) 4319. The stand-off
+// RMS is 11.0 mm against the paper's 4.8 mm: the first returns after a search come 5-15 cm out.
 // The runs are chaotic at the edges (one rounding moved seed 1's RMS by 30 %): hence margins.
 TEST(Following, BoxEdgesAreFoundAgainByTheMapsSearch) {
   const auto& map = run("box", true, "map");
   const auto& paper = run("box", true, "paper");
   const auto& held = run("box", true, "map", {"map.search_after_s=1000"});
-  // Seeds 1-6 keep 92-94 %, the paper mode 99 %.
+  // Seeds 1-6 keep 91-94 %, the paper mode 99 %.
   EXPECT_GE(returnShare(map), 0.85);
   EXPECT_GE(returnShare(paper), 0.98);
-  EXPECT_LT(returnShare(held), 0.6);  // seeds 1-6: 25-47 %
+  EXPECT_LT(returnShare(held), 0.6);  // seeds 1-6: 25-46 %
   EXPECT_GT(map.map_search_cycles, 0);
   EXPECT_EQ(held.map_search_cycles, 0);
   EXPECT_LT(map.orientation_rms_deg, paper.orientation_rms_deg);
-  EXPECT_LT(map.standoff_rms_m, 0.02);  // seeds 1-6: 9.6-13.2 mm
+  EXPECT_LT(map.standoff_rms_m, 0.02);  // seeds 1-6: 10.8-14.7 mm
 }
 
 // The concave wall by --mesh: its outer (convex) face, followed about its axis.
 TEST(Following, ConcaveWallByMeshKeepsItsDistance) {
   const auto& map = run("concave_wall", true, "map");
-  // Measured: 1.00 mm RMS; 233 of 10192 samples lost near the ends, where 8 cm of slip drift
+  // Measured: 0.72 mm RMS; 267 of 10192 samples lost near the ends, where 8 cm of slip drift
   // eats into the 3 cm the plan keeps clear.
   EXPECT_LT(map.standoff_rms_m, 2e-3);
   EXPECT_GE(returnShare(map), 0.95);
