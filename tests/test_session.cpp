@@ -1,6 +1,7 @@
 // End to end: the paper's barrel experiment and what each error source does.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <map>
@@ -129,6 +130,27 @@ TEST(Session, EveryRateRunsAsOftenAsItShould) {
   EXPECT_EQ(r.log.rows(), 51u);                            // 10 Hz over 5 s, both ends
   EXPECT_EQ(r.metrics.samples + r.metrics.dropouts, 501);  // 100 Hz
   EXPECT_EQ(r.metrics.cycles, 51);
+}
+
+// log.csv's range_trim_m: the map controller's stand-off trim, moving within its bound in map
+// mode, and 0 where nothing trims (the paper's controller, or map.range_gain=0).
+TEST(Session, TheLogRecordsTheMapControllersStandoffTrim) {
+  auto trims = [](const std::vector<std::string>& overrides) {
+    const auto r = session::simulate(paperBarrel(overrides));
+    const int col = r.log.columnIndex("range_trim_m");
+    EXPECT_GE(col, 0);
+    std::vector<double> v;
+    for (size_t i = 0; col >= 0 && i < r.log.rows(); ++i) v.push_back(r.log.row(i)[col]);
+    return v;
+  };
+  const auto map = trims({"duration_s=6", "mode=map"});
+  ASSERT_FALSE(map.empty());
+  EXPECT_TRUE(std::any_of(map.begin(), map.end(), [](double t) { return t != 0.0; }));
+  EXPECT_TRUE(std::all_of(map.begin(), map.end(), [](double t) { return std::abs(t) <= 0.02; }));
+  for (const auto& v :
+       {trims({"duration_s=6"}), trims({"duration_s=6", "mode=map", "map.range_gain=0"})}) {
+    EXPECT_TRUE(std::all_of(v.begin(), v.end(), [](double t) { return t == 0.0; }));
+  }
 }
 
 TEST(Session, SameSeedSameBytesOtherSeedOtherBytes) {

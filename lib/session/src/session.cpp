@@ -48,7 +48,9 @@ const std::vector<std::string> kLogColumns = {
     "zs_m", "true_zs_m", "goal_z_m", "goal_theta_b_rad", "map_nx", "map_ny", "map_nz",
     "map_support", "normal_source", "pass",
     // the measured beam the map was fed: its origin (sensor face) and unit direction, world frame
-    "sensor_x_m", "sensor_y_m", "sensor_z_m", "beam_x", "beam_y", "beam_z"};
+    "sensor_x_m", "sensor_y_m", "sensor_z_m", "beam_x", "beam_y", "beam_z",
+    // the map controller's stand-off trim (MapController::rangeTrim; 0 in the other modes)
+    "range_trim_m"};
 
 // normal_source values: what set this cycle's arm goal.
 constexpr double kSourceHold = 0.0;     // no new normal: the paper's filters hold theta_s
@@ -481,7 +483,8 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
                          sensed ? origin_W->z() : kNaN,
                          sensed ? beam_dir.x() : kNaN,
                          sensed ? beam_dir.y() : kNaN,
-                         sensed ? beam_dir.z() : kNaN});
+                         sensed ? beam_dir.z() : kNaN,
+                         map_ctl.rangeTrim()});
       const double goal_theta_b = robot::ArmKinematics::planar(T_goal).theta;
       series.addCycle(out, true_theta_s, goal_theta_b, hand_meas.theta, truth, odo);
       if (source == kSourceSearch) ++search_cycles;
