@@ -6,6 +6,10 @@
 #include <cassert>
 #include <cmath>
 #include <cstddef>
+#include <cstring>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 #include <limits>
 #include <memory>
 #include <mutex>
@@ -30,16 +34,11 @@ std::uint64_t morton(const octomap::OcTreeKey& key) {
   return spread3(key.k[0]) | spread3(key.k[1]) << 1 | spread3(key.k[2]) << 2;
 }
 
-// One Morton step along an axis: the dilated-integer increment and decrement (the other axes'
-// bits forced to 1 so that a carry crosses them, or left 0 so that a borrow does), then masked.
+// A Morton code's bits of each axis. A step along an axis is the dilated-integer increment or
+// decrement of these bits (the other axes' bits forced to 1 so that a carry crosses them, or left 0
+// so that a borrow does), then masked: see appendFreeCodes.
 constexpr std::uint64_t kAxisMask[3] = {0x249249249249ULL, 0x249249249249ULL << 1,
                                         0x249249249249ULL << 2};
-
-std::uint64_t mortonStep(std::uint64_t code, int axis, int step) {
-  const std::uint64_t mask = kAxisMask[axis];
-  const std::uint64_t along = step > 0 ? ((code | ~mask) + 1) & mask : ((code & mask) - 1) & mask;
-  return along | (code & ~mask);
-}
 
 // Entries of the code vector: one 2x2x2 block of finest voxels, i.e. a leaf's parent, as
 // (Morton code >> 3) << 16 | occupied mask << 8 | free mask, bit i of a mask for child i. Merging
@@ -56,23 +55,43 @@ unsigned freeMask(std::uint64_t entry) { return entry & 0xffu; }
 
 // LSD radix sort on the block code, one byte a pass, skipping the bytes all codes share: a cycle's
 // rays span a few dozen voxels, so only the low three or four bytes of its codes differ. On a
-// cycle's ~1000 codes this takes ~6 us against ~37 us for std::sort. The masks are not sorted on:
+// cycle's ~1000 codes this took ~6 us against ~37 us for std::sort. The masks are not sorted on:
 // entries of one block are merged afterwards whatever their order.
 void radixSort(std::vector<std::uint64_t>& codes, std::vector<std::uint64_t>& scratch) {
   constexpr int kFirst = kBlockShift / 8, kPasses = 8;  // 45 block code bits above the masks
-  std::array<std::array<std::uint32_t, 256>, kPasses> counts{};
-  for (const std::uint64_t c : codes)
-    for (int p = kFirst; p < kPasses; ++p) ++counts[p][(c >> (8 * p)) & 0xffu];
-  scratch.resize(codes.size());
+  const std::size_t n = codes.size(), half = n / 2;
+  // Only the bytes in which some code differs from the first are sorted on.
+  std::uint64_t differ = 0;
+  for (const std::uint64_t c : codes) differ |= c ^ codes.front();
+  scratch.resize(n);
   for (int p = kFirst; p < kPasses; ++p) {
-    if (counts[p][(codes.front() >> (8 * p)) & 0xffu] == codes.size()) continue;
-    std::uint32_t offset = 0;
-    for (std::uint32_t& count : counts[p]) {
-      const std::uint32_t n = count;
-      count = offset;
-      offset += n;
+    if (((differ >> (8 * p)) & 0xffu) == 0) continue;
+    // The codes in two halves, each with its own counts: consecutive codes often share a byte,
+    // and one count per byte value would make each increment wait for the one before.
+    std::array<std::array<std::uint32_t, 256>, 2> counts{};
+    const std::uint64_t* const in = codes.data();
+    for (std::size_t i = 0; i < half; ++i) {
+      ++counts[0][(in[i] >> (8 * p)) & 0xffu];
+      ++counts[1][(in[half + i] >> (8 * p)) & 0xffu];
     }
-    for (const std::uint64_t c : codes) scratch[counts[p][(c >> (8 * p)) & 0xffu]++] = c;
+    if (n % 2 != 0) ++counts[1][(in[n - 1] >> (8 * p)) & 0xffu];
+    // Within a byte value, the first half's codes before the second's: the sort stays stable.
+    std::uint32_t offset = 0;
+    for (unsigned v = 0; v < 256; ++v) {
+      const std::uint32_t n0 = counts[0][v], n1 = counts[1][v];
+      counts[0][v] = offset;
+      counts[1][v] = offset + n0;
+      offset += n0 + n1;
+    }
+    std::uint32_t* const at0 = counts[0].data();
+    std::uint32_t* const at1 = counts[1].data();
+    std::uint64_t* const out = scratch.data();
+    for (std::size_t i = 0; i < half; ++i) {
+      const std::uint64_t a = in[i], b = in[half + i];
+      out[at0[(a >> (8 * p)) & 0xffu]++] = a;
+      out[at1[(b >> (8 * p)) & 0xffu]++] = b;
+    }
+    if (n % 2 != 0) out[at1[(in[n - 1] >> (8 * p)) & 0xffu]++] = in[n - 1];
     codes.swap(scratch);
   }
 }
@@ -82,6 +101,19 @@ void radixSort(std::vector<std::uint64_t>& codes, std::vector<std::uint64_t>& sc
 // voxel's Morton code directly instead of filling a KeyRay whose keys are then each spread into a
 // code: that round trip was a fifth of a cycle. Appends the ray's free voxels (all but the end
 // voxel) as block entries, consecutive voxels of one block in one entry.
+#if !defined(__SSE2__)
+std::uint64_t bits(double x) {
+  std::uint64_t b;
+  std::memcpy(&b, &x, sizeof b);
+  return b;
+}
+double fromBits(std::uint64_t b) {
+  double x;
+  std::memcpy(&x, &b, sizeof x);
+  return x;
+}
+#endif
+
 template <class Tree>
 void appendFreeCodes(const Tree& tree, const octomap::point3d& origin, const octomap::point3d& end,
                      std::vector<std::uint64_t>& codes) {
@@ -90,19 +122,23 @@ void appendFreeCodes(const Tree& tree, const octomap::point3d& origin, const oct
   if (key_origin == key_end) return;
   std::uint64_t code = morton(key_origin);
   const std::uint64_t end_code = morton(key_end);
-  std::uint64_t entry = blockEntry(code, false);
 
   octomap::point3d direction = end - origin;
   const float length = static_cast<float>(direction.norm());
   direction /= length;
   const double resolution = tree.getResolution();
-  int step[3];
   double t_max[3], t_delta[3];
+  // Per axis, the Morton step of its direction as ((code | set) & keep) + add, masked to the
+  // axis's bits: the dilated increment or decrement (kAxisMask) without a branch on the sign.
+  std::uint64_t set[3], keep[3], add[3];
   for (int i = 0; i < 3; ++i) {
-    step[i] = direction(i) > 0.0 ? 1 : direction(i) < 0.0 ? -1 : 0;
-    if (step[i] != 0) {
+    const int step = direction(i) > 0.0 ? 1 : direction(i) < 0.0 ? -1 : 0;
+    set[i] = step > 0 ? ~kAxisMask[i] : 0;
+    keep[i] = step > 0 ? ~std::uint64_t{0} : kAxisMask[i];
+    add[i] = step > 0 ? 1 : ~std::uint64_t{0};
+    if (step != 0) {
       double voxel_border = tree.keyToCoord(key_origin[i]);
-      voxel_border += static_cast<float>(step[i] * resolution * 0.5);
+      voxel_border += static_cast<float>(step * resolution * 0.5);
       t_max[i] = (voxel_border - origin(i)) / direction(i);
       t_delta[i] = resolution / std::fabs(direction(i));
     } else {
@@ -110,25 +146,98 @@ void appendFreeCodes(const Tree& tree, const octomap::point3d& origin, const oct
       t_delta[i] = std::numeric_limits<double>::max();
     }
   }
-  while (true) {
-    const int dim =
-        t_max[0] < t_max[1] ? (t_max[0] < t_max[2] ? 0 : 2) : (t_max[1] < t_max[2] ? 1 : 2);
-    code = mortonStep(code, dim, step[dim]);
-    t_max[dim] += t_delta[dim];
-    // Discretisation errors can step past the end voxel: stop at the ray's length, as octomap does.
-    if (code == end_code || std::min(std::min(t_max[0], t_max[1]), t_max[2]) > length) break;
-    const std::uint64_t next = blockEntry(code, false);
-    if (blockOf(next) == blockOf(entry)) {
-      entry |= next;
-    } else {
-      codes.push_back(entry);
-      entry = next;
+  // The steps are bounded by the voxel borders crossed within the ray's length: about the key
+  // distance along each axis; room for that and more, checked as the walk goes.
+  int distance = 0;
+  for (int i = 0; i < 3; ++i) distance += std::abs(int{key_end[i]} - int{key_origin[i]});
+  std::size_t count = codes.size();
+  codes.resize(count + static_cast<std::size_t>(distance) + 16);
+  std::uint64_t* out = codes.data() + count;  // the current block's entry
+  std::uint64_t* limit = codes.data() + codes.size() - 1;
+  std::uint64_t block = code >> 3;
+  std::uint64_t entry = blockEntry(code, false);
+  *out = entry;
+
+  // The voxel joins the current entry, or starts the next one.
+  const auto emit = [&] {
+    const std::uint64_t next_block = code >> 3;
+    const bool fresh = next_block != block;
+    out += fresh;
+    // Not fresh, the block's bits are already the entry's: the masks are kept or cleared by
+    // arithmetic, the compiler's branch for the choice mispredicting half the time.
+    entry = (entry & (std::uint64_t{fresh} - 1)) | next_block << kBlockShift |
+            std::uint64_t{1} << (code & 7u);
+    block = next_block;
+    *out = entry;
+    if (out == limit) {
+      const std::size_t at = static_cast<std::size_t>(out - codes.data());
+      codes.resize(codes.size() * 2);
+      out = codes.data() + at;
+      limit = codes.data() + codes.size() - 1;
     }
+  };
+  const auto step = [&](int dim) {
+    code =
+        ((((code | set[dim]) & keep[dim]) + add[dim]) & kAxisMask[dim]) | (code & ~kAxisMask[dim]);
+  };
+  // octomap's loop, rearranged without changing a value: the axis with the smallest t_max (ties
+  // broken as octomap breaks them) is found once per step, and the smallest t_max is also the
+  // previous step's dist_from_origin. t_delta is added where stepped, +0.0 elsewhere: x + 0.0 is x
+  // for every t (none is NaN). All without branches: the axis is unpredictable.
+  const double max_length = length;
+#if defined(__SSE2__)
+  // In SSE registers, so that the comparisons' masks select the increments directly.
+  __m128d t0 = _mm_set_sd(t_max[0]), t1 = _mm_set_sd(t_max[1]), t2 = _mm_set_sd(t_max[2]);
+  const __m128d d0 = _mm_set_sd(t_delta[0]), d1 = _mm_set_sd(t_delta[1]),
+                d2 = _mm_set_sd(t_delta[2]), stop = _mm_set_sd(max_length),
+                ones = _mm_castsi128_pd(_mm_set1_epi32(-1));
+  __m128d s0, s1, s2;
+  int dim;
+  const auto axis = [&] {
+    const __m128d c01 = _mm_cmplt_sd(t0, t1), c02 = _mm_cmplt_sd(t0, t2),
+                  c12 = _mm_cmplt_sd(t1, t2);
+    s0 = _mm_and_pd(c01, c02);     // t0 < t1 and t0 < t2
+    s1 = _mm_andnot_pd(c01, c12);  // not t0 < t1, and t1 < t2
+    s2 = _mm_andnot_pd(_mm_or_pd(s0, s1), ones);
+    dim = (_mm_movemask_pd(s1) & 1) | (_mm_movemask_pd(s2) & 1) << 1;
+  };
+  axis();
+  while (true) {
+    step(dim);
+    t0 = _mm_add_sd(t0, _mm_and_pd(s0, d0));
+    t1 = _mm_add_sd(t1, _mm_and_pd(s1, d1));
+    t2 = _mm_add_sd(t2, _mm_and_pd(s2, d2));
+    if (code == end_code) break;
+    axis();
+    // Discretisation errors can step past the end voxel: stop at the ray's length, as octomap does.
+    if (_mm_comigt_sd(_mm_min_sd(_mm_min_sd(t0, t1), t2), stop)) break;
+    emit();
   }
-  codes.push_back(entry);
+#else
+  double t0 = t_max[0], t1 = t_max[1], t2 = t_max[2];
+  const std::uint64_t d0 = bits(t_delta[0]), d1 = bits(t_delta[1]), d2 = bits(t_delta[2]);
+  const auto axis = [&] {
+    const bool c01 = t0 < t1, c02 = t0 < t2, c12 = t1 < t2;
+    return 2 - 2 * static_cast<int>(c01 & c02) - static_cast<int>(!c01 & c12);
+  };
+  int dim = axis();
+  while (true) {
+    step(dim);
+    t0 += fromBits(d0 & -static_cast<std::uint64_t>(dim == 0));
+    t1 += fromBits(d1 & -static_cast<std::uint64_t>(dim == 1));
+    t2 += fromBits(d2 & -static_cast<std::uint64_t>(dim == 2));
+    if (code == end_code) break;
+    dim = axis();
+    // Discretisation errors can step past the end voxel: stop at the ray's length, as octomap does.
+    const double t01 = t0 < t1 ? t0 : t1;
+    if ((t01 < t2 ? t01 : t2) > max_length) break;
+    emit();
+  }
+#endif
+  codes.resize(static_cast<std::size_t>(out - codes.data()) + 1);
 }
 
-// Fixed-size chunks for the tree's nodes and child arrays. Our own rather than Boost.Pool, which
+// Fixed-size chunks for the tree's roots and child groups. Our own rather than Boost.Pool, which
 // was used before: Boost.Pool writes a free-list link into every chunk of a block as it grows, and
 // its purge hands the blocks back, so that each new map faulted in all its pages again. Where a
 // page fault costs ~10 us (the 2-core development VM), a fresh 2000-sample map took 25 ms with the
@@ -136,8 +245,8 @@ void appendFreeCodes(const Tree& tree, const octomap::point3d& origin, const oct
 // block is carved in order as chunks are needed (a fresh tree's nodes lie in the order they were
 // made, as they would from a fresh heap), freed chunks are reused last-in first-out, and when no
 // pooled tree is left every chunk is free: carving starts again at the first block, whose pages are
-// already mapped. Up to kKeptBytes of blocks (each pool: 128 MiB in all) stay for the next map, as
-// malloc keeps its heap; the rest go back. One pool for every tree of the process, behind a mutex,
+// already mapped. Up to kKeptBytes of blocks per pool stay for the next map, as malloc keeps its
+// heap; the rest go back. One pool for every tree of the process, behind a mutex,
 // so that maps may live in different threads.
 template <std::size_t kChunk>
 class ChunkPool {
@@ -192,7 +301,9 @@ class ChunkPool {
     ++used_;
   }
 
-  struct alignas(std::max_align_t) Chunk {
+  // A child group's array on one cache line rather than straddling two.
+  static constexpr std::size_t kAlign = kChunk % 64 == 0 ? 64 : alignof(std::max_align_t);
+  struct alignas(kAlign) Chunk {
     std::byte bytes[kChunk];
   };
   std::mutex mutex_;
@@ -203,21 +314,64 @@ class ChunkPool {
   void* free_ = nullptr;  // freed chunks, each holding the next one's address
 };
 
-using NodePool = ChunkPool<sizeof(PooledOcTreeNode)>;
-using ChildArray = octomap::AbstractOcTreeNode* [8];
-using ChildArrayPool = ChunkPool<sizeof(ChildArray)>;
+// A node's child array together with room for its eight children, child i in slot i: the
+// children of a node lie next to its array (three cache lines in all) rather than wherever the pool
+// had a chunk when each was made, so that the look at all eight after an update (updateInner,
+// pruning) and the step down to a child do not each miss the cache.
+struct ChildGroup {
+  octomap::AbstractOcTreeNode* children[8];
+  alignas(PooledOcTreeNode) std::byte slots[8][sizeof(PooledOcTreeNode)];
+};
+static_assert(offsetof(ChildGroup, children) == 0 && sizeof(ChildGroup) == 192);
+
+using NodePool = ChunkPool<sizeof(PooledOcTreeNode)>;  // roots only
+using GroupPool = ChunkPool<sizeof(ChildGroup)>;
 std::mutex live_trees_mutex;
 long live_trees = 0;
 
 octomap::AbstractOcTreeNode** allocChildArray() {
-  auto** children =
-      static_cast<octomap::AbstractOcTreeNode**>(ChildArrayPool::instance().allocate());
-  std::fill(children, children + 8, nullptr);
-  return children;
+  auto* group = static_cast<ChildGroup*>(GroupPool::instance().allocate());
+  std::fill(group->children, group->children + 8, nullptr);
+  return group->children;
 }
 
 void freeChildArray(octomap::AbstractOcTreeNode** children) {
-  if (children != nullptr) ChildArrayPool::instance().deallocate(children);
+  if (children != nullptr) GroupPool::instance().deallocate(children);
+}
+
+PooledOcTreeNode* createChild(octomap::AbstractOcTreeNode** children, unsigned i) {
+  auto* const node = ::new (reinterpret_cast<ChildGroup*>(children)->slots[i]) PooledOcTreeNode();
+  children[i] = node;
+  return node;
+}
+
+void destroyChild(octomap::AbstractOcTreeNode** children, unsigned i) {
+  static_cast<PooledOcTreeNode*>(children[i])->~PooledOcTreeNode();
+  children[i] = nullptr;
+}
+
+// Asks for a pooled node's child group (its array and the first slots) ahead of its use.
+void prefetchChildren(const PooledOcTreeNode* node) {
+  const void* const children = node->childArray();
+#if defined(__GNUC__)
+  if (children != nullptr) {
+    __builtin_prefetch(children);
+    __builtin_prefetch(static_cast<const char*>(children) + 64);
+    __builtin_prefetch(static_cast<const char*>(children) + 128);
+  }
+#else
+  (void)children;
+#endif
+}
+void prefetchChildren(const octomap::OcTreeNode*) {}
+
+// nodeHasChildren without looking into the array: a pooled node has an array only while it has
+// children (deleteNodeChild below).
+bool hasChildren(const PooledOcTree&, const PooledOcTreeNode* node) {
+  return node->childArray() != nullptr;
+}
+bool hasChildren(const octomap::OcTree& tree, const octomap::OcTreeNode* node) {
+  return tree.nodeHasChildren(node);
 }
 
 }  // namespace
@@ -245,26 +399,63 @@ void PooledTreeBase::allocNodeChildren(PooledOcTreeNode* node) {
 }
 
 template <>
+PooledOcTreeNode* PooledTreeBase::createNodeChild(PooledOcTreeNode* node, unsigned int child_idx) {
+  assert(child_idx < 8);
+  if (node->children == nullptr) allocNodeChildren(node);
+  assert(node->children[child_idx] == nullptr);
+  PooledOcTreeNode* const child = surfmap::mapping::createChild(node->children, child_idx);
+  tree_size++;
+  size_changed = true;
+  return child;
+}
+
+// Unlike OctoMap's, frees the array with its last child, so that in a pooled tree a node has
+// children exactly when it has an array (hasChildren in ray_batch.cpp); nothing else can tell.
+template <>
+void PooledTreeBase::deleteNodeChild(PooledOcTreeNode* node, unsigned int child_idx) {
+  assert(child_idx < 8 && node->children != nullptr && node->children[child_idx] != nullptr);
+  surfmap::mapping::destroyChild(node->children, child_idx);
+  tree_size--;
+  size_changed = true;
+  if (std::all_of(node->children, node->children + 8, [](auto* c) { return c == nullptr; })) {
+    surfmap::mapping::freeChildArray(node->children);
+    node->children = nullptr;
+  }
+}
+
+template <>
 bool PooledTreeBase::pruneNode(PooledOcTreeNode* node) {
   if (!isNodeCollapsible(node)) return false;
   node->copyData(*getNodeChild(node, 0));
-  for (unsigned i = 0; i < 8; ++i) deleteNodeChild(node, i);
+  for (unsigned i = 0; i < 8; ++i) surfmap::mapping::destroyChild(node->children, i);
+  tree_size -= 8;
+  size_changed = true;
   surfmap::mapping::freeChildArray(node->children);
   node->children = nullptr;
   return true;
 }
 
+// Called by OctoMap for the root only (clear()); the root alone is a pooled node of its own.
 template <>
 void PooledTreeBase::deleteNodeRecurs(PooledOcTreeNode* node) {
   assert(node != nullptr);
-  if (node->children != nullptr) {
-    for (unsigned i = 0; i < 8; ++i)
-      if (node->children[i] != nullptr)
-        deleteNodeRecurs(static_cast<PooledOcTreeNode*>(node->children[i]));
-    surfmap::mapping::freeChildArray(node->children);
-    node->children = nullptr;
+  // Destroys the node's subtree, leaving the node itself.
+  const auto destroy_subtree = [](PooledOcTreeNode* top, const auto& recurse) -> void {
+    if (top->children == nullptr) return;
+    for (unsigned i = 0; i < 8; ++i) {
+      if (top->children[i] == nullptr) continue;
+      recurse(static_cast<PooledOcTreeNode*>(top->children[i]), recurse);
+      surfmap::mapping::destroyChild(top->children, i);
+    }
+    surfmap::mapping::freeChildArray(top->children);
+    top->children = nullptr;
+  };
+  destroy_subtree(node, destroy_subtree);
+  if (node == root) {
+    delete node;
+  } else {
+    node->~PooledOcTreeNode();  // a child's slot; its parent's array forgets it
   }
-  delete node;
 }
 
 }  // namespace octomap
@@ -282,7 +473,7 @@ PooledOcTree::~PooledOcTree() {
   const std::lock_guard<std::mutex> lock(live_trees_mutex);
   if (--live_trees == 0) {
     NodePool::instance().reset();
-    ChildArrayPool::instance().reset();
+    GroupPool::instance().reset();
   }
 }
 
@@ -298,13 +489,22 @@ void RayBatch::integrate(Tree& tree) {
   // ray of the cycle passes through it (the hit is evidence of surface, the pass a nearby grazing
   // ray).
   radixSort(codes_, scratch_);
-  std::size_t kept = 0;
-  for (std::size_t i = 0; i < codes_.size();) {
-    std::uint64_t merged = codes_[i];
-    for (++i; i < codes_.size() && blockOf(codes_[i]) == blockOf(merged); ++i) merged |= codes_[i];
-    const unsigned occupied = occupiedMask(merged);
-    codes_[kept++] =
-        blockOf(merged) << kBlockShift | occupied << 8 | (freeMask(merged) & ~occupied);
+  // Entries of one block merged in place (without a branch on where a block ends), then the
+  // occupied voxels taken out of the free masks.
+  std::uint64_t* const codes = codes_.data();
+  std::uint64_t merged = codes[0];
+  std::size_t last = 0;
+  for (std::size_t i = 1; i < codes_.size(); ++i) {
+    const std::uint64_t c = codes[i];
+    const bool fresh = blockOf(c) != blockOf(merged);
+    last += fresh;
+    merged = (fresh ? 0 : merged) | c;
+    codes[last] = merged;
+  }
+  const std::size_t kept = last + 1;
+  for (std::size_t i = 0; i < kept; ++i) {
+    const std::uint64_t c = codes[i];
+    codes[i] = c & ~((c >> 8) & 0xffu);
   }
   codes_.resize(kept);
 
@@ -318,8 +518,48 @@ void RayBatch::integrate(Tree& tree) {
   miss_ = tree.getProbMissLog();
   clamp_min_ = tree.getClampingThresMinLog();
   clamp_max_ = tree.getClampingThresMaxLog();
+  prefetchPaths(tree);
   apply(tree, tree.getRoot(), false, 0, codes_.data(), codes_.data() + codes_.size());
   rays_.clear();
+}
+
+// Fetches the child groups of the nodes on the touched paths that exist, a level at a time: all
+// of one level's at once, where apply, going depth first, would wait for each in turn.
+void RayBatch::prefetchPaths(const PooledOcTree& tree) {
+  const std::size_t n = codes_.size();
+  path_nodes_.assign(n, tree.getRoot());
+  const PooledOcTreeNode** const nodes = path_nodes_.data();
+  const std::uint64_t* const codes = codes_.data();
+  // Levels above the first where the codes part are one path, as good as cached.
+  const std::uint64_t spread = codes[0] ^ codes[n - 1];
+  for (unsigned depth = 0; depth + 1 < tree_depth_; ++depth) {
+    // Bits of the block codes from this level's child index up.
+    const unsigned shift = kBlockShift + 3 * (tree_depth_ - 2 - depth);
+    if ((spread >> shift) == 0) {
+      const PooledOcTreeNode* const parent = nodes[0];
+      const PooledOcTreeNode* child = nullptr;
+      if (parent != nullptr && parent->childArray() != nullptr)
+        child =
+            static_cast<const PooledOcTreeNode*>(parent->childArray()[(codes[0] >> shift) & 7u]);
+      std::fill(nodes, nodes + n, child);
+      if (child == nullptr) return;
+      continue;
+    }
+    std::uint64_t prefix = ~std::uint64_t{0};
+    const PooledOcTreeNode* child = nullptr;
+    for (std::size_t i = 0; i < n; ++i) {
+      if ((codes[i] >> shift) != prefix) {
+        prefix = codes[i] >> shift;
+        const PooledOcTreeNode* const parent = nodes[i];
+        child = nullptr;
+        if (parent != nullptr && parent->childArray() != nullptr) {
+          child = static_cast<const PooledOcTreeNode*>(parent->childArray()[prefix & 7u]);
+          if (child != nullptr) prefetchChildren(child);
+        }
+      }
+      nodes[i] = child;
+    }
+  }
 }
 
 // OccupancyOcTreeBase::updateNodeLogOdds, with OcTreeNode::addValue (out of line in liboctomap)
@@ -339,7 +579,7 @@ bool RayBatch::apply(Tree& tree, typename Tree::NodeType* node, bool just_create
                      const std::uint64_t* begin, const std::uint64_t* end) {
   const float before = node->getLogOdds();
   bool changed = just_created;
-  if (!just_created && !tree.nodeHasChildren(node)) {
+  if (!just_created && !hasChildren(tree, node)) {
     // A pruned block. Like updateNode's early abort: leave it when every update would only push
     // it further into its clamp (most free space, passed again and again), else expand it.
     const bool all_hits =
@@ -371,19 +611,39 @@ bool RayBatch::apply(Tree& tree, typename Tree::NodeType* node, bool just_create
     // Bits of the entries' block codes below this level's child index.
     const unsigned shift = kBlockShift + 3 * (tree_depth_ - 2 - depth);
     const std::uint64_t below = (std::uint64_t{1} << shift) - 1;
-    for (const std::uint64_t* run = begin; run != end;) {
+    // The touched children's runs, found first so that the child arrays of all of them can be
+    // fetched at once: each level down is otherwise one cache miss after another.
+    const std::uint64_t* runs[9];
+    unsigned children[8], n_runs = 0;
+    for (const std::uint64_t* run = begin; run != end; ++n_runs) {
       const unsigned child = static_cast<unsigned>((*run >> shift) & 7u);
       // The run is sorted and shares every bit above this level: its codes for this child end at
       // the first code above `run`'s prefix + child + all ones below.
-      const std::uint64_t* stop =
-          ((*(end - 1) >> shift) & 7u) == child ? end : std::upper_bound(run, end, *run | below);
+      const std::uint64_t* stop;
+      if (((*(end - 1) >> shift) & 7u) == child) {
+        stop = end;
+      } else if (end - run <= 16) {
+        // Short near the blocks: a scan ends with one mispredicted branch, a search with several.
+        stop = run + 1;
+        while (((*stop >> shift) & 7u) == child) ++stop;  // the last code's child differs
+      } else {
+        stop = std::upper_bound(run, end, *run | below);
+      }
+      runs[n_runs] = run;
+      children[n_runs] = child;
+      if (tree.nodeChildExists(node, child)) prefetchChildren(tree.getNodeChild(node, child));
+      run = stop;
+    }
+    runs[n_runs] = end;
+    for (unsigned r = 0; r < n_runs; ++r) {
+      const unsigned child = children[r];
       bool created = false;
       if (!tree.nodeChildExists(node, child)) {
         tree.createNodeChild(node, child);
         created = true;
       }
-      changed |= apply(tree, tree.getNodeChild(node, child), created, depth + 1, run, stop);
-      run = stop;
+      changed |=
+          apply(tree, tree.getNodeChild(node, child), created, depth + 1, runs[r], runs[r + 1]);
     }
   }
   if (!changed) return false;
@@ -407,7 +667,7 @@ bool RayBatch::updateInner(Tree& tree, typename Tree::NodeType* node, float befo
     const float value = child->getLogOdds();
     if (value > max) max = value;
     if (i == 0) first = value;
-    collapsible = collapsible && !tree.nodeHasChildren(child) && value == first;
+    collapsible = collapsible && value == first && !hasChildren(tree, child);
   }
   if (collapsible) {
     tree.pruneNode(node);
