@@ -932,6 +932,76 @@ TEST(RayBatchTest, PooledTreesRebuiltOverTheirPoolsFreedMemoryAreUnchanged) {
   EXPECT_EQ(second.size(), plain.size());
 }
 
+// OctoMap's own edits on a pooled tree (its node updates, expansion, deleting leaves down to a
+// whole block, pruning) go through the specialised members that place children in their parent's
+// group; a tree so edited, and one read back from its file, must go on as an octomap::OcTree read
+// from that file does under the same batches.
+TEST(RayBatchTest, PooledTreeTakesOctomapsOwnEditsAndReloadsLikeOcTree) {
+  const SurfaceMapConfig config;
+  std::mt19937 rng(17);
+  auto samples = scanCylinder(rng);
+  samples.resize(samples.size() / 4);
+  const std::size_t half = samples.size() / 2;
+  const auto feed = [&](auto& tree, std::size_t from, std::size_t to) {
+    tree.setProbHit(config.prob_hit);
+    tree.setProbMiss(config.prob_miss);
+    surfmap::mapping::RayBatch batch;
+    for (std::size_t i = from; i < to; ++i) {
+      batch.add(toOctoPoint(samples[i].origin_world), toOctoPoint(samples[i].point_world));
+      if ((i + 1) % 10 == 0) batch.integrate(tree);
+    }
+    batch.integrate(tree);
+  };
+  surfmap::mapping::PooledOcTree edited(config.resolution_m);
+  feed(edited, 0, half);
+  std::vector<octomap::OcTreeKey> leaves;
+  for (auto it = edited.begin_leafs(), end = edited.end_leafs(); it != end; ++it)
+    if (it.getDepth() == edited.getTreeDepth()) leaves.push_back(it.getKey());
+  ASSERT_GT(leaves.size(), 1000u);
+  for (std::size_t i = 0; i < 200; ++i) edited.updateNode(leaves[i * 5], i % 2 == 0);
+  const auto size_before = edited.size();
+  for (std::size_t i = 0; i < 20; ++i) {
+    edited.deleteNode(leaves[1000 + i * 7]);
+    EXPECT_EQ(edited.search(leaves[1000 + i * 7]), nullptr);
+  }
+  // Every voxel of one 2x2x2 block: the block node goes with its last leaf.
+  const octomap::OcTreeKey block = edited.adjustKeyAtDepth(leaves[500], edited.getTreeDepth() - 1);
+  for (unsigned c = 0; c < 8; ++c) {
+    octomap::OcTreeKey k = block;
+    for (unsigned axis = 0; axis < 3; ++axis) k[axis] = (k[axis] & ~1u) | ((c >> axis) & 1u);
+    edited.deleteNode(k);
+  }
+  EXPECT_EQ(edited.search(leaves[500]), nullptr);
+  EXPECT_LT(edited.size(), size_before);
+  edited.expand();
+  edited.prune();
+  EXPECT_EQ(edited.size(), edited.calcNumNodes());
+
+  // Its full data (log-odds and all, as .ot files hold it) read into an OcTree and into a fresh
+  // pooled tree, and its .bt bytes (occupancy only) into both again.
+  const auto dataOf = [](const octomap::AbstractOcTree& tree) {
+    std::ostringstream os;
+    tree.writeData(os);
+    return os.str();
+  };
+  const std::string data = dataOf(edited), bytes = binaryOf(edited);
+  octomap::OcTree plain(config.resolution_m), plain_bt(config.resolution_m);
+  surfmap::mapping::PooledOcTree reloaded(config.resolution_m), reloaded_bt(config.resolution_m);
+  std::istringstream d1(data), d2(data), b1(bytes), b2(bytes);
+  plain.readData(d1);
+  reloaded.readData(d2);
+  ASSERT_TRUE(plain_bt.readBinary(b1));
+  ASSERT_TRUE(reloaded_bt.readBinary(b2));
+  ASSERT_TRUE(dataOf(plain) == data);
+  for (auto* tree : {&plain, &plain_bt}) feed(*tree, half, samples.size());
+  for (auto* tree : {&edited, &reloaded, &reloaded_bt}) feed(*tree, half, samples.size());
+  const std::string want = dataOf(plain);
+  EXPECT_TRUE(dataOf(edited) == want);
+  EXPECT_TRUE(dataOf(reloaded) == want);
+  EXPECT_TRUE(dataOf(reloaded_bt) == dataOf(plain_bt));
+  EXPECT_EQ(edited.size(), plain.size());
+}
+
 // The file SurfaceMap writes is the one an octomap::OcTree fed the same batches writes, byte for
 // byte, and OctoMap's own reader (octovis, OcTree::readBinary) takes it.
 TEST_F(SurfaceMapFiles, SavedOctreeIsOctomapsOwnFile) {
