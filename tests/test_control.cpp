@@ -218,7 +218,8 @@ TEST(MapController, SearchAimsBehindTheLastHitAndTheFiltersRestartFromIt) {
 }
 
 // The stand-off trim: each cycle adds range_gain times the measured D - D_g, bounded, and the goal
-// puts the hand that much nearer along the beam; a search starts the next surface from none.
+// puts the hand that much nearer along the beam; an error beyond range_skip_m is left out, and a
+// search starts the next surface from none.
 TEST(MapController, StandoffTrimIntegratesTheMeasuredErrorAndTheSearchClearsIt) {
   MapControllerConfig c;
   c.delta_rad = 1.0;  // the beam goes straight to the normal
@@ -238,13 +239,21 @@ TEST(MapController, StandoffTrimIntegratesTheMeasuredErrorAndTheSearchClearsIt) 
   EXPECT_NEAR(ctl.update(e, 0.5).hand_world.x(), 1.0 - (reach - 0.0008), 1e-12);
   ctl.observeStandoff(-0.002);  // too near: back by 0.2 mm
   EXPECT_NEAR(ctl.rangeTrim(), 0.0006, 1e-12);
-  ctl.observeStandoff(1.0);  // one wild cycle cannot take more than the bound
-  EXPECT_NEAR(ctl.rangeTrim(), 0.02, 1e-12);
+  // A surface found again 10 cm out after a search is a transient, not a bias: left out.
   ctl.search({0.8, 0.0, 0.5});
+  EXPECT_EQ(ctl.rangeTrim(), 0.0);
+  ctl.observeStandoff(0.1);
+  ctl.observeStandoff(-0.012);
   EXPECT_EQ(ctl.rangeTrim(), 0.0);
   ctl.observeStandoff(0.004);
   ctl.reset({1.0, 0.0, 0.0});
   EXPECT_EQ(ctl.rangeTrim(), 0.0);
+  // However long a steady error lasts, the trim stops at its bound.
+  MapControllerConfig tight = c;
+  tight.range_trim_max_m = 0.001;
+  MapController bounded(tight);
+  for (int k = 0; k < 10; ++k) bounded.observeStandoff(0.004);
+  EXPECT_NEAR(bounded.rangeTrim(), 0.001, 1e-12);
 
   MapControllerConfig off = c;
   off.range_gain = 0.0;

@@ -396,8 +396,9 @@ TEST(Registration, PassesLandOnTheMapInsteadOfBesideIt) {
   };
   const auto off = band({});
   const auto on = band({"map.register=true"});
-  // Measured, seed 1: world points 13.41 mm off the drum on average without, 4.04 mm with; 175
-  // corrections, the matched points' point-to-plane RMS 3.16 -> 2.22 mm on average.
+  // Measured, seed 1: world points 13.08 mm off the drum on average without, 3.96 mm with; 176
+  // corrections, the matched points' point-to-plane RMS 3.15 -> 2.23 mm on average. Not every
+  // seed gains (seed 3: 9.6 -> 23.8 mm; README, Registration): this asserts seed 1's.
   EXPECT_EQ(off.registration_updates, 0);
   EXPECT_GT(on.registration_updates, 100);
   EXPECT_LT(on.world_error_mean_m, off.world_error_mean_m / 2.0);

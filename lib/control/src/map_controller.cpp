@@ -36,6 +36,7 @@ MapController::MapController(const MapControllerConfig& c) : config_(c) {
     bad("range_gain", c.range_gain, "must lie in [0, 1]");
   if (!(c.range_trim_max_m >= 0.0))
     bad("range_trim_max_m", c.range_trim_max_m, "must not be negative");
+  if (!(c.range_skip_m > 0.0)) bad("range_skip_m", c.range_skip_m, "must be positive");
   if (!(c.track_min_chord_m > 0.0 && c.track_max_chord_m > c.track_min_chord_m))
     bad("track_max_chord_m", c.track_max_chord_m, "must exceed track_min_chord_m > 0");
   if (!(c.track_memory >= 0.0 && c.track_memory < 1.0))
@@ -140,6 +141,7 @@ MapGoal MapController::search(const Eigen::Vector3d& hand) {
 }
 
 void MapController::observeStandoff(double mean_error_m) {
+  if (std::abs(mean_error_m) > config_.range_skip_m) return;
   range_trim_m_ = std::clamp(range_trim_m_ + config_.range_gain * mean_error_m,
                              -config_.range_trim_max_m, config_.range_trim_max_m);
 }

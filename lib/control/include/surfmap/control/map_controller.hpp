@@ -22,9 +22,14 @@ struct MapControllerConfig {
   // cycle's mean D - D_g to a trim that brings the goal's hand nearer (0 turns it off). The goal
   // places the hand from the hit's geometry alone, so what that geometry leaves out stays as a
   // steady error the range sensor sees: the aim slid along the tangent plane departs a curved
-  // surface, the fitted plane sits inside it. Bounded by range_trim_max_m (not a scenario key).
+  // surface, the fitted plane sits inside it. Bounded by range_trim_max_m; a cycle whose mean
+  // |D - D_g| exceeds range_skip_m (a tenth of D_g) is left out, as a transient the goal is already
+  // taking out (a surface found again 5-15 cm out after a search), not a steady error: integrated,
+  // it would wind the trim up to its bound and then drive the hand too near. Neither is a scenario
+  // key.
   double range_gain = 0.1;
   double range_trim_max_m = 0.02;
+  double range_skip_m = 0.01;
   // The fall-back's track constraint (not scenario keys): chords of the hit's own track between
   // min and max length are tangents of the surface; their outer products decay by track_memory
   // per cycle, and the last slope is kept with weight track_prior where they leave it open.
@@ -75,7 +80,8 @@ class MapController {
   // fallBack().
   MapGoal search(const Eigen::Vector3d& hand_world);
   // The cycle's mean measured D - D_g, before update() or fallBack() of a cycle with returns: the
-  // trim (see range_gain) that their goal applies. search() clears it, for the surface found next.
+  // trim (see range_gain) that their goal applies; an error beyond range_skip_m is left out.
+  // search() clears it, for the surface found next.
   void observeStandoff(double mean_error_m);
   double rangeTrim() const { return range_trim_m_; }
   // The world (map) frame was corrected by `correction` (scan-to-map registration): the points
