@@ -972,6 +972,10 @@ TEST(RayBatchTest, PooledTreeTakesOctomapsOwnEditsAndReloadsLikeOcTree) {
     edited.deleteNode(k);
   }
   EXPECT_EQ(edited.search(leaves[500]), nullptr);
+  // A node two levels above the leaves, with its whole subtree (OctoMap's own would leak it).
+  edited.deleteNode(leaves[2000], edited.getTreeDepth() - 2);
+  EXPECT_EQ(edited.search(leaves[2000]), nullptr);
+  EXPECT_EQ(edited.size(), edited.calcNumNodes());
   EXPECT_LT(edited.size(), size_before);
   edited.expand();
   edited.prune();

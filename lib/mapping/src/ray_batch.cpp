@@ -411,9 +411,15 @@ PooledOcTreeNode* PooledTreeBase::createNodeChild(PooledOcTreeNode* node, unsign
 
 // Unlike OctoMap's, frees the array with its last child, so that in a pooled tree a node has
 // children exactly when it has an array (hasChildren in ray_batch.cpp); nothing else can tell.
+// And the child's own subtree goes first, counted off the size: OctoMap's deletes the child alone,
+// so that deleteNode above the finest level leaks the subtree and leaves the size too large.
 template <>
 void PooledTreeBase::deleteNodeChild(PooledOcTreeNode* node, unsigned int child_idx) {
   assert(child_idx < 8 && node->children != nullptr && node->children[child_idx] != nullptr);
+  PooledOcTreeNode* const child = getNodeChild(node, child_idx);
+  // The loop's test is read again each time: the array goes with the last grandchild.
+  for (unsigned i = 0; child->children != nullptr && i < 8; ++i)
+    if (child->children[i] != nullptr) deleteNodeChild(child, i);
   surfmap::mapping::destroyChild(node->children, child_idx);
   tree_size--;
   size_changed = true;
@@ -439,18 +445,8 @@ bool PooledTreeBase::pruneNode(PooledOcTreeNode* node) {
 template <>
 void PooledTreeBase::deleteNodeRecurs(PooledOcTreeNode* node) {
   assert(node != nullptr);
-  // Destroys the node's subtree, leaving the node itself.
-  const auto destroy_subtree = [](PooledOcTreeNode* top, const auto& recurse) -> void {
-    if (top->children == nullptr) return;
-    for (unsigned i = 0; i < 8; ++i) {
-      if (top->children[i] == nullptr) continue;
-      recurse(static_cast<PooledOcTreeNode*>(top->children[i]), recurse);
-      surfmap::mapping::destroyChild(top->children, i);
-    }
-    surfmap::mapping::freeChildArray(top->children);
-    top->children = nullptr;
-  };
-  destroy_subtree(node, destroy_subtree);
+  for (unsigned i = 0; node->children != nullptr && i < 8; ++i)
+    if (node->children[i] != nullptr) deleteNodeChild(node, i);
   if (node == root) {
     delete node;
   } else {
