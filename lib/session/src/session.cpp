@@ -274,11 +274,11 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
   // The map mode's search for a lost surface: when the last return was, and the hand position
   // (arm frame) the search holds.
   double last_return_t = 0.0;
+  std::optional<Eigen::Vector3d> search_hand_arm;
+  int search_cycles = 0;
   // This control cycle's returns, for the map controller's stand-off trim.
   double cycle_error_sum = 0.0;
   int cycle_returns = 0;
-  std::optional<Eigen::Vector3d> search_hand_arm;
-  int search_cycles = 0;
 
   const auto ticks = static_cast<std::int64_t>(std::llround(duration / dt));
   const std::int64_t progress_every = std::max<std::int64_t>(1, ticks / 200);
