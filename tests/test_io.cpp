@@ -114,7 +114,9 @@ TEST(Scenario, ValuesOutOfRangeNameTheirKey) {
       {"map.search_after_s=0", "map.search_after_s"},
       {"map.search_depth_m=-0.01", "map.search_depth_m"},
       {"map.range_gain=-0.1", "map.range_gain"},
-      {"map.range_gain=1.5", "map.range_gain"}};
+      {"map.range_gain=1.5", "map.range_gain"},
+      {"map.register_min_improvement=1", "map.register_min_improvement"},
+      {"map.register_min_improvement=-0.1", "map.register_min_improvement"}};
   for (const auto& [set, key] : cases) {
     io::ScenarioConfig c;
     io::applyOverrides(c, {set});

@@ -25,6 +25,7 @@ using surfmap::mapping::LocalSurface;
 using surfmap::mapping::MapSample;
 using surfmap::mapping::Occupancy;
 using surfmap::mapping::PlanarAlignment;
+using surfmap::mapping::PlanarAlignmentConfig;
 using surfmap::mapping::SurfaceMap;
 using surfmap::mapping::SurfaceMapConfig;
 
@@ -780,6 +781,19 @@ TEST(SurfaceMapAlign, ADrumLineMovedOffTheSurfaceIsMovedBack) {
   const PlanarAlignment b = map.alignPlanar(turned, map.size());
   ASSERT_TRUE(b.valid);
   EXPECT_LT(b.correction.translation().norm(), 0.5e-3);
+  // Scattered 1 mm in and out by turns, the line's residual is its scatter: no rigid step lowers
+  // it by the 30 % asked (min_improvement), so there is no answer; asked for nothing, there is one.
+  std::vector<Eigen::Vector3d> rough;
+  for (std::size_t i = 0; i < line.size(); ++i) {
+    const Eigen::Vector3d radial(line[i].x(), line[i].y(), 0.0);
+    rough.push_back(line[i] + (i % 2 == 0 ? 1e-3 : -1e-3) * radial.normalized());
+  }
+  const PlanarAlignment c = map.alignPlanar(rough, map.size());
+  EXPECT_FALSE(c.valid);
+  EXPECT_GT(c.rms_after_m, 0.7 * c.rms_before_m);
+  PlanarAlignmentConfig any;
+  any.min_improvement = 0.0;
+  EXPECT_TRUE(map.alignPlanar(rough, map.size(), any).valid);
 }
 
 TEST(SurfaceMapAlign, AWallPinsOnlyItsNormal) {

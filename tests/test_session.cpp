@@ -396,11 +396,11 @@ TEST(Registration, PassesLandOnTheMapInsteadOfBesideIt) {
   };
   const auto off = band({});
   const auto on = band({"map.register=true"});
-  // Measured, seed 1: world points 13.08 mm off the drum on average without, 3.96 mm with; 176
-  // corrections, the matched points' point-to-plane RMS 3.15 -> 2.23 mm on average. Not every
-  // seed gains (seed 3: 9.6 -> 23.8 mm; README, Registration): this asserts seed 1's.
+  // Measured, seed 1: world points 13.08 mm off the drum on average without, 3.11 mm with; 81
+  // corrections taken, the matched points' point-to-plane RMS 3.39 -> 1.07 mm on average. Seeds
+  // 2-6 gain too, some little (README, Registration).
   EXPECT_EQ(off.registration_updates, 0);
-  EXPECT_GT(on.registration_updates, 100);
+  EXPECT_GT(on.registration_updates, 50);
   EXPECT_LT(on.world_error_mean_m, off.world_error_mean_m / 2.0);
   EXPECT_LT(on.registration_rms_after_m, on.registration_rms_before_m);
   // The odometry is what it was: registration moves the map, not the robot's estimate of itself.

@@ -206,6 +206,7 @@ std::vector<Field> fields(ScenarioConfig& c) {
       num("map.register_min_age_s", c.registration.min_age_s),
       num("map.register_max_residual_m", c.registration.align.max_residual_m),
       num("map.register_gain", c.registration.align.gain),
+      num("map.register_min_improvement", c.registration.align.min_improvement),
       flag("reconstruction.enabled", c.reconstruction.enabled),
       text("reconstruction.method", c.reconstruction.method),
       textList("reconstruction.formats", c.reconstruction.formats),
@@ -415,6 +416,9 @@ void validate(const ScenarioConfig& c) {
   positive("map.register_max_residual_m", c.registration.align.max_residual_m);
   if (!(c.registration.align.gain > 0.0 && c.registration.align.gain <= 1.0))
     outOfRange("map.register_gain", c.registration.align.gain, "must lie in (0, 1]");
+  if (!(c.registration.align.min_improvement >= 0.0 && c.registration.align.min_improvement < 1.0))
+    outOfRange("map.register_min_improvement", c.registration.align.min_improvement,
+               "must lie in [0, 1)");
   if (!(c.registration.min_age_s >= c.registration.window_s))
     outOfRange("map.register_min_age_s", c.registration.min_age_s,
                "must be at least map.register_window_s (the window must not align to itself)");

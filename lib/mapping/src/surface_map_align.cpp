@@ -95,7 +95,7 @@ PlanarAlignment SurfaceMap::alignPlanar(const std::vector<Eigen::Vector3d>& poin
   }
   out.rms_before_m = std::sqrt(before / out.matched);
   out.rms_after_m = std::sqrt(after / out.matched);
-  out.valid = true;
+  out.valid = out.rms_after_m <= (1.0 - config.min_improvement) * out.rms_before_m;
   return out;
 }
 
