@@ -139,8 +139,9 @@ TEST(Cli, ReplayRebuildsTheRunFromItsLog) {
   // The rays are integrated in the same batches as live, so the octree is the same, byte for byte.
   EXPECT_EQ(readText(d / "run" / "replay" / "map.bt"), readText(d / "run" / "map.bt"));
   // With registration the log holds each sample as the map got it, in the corrected frame: the
-  // replay (which does not register again) rebuilds the same map. Every step is taken here
-  // (min_improvement 0), so that 40 s hold corrections: the default takes its first later.
+  // replay (which does not register again) rebuilds the same map. Here every step that does not
+  // raise the residual is taken (min_improvement 0), so that 40 s hold corrections: the default
+  // takes its first later.
   const Result reg = surfmap(
       "run datasets/scenarios/barrel_band.yaml --set duration_s=40 --set rates.log_hz=300 "
       "--set map.register=true --set map.register_min_improvement=0 "

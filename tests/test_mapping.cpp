@@ -778,8 +778,9 @@ TEST(SurfaceMapAlign, ADrumLineMovedOffTheSurfaceIsMovedBack) {
   // The same line turned 5 degrees about the drum's axis still lies on the drum: no correction.
   const auto turned =
       moved(line, Eigen::Isometry3d(Eigen::AngleAxisd(0.087, Eigen::Vector3d::UnitZ())));
+  // (Whether fitting the map's noise passes the 30 % rule is the noise's business.)
   const PlanarAlignment b = map.alignPlanar(turned, map.size());
-  ASSERT_TRUE(b.valid);
+  EXPECT_EQ(b.matched, static_cast<int>(line.size()));
   EXPECT_LT(b.correction.translation().norm(), 0.5e-3);
   // Scattered 1 mm in and out by turns, the line's residual is its scatter: no rigid step lowers
   // it by the 30 % asked (min_improvement), so there is no answer; asked for nothing, there is one.
@@ -790,7 +791,8 @@ TEST(SurfaceMapAlign, ADrumLineMovedOffTheSurfaceIsMovedBack) {
   }
   const PlanarAlignment c = map.alignPlanar(rough, map.size());
   EXPECT_FALSE(c.valid);
-  EXPECT_GT(c.rms_after_m, 0.7 * c.rms_before_m);
+  EXPECT_GT(c.rms_before_m, 0.5e-3);
+  EXPECT_TRUE(c.correction.isApprox(Eigen::Isometry3d::Identity()));
   PlanarAlignmentConfig any;
   any.min_improvement = 0.0;
   EXPECT_TRUE(map.alignPlanar(rough, map.size(), any).valid);

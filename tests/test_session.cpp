@@ -397,12 +397,15 @@ TEST(Registration, PassesLandOnTheMapInsteadOfBesideIt) {
   const auto off = band({});
   const auto on = band({"map.register=true"});
   // Measured, seed 1: world points 13.08 mm off the drum on average without, 3.11 mm with; 81
-  // corrections taken, the matched points' point-to-plane RMS 3.39 -> 1.07 mm on average. Seeds
-  // 2-6 gain too, some little (README, Registration).
+  // corrections taken of 181 tried, the taken ones' point-to-plane RMS 3.39 -> 1.07 mm on
+  // average. Seeds 2-6 gain too, some little (README, Registration).
   EXPECT_EQ(off.registration_updates, 0);
   EXPECT_GT(on.registration_updates, 50);
+  // Some steps are refused: they would not lower the residual by map.register_min_improvement.
+  EXPECT_GT(on.registration_attempts, on.registration_updates);
+  EXPECT_EQ(off.registration_attempts, 0);
   EXPECT_LT(on.world_error_mean_m, off.world_error_mean_m / 2.0);
-  EXPECT_LT(on.registration_rms_after_m, on.registration_rms_before_m);
+  EXPECT_LT(on.registration_rms_after_m, 1.5e-3);
   // The odometry is what it was: registration moves the map, not the robot's estimate of itself.
   EXPECT_DOUBLE_EQ(on.drift_final_m, off.drift_final_m);
 }

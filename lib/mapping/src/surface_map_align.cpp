@@ -82,20 +82,30 @@ PlanarAlignment SurfaceMap::alignPlanar(const std::vector<Eigen::Vector3d>& poin
     if (lambda >= config.min_information * out.matched)
       eta += eig.eigenvectors().col(k) * (eig.eigenvectors().col(k).dot(b) / lambda);
   }
-  const Eigen::Vector3d xi = config.gain * Eigen::Vector3d(eta.x(), eta.y(), eta.z() / kYawScale);
-  if (!xi.allFinite()) return out;
-
-  out.correction = Eigen::Translation3d(pivot + Eigen::Vector3d(xi.x(), xi.y(), 0.0)) *
-                   Eigen::AngleAxisd(xi.z(), Eigen::Vector3d::UnitZ()) *
-                   Eigen::Translation3d(-pivot);
-  double after = 0.0;
-  for (const auto& mt : matches) {
-    const double r = mt.normal.dot(out.correction * mt.point - mt.centroid);
-    after += r * r;
-  }
+  const Eigen::Vector3d step(eta.x(), eta.y(), eta.z() / kYawScale);
+  if (!step.allFinite()) return out;
+  const auto motion = [&pivot](const Eigen::Vector3d& xi) -> Eigen::Isometry3d {
+    return Eigen::Translation3d(pivot + Eigen::Vector3d(xi.x(), xi.y(), 0.0)) *
+           Eigen::AngleAxisd(xi.z(), Eigen::Vector3d::UnitZ()) * Eigen::Translation3d(-pivot);
+  };
+  const auto rms = [&matches, &out](const Eigen::Isometry3d& T) {
+    double sum = 0.0;
+    for (const auto& mt : matches) {
+      const double r = mt.normal.dot(T * mt.point - mt.centroid);
+      sum += r * r;
+    }
+    return std::sqrt(sum / out.matched);
+  };
   out.rms_before_m = std::sqrt(before / out.matched);
-  out.rms_after_m = std::sqrt(after / out.matched);
-  out.valid = out.rms_after_m <= (1.0 - config.min_improvement) * out.rms_before_m;
+  // The gate judges the solved fit, before the gain scales it down: a gain below 1 would
+  // otherwise raise the bar, and at or below min_improvement no step could pass.
+  if (!(rms(motion(step)) <= (1.0 - config.min_improvement) * out.rms_before_m)) {
+    out.rms_after_m = out.rms_before_m;  // nothing is moved
+    return out;
+  }
+  out.correction = motion(config.gain * step);
+  out.rms_after_m = rms(out.correction);
+  out.valid = true;
   return out;
 }
 

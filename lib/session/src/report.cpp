@@ -71,6 +71,7 @@ std::string metricsJson(const io::ScenarioConfig& cfg, const Metrics& m,
       {"cycles_searching", m.map_search_cycles}};
   if (cfg.registration.enabled)
     j["map"]["registration"] = {{"updates", m.registration_updates},
+                                {"attempts", m.registration_attempts},
                                 {"final_shift_at_robot_m", m.registration_shift_m},
                                 {"final_yaw_deg", m.registration_yaw_deg},
                                 {"rms_before_m", m.registration_rms_before_m},
@@ -121,11 +122,11 @@ std::string summary(const io::ScenarioConfig& cfg, const Metrics& m,
         m.map_points, m.map_refused, searched);
   if (cfg.registration.enabled)
     s += fmt::format(
-        "  registration: {} corrections, the map frame {:.1f} mm and {:.2f} deg off odometry at "
-        "the end; point-to-plane RMS "
-        "{:.2f} -> {:.2f} mm\n",
-        m.registration_updates, 1e3 * m.registration_shift_m, m.registration_yaw_deg,
-        1e3 * m.registration_rms_before_m, 1e3 * m.registration_rms_after_m);
+        "  registration: {} corrections of {} tried, the map frame {:.1f} mm and {:.2f} deg off "
+        "odometry at the end; point-to-plane RMS of those taken {:.2f} -> {:.2f} mm\n",
+        m.registration_updates, m.registration_attempts, 1e3 * m.registration_shift_m,
+        m.registration_yaw_deg, 1e3 * m.registration_rms_before_m,
+        1e3 * m.registration_rms_after_m);
   if (paper) {
     const auto a = comparable(m), b = comparable(*paper);
     s += fmt::format(

@@ -268,7 +268,7 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
   double yaw_map_odom = 0.0;  // the map frame's turn from the odometry frame
   double next_registration_t = cfg.registration.every_s;
   double reg_before_sum = 0.0, reg_after_sum = 0.0;
-  int reg_updates = 0;
+  int reg_updates = 0, reg_attempts = 0;
   mapping::LocalSurface local;
   double source = kSourceHold;
   // The map mode's search for a lost surface: when the last return was, and the hand position
@@ -362,6 +362,7 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
             window.push_back(recent[i].second);
           const mapping::PlanarAlignment a =
               map.alignPlanar(window, reference, cfg.registration.align);
+          if (a.matched >= cfg.registration.align.min_matched) ++reg_attempts;
           if (a.valid) {
             T_map_odom = a.correction * T_map_odom;
             for (auto& r : recent) r.second = a.correction * r.second;
@@ -515,6 +516,7 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
   result.metrics.map_points = static_cast<int>(map.size());
   result.metrics.map_refused = static_cast<int>(stats.refused_nonfinite + stats.refused_range);
   result.metrics.registration_updates = reg_updates;
+  result.metrics.registration_attempts = reg_attempts;
   result.metrics.map_search_cycles = search_cycles;
   if (reg_updates > 0) {
     // Where the robot ends: how far the map frame has moved from odometry there.

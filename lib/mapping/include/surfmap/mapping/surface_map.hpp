@@ -69,15 +69,17 @@ struct PlanarAlignmentConfig {
   // (along a wall, about a drum's axis) do not wander with the noise.
   double min_information = 0.5;
   double gain = 1.0;  // the share of the solved step returned as the correction, in (0, 1]
-  // The step must lower the matched points' point-to-plane RMS by at least this share, else there
-  // is no answer: a step that barely helps fits the noise or a wrong match, and taken second
-  // after second it lets the frame wander or lock onto a wrong fit. In [0, 1).
+  // The solved step (before `gain`) must lower the matched points' point-to-plane RMS by at least
+  // this share, else there is no answer: a step that barely helps fits the noise or a wrong
+  // match, and taken second after second it lets the frame wander or lock onto a wrong fit. 0
+  // still refuses a step that raises it. In [0, 1).
   double min_improvement = 0.3;
 };
 
 struct PlanarAlignment {
-  // At least min_matched points matched a reference plane, and the correction lowers their RMS
-  // by min_improvement.
+  // At least min_matched points matched a reference plane, and the solved step lowers their RMS
+  // by min_improvement. When not, the correction is the identity (matched and rms_before_m still
+  // say what was tried).
   bool valid = false;
   // Moves the points onto the reference surface: a turn about z and a shift in x and y.
   Eigen::Isometry3d correction = Eigen::Isometry3d::Identity();

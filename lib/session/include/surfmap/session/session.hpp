@@ -40,8 +40,10 @@ struct Metrics {
   int map_search_cycles = 0;
   // Scan-to-map registration (map.register): the corrections applied, how far the map frame
   // sits from odometry at the end (the shift at the robot's final position, and the turn), and
-  // the matched points' point-to-plane RMS before and after each correction (mean).
-  int registration_updates = 0;
+  // the matched points' point-to-plane RMS before and after each correction (mean, over the
+  // corrections applied). Attempts: alignments with enough matches, whether their step was taken
+  // or refused by map.register_min_improvement.
+  int registration_updates = 0, registration_attempts = 0;
   double registration_shift_m = 0, registration_yaw_deg = 0;
   double registration_rms_before_m = 0, registration_rms_after_m = 0;
   // Samples.
