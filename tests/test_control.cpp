@@ -13,6 +13,19 @@
 using namespace surfmap;
 using namespace surfmap::control;
 
+namespace {
+
+// The map's answer at the point (1, 0, 0.5), where the map controller tests meet their surface.
+SurfaceEstimate faceAt(const Eigen::Vector3d& normal) {
+  SurfaceEstimate e;
+  e.valid = true;
+  e.point_world = {1.0, 0.0, 0.5};
+  e.normal_world = normal;
+  return e;
+}
+
+}  // namespace
+
 TEST(Clock, EveryRateTicksExactlyAsOftenAsItShould) {
   const Clock clock(300.0);
   const std::map<double, int> expected = {{150, 150}, {100, 100}, {50, 50}, {20, 20}, {10, 10}};
@@ -149,10 +162,7 @@ TEST(MapController, AimsAlongTheMapNormalIn3D) {
   ctl.reset({1.0, 0.0, 0.0});
   // A surface tilted 30 degrees upwards, normal towards the sensor (-x, +z side).
   const double a = 30.0 * kPi / 180.0;
-  SurfaceEstimate e;
-  e.valid = true;
-  e.point_world = {1.0, 0.0, 0.5};
-  e.normal_world = {-std::cos(a), 0.0, std::sin(a)};
+  SurfaceEstimate e = faceAt(Eigen::Vector3d(-std::cos(a), 0.0, std::sin(a)));
   e.support = 20;
   const MapGoal g = ctl.update(e, 0.5);  // already at the wanted height
   EXPECT_NEAR((g.beam_world + e.normal_world).norm(), 0.0, 1e-12);
@@ -166,10 +176,8 @@ TEST(MapController, BoundsTheTurnAndSlidesTowardsTheHeight) {
   c.max_z_shift_m = 0.02;
   MapController ctl(c);
   ctl.reset({1.0, 0.0, 0.0});
-  SurfaceEstimate e;
-  e.valid = true;
-  e.point_world = {1.0, 0.0, 0.5};
-  e.normal_world = {0.0, -1.0, 0.0};  // 90 degrees away from the current beam
+  // 90 degrees away from the current beam.
+  SurfaceEstimate e = faceAt(Eigen::Vector3d(0.0, -1.0, 0.0));
   const MapGoal g = ctl.update(e, 0.6);
   EXPECT_NEAR(std::acos(g.beam_world.dot(Eigen::Vector3d(1, 0, 0))), 0.05, 1e-9);
   // A vertical face: the aim rises by the bounded 2 cm, not the asked 10 cm.
@@ -185,10 +193,7 @@ TEST(MapController, SearchAimsBehindTheLastHitAndTheFiltersRestartFromIt) {
   c.search_depth_m = 0.03;
   MapController ctl(c);
   ctl.reset({1.0, 0.0, 0.0});
-  SurfaceEstimate e;
-  e.valid = true;
-  e.point_world = {1.0, 0.0, 0.5};
-  e.normal_world = {-1.0, 0.0, 0.0};
+  SurfaceEstimate e = faceAt(Eigen::Vector3d(-1.0, 0.0, 0.0));
   ctl.update(e, 0.5);
   const Eigen::Vector3d behind(1.03, 0.0, 0.5);
   const Eigen::Vector3d hand(0.8, 0.2, 0.5);
@@ -227,10 +232,7 @@ TEST(MapController, StandoffTrimIntegratesTheMeasuredErrorAndTheSearchClearsIt) 
   c.range_trim_max_m = 0.02;
   MapController ctl(c);
   ctl.reset({1.0, 0.0, 0.0});
-  SurfaceEstimate e;
-  e.valid = true;
-  e.point_world = {1.0, 0.0, 0.5};
-  e.normal_world = {-1.0, 0.0, 0.0};
+  SurfaceEstimate e = faceAt(Eigen::Vector3d(-1.0, 0.0, 0.0));
   const double reach = c.D_g_m + c.L_m;
   EXPECT_NEAR(ctl.update(e, 0.5).hand_world.x(), 1.0 - reach, 1e-12);
   ctl.observeStandoff(0.004);  // 4 mm too far, twice: 0.8 mm nearer
@@ -293,10 +295,7 @@ TEST(MapController, FallBackOnALevelTrackKeepsTheLastPitch) {
   ctl.reset({1.0, 0.0, 0.0});
   // The map said: tilted 15 degrees down. Then only a level line along y: the pitch is kept.
   const double a = 15.0 * kPi / 180.0;
-  SurfaceEstimate e;
-  e.valid = true;
-  e.point_world = {1.0, 0.0, 0.5};
-  e.normal_world = {-std::cos(a), 0.0, -std::sin(a)};
+  SurfaceEstimate e = faceAt(Eigen::Vector3d(-std::cos(a), 0.0, -std::sin(a)));
   ctl.update(e, 0.5);
   for (int k = 1; k < 6; ++k) ctl.fallBack({1.0, 0.03 * k, 0.5}, 0.0, 0.5);
   EXPECT_NEAR(ctl.normalEstimate().z(), -std::sin(a), 1e-9);

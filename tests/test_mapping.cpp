@@ -791,6 +791,7 @@ TEST(SurfaceMapAlign, ADrumLineMovedOffTheSurfaceIsMovedBack) {
   }
   const PlanarAlignment c = map.alignPlanar(rough, map.size());
   EXPECT_FALSE(c.valid);
+  EXPECT_TRUE(c.judged);
   EXPECT_GT(c.rms_before_m, 0.5e-3);
   EXPECT_TRUE(c.correction.isApprox(Eigen::Isometry3d::Identity()));
   PlanarAlignmentConfig any;
@@ -824,6 +825,7 @@ TEST(SurfaceMapAlign, NoReferenceOrNoMatchIsNoAnswer) {
   std::vector<Eigen::Vector3d> far(30, Eigen::Vector3d(1.0, 1.0, 1.0));
   const PlanarAlignment a = map.alignPlanar(far, map.size());
   EXPECT_FALSE(a.valid);
+  EXPECT_FALSE(a.judged);
   EXPECT_EQ(a.matched, 0);
   EXPECT_TRUE(a.correction.isApprox(Eigen::Isometry3d::Identity()));
   // Fewer matches than min_matched: no answer either.

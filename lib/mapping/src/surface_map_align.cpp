@@ -97,6 +97,7 @@ PlanarAlignment SurfaceMap::alignPlanar(const std::vector<Eigen::Vector3d>& poin
     return std::sqrt(sum / out.matched);
   };
   out.rms_before_m = std::sqrt(before / out.matched);
+  out.judged = true;
   // The gate judges the solved fit, before the gain scales it down: a gain below 1 would
   // otherwise raise the bar, and at or below min_improvement no step could pass.
   if (!(rms(motion(step)) <= (1.0 - config.min_improvement) * out.rms_before_m)) {

@@ -362,7 +362,7 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
             window.push_back(recent[i].second);
           const mapping::PlanarAlignment a =
               map.alignPlanar(window, reference, cfg.registration.align);
-          if (a.matched >= cfg.registration.align.min_matched) ++reg_attempts;
+          if (a.judged) ++reg_attempts;
           if (a.valid) {
             T_map_odom = a.correction * T_map_odom;
             for (auto& r : recent) r.second = a.correction * r.second;

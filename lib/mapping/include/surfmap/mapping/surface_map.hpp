@@ -81,6 +81,9 @@ struct PlanarAlignment {
   // by min_improvement. When not, the correction is the identity (matched and rms_before_m still
   // say what was tried).
   bool valid = false;
+  // Enough matches and a finite step: the step was judged against min_improvement (and taken when
+  // valid). What a caller counts as an attempt.
+  bool judged = false;
   // Moves the points onto the reference surface: a turn about z and a shift in x and y.
   Eigen::Isometry3d correction = Eigen::Isometry3d::Identity();
   int matched = 0;
