@@ -7,6 +7,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "scratch.hpp"
 #include "surfmap/geometry/paper.hpp"
 #include "surfmap/robot/arm.hpp"
 
@@ -39,7 +40,7 @@ double rotationAngle(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
 }
 
 std::string writeTemp(const std::string& name, const std::string& text) {
-  const std::string path = ::testing::TempDir() + name;
+  const std::string path = (surfmap_test::scratchRoot() / name).string();
   std::ofstream(path) << text;
   return path;
 }

@@ -12,6 +12,7 @@
 #include <string>
 
 #include "run_surfmap.hpp"
+#include "scratch.hpp"
 #include "surfmap/session/bench.hpp"
 
 namespace fs = std::filesystem;
@@ -69,10 +70,7 @@ using surfmap_test::runSurfmap;
 
 fs::path scratch(const std::string& name) {
   const std::string test = ::testing::UnitTest::GetInstance()->current_test_info()->name();
-  const fs::path p = fs::temp_directory_path() / ("surfmap_test_bench_" + test + "_" + name);
-  fs::remove_all(p);
-  fs::create_directories(p);
-  return p;
+  return surfmap_test::scratchDir(test + "_" + name);
 }
 
 }  // namespace

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "run_surfmap.hpp"
+#include "scratch.hpp"
 
 namespace fs = std::filesystem;
 
@@ -21,11 +22,7 @@ Result surfmap(const std::string& args) { return surfmap_test::runSurfmap(args);
 fs::path scratch(const std::string& name) {
   static int calls = 0;
   const std::string test = ::testing::UnitTest::GetInstance()->current_test_info()->name();
-  const fs::path p = fs::temp_directory_path() /
-                     ("surfmap_test_cli_" + test + "_" + name + "_" + std::to_string(++calls));
-  fs::remove_all(p);
-  fs::create_directories(p);
-  return p;
+  return surfmap_test::scratchDir(test + "_" + name + "_" + std::to_string(++calls));
 }
 
 int lines(const std::string& s) {

@@ -7,6 +7,7 @@
 #include <random>
 #include <stdexcept>
 
+#include "scratch.hpp"
 #include "surfmap/evaluation/reconstruction_metrics.hpp"
 #include "surfmap/evaluation/series.hpp"
 
@@ -269,8 +270,7 @@ TEST(ReconstructionMetrics, BadInput) {
 }
 
 TEST(ReconstructionMetrics, PointFiles) {
-  const auto dir = std::filesystem::temp_directory_path() / "surfmap_test_evaluation_points";
-  std::filesystem::create_directories(dir);
+  const auto dir = surfmap_test::scratchDir("evaluation_points");
   // log.csv style: nan rows (beam missed) are skipped.
   std::ofstream(dir / "log.csv") << "t_s,xs_m,ys_m,zs_m\n0,1,2,3\n0.1,nan,nan,nan\n0.2,4,5,6\n";
   const TriangleMesh csv = loadMeshOrPoints((dir / "log.csv").string());

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "scratch.hpp"
 #include "surfmap/geometry/types.hpp"
 #include "surfmap/io/scenario.hpp"
 #include "surfmap/scene/mesh.hpp"
@@ -169,7 +170,7 @@ TEST(Planner, OpenWallsGetAnArcAlongTheirFaceAndClosedObjectsAFullCircle) {
 
   // A 300 degree C, 0.8 m in radius (a thick slab, closed): the beam passes through its opening,
   // so no circle about it; its outer face is followed round almost all of its 300 degrees.
-  const std::string dir = ::testing::TempDir();
+  const std::string dir = surfmap_test::scratchRoot().string();
   scene::saveMesh(scene::makeConcaveWall(0.8, 300.0, 0.8, 0.02), dir + "/c300.ply");
   const auto c300 = session::planForMesh(dir + "/c300.ply", byMesh("barrel", {}));
   EXPECT_TRUE(c300.trajectory.return_to_start);

@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "scratch.hpp"
 #include "surfmap/io/csv.hpp"
 #include "surfmap/io/run_folder.hpp"
 #include "surfmap/io/scenario.hpp"
@@ -13,12 +14,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-fs::path scratch(const std::string& name) {
-  const fs::path p = fs::temp_directory_path() / ("surfmap_test_io_" + name);
-  fs::remove_all(p);
-  fs::create_directories(p);
-  return p;
-}
+fs::path scratch(const std::string& name) { return surfmap_test::scratchDir(name); }
 
 std::string writeFile(const fs::path& p, const std::string& text) {
   std::ofstream(p) << text;

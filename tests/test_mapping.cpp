@@ -19,6 +19,7 @@
 #include "surfmap/mapping/surface_map.hpp"
 // RayBatch is the module's private class; its exact-equality test needs it directly.
 #include "ray_batch.hpp"
+#include "scratch.hpp"
 
 namespace fs = std::filesystem;
 using surfmap::mapping::LocalSurface;
@@ -111,9 +112,7 @@ class SurfaceMapFiles : public ::testing::Test {
  protected:
   void SetUp() override {
     const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    dir_ = fs::temp_directory_path() / (std::string("surfmap_test_mapping_") + info->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
+    dir_ = surfmap_test::scratchDir(info->name());
   }
   void TearDown() override { fs::remove_all(dir_); }
   std::string path(const std::string& name) const { return (dir_ / name).string(); }

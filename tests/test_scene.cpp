@@ -4,7 +4,6 @@
 #include <CGAL/Simple_cartesian.h>
 #include <CGAL/Surface_mesh.h>
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <cmath>
 #include <cstring>
@@ -14,6 +13,7 @@
 #include <random>
 #include <thread>
 
+#include "scratch.hpp"
 #include "surfmap/geometry/types.hpp"
 #include "surfmap/scene/mesh.hpp"
 #include "surfmap/scene/scene.hpp"
@@ -42,8 +42,7 @@ double signedVolume(const TriangleMesh& m) {
 }
 
 struct TempDir {
-  fs::path path = fs::temp_directory_path() / ("surfmap_test_scene_" + std::to_string(::getpid()));
-  TempDir() { fs::create_directories(path); }
+  fs::path path = surfmap_test::scratchDir("scene");
   ~TempDir() { fs::remove_all(path); }
 };
 

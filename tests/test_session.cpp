@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "scratch.hpp"
 #include "surfmap/io/scenario.hpp"
 #include "surfmap/mapping/surface_map.hpp"
 #include "surfmap/reconstruction/reconstruction.hpp"
@@ -182,8 +183,7 @@ TEST(Session, SurfaceNeverSeenIsAnError) {
 TEST(Session, AnyMeshFormatWithScaleAndPose) {
   // The drum at half size as binary glTF, scaled back up by 2 and moved 0.5 m along x with the
   // robot and its arc: the run must see the same surface as the committed PLY at the origin.
-  const std::string glb =
-      (std::filesystem::temp_directory_path() / "surfmap_half_barrel.glb").string();
+  const std::string glb = (surfmap_test::scratchRoot() / "half_barrel.glb").string();
   scene::saveMesh(scene::makeBarrel(0.143, 0.4255), glb);
   const auto moved = session::simulate(
       paperBarrel({"object.mesh=" + glb, "object.scale=2", "object.position_m=[0.5, 0, 0]",
