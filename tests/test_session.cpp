@@ -60,6 +60,20 @@ TEST(PaperBarrel, YawLagsItsTargetByOneToTwoCycles) {
   EXPECT_LE(m.yaw_lag_cycles, 2.0);
 }
 
+TEST(PaperBarrel, TheYawLagDoesNotDependOnTheLogRate) {
+  // Measured on the controller's instants, so a finer log (as for replay) reports the same lag;
+  // searched on its own rows, a 100 Hz log said 0.50 cycles (its search stopped at 5 rows), and
+  // with a longer search 0.95 (each target held for ten rows).
+  const double at10 = metricsFor({}).yaw_lag_cycles;
+  EXPECT_EQ(metricsFor({"rates.log_hz=100"}).yaw_lag_cycles, at10);
+  EXPECT_EQ(metricsFor({"rates.log_hz=30"}).yaw_lag_cycles, at10);
+  // A log at 25 Hz shares only every other controller instant: searched on its own rows
+  // (measured 1.00), still within the paper's 1-2 cycles.
+  const double at25 = metricsFor({"rates.log_hz=25"}).yaw_lag_cycles;
+  EXPECT_GE(at25, 0.9);
+  EXPECT_LE(at25, 2.0);
+}
+
 // The paper's proposal, `decoupled`: the distance loop on each raw D in the arm frame, without
 // odometry, at the sensor's rate. Measured: stand-off RMS 0.31 vs 0.36 mm, low-frequency peak
 // 0.29 vs 0.50 mm; the normal (the same line fit) and the world points are unchanged.
