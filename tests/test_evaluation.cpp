@@ -237,6 +237,27 @@ TEST(ReconstructionMetrics, SweptRegionIsTheScannedRectangle) {
   EXPECT_NE(toJson(e, c).find("\"swept_local_hull\": false"), std::string::npos);
 }
 
+TEST(ReconstructionMetrics, AScanLineSweepsNoArea) {
+  // One pass along y = 5 cm, its samples 0.5 mm apart zig-zagging 0.1 mm about the line: the
+  // few truth samples inside the zig-zag (about 8 of the square's 10 000) pass the hull test, and
+  // scored on them alone the recall was 1 at every tau. Less than one 5 mm disc (78 samples) of
+  // truth is no region: no swept metrics with a truth side.
+  std::vector<Eigen::Vector3d> line;
+  for (int j = 0; j <= 80; ++j)
+    line.emplace_back(0.02 + 0.0005 * j, 0.05 + (j % 2 == 0 ? 1e-4 : -1e-4), 0.0);
+  const TriangleMesh truth = rectangle(0, 0.1, 0, 0.1);
+  const auto e = evaluateReconstruction(truth, truth, line, planeConfig());
+  ASSERT_TRUE(e.swept.has_value());
+  EXPECT_FALSE(e.swept->hasTruthSide());
+  EXPECT_EQ(e.swept_truth_area_m2, 0.0);
+  // Two such passes 4 mm apart sweep the strip between them (4 cm x 4 mm, 160 samples).
+  std::vector<Eigen::Vector3d> two = line;
+  for (const Eigen::Vector3d& p : line) two.push_back(p + Eigen::Vector3d(0.0, 0.004, 0.0));
+  const auto strip = evaluateReconstruction(truth, truth, two, planeConfig());
+  ASSERT_TRUE(strip.swept->hasTruthSide());
+  EXPECT_NEAR(strip.swept_truth_area_m2, 0.04 * 0.004, 0.4 * 0.04 * 0.004);
+}
+
 TEST(ReconstructionMetrics, SameSeedSameNumbers) {
   const TriangleMesh truth = rectangle(0, 0.1, 0, 0.1);
   const TriangleMesh half = rectangle(0, 0.05, 0, 0.1, 0.0005);

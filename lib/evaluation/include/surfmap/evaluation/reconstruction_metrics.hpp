@@ -28,7 +28,9 @@ struct ReconstructionMetricsConfig {
   // widest gap the scan leaves between its passes or lines; 5 mm holds the 3 mm pass step of
   // barrel_band.yaml. swept_local_hull = false: every truth sample within swept_radius_m of a
   // swept point is swept (a ball around each point), which adds a strip swept_radius_m wide
-  // around the scan that no beam hit.
+  // around the scan that no beam hit. A swept region of less than one disc of swept_radius_m
+  // (a single scan line, whose few truth samples on the line would score a recall of 1) counts
+  // as none.
   double swept_radius_m = 0.005;
   bool swept_local_hull = true;
 };
