@@ -208,6 +208,8 @@ TEST(Cli, ValuesOutOfRange) {
   expectRunError("--set controller.D_g_m=-0.1", "controller.D_g_m");
   expectRunError("--set sensor.max_range_m=-1", "sensor.max_range_m");
   expectRunError("--set trajectory.speed_mps=0.6", "platform.max_wheel_speed_mps");
+  // duration_s is bounded at 36000 s, and so is the path that sets it when it is 0.
+  expectRunError("--set trajectory.sweep_deg=1e6", "trajectory.sweep_deg");
   expectRunError("--seed -3", "seed");
 }
 

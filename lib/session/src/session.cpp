@@ -226,6 +226,15 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
   control::PaperController controller(cfg.controller);
   controller.reset(paper::handInPlatform(robot::ArmKinematics::planar(kin.fk(home.q)), B).theta);
   const double duration = cfg.duration_s > 0.0 ? cfg.duration_s : plan.duration();
+  if (!(duration <= 36000.0)) {
+    // duration_s itself is bounded in io::validate; a path's own length only shows here.
+    std::ostringstream m;
+    m << "the path takes " << std::llround(plan.duration())
+      << " s (trajectory.sweep_deg = " << cfg.trajectory.sweep_deg << " at "
+      << cfg.trajectory.speed_mps << " m/s, " << cfg.coverage.passes
+      << " pass(es)), more than 36000 s: set a smaller sweep, or duration_s";
+    throw std::runtime_error(m.str());
+  }
   checkWheelSpeeds(cfg, trajectory);
   mapping::SurfaceMap map = initialMap(cfg);
   control::MapController map_ctl(mapControllerConfig(cfg));
