@@ -3,6 +3,7 @@
 #include <iostream>
 
 #include "commands.hpp"
+#include "surfmap/io/interrupt.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"surfmap: sensor-based surface following, mapping and reconstruction"};
@@ -13,6 +14,8 @@ int main(int argc, char** argv) {
   surfmap::app::addEvaluateCommand(app);
   surfmap::app::addBenchCommand(app);
   surfmap::app::addReplayCommand(app);
+  // Ctrl-C while a command writes its folder removes the folder before the process ends.
+  surfmap::io::installInterruptCleanup();
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

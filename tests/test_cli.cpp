@@ -1,11 +1,16 @@
 // The surfmap executable: bad input gets one line naming the problem, a non-zero exit, and no
 // run folder; the default run writes everything the README promises.
 #include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
+#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "run_surfmap.hpp"
@@ -211,6 +216,46 @@ TEST(Cli, ValuesOutOfRange) {
   // duration_s is bounded at 36000 s, and so is the path that sets it when it is 0.
   expectRunError("--set trajectory.sweep_deg=1e6", "trajectory.sweep_deg");
   expectRunError("--seed -3", "seed");
+}
+
+// Ctrl-C (or SIGTERM) while a run is writing: its half-built folder goes before the process ends,
+// and the process ends by the signal, as without surfmap's handler.
+TEST(Cli, AnInterruptedRunLeavesNothing) {
+  // Interrupted as soon as the temporary folder exists (simulating), and once the log is in it
+  // (writing the products; the reconstruction runs in a child process of its own).
+  for (const std::string stage : {"", "log.csv"}) {
+    for (const int sig : {SIGINT, SIGTERM}) {
+      SCOPED_TRACE(stage + " " + strsignal(sig));
+      const fs::path parent = scratch("interrupt");
+      const fs::path out = parent / "band";
+      const pid_t pid = ::fork();
+      ASSERT_GE(pid, 0);
+      if (pid == 0) {
+        if (::chdir(SURFMAP_SOURCE_DIR) != 0) _exit(126);
+        std::freopen("/dev/null", "w", stdout);
+        std::freopen("/dev/null", "w", stderr);
+        ::execl(SURFMAP_EXE, SURFMAP_EXE, "run", "datasets/scenarios/barrel_band.yaml", "--out",
+                out.c_str(), static_cast<char*>(nullptr));
+        _exit(127);
+      }
+      // Wait for the stage: the temporary folder (and the file in it) appearing beside --out.
+      bool reached = false;
+      const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+      while (!reached && std::chrono::steady_clock::now() < give_up) {
+        for (const auto& e : fs::directory_iterator(parent))
+          reached = reached || stage.empty() || fs::exists(e.path() / stage);
+        if (!reached) std::this_thread::sleep_for(std::chrono::milliseconds(2));
+      }
+      ASSERT_TRUE(reached) << "the run never reached the stage";
+      ::kill(pid, sig);
+      int status = 0;
+      ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+      // A run that finished first would exit 0 with its folder complete: not what is tested.
+      ASSERT_TRUE(WIFSIGNALED(status)) << "exit status " << status;
+      EXPECT_EQ(WTERMSIG(status), sig);
+      EXPECT_TRUE(fs::is_empty(parent)) << fs::directory_iterator(parent)->path();
+    }
+  }
 }
 
 TEST(Cli, ObjectOutOfReachAndSurfaceNeverSeen) {

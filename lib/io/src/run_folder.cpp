@@ -8,6 +8,8 @@
 #include <stdexcept>
 #include <system_error>
 
+#include "surfmap/io/interrupt.hpp"
+
 namespace surfmap::io {
 namespace fs = std::filesystem;
 
@@ -58,6 +60,7 @@ RunFolder::RunFolder(const std::string& final_path, bool overwrite)
   fs::remove_all(temp_, ec);
   if (!fs::create_directory(temp_, ec))
     throw std::runtime_error("cannot create '" + temp_ + "': " + ec.message());
+  interrupt_slot_ = removeOnInterrupt(temp_);
 }
 
 RunFolder::~RunFolder() {
@@ -65,6 +68,7 @@ RunFolder::~RunFolder() {
     std::error_code ec;
     fs::remove_all(temp_, ec);
   }
+  forgetOnInterrupt(interrupt_slot_);
 }
 
 std::string RunFolder::path(const std::string& name) const {
@@ -90,6 +94,8 @@ void RunFolder::commit() {
   fs::rename(temp_, final_, ec);
   if (ec) throw std::runtime_error("cannot move the run to '" + final_ + "': " + ec.message());
   committed_ = true;
+  forgetOnInterrupt(interrupt_slot_);
+  interrupt_slot_ = -1;
 }
 
 std::string uniqueFolder(const std::string& base) {

@@ -4,6 +4,9 @@
 #include <CGAL/Random.h>
 #include <poll.h>
 #include <signal.h>
+#if defined(__linux__)
+#include <sys/prctl.h>
+#endif
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -17,6 +20,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
+#include <initializer_list>
 #include <numeric>
 #include <stdexcept>
 #include <unordered_map>
@@ -265,8 +269,19 @@ void writeString(int fd, const std::string& s) {
   writeAll(fd, s.data(), s.size());
 }
 
-[[noreturn]] void childMain(int fd, const OrientedPoints& pts, Method method,
+[[noreturn]] void childMain(int fd, pid_t parent, const OrientedPoints& pts, Method method,
                             const ReconstructionConfig& c) {
+  // The child works for the parent alone: it ends with it (a parent ended by a signal would
+  // otherwise leave it computing for up to time_limit_s), and a signal for both leaves the
+  // cleaning up to the parent's handlers (io/interrupt.hpp).
+  for (const int sig : {SIGINT, SIGTERM, SIGHUP}) {
+    struct sigaction old {};
+    if (::sigaction(sig, nullptr, &old) == 0 && old.sa_handler != SIG_IGN) ::signal(sig, SIG_DFL);
+  }
+#if defined(__linux__)
+  ::prctl(PR_SET_PDEATHSIG, SIGKILL);
+#endif
+  if (::getppid() != parent) _exit(3);  // the parent ended before the line above
   std::uint8_t status = 1;
   // CGAL's spatial sorts draw from its process-wide default generator, which the parent's earlier
   // calls have advanced: the same points would mesh differently in a later call. Reseeded here,
@@ -376,6 +391,7 @@ ReconstructionResult reconstruct(const OrientedPoints& input, Method method,
   int fds[2];
   if (::pipe(fds) != 0)
     throw std::runtime_error(std::string("cannot create a pipe: ") + std::strerror(errno));
+  const pid_t parent = ::getpid();
   const pid_t pid = ::fork();
   if (pid < 0) {
     ::close(fds[0]);
@@ -384,7 +400,7 @@ ReconstructionResult reconstruct(const OrientedPoints& input, Method method,
   }
   if (pid == 0) {
     ::close(fds[0]);
-    childMain(fds[1], pts, method, config);
+    childMain(fds[1], parent, pts, method, config);
   }
   ::close(fds[1]);
 

@@ -1,5 +1,6 @@
 // A run's output folder, built under a temporary name and renamed only when complete, so a
-// failed or interrupted run leaves nothing half-written.
+// failed or interrupted run leaves nothing half-written (interrupted by a signal: see
+// interrupt.hpp).
 #pragma once
 
 #include <string>
@@ -27,6 +28,7 @@ class RunFolder {
  private:
   std::string final_, temp_;
   bool overwrite_ = false, committed_ = false;
+  int interrupt_slot_ = -1;  // removeOnInterrupt's, while the temporary folder exists
 };
 
 // The first of base, base-2, base-3, ... that does not exist yet.
