@@ -1,11 +1,14 @@
 // `surfmap run`: one surface-following session into a run folder.
 #include <unistd.h>
 
+#include <algorithm>
 #include <cctype>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
+#include <iterator>
 #include <memory>
 #include <stdexcept>
 
@@ -63,6 +66,35 @@ class ProgressBar {
   std::chrono::steady_clock::time_point start_;
 };
 
+// Whether two mesh files are one: the same file, or the same bytes (a copy).
+bool sameMesh(const std::string& a, const std::string& b) {
+  std::error_code ec;
+  if (fs::equivalent(a, b, ec)) return true;
+  std::ifstream fa(a, std::ios::binary), fb(b, std::ios::binary);
+  if (!fa || !fb) return false;
+  return std::equal(std::istreambuf_iterator<char>(fa), std::istreambuf_iterator<char>(),
+                    std::istreambuf_iterator<char>(fb), std::istreambuf_iterator<char>());
+}
+
+// A continued map must be of this run's object, placed as it is: another object's points would
+// be scored against the wrong truth and would steer the map controller. Checked against the
+// folder's config.yaml; a folder without one (a map from elsewhere) is taken as it is.
+void checkSameObject(const std::string& resume, const io::ScenarioConfig& cfg) {
+  const fs::path previous = fs::path(resume) / "config.yaml";
+  if (!fs::exists(previous)) return;
+  const io::ScenarioConfig before = io::loadScenario(previous.string());
+  const io::ObjectConfig &a = before.object, &b = cfg.object;
+  const std::string mesh_a = io::resolvePath(before, a.mesh), mesh_b = io::resolvePath(cfg, b.mesh);
+  if (!sameMesh(mesh_a, mesh_b))
+    throw std::runtime_error("--continue " + resume + ": its map is of " + mesh_a +
+                             ", not of this run's object " + mesh_b +
+                             "; continue a run of the same object");
+  if (a.scale != b.scale || a.position_m != b.position_m || a.rpy_deg != b.rpy_deg)
+    throw std::runtime_error("--continue " + resume +
+                             ": its object was scaled or placed differently (object.scale, "
+                             "object.position_m, object.rpy_deg in its config.yaml)");
+}
+
 void runCommand(const RunOptions& o) {
   if (o.list_keys) {
     for (const auto& k : io::scenarioKeys()) std::cout << k << "\n";
@@ -71,14 +103,13 @@ void runCommand(const RunOptions& o) {
   // The paper's robot and noise come from the scenario (default: paper_barrel); --mesh then plans
   // the path for the mesh, and --set has the last word.
   io::ScenarioConfig cfg = io::loadScenario(o.scenario.empty() ? defaultScenario() : o.scenario);
+  std::string plan;  // what --mesh planned, said once the configuration is accepted
   if (!o.mesh.empty()) {
     // The plan needs the object as the user places it (--set object.scale=0.001 for a mesh in
     // millimetres, object.position_m for one on a stand); the overrides are applied again below
     // so that a key the user set also wins over what the planner chose.
     io::applyOverrides(cfg, o.set);
-    std::string plan;
     cfg = session::planForMesh(o.mesh, cfg, &plan);
-    std::cout << plan << "\n";
   }
   if (!o.resume.empty()) {
     cfg.map_initial_points = fs::absolute(fs::path(o.resume) / "points.pcd").string();
@@ -87,6 +118,8 @@ void runCommand(const RunOptions& o) {
   io::applyOverrides(cfg, o.set);
   if (o.seed >= 0) cfg.seed = static_cast<std::uint64_t>(o.seed);
   io::validate(cfg);
+  if (!o.resume.empty()) checkSameObject(o.resume, cfg);
+  if (!plan.empty()) std::cout << plan << "\n";
   // The scenario's name becomes a folder name: keep it to letters, digits and - _ .
   std::string stem = cfg.name;
   for (char& ch : stem)

@@ -289,15 +289,23 @@ TEST(Cli, MeshRunMapsTheSphereAndContinues) {
   EXPECT_NE(r.output.find("map vs paper"), std::string::npos) << r.output;
   for (const char* f : {"points.ply", "points.pcd", "map.bt", "metrics.json"})
     EXPECT_GT(fs::file_size(d / "a" / f), 1000u) << f;
-  // A second session starts from the first one's map and adds to it.
-  const Result r2 = surfmap("run --mesh meshes/sphere.ply --continue '" + (d / "a").string() +
-                            "' --set duration_s=5 --out '" + (d / "b").string() + "'");
+  // A second session starts from the first one's map and adds to it; the object may come from
+  // a copy of the mesh file.
+  fs::copy_file(fs::path(SURFMAP_SOURCE_DIR) / "meshes" / "sphere.ply", d / "copy.ply");
+  const std::string a = " --continue '" + (d / "a").string() + "'";
+  const Result r2 = surfmap("run --mesh '" + (d / "copy.ply").string() + "'" + a +
+                            " --set duration_s=5 --out '" + (d / "b").string() + "'");
   ASSERT_EQ(r2.code, 0) << r2.output;
   EXPECT_GT(fs::file_size(d / "b" / "points.pcd"), fs::file_size(d / "a" / "points.pcd"));
+  // Another object's map, or this one's placed elsewhere, is refused: its points would be scored
+  // against the wrong truth.
+  expectRunError(a, "its map is of");
+  expectRunError("--mesh meshes/sphere.ply" + a + " --set 'object.position_m=[0.1, 0, 0]'",
+                 "placed differently");
   // A map that does not exist, or is corrupt, is an error naming it, and leaves no folder.
   expectRunError("--continue /nonexistent/run", "/nonexistent/run");
   std::ofstream(d / "a" / "points.pcd") << "garbage";
-  expectRunError("--continue '" + (d / "a").string() + "'", "points.pcd");
+  expectRunError("--set object.mesh=" SURFMAP_SOURCE_DIR "/meshes/sphere.ply" + a, "points.pcd");
 }
 
 TEST(Cli, MeshRunSaysWhatItPlanned) {
