@@ -44,11 +44,19 @@ TEST(Clock, RejectsRatesThatDoNotDivideOrAreNotPositive) {
   EXPECT_THROW(clock.divisor(0.0, "sensor.rate_hz"), std::invalid_argument);
   EXPECT_THROW(clock.divisor(-10.0, "sensor.rate_hz"), std::invalid_argument);
   EXPECT_THROW(clock.divisor(600.0, "sensor.rate_hz"), std::invalid_argument);
-  try {
-    clock.divisor(7.0, "sensor.rate_hz");
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("sensor.rate_hz"), std::string::npos);
-  }
+  // The message names the key and the nearest whole rates that divide the clock.
+  const auto message = [&](double rate) {
+    try {
+      clock.divisor(rate, "sensor.rate_hz");
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_NE(message(7.0).find("sensor.rate_hz"), std::string::npos);
+  EXPECT_NE(message(7.0).find("use 6 or 10 Hz"), std::string::npos) << message(7.0);
+  EXPECT_NE(message(299.0).find("use 150 or 300 Hz"), std::string::npos) << message(299.0);
+  EXPECT_NE(message(600.0).find("use 300 Hz"), std::string::npos) << message(600.0);
   EXPECT_THROW(Clock(0.0), std::invalid_argument);
 }
 

@@ -609,7 +609,8 @@ TEST_F(SurfaceMapFiles, BadFilesThrowNamingThePath) {
   SurfaceMap map(coarse);
   map.insert({Eigen::Vector3d(0.0, 0.0, 0.0), Eigen::Vector3d(0.0, 0.0, 0.1), 0.0, 0});
   map.saveOctree(path("coarse.bt"));
-  expectThrowsNaming("", path("coarse.bt"), "resolution");
+  // Named as the user sets it, with the value that would load it.
+  expectThrowsNaming("", path("coarse.bt"), "map.resolution_m=0.01 continues it");
   // Unwritable destination.
   EXPECT_THROW(map.savePcd(path("no/such/dir/map.pcd")), std::runtime_error);
   try {

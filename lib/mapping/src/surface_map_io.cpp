@@ -17,6 +17,7 @@
 #include <fstream>
 #include <functional>
 #include <limits>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 
@@ -188,6 +189,13 @@ void loadPoints(const std::string& path, SurfaceMap::Impl& m) {
   m.stats.inserted += static_cast<long>(cloud.size());
 }
 
+// A length as a user writes it: 0.002, not 0.002000.
+std::string shortNumber(double v) {
+  std::ostringstream s;
+  s << v;
+  return s.str();
+}
+
 void loadOctree(const std::string& path, SurfaceMap::Impl& m) {
   requireExists(path);
   bool ok = false;
@@ -197,9 +205,9 @@ void loadOctree(const std::string& path, SurfaceMap::Impl& m) {
   }
   if (!ok) fail(path, "not a readable OctoMap binary (.bt) file");
   if (std::abs(m.tree.getResolution() - m.config.resolution_m) > 1e-9)
-    fail(path, "resolution " + std::to_string(m.tree.getResolution()) +
-                   " m differs from SurfaceMapConfig.resolution_m " +
-                   std::to_string(m.config.resolution_m));
+    fail(path, "its voxels are " + shortNumber(m.tree.getResolution()) + " m, this map's " +
+                   shortNumber(m.config.resolution_m) + " m (map.resolution_m=" +
+                   shortNumber(m.tree.getResolution()) + " continues it)");
   m.tree.updateInnerOccupancy();
 }
 
