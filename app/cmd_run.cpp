@@ -60,6 +60,14 @@ class ProgressBar {
                  elapsed);
     std::fflush(stderr);
   }
+  // A step after the simulation, whose length is not known: said at once in place of the bar,
+  // since the reconstruction alone may take seconds.
+  void stage(const std::string& what) {
+    if (!tty_) return;
+    shown_ = true;
+    std::fprintf(stderr, "\r%-60.60s", (what + " ...").c_str());
+    std::fflush(stderr);
+  }
 
  private:
   bool tty_, shown_ = false;
@@ -129,7 +137,9 @@ void runCommand(const RunOptions& o) {
   const std::string out =
       o.out.empty() ? io::uniqueFolder("runs/" + stem + "-seed" + std::to_string(cfg.seed)) : o.out;
   auto bar = std::make_shared<ProgressBar>();
-  const std::string text = session::run(cfg, out, o.force, [bar](double f) { (*bar)(f); });
+  const std::string text = session::run(
+      cfg, out, o.force, [bar](double f) { (*bar)(f); },
+      [bar](const std::string& what) { bar->stage(what); });
   bar.reset();
   std::cout << text;
 }

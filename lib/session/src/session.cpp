@@ -543,13 +543,17 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
 }
 
 std::string run(const io::ScenarioConfig& config, const std::string& out_dir, bool overwrite,
-                const Progress& progress) {
+                const Progress& progress, const Stage& stage) {
+  const auto say = [&stage](const std::string& what) {
+    if (stage) stage(what);
+  };
   io::validate(config);
   io::RunFolder folder(out_dir, overwrite);
   const RunResult r = simulate(config, progress);
   // The map mode is judged against the paper's controller on the same scenario and seed.
   std::optional<Metrics> paper;
   if (config.mode != "paper") {
+    say("the same run under the paper's controller, to compare");
     io::ScenarioConfig pc = config;
     pc.mode = "paper";
     paper = simulate(pc).metrics;
@@ -557,8 +561,12 @@ std::string run(const io::ScenarioConfig& config, const std::string& out_dir, bo
   folder.write("config.yaml", io::toYaml(config));
   folder.write("log.csv", r.log.str());
   folder.write("section.csv", r.section_csv);
+  say("the map's normals, " + std::to_string(r.map->size()) + " points");
   r.map->estimateNormals();
+  if (config.reconstruction.enabled && r.map->size() > 0)
+    say("reconstructing (" + config.reconstruction.method + ") and scoring against the truth");
   const SurfaceProducts products = makeSurfaceProducts(*r.map, config, &r.truth_world);
+  say("writing the run folder and figures");
   folder.write("metrics.json",
                metricsJson(config, r.metrics, paper,
                            products.attempted ? surfaceProductsJson(products, config) : ""));

@@ -60,6 +60,9 @@ struct RunResult {
 };
 
 using Progress = std::function<void(double fraction)>;
+// What a run does after its simulation, said as each step begins (the slow ones: the paper's
+// comparison run, the normals, the reconstruction and its scores, the files and figures).
+using Stage = std::function<void(const std::string& what)>;
 
 // The scenario's object mesh as placed in the world (object.scale, position_m, rpy_deg).
 // Throws std::runtime_error naming the file when it does not load.
@@ -82,6 +85,6 @@ std::string summary(const io::ScenarioConfig& config, const Metrics& metrics,
 // map.bt, section.csv, figures, and the reconstructed mesh files) atomically: on any error nothing
 // is left at out_dir. Returns the printed summary.
 std::string run(const io::ScenarioConfig& config, const std::string& out_dir, bool overwrite,
-                const Progress& progress = {});
+                const Progress& progress = {}, const Stage& stage = {});
 
 }  // namespace surfmap::session
