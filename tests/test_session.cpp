@@ -467,3 +467,25 @@ TEST(ControllerParams, ALooserRateBoundFollowsTheBoxEdge) {
               orientation("paper_barrel", "0.01", seed) + 0.1);
   }
 }
+
+TEST(Session, RunSaysEachStepAfterTheSimulation) {
+  // What the terminal shows once the progress bar is full: the comparison run only for a mode
+  // other than the paper's, the reconstruction only when it is on.
+  const auto stages = [](const std::vector<std::string>& overrides) {
+    std::vector<std::string> said;
+    const std::string out = (surfmap_test::scratchRoot() / "stages").string();
+    session::run(paperBarrel(overrides), out, true, {},
+                 [&said](const std::string& what) { said.push_back(what); });
+    return said;
+  };
+  const std::vector<std::string> paper = stages({"duration_s=3"});
+  ASSERT_EQ(paper.size(), 3u);
+  EXPECT_EQ(paper[0].rfind("the map's normals, ", 0), 0u) << paper[0];
+  EXPECT_EQ(paper[1], "reconstructing (afsr) and scoring against the truth");
+  EXPECT_EQ(paper[2], "writing the run folder and figures");
+  const std::vector<std::string> map =
+      stages({"duration_s=3", "mode=map", "reconstruction.enabled=false"});
+  ASSERT_EQ(map.size(), 3u);
+  EXPECT_EQ(map[0], "the same run under the paper's controller, to compare");
+  EXPECT_EQ(map[2], "writing the run folder and figures");
+}
