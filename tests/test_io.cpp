@@ -226,3 +226,32 @@ TEST(RunFolder, NothingIsLeftUnlessCommitted) {
   EXPECT_THROW(io::RunFolder("/", true), std::runtime_error);
   EXPECT_EQ(io::uniqueFolder((d / "run").string()), (d / "run-2").string());
 }
+
+TEST(RunFolder, FoldersItMadeAboveGoUnlessCommitted) {
+  const fs::path d = scratch("parents");
+  { io::RunFolder f((d / "new" / "deeper" / "run").string(), false); }
+  EXPECT_TRUE(fs::is_empty(d)) << "new/deeper/ left behind";
+  // One that was there already stays, and so does anything another process put in a new one.
+  fs::create_directories(d / "kept");
+  {
+    io::RunFolder f((d / "kept" / "a" / "b" / "run").string(), false);
+    std::ofstream(d / "kept" / "a" / "theirs.txt") << "x";
+  }
+  EXPECT_FALSE(fs::exists(d / "kept" / "a" / "b"));
+  EXPECT_TRUE(fs::exists(d / "kept" / "a" / "theirs.txt"));
+  {
+    io::RunFolder f((d / "made" / "run").string(), false);
+    f.commit();
+  }
+  EXPECT_TRUE(fs::is_directory(d / "made" / "run"));
+}
+
+TEST(RunFolder, AFolderThatCannotBeMadeIsNamedAsGiven) {
+  // /proc takes no new folders, not even for root.
+  const std::string e = errorOf([] { io::RunFolder f("/proc/run1", false); });
+  EXPECT_NE(e.find("cannot create the run folder '/proc/run1': "), std::string::npos) << e;
+  EXPECT_EQ(e.find(".tmp-"), std::string::npos) << e;
+  const std::string deep = errorOf([] { io::RunFolder f("/proc/new/run1", false); });
+  EXPECT_NE(deep.find("cannot create the run folder '/proc/new/run1': "), std::string::npos)
+      << deep;
+}

@@ -49,22 +49,38 @@ RunFolder::RunFolder(const std::string& final_path, bool overwrite)
                                "' is not a surfmap run folder; --force replaces only those");
   }
   const fs::path parent = fs::absolute(final_).parent_path();
+  // The folders above it that are not there yet are made here, and go again unless committed.
+  for (fs::path p = parent; !p.empty() && !fs::exists(p) && p != p.root_path(); p = p.parent_path())
+    created_.push_back(p.string());
+  // Errors name the folder the user asked for, not the temporary one beside it.
+  const auto cannot = [&](const std::error_code& e) {
+    removeCreatedParents();
+    return std::runtime_error("cannot create the run folder '" + final_path + "': " + e.message());
+  };
   std::error_code ec;
   fs::create_directories(parent, ec);
-  if (ec) throw std::runtime_error("cannot create '" + parent.string() + "': " + ec.message());
+  if (ec) throw cannot(ec);
   temp_ =
       (parent / ("." + fs::path(final_).filename().string() + ".tmp-" + std::to_string(::getpid())))
           .string();
   fs::remove_all(temp_, ec);
   if (!fs::create_directory(temp_, ec))
-    throw std::runtime_error("cannot create '" + temp_ + "': " + ec.message());
+    throw cannot(ec ? ec : std::make_error_code(std::errc::file_exists));
 }
 
 RunFolder::~RunFolder() {
   if (!committed_) {
     std::error_code ec;
     fs::remove_all(temp_, ec);
+    removeCreatedParents();
   }
+}
+
+void RunFolder::removeCreatedParents() noexcept {
+  // Deepest first, and only while empty: something another process put there stays.
+  std::error_code ec;
+  for (const std::string& p : created_)
+    if (!fs::remove(p, ec)) break;
 }
 
 std::string RunFolder::path(const std::string& name) const {

@@ -3,15 +3,18 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 namespace surfmap::io {
 
 class RunFolder {
  public:
   // Refuses (std::runtime_error) a final path that exists and is not an empty folder, unless
-  // overwrite is set; creates the temporary folder beside it.
+  // overwrite is set; creates the temporary folder beside it (and the folders above it). A folder
+  // that cannot be made is an error naming final_path.
   RunFolder(const std::string& final_path, bool overwrite);
-  // Removes the temporary folder unless commit() succeeded.
+  // Removes the temporary folder, and the folders above it that the constructor made, unless
+  // commit() succeeded.
   ~RunFolder();
   RunFolder(const RunFolder&) = delete;
   RunFolder& operator=(const RunFolder&) = delete;
@@ -25,7 +28,10 @@ class RunFolder {
   const std::string& finalPath() const { return final_; }
 
  private:
+  void removeCreatedParents() noexcept;
+
   std::string final_, temp_;
+  std::vector<std::string> created_;  // folders above final_ made by the constructor, deepest first
   bool overwrite_ = false, committed_ = false;
 };
 
