@@ -207,25 +207,6 @@ void runEvaluate(const EvaluateOptions& opt) {
   }
 }
 
-// CLI11's PositiveNumber prints its whole range (up to DBL_MAX) when a value is wrong.
-const CLI::Validator kPositive(
-    [](std::string& s) -> std::string {
-      char* end = nullptr;
-      const double v = std::strtod(s.c_str(), &end);
-      if (s.empty() || *end != '\0') return "'" + s + "' is not a number";
-      if (!(v > 0.0) || !std::isfinite(v)) return "'" + s + "' must be positive";
-      return {};
-    },
-    "POSITIVE");
-
-const CLI::Validator kCount(
-    [](std::string& s) -> std::string {
-      if (s.empty() || s.find_first_not_of("0123456789") != std::string::npos)
-        return "'" + s + "' is not a non-negative integer";
-      return {};
-    },
-    "UINT");
-
 }  // namespace
 
 void addEvaluateCommand(CLI::App& app) {
@@ -243,20 +224,20 @@ void addEvaluateCommand(CLI::App& app) {
   cmd->add_option("--swept-radius", opt->swept_radius_mm,
                   "Truth inside the hull of the swept points within this distance is swept (mm)")
       ->capture_default_str()
-      ->check(kPositive);
+      ->check(positiveNumber());
   cmd->add_flag("--swept-ball", opt->swept_ball,
                 "Count all truth within --swept-radius of a swept point as swept, also beyond "
                 "the scan's edges");
   cmd->add_option("--density", opt->density_per_m2, "Surface samples per m² on each mesh")
       ->capture_default_str()
-      ->check(kPositive);
+      ->check(positiveNumber());
   cmd->add_option("--thresholds", opt->thresholds_mm, "Precision/recall thresholds (mm)")
       ->delimiter(',')
       ->capture_default_str()
-      ->check(kPositive);
+      ->check(positiveNumber());
   cmd->add_option("--seed", opt->seed, "Seed of the surface sampling")
       ->capture_default_str()
-      ->check(kCount);
+      ->check(wholeNumber(0, UINT64_MAX));
   cmd->add_option("--json", opt->json, "Write the metrics as JSON");
   cmd->add_option("--histogram", opt->histogram, "Plot the distance histogram (PNG, gnuplot)");
   cmd->callback([opt] { runEvaluate(*opt); });

@@ -58,9 +58,9 @@ void addMeshCommand(CLI::App& app) {
   cmd->add_option("-o,--output", opt->output,
                   "Output file; the format follows the extension (default meshes/<shape>.ply)");
   cmd->add_option("--segments", opt->segments, "Segments around the axis / across the wall")
-      ->check(CLI::Range(3, 1 << 20));
+      ->check(wholeNumber(3, 1 << 20));
   cmd->add_option("--rings", opt->rings, "Rings along z / in latitude")
-      ->check(CLI::Range(1, 1 << 20));
+      ->check(wholeNumber(1, 1 << 20));
   cmd->callback([opt] { runMesh(*opt); });
 }
 

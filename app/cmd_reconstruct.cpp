@@ -85,7 +85,7 @@ void addReconstructCommand(CLI::App& app) {
   cmd->add_option("--time-limit", opt->config.time_limit_s,
                   "Seconds after which the method is stopped and reported")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(positiveNumber(1e6));
   cmd->add_option("--max-edge-factor", opt->config.afsr_max_edge_factor,
                   "afsr and scale-space: longest facet edge, x the average point spacing "
                   "(<= 0: no bound)")

@@ -119,7 +119,7 @@ void addRunCommand(CLI::App& app) {
   cmd->add_option("--continue", o->resume,
                   "Start from a previous run folder's map (its points.pcd and map.bt)");
   cmd->add_option("--seed", o->seed, "Random seed (overrides the scenario's)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(wholeNumber(0));
   cmd->add_flag("--force", o->force, "Replace an existing --out folder");
   cmd->add_flag("--list-keys", o->list_keys, "List every scenario key and exit");
   cmd->callback([o] { runCommand(*o); });

@@ -2,6 +2,9 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <cmath>
+#include <cstdint>
+#include <limits>
 
 namespace surfmap::app {
 
@@ -11,5 +14,18 @@ void addMeshCommand(CLI::App& app);
 void addReconstructCommand(CLI::App& app);
 void addReplayCommand(CLI::App& app);
 void addRunCommand(CLI::App& app);
+
+// Checks for numeric options, shared by every subcommand (options.cpp). Their messages name the
+// rule and the value ("--seed: must be a whole number >= 0, got -3", "--density: 'abc' is not a
+// number"; CLI11 puts the option first); CLI11's own PositiveNumber and Range print the range of
+// a double (a 309-digit maximum) and call a word "not in range".
+//
+// A whole number in [min, max], written in digits.
+CLI::Validator wholeNumber(std::uint64_t min,
+                           std::uint64_t max = std::numeric_limits<std::int64_t>::max());
+// A finite number > 0, at most max.
+CLI::Validator positiveNumber(double max = HUGE_VAL);
+// A finite number.
+CLI::Validator finiteNumber();
 
 }  // namespace surfmap::app

@@ -211,6 +211,29 @@ TEST(Cli, ValuesOutOfRange) {
   expectRunError("--seed -3", "seed");
 }
 
+TEST(Cli, NumericOptionsSayTheRuleInOneShortLine) {
+  // Checked as the options are read: no input file is opened, so none needs to exist.
+  for (const auto& [args, message] : std::vector<std::pair<std::string, std::string>>{
+           {"run --seed -3", "--seed: must be a whole number >= 0, got -3"},
+           {"run --seed abc", "--seed: 'abc' is not a number"},
+           {"run --seed 1.5", "--seed: must be a whole number >= 0, got 1.5"},
+           {"run --seed 99999999999999999999", "--seed: must be a whole number from 0 to "},
+           {"reconstruct p.pcd --time-limit 0", "--time-limit: must be a number > 0, got 0"},
+           {"reconstruct p.pcd --time-limit abc", "--time-limit: 'abc' is not a number"},
+           {"reconstruct p.pcd --time-limit 2e6", "--time-limit: must be at most 1e+06, got 2e6"},
+           {"evaluate r.ply --truth t.ply --seed -1", "--seed: must be a whole number >= 0"},
+           {"evaluate r.ply --truth t.ply --density nan", "--density: must be a number > 0"},
+           {"evaluate r.ply --truth t.ply --thresholds 1,x", "--thresholds: 'x' is not a number"},
+           {"mesh sphere --segments 2", "--segments: must be a whole number from 3 to 1048576"},
+           {"mesh sphere --rings abc", "--rings: 'abc' is not a number"}}) {
+    const Result r = surfmap(args);
+    EXPECT_NE(r.code, 0) << args;
+    EXPECT_EQ(lines(r.output), 1) << args << "\n" << r.output;
+    EXPECT_NE(r.output.find(message), std::string::npos) << args << "\n" << r.output;
+    EXPECT_LT(r.output.size(), 120u) << args << "\n" << r.output;
+  }
+}
+
 TEST(Cli, ObjectOutOfReachAndSurfaceNeverSeen) {
   expectRunError("--set 'object.position_m=[6, 6, 0]'", "out of the arm's reach");
   expectRunError("--set 'object.position_m=[-1.33, 0.95, 0]' --set duration_s=3",

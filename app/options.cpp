@@ -1,0 +1,74 @@
+// The checks shared by the subcommands' options (commands.hpp).
+#include <cerrno>
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+
+#include "commands.hpp"
+
+namespace surfmap::app {
+namespace {
+
+// The whole text as a number (strtod: also nan, inf and 1e3); false for a word or nothing.
+bool parseNumber(const std::string& s, double& v) {
+  if (s.empty()) return false;
+  char* end = nullptr;
+  v = std::strtod(s.c_str(), &end);
+  return *end == '\0';
+}
+
+std::string shortest(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
+}  // namespace
+
+CLI::Validator wholeNumber(std::uint64_t min, std::uint64_t max) {
+  // A bound in the millions reads as a range; one near the integer's limit is no rule to a user.
+  const bool bounded = max < (std::uint64_t{1} << 53);
+  const std::string rule = bounded ? "from " + std::to_string(min) + " to " + std::to_string(max)
+                                   : ">= " + std::to_string(min);
+  return CLI::Validator(
+      [=](std::string& s) -> std::string {
+        double ignored = 0.0;
+        if (!parseNumber(s, ignored)) return "'" + s + "' is not a number";
+        const std::string want = "must be a whole number " + rule + ", got " + s;
+        if (s.find_first_not_of("0123456789") != std::string::npos) return want;
+        errno = 0;
+        const unsigned long long v = std::strtoull(s.c_str(), nullptr, 10);
+        if (errno == ERANGE || v > max)
+          return "must be a whole number from " + std::to_string(min) + " to " +
+                 std::to_string(max) + ", got " + s;
+        if (v < min) return want;
+        return {};
+      },
+      bounded ? "IN [" + std::to_string(min) + ", " + std::to_string(max) + "]"
+              : (min == 0 ? std::string("NONNEGATIVE") : ">= " + std::to_string(min)));
+}
+
+CLI::Validator positiveNumber(double max) {
+  return CLI::Validator(
+      [=](std::string& s) -> std::string {
+        double v = 0.0;
+        if (!parseNumber(s, v)) return "'" + s + "' is not a number";
+        if (!std::isfinite(v) || !(v > 0.0)) return "must be a number > 0, got " + s;
+        if (v > max) return "must be at most " + shortest(max) + ", got " + s;
+        return {};
+      },
+      std::isfinite(max) ? "IN (0, " + shortest(max) + "]" : "POSITIVE");
+}
+
+CLI::Validator finiteNumber() {
+  return CLI::Validator(
+      [](std::string& s) -> std::string {
+        double v = 0.0;
+        if (!parseNumber(s, v)) return "'" + s + "' is not a number";
+        if (!std::isfinite(v)) return "must be a finite number, got " + s;
+        return {};
+      },
+      "FINITE");
+}
+
+}  // namespace surfmap::app
