@@ -32,6 +32,7 @@ struct EvaluateOptions {
   std::uint64_t seed = 1;
   double swept_radius_mm = evaluation::ReconstructionMetricsConfig{}.swept_radius_m * 1e3;
   bool swept_ball = false;
+  bool swept_radius_given = false;
   std::string json;
   std::string histogram;
 };
@@ -173,6 +174,9 @@ void writeHistogram(const evaluation::ReconstructionEvaluation& e,
 void runEvaluate(const EvaluateOptions& opt) {
   // Checked before the work, so a typo costs no wait.
   if (opt.thresholds_mm.empty()) throw std::runtime_error("--thresholds: give at least one value");
+  if (opt.swept.empty() && (opt.swept_radius_given || opt.swept_ball))
+    throw std::runtime_error(std::string(opt.swept_ball ? "--swept-ball" : "--swept-radius") +
+                             " needs --swept POINTS (the points the beam swept)");
   if (!opt.histogram.empty() && fs::path(opt.histogram).extension() != ".png")
     throw std::runtime_error("--histogram '" + opt.histogram + "': the file must end in .png");
   evaluation::ReconstructionMetricsConfig config;
@@ -221,10 +225,12 @@ void addEvaluateCommand(CLI::App& app) {
   cmd->add_option("--swept", opt->swept,
                   "Points the beam swept (a run's points.ply or log.csv): restricts the truth")
       ->check(CLI::ExistingFile);
-  cmd->add_option("--swept-radius", opt->swept_radius_mm,
-                  "Truth inside the hull of the swept points within this distance is swept (mm)")
-      ->capture_default_str()
-      ->check(positiveNumber());
+  CLI::Option* swept_radius =
+      cmd->add_option(
+             "--swept-radius", opt->swept_radius_mm,
+             "Truth inside the hull of the swept points within this distance is swept (mm)")
+          ->capture_default_str()
+          ->check(positiveNumber());
   cmd->add_flag("--swept-ball", opt->swept_ball,
                 "Count all truth within --swept-radius of a swept point as swept, also beyond "
                 "the scan's edges");
@@ -240,7 +246,10 @@ void addEvaluateCommand(CLI::App& app) {
       ->check(wholeNumber(0, UINT64_MAX));
   cmd->add_option("--json", opt->json, "Write the metrics as JSON");
   cmd->add_option("--histogram", opt->histogram, "Plot the distance histogram (PNG, gnuplot)");
-  cmd->callback([opt] { runEvaluate(*opt); });
+  cmd->callback([opt, swept_radius] {
+    opt->swept_radius_given = swept_radius->count() > 0;
+    runEvaluate(*opt);
+  });
 }
 
 }  // namespace surfmap::app

@@ -23,6 +23,7 @@ struct ReconstructOptions {
   std::string method = "afsr";
   std::string output;
   reconstruction::ReconstructionConfig config;
+  bool trim_given = false, max_edge_given = false;
 };
 
 // Checked before the reconstruction so a typo does not cost its run time.
@@ -37,6 +38,12 @@ void checkMeshExtension(const std::string& path) {
 
 void runReconstruct(const ReconstructOptions& opt) {
   const reconstruction::Method method = reconstruction::parseMethod(opt.method);
+  // An option the method does not read is a mistake, not something to ignore.
+  const bool poisson = method == reconstruction::Method::Poisson;
+  if (opt.trim_given && !poisson)
+    throw std::runtime_error("--trim-distance applies to --method poisson only");
+  if (opt.max_edge_given && poisson)
+    throw std::runtime_error("--max-edge-factor applies to --method afsr and scale-space only");
   const fs::path in(opt.points);
   const std::string out = opt.output.empty()
                               ? (in.parent_path() / (in.stem().string() + "_mesh.ply")).string()
@@ -86,14 +93,21 @@ void addReconstructCommand(CLI::App& app) {
                   "Seconds after which the method is stopped and reported")
       ->capture_default_str()
       ->check(positiveNumber(1e6));
-  cmd->add_option("--max-edge-factor", opt->config.afsr_max_edge_factor,
-                  "afsr and scale-space: longest facet edge, x the average point spacing "
-                  "(<= 0: no bound)")
-      ->capture_default_str();
-  cmd->add_option("--trim-distance", opt->config.trim_distance_m,
-                  "Poisson: remove faces farther than this from every point, metres "
-                  "(default 2 x the average spacing)");
-  cmd->callback([opt] { runReconstruct(*opt); });
+  CLI::Option* max_edge =
+      cmd->add_option("--max-edge-factor", opt->config.afsr_max_edge_factor,
+                      "afsr and scale-space: longest facet edge, x the average point spacing "
+                      "(<= 0: no bound)")
+          ->capture_default_str()
+          ->check(finiteNumber());
+  CLI::Option* trim = cmd->add_option("--trim-distance", opt->config.trim_distance_m,
+                                      "Poisson: remove faces farther than this from every point, "
+                                      "metres, > 0 (default 2 x the average spacing)")
+                          ->check(positiveNumber());
+  cmd->callback([opt, max_edge, trim] {
+    opt->max_edge_given = max_edge->count() > 0;
+    opt->trim_given = trim->count() > 0;
+    runReconstruct(*opt);
+  });
 }
 
 }  // namespace surfmap::app

@@ -234,6 +234,30 @@ TEST(Cli, NumericOptionsSayTheRuleInOneShortLine) {
   }
 }
 
+TEST(Cli, ReconstructAndEvaluateOptionsAreCheckedBeforeTheWork) {
+  // Refused before the input is read (p.pcd does not exist), each with its own line.
+  for (const auto& [args, message] : std::vector<std::pair<std::string, std::string>>{
+           {"reconstruct p.pcd --method poisson --trim-distance -1",
+            "--trim-distance: must be a number > 0, got -1"},
+           {"reconstruct p.pcd --method poisson --trim-distance nan",
+            "--trim-distance: must be a number > 0, got nan"},
+           {"reconstruct p.pcd --method poisson --trim-distance 0",
+            "--trim-distance: must be a number > 0, got 0"},
+           {"reconstruct p.pcd --max-edge-factor nan",
+            "--max-edge-factor: must be a finite number, got nan"},
+           {"reconstruct p.pcd --trim-distance 0.001",
+            "--trim-distance applies to --method poisson"},
+           {"reconstruct p.pcd --method poisson --max-edge-factor 5",
+            "--max-edge-factor applies to --method afsr and scale-space"},
+           {"evaluate r.ply --truth t.ply --swept-radius 3", "--swept-radius needs --swept"},
+           {"evaluate r.ply --truth t.ply --swept-ball", "--swept-ball needs --swept"}}) {
+    const Result r = surfmap(args);
+    EXPECT_NE(r.code, 0) << args;
+    EXPECT_EQ(lines(r.output), 1) << args << "\n" << r.output;
+    EXPECT_NE(r.output.find(message), std::string::npos) << args << "\n" << r.output;
+  }
+}
+
 TEST(Cli, ObjectOutOfReachAndSurfaceNeverSeen) {
   expectRunError("--set 'object.position_m=[6, 6, 0]'", "out of the arm's reach");
   expectRunError("--set 'object.position_m=[-1.33, 0.95, 0]' --set duration_s=3",
