@@ -54,6 +54,7 @@ void benchCommand(const BenchOptions& o) {
     if (!fs::is_directory(parent))
       throw std::runtime_error("--save-reference '" + o.save_reference + "': folder '" +
                                parent.string() + "' does not exist");
+    checkOutputFile(o.save_reference, "--save-reference");
   }
   io::RunFolder folder(o.out.empty() ? io::uniqueFolder("runs/bench-" + suite.name) : o.out,
                        o.force);

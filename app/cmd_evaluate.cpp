@@ -179,6 +179,14 @@ void runEvaluate(const EvaluateOptions& opt) {
                              " needs --swept POINTS (the points the beam swept)");
   if (!opt.histogram.empty() && fs::path(opt.histogram).extension() != ".png")
     throw std::runtime_error("--histogram '" + opt.histogram + "': the file must end in .png");
+  if (!opt.json.empty()) checkOutputFile(opt.json, "--json");
+  if (!opt.histogram.empty()) {
+    checkOutputFile(opt.histogram, "--histogram");
+    // Its data and gnuplot script go to plots/ beside it.
+    const fs::path p(opt.histogram);
+    checkOutputFile((p.parent_path() / "plots" / (p.stem().string() + ".csv")).string(),
+                    "--histogram");
+  }
   evaluation::ReconstructionMetricsConfig config;
   config.sample_density_per_m2 = opt.density_per_m2;
   config.seed = opt.seed;

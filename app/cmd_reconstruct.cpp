@@ -55,6 +55,8 @@ void runReconstruct(const ReconstructOptions& opt) {
   const reconstruction::OrientedPoints oriented = session::orientedPoints(map, dropped);
   if (oriented.points.empty() && dropped > 0)
     throw std::runtime_error("'" + opt.points + "' has no point with a normal");
+  // The input first (a missing one is the problem), then the output, before the long part.
+  checkOutputFile(out, opt.output.empty() ? "the mesh beside the points" : "-o");
 
   const reconstruction::ReconstructionResult r =
       reconstruction::reconstruct(oriented, method, opt.config);

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <string>
 
 namespace surfmap::app {
 
@@ -27,5 +28,11 @@ CLI::Validator wholeNumber(std::uint64_t min,
 CLI::Validator positiveNumber(double max = HUGE_VAL);
 // A finite number.
 CLI::Validator finiteNumber();
+
+// Refuses (std::runtime_error, one line starting with `what` and the path) an output file that
+// could not be written once the work is done: a folder, or one whose folder does not exist and
+// cannot be made, or takes no new file. Leaves nothing behind: the test makes and removes a
+// temporary folder in the nearest folder that exists.
+void checkOutputFile(const std::string& path, const std::string& what);
 
 }  // namespace surfmap::app

@@ -1,8 +1,15 @@
 // The checks shared by the subcommands' options (commands.hpp).
+#include <stdlib.h>  // mkdtemp (POSIX)
+#include <unistd.h>  // access
+
 #include <cerrno>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <stdexcept>
 #include <string>
+#include <system_error>
 
 #include "commands.hpp"
 
@@ -69,6 +76,33 @@ CLI::Validator finiteNumber() {
         return {};
       },
       "FINITE");
+}
+
+void checkOutputFile(const std::string& path, const std::string& what) {
+  namespace fs = std::filesystem;
+  const std::string named = what + " '" + path + "'";
+  const fs::path file = fs::absolute(path);
+  std::error_code ec;
+  if (fs::is_directory(file, ec))
+    throw std::runtime_error(named + " is a folder; give a file name");
+  const fs::path folder = file.parent_path();
+  fs::path existing = folder;
+  while (!fs::exists(existing, ec) && existing != existing.root_path())
+    existing = existing.parent_path();
+  if (!fs::is_directory(existing, ec))
+    throw std::runtime_error(named + ": '" + existing.string() + "' is not a folder");
+  // Only an attempt tells: permissions, a read-only mount or a file system such as /proc.
+  std::string probe = (existing / ".surfmap-write-test-XXXXXX").string();
+  if (mkdtemp(probe.data()) == nullptr) {
+    const std::string why = std::strerror(errno);
+    throw std::runtime_error(
+        named + ": cannot " +
+        (existing == folder ? "write in the folder '" : "create the folder '") + folder.string() +
+        "': " + why);
+  }
+  fs::remove(probe, ec);
+  if (fs::exists(file, ec) && ::access(file.c_str(), W_OK) != 0)
+    throw std::runtime_error(named + " cannot be replaced: " + std::strerror(errno));
 }
 
 }  // namespace surfmap::app

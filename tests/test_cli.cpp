@@ -357,6 +357,26 @@ TEST(Cli, EvaluateIdenticalMeshesScoresOne) {
     EXPECT_NE(bad.code, 0) << args;
     EXPECT_EQ(lines(bad.output), 1) << args << "\n" << bad.output;
   }
+  // An output that cannot be written is refused before the work, not after the table; a folder
+  // that can be made is made only when the command gets that far.
+  for (const auto& [args, message] : std::vector<std::pair<std::string, std::string>>{
+           {"--json /proc/x/e.json", "--json '/proc/x/e.json': cannot create the folder '/proc/x'"},
+           {"--histogram /proc/x/h.png",
+            "--histogram '/proc/x/h.png': cannot create the folder '/proc/x'"},
+           {"--json /proc/e.json", "--json '/proc/e.json': cannot write in the folder '/proc'"},
+           {"--json '" + d.string() + "'", "is a folder"}}) {
+    const Result bad = surfmap("evaluate meshes/barrel.ply --truth meshes/barrel.ply " + args);
+    EXPECT_NE(bad.code, 0) << args;
+    EXPECT_EQ(lines(bad.output), 1) << args << "\n" << bad.output;
+    EXPECT_NE(bad.output.find(message), std::string::npos) << args << "\n" << bad.output;
+  }
+  const fs::path later = scratch("later");
+  const Result missing_truth =
+      surfmap("evaluate meshes/barrel.ply --truth /nonexistent.ply --json '" +
+              (later / "new" / "e.json").string() + "'");
+  EXPECT_NE(missing_truth.code, 0);
+  EXPECT_TRUE(fs::is_empty(later)) << "left behind by the output check";
+
   std::ofstream(d / "empty.csv") << "xs_m,ys_m,zs_m\n";
   const Result empty =
       surfmap("evaluate '" + (d / "empty.csv").string() + "' --truth meshes/barrel.ply");
@@ -395,4 +415,12 @@ TEST(Cli, ReconstructARunsPoints) {
   EXPECT_NE(ext.code, 0);
   EXPECT_NE(ext.output.find("mesh.xyz"), std::string::npos) << ext.output;
   EXPECT_FALSE(fs::exists(d / "x.ply"));
+  // An output folder that cannot be made is refused before Poisson's seconds, not after.
+  const Result proc = surfmap("reconstruct '" + (d / "run" / "points.pcd").string() +
+                              "' --method poisson -o /proc/x/p.ply");
+  EXPECT_NE(proc.code, 0);
+  EXPECT_EQ(lines(proc.output), 1) << proc.output;
+  EXPECT_NE(proc.output.find("-o '/proc/x/p.ply': cannot create the folder '/proc/x'"),
+            std::string::npos)
+      << proc.output;
 }
