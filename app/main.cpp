@@ -1,6 +1,7 @@
 // surfmap: simulated sensor-based surface following, mapping and reconstruction.
 #include <exception>
 #include <iostream>
+#include <string>
 
 #include "commands.hpp"
 
@@ -13,6 +14,26 @@ int main(int argc, char** argv) {
   surfmap::app::addEvaluateCommand(app);
   surfmap::app::addBenchCommand(app);
   surfmap::app::addReplayCommand(app);
+  app.set_version_flag("--version", std::string("surfmap ") + SURFMAP_VERSION,
+                       "Print the version and exit");
+  // No command, or a first word that is none, gets the list (CLI11 says "A subcommand is
+  // required", also for a typo).
+  const std::string first = argc > 1 ? argv[1] : "";
+  const CLI::App& commands = app;
+  std::string names;
+  bool known = false;
+  for (const CLI::App* sub :
+       commands.get_subcommands([](const CLI::App* c) { return !c->get_name().empty(); })) {
+    names += (names.empty() ? "" : ", ") + sub->get_name();
+    known = known || sub->check_name(first);
+  }
+  if (first.empty() || (first[0] != '-' && !known)) {
+    std::cerr << "surfmap: error: "
+              << (first.empty() ? std::string("no command given")
+                                : "unknown command '" + first + "'")
+              << " (commands: " << names << "; surfmap --help describes them)\n";
+    return static_cast<int>(CLI::ExitCodes::ExtrasError);
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -2,6 +2,7 @@
 // run folder; the default run writes everything the README promises.
 #include <gtest/gtest.h>
 
+#include <cctype>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -209,6 +210,27 @@ TEST(Cli, ValuesOutOfRange) {
   expectRunError("--set sensor.max_range_m=-1", "sensor.max_range_m");
   expectRunError("--set trajectory.speed_mps=0.6", "platform.max_wheel_speed_mps");
   expectRunError("--seed -3", "seed");
+}
+
+TEST(Cli, UnknownCommandListsTheCommandsAndVersionPrintsIt) {
+  const Result typo = surfmap("runn");
+  EXPECT_NE(typo.code, 0);
+  EXPECT_EQ(lines(typo.output), 1) << typo.output;
+  EXPECT_NE(typo.output.find("surfmap: error: unknown command 'runn' (commands: mesh, run, "
+                             "reconstruct, evaluate, bench, replay"),
+            std::string::npos)
+      << typo.output;
+  const Result none = surfmap("");
+  EXPECT_NE(none.code, 0);
+  EXPECT_NE(none.output.find("no command given (commands: mesh, run"), std::string::npos)
+      << none.output;
+  const Result version = surfmap("--version");
+  EXPECT_EQ(version.code, 0) << version.output;
+  EXPECT_EQ(lines(version.output), 1) << version.output;
+  EXPECT_EQ(version.output.rfind("surfmap ", 0), 0u) << version.output;
+  EXPECT_TRUE(version.output.size() > 8 &&
+              std::isdigit(static_cast<unsigned char>(version.output[8])))
+      << version.output;
 }
 
 TEST(Cli, NumericOptionsSayTheRuleInOneShortLine) {
