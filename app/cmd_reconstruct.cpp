@@ -1,5 +1,4 @@
 // `surfmap reconstruct POINTS`: a mesh from a run's points and normals, saved by extension.
-#include <cctype>
 #include <cmath>
 #include <filesystem>
 #include <iostream>
@@ -28,10 +27,7 @@ struct ReconstructOptions {
 
 // Checked before the reconstruction so a typo does not cost its run time.
 void checkMeshExtension(const std::string& path) {
-  std::string ext = fs::path(path).extension().string();
-  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  for (const char* ok : {".ply", ".obj", ".stl", ".glb", ".gltf", ".off"})
-    if (ext == ok) return;
+  if (hasMeshExtension(path)) return;
   throw std::runtime_error("cannot write mesh '" + path +
                            "': use a .ply, .obj, .stl, .glb, .gltf or .off name");
 }

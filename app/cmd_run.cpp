@@ -122,7 +122,13 @@ void addRunCommand(CLI::App& app) {
       ->check(wholeNumber(0));
   cmd->add_flag("--force", o->force, "Replace an existing --out folder");
   cmd->add_flag("--list-keys", o->list_keys, "List every scenario key and exit");
-  cmd->callback([o] { runCommand(*o); });
+  cmd->callback([o] {
+    // A mesh named as the scenario would fail as YAML: say what the user meant instead.
+    if (hasMeshExtension(o->scenario))
+      throw std::runtime_error(o->scenario + " is a mesh, not a scenario: map it with --mesh " +
+                               o->scenario);
+    runCommand(*o);
+  });
 }
 
 }  // namespace surfmap::app

@@ -29,6 +29,10 @@ CLI::Validator positiveNumber(double max = HUGE_VAL);
 // A finite number.
 CLI::Validator finiteNumber();
 
+// Whether the file name ends in one of the mesh extensions surfmap reads and writes (.ply .obj
+// .stl .off .glb .gltf, any case).
+bool hasMeshExtension(const std::string& path);
+
 // Refuses (std::runtime_error, one line starting with `what` and the path) an output file that
 // could not be written once the work is done: a folder, or one whose folder does not exist and
 // cannot be made, or takes no new file. Leaves nothing behind: the test makes and removes a

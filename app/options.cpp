@@ -2,6 +2,7 @@
 #include <stdlib.h>  // mkdtemp (POSIX)
 #include <unistd.h>  // access
 
+#include <cctype>
 #include <cerrno>
 #include <cstdio>
 #include <cstdlib>
@@ -76,6 +77,14 @@ CLI::Validator finiteNumber() {
         return {};
       },
       "FINITE");
+}
+
+bool hasMeshExtension(const std::string& path) {
+  std::string ext = std::filesystem::path(path).extension().string();
+  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  for (const char* mesh : {".ply", ".obj", ".stl", ".off", ".glb", ".gltf"})
+    if (ext == mesh) return true;
+  return false;
 }
 
 void checkOutputFile(const std::string& path, const std::string& what) {

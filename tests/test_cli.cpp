@@ -199,6 +199,18 @@ TEST(Cli, UnknownScenarioKeyIsNamedWithItsFile) {
   expectRunError("--set controller.MM=3", "controller.MM");
 }
 
+TEST(Cli, AMeshGivenAsTheScenarioOrSuiteSaysHowToMapIt) {
+  expectRunError("meshes/sphere.ply",
+                 "meshes/sphere.ply is a mesh, not a scenario: map it with --mesh "
+                 "meshes/sphere.ply");
+  expectRunError("scan.OBJ", "scan.OBJ is a mesh, not a scenario");
+  const Result bench = surfmap("bench meshes/sphere.ply");
+  EXPECT_NE(bench.code, 0);
+  EXPECT_EQ(lines(bench.output), 1) << bench.output;
+  EXPECT_NE(bench.output.find("meshes/sphere.ply is a mesh, not a suite"), std::string::npos)
+      << bench.output;
+}
+
 TEST(Cli, ValuesOutOfRange) {
   expectRunError("--set controller.M=1", "controller.M");
   expectRunError("--set controller.mu=0", "controller.mu");
