@@ -191,6 +191,21 @@ TEST(Cli, BadMeshFiles) {
   expectRunError("--set object.mesh=" + (d / "corrupt.ply").string(), "corrupt.ply");
 }
 
+TEST(Cli, AFailedRunLeavesNoFolderAboveItsOut) {
+  const fs::path d = scratch("parents");
+  const Result r = surfmap("run --out '" + (d / "newparent" / "deeper" / "run").string() +
+                           "' --set object.mesh=" + (d / "nope.obj").string());
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE(r.output.find("nope.obj"), std::string::npos) << r.output;
+  EXPECT_TRUE(fs::is_empty(d)) << "newparent/deeper/ left behind";
+  // A folder that cannot be made is named as the user gave it, not as its temporary name.
+  const Result proc = surfmap("run --out /proc/run1");
+  EXPECT_NE(proc.code, 0);
+  EXPECT_EQ(lines(proc.output), 1) << proc.output;
+  EXPECT_NE(proc.output.find("cannot create the run folder '/proc/run1'"), std::string::npos)
+      << proc.output;
+}
+
 TEST(Cli, UnknownScenarioKeyIsNamedWithItsFile) {
   const fs::path d = scratch("keys");
   std::ofstream(d / "typo.yaml") << "name: typo\ncontroller:\n  deltaa: 0.01\n";
