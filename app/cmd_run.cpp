@@ -92,7 +92,10 @@ void runCommand(const RunOptions& o) {
   for (char& ch : stem)
     if (!std::isalnum(static_cast<unsigned char>(ch)) && ch != '-' && ch != '_' && ch != '.')
       ch = '_';
-  if (stem.empty() || stem.find_first_not_of('.') == std::string::npos) stem = "run";
+  // Leading dots, dashes and the underscores left of separators ("../../etc") would hide the
+  // folder or read as an option: "etc-seed1". Nothing left: "run".
+  stem.erase(0, stem.find_first_not_of("._-"));
+  if (stem.empty()) stem = "run";
   const std::string out =
       o.out.empty() ? io::uniqueFolder("runs/" + stem + "-seed" + std::to_string(cfg.seed)) : o.out;
   auto bar = std::make_shared<ProgressBar>();

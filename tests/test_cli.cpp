@@ -206,6 +206,30 @@ TEST(Cli, AFailedRunLeavesNoFolderAboveItsOut) {
       << proc.output;
 }
 
+TEST(Cli, TheDefaultRunFolderIsVisibleWhateverTheName) {
+  // Run from a folder of its own, so that the default runs/ is made there.
+  const fs::path d = scratch("names");
+  const auto runIn = [&d](const std::string& name) {
+    const std::string cmd = "cd '" + d.string() + "' && '" + SURFMAP_EXE +
+                            "' run --set duration_s=1 --set reconstruction.enabled=false --set "
+                            "'name=" +
+                            name + "' 2>&1";
+    FILE* p = popen(cmd.c_str(), "r");
+    std::string out;
+    char buf[4096];
+    while (fgets(buf, sizeof buf, p)) out += buf;
+    return std::make_pair(pclose(p), out);
+  };
+  const auto [code, out] = runIn("../../etc");
+  ASSERT_EQ(code, 0) << out;
+  EXPECT_TRUE(fs::is_directory(d / "runs" / "etc-seed1")) << out;
+  const auto [code2, out2] = runIn("./.");
+  ASSERT_EQ(code2, 0) << out2;
+  EXPECT_TRUE(fs::is_directory(d / "runs" / "run-seed1")) << out2;
+  for (const auto& e : fs::directory_iterator(d / "runs"))
+    EXPECT_NE(e.path().filename().string()[0], '.') << "hidden: " << e.path();
+}
+
 TEST(Cli, UnknownScenarioKeyIsNamedWithItsFile) {
   const fs::path d = scratch("keys");
   std::ofstream(d / "typo.yaml") << "name: typo\ncontroller:\n  deltaa: 0.01\n";
