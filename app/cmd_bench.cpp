@@ -49,8 +49,15 @@ void benchCommand(const BenchOptions& o) {
   // Everything that can be refused is refused before the first simulation.
   const std::string reference =
       o.reference.empty() ? std::string() : readFile(o.reference, "reference");
-  // A reference that is not one (bad JSON, no runs or tolerances) throws here, not after the runs.
-  if (!reference.empty()) (void)session::compareToReference(session::BenchResult{}, reference);
+  // A reference that is not one (bad JSON, no runs or tolerances), or is another suite's, is
+  // refused here, not after the runs.
+  if (!reference.empty()) {
+    const std::string of = session::referenceSuite(reference);
+    if (!of.empty() && of != suite.name)
+      throw std::runtime_error(
+          "--reference '" + o.reference + "' is a reference of the suite '" + of + "', not of '" +
+          suite.name + "': run that suite, or save one for this suite with --save-reference");
+  }
   if (!o.save_reference.empty() && fs::is_directory(o.save_reference))
     throw std::runtime_error("--save-reference '" + o.save_reference + "' is a folder");
   if (!o.save_reference.empty()) {
@@ -75,11 +82,10 @@ void benchCommand(const BenchOptions& o) {
     std::cout << "wrote the reference " << o.save_reference << "\n";
   }
   if (!reference.empty()) {
-    const std::vector<std::string> off = session::compareToReference(result, reference);
-    for (const std::string& line : off) std::cerr << "reference: " << line << "\n";
-    if (!off.empty())
-      throw std::runtime_error(std::to_string(off.size()) + " value(s) outside the tolerance of " +
-                               o.reference);
+    const session::ReferenceComparison cmp = session::compareWithReference(result, reference);
+    for (const std::string& line : cmp.lines) std::cerr << "reference: " << line << "\n";
+    if (!cmp.lines.empty())
+      throw std::runtime_error("against the reference " + o.reference + ": " + cmp.summary());
     std::cout << "within the tolerances of the reference " << o.reference << "\n";
   }
 }

@@ -252,6 +252,35 @@ TEST(BenchTargets, MetAndMissedWithTheMargin) {
   EXPECT_EQ(none.text, "fscore_1mm >= 0.99: no value: missed");
 }
 
+TEST(BenchTargets, OnlyAFailedReconstructionIsANote) {
+  BenchResult res;
+  res.suite_name = "mine";
+  res.cases = 1;
+  BenchRun off = handMadeRun("off", {{"standoff_rms_mm", 0.4}});
+  off.reconstruction_enabled = false;
+  off.reconstruction_ok = false;
+  off.reconstruction_method = "afsr";
+  off.reconstruction_message = "off (reconstruction.enabled is false)";
+  res.runs.push_back(off);
+  // Switched off on purpose: no note, and the legend points at no section.
+  std::string md = session::benchMarkdown(res);
+  EXPECT_EQ(md.find("gave no mesh"), std::string::npos) << md;
+  EXPECT_EQ(md.find("## Reconstruction"), std::string::npos) << md;
+  EXPECT_EQ(md.find("below"), std::string::npos) << md;
+  EXPECT_CONTAINS(md, "`-`: no value: no mesh (the reconstruction is off)");
+  // On and failed: the note, and the legend says where it is.
+  BenchRun failed = off;
+  failed.case_name = "failed";
+  failed.reconstruction_enabled = true;
+  failed.reconstruction_message = "too few points";
+  res.runs.push_back(failed);
+  md = session::benchMarkdown(res);
+  EXPECT_CONTAINS(md, "- failed map seed 1: reconstruction (afsr) gave no mesh: too few points");
+  EXPECT_EQ(md.find("- off map seed 1: reconstruction"), std::string::npos) << md;
+  EXPECT_CONTAINS(md, "or failed: see Reconstruction below");
+  EXPECT_CONTAINS(md, "\n## Reconstruction\n");
+}
+
 TEST(BenchTargets, TheTableStatesEachTargetAndTheTotals) {
   BenchResult res;
   res.suite_name = "mine";
@@ -334,6 +363,24 @@ TEST(BenchReference, CatchesARegressionButNotTheLastDigits) {
   ASSERT_EQ(off.size(), 2u);
   EXPECT_CONTAINS(off[0], "band map seed 1: in the reference but not run");
   EXPECT_CONTAINS(off[1], "other map seed 1: not in the reference");
+
+  // The counts say what kind of difference each line is.
+  session::ReferenceComparison cmp = session::compareWithReference(renamed, reference);
+  EXPECT_EQ(cmp.missing, 1);
+  EXPECT_EQ(cmp.not_run, 1);
+  EXPECT_EQ(cmp.outside, 0);
+  EXPECT_EQ(cmp.summary(),
+            "1 run(s) missing from the reference, 1 run(s) of the reference not run");
+  cmp = session::compareWithReference(doubled, reference);
+  EXPECT_EQ(cmp.summary(), "1 value(s) outside the tolerance");
+  cmp = session::compareWithReference(no_mesh, reference);
+  EXPECT_EQ(cmp.one_sided, 4);
+  EXPECT_EQ(cmp.outside, 0);
+  EXPECT_TRUE(session::compareWithReference(ref, reference).summary().empty());
+
+  EXPECT_EQ(session::referenceSuite(reference), "mine");
+  EXPECT_EQ(session::referenceSuite("{\"runs\": [], \"tolerances\": {}}"), "");
+  EXPECT_THROW(session::referenceSuite("{\"x\": 1}"), std::runtime_error);
 
   EXPECT_THROW(session::compareToReference(ref, "{"), std::runtime_error);
   EXPECT_THROW(session::compareToReference(ref, "{\"runs\": []}"), std::runtime_error);
@@ -440,6 +487,34 @@ TEST(BenchCli, WritesTheTableAndRefusesBadInput) {
                  "' --reference '" + (dir / "bad_ref.json").string() + "'");
   EXPECT_EQ(r.code, 1) << r.output;
   EXPECT_CONTAINS(r.output, "reference: box paper seed 1: standoff_rms_mm");
+  EXPECT_CONTAINS(r.output, ": 1 value(s) outside the tolerance\n");
+
+  // A run the reference lacks is counted as missing, not as out of tolerance.
+  {
+    nlohmann::json ref = nlohmann::json::parse(readFile(dir / "ref.json"));
+    ref["runs"][0]["seed"] = 7;
+    std::ofstream(dir / "other_seed.json") << ref.dump();
+  }
+  r = runSurfmap("bench '" + (dir / "tiny.yaml").string() + "' --out '" + (dir / "out3").string() +
+                 "' --reference '" + (dir / "other_seed.json").string() + "'");
+  EXPECT_EQ(r.code, 1) << r.output;
+  EXPECT_CONTAINS(r.output,
+                  ": 1 run(s) missing from the reference, 1 run(s) of the reference not run\n");
+  EXPECT_EQ(r.output.find("outside the tolerance"), std::string::npos) << r.output;
+
+  // Another suite's reference is refused before the first run: one line, no folder.
+  {
+    nlohmann::json ref = nlohmann::json::parse(readFile(dir / "ref.json"));
+    ref["suite"] = "short";
+    std::ofstream(dir / "short_ref.json") << ref.dump();
+  }
+  const fs::path not_made = dir / "not_made";
+  r = runSurfmap("bench '" + (dir / "tiny.yaml").string() + "' --out '" + not_made.string() +
+                 "' --reference '" + (dir / "short_ref.json").string() + "'");
+  EXPECT_NE(r.code, 0);
+  EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << r.output;
+  EXPECT_CONTAINS(r.output, "is a reference of the suite 'short', not of 'tiny'");
+  EXPECT_FALSE(fs::exists(not_made));
 
   // A bad suite: one line naming the key and the file, non-zero, no output folder.
   {

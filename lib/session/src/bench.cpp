@@ -336,9 +336,12 @@ BenchRun runConfigured(const BenchCase& c, const io::ScenarioConfig& cfg) {
   run.wall.evaluation_s = p.evaluation_seconds;
   run.wall.reconstruction_s = std::max(0.0, seconds(start) - p.evaluation_seconds);
   run.reconstruction_method = p.method;
+  run.reconstruction_enabled = cfg.reconstruction.enabled;
   run.reconstruction_ok = p.ok;
-  run.reconstruction_message =
-      p.attempted ? p.message : "not attempted (reconstruction.enabled is false or no points)";
+  run.reconstruction_message = p.attempted ? p.message
+                               : cfg.reconstruction.enabled
+                                   ? "not attempted: the map has no points"
+                                   : "off (reconstruction.enabled is false)";
 
   const auto mm = [](double v) { return finiteOr(1e3 * v); };
   auto& out = run.metrics;
@@ -446,15 +449,19 @@ std::string benchMarkdown(const BenchResult& res) {
     s += fmt::format("| {:.2f} | {:.2f} | {:.2f} | {:.0f} |\n", r.wall.simulation_s,
                      r.wall.reconstruction_s, r.wall.evaluation_s, r.wall.real_time_factor);
   }
-  s +=
-      "\nLengths in mm, angles in degrees. Reconstruction metrics (accuracy to F-scores) are those "
-      "of the swept region: the truth the beam scanned. `-`: no value (below). Wall times are "
-      "not deterministic; everything else is a function of the suite and its seeds.\n";
+  // A run with the reconstruction off has no mesh on purpose: only a failure is a note.
   std::string notes;
   for (const BenchRun& r : res.runs)
-    if (!r.reconstruction_ok)
+    if (r.reconstruction_enabled && !r.reconstruction_ok)
       notes += fmt::format("- {}: reconstruction ({}) gave no mesh: {}\n", runLabel(r),
                            r.reconstruction_method, r.reconstruction_message);
+  s += fmt::format(
+      "\nLengths in mm, angles in degrees. Reconstruction metrics (accuracy to F-scores) are those "
+      "of the swept region: the truth the beam scanned. `-`: no value: no mesh (the "
+      "reconstruction is off{}), no truth swept (a single scan line has no completeness or "
+      "recall), or no answer from the map (no map normal error). Wall times are not "
+      "deterministic; everything else is a function of the suite and its seeds.\n",
+      notes.empty() ? "" : ", or failed: see Reconstruction below");
   if (!notes.empty()) s += "\n## Reconstruction\n\n" + notes;
   std::string targets;
   for (const BenchRun& r : res.runs)
@@ -513,6 +520,7 @@ std::string benchJson(const BenchResult& res, bool with_wall) {
     run["scenario"] = r.scenario_name;
     run["simulated_s"] = r.simulated_s;
     run["reconstruction"] = {{"method", r.reconstruction_method},
+                             {"enabled", r.reconstruction_enabled},
                              {"ok", r.reconstruction_ok},
                              {"message", r.reconstruction_message}};
     Json metrics = Json::object();
@@ -610,7 +618,9 @@ std::string referenceJson(const BenchResult& res) {
   return j.dump(2) + "\n";
 }
 
-std::vector<std::string> compareToReference(const BenchResult& res, const std::string& text) {
+namespace {
+
+Json parseReference(const std::string& text) {
   Json ref;
   try {
     ref = Json::parse(text);
@@ -620,7 +630,39 @@ std::vector<std::string> compareToReference(const BenchResult& res, const std::s
   if (!ref.is_object() || !ref.contains("runs") || !ref["runs"].is_array() ||
       !ref.contains("tolerances") || !ref["tolerances"].is_object())
     throw std::runtime_error("the reference has no 'runs' list or no 'tolerances'");
-  std::vector<std::string> out;
+  if (ref.contains("suite") && !ref["suite"].is_string())
+    throw std::runtime_error("the reference's 'suite' is not a name");
+  return ref;
+}
+
+}  // namespace
+
+std::string referenceSuite(const std::string& text) {
+  const Json ref = parseReference(text);
+  return ref.contains("suite") ? ref["suite"].get<std::string>() : std::string();
+}
+
+std::string ReferenceComparison::summary() const {
+  std::vector<std::string> parts;
+  const auto add = [&parts](int n, const char* what) {
+    if (n > 0) parts.push_back(fmt::format("{} {}", n, what));
+  };
+  add(outside, "value(s) outside the tolerance");
+  add(one_sided, "value(s) or mesh(es) on one side only");
+  add(missing, "run(s) missing from the reference");
+  add(no_tolerance, "value(s) without a tolerance in the reference");
+  add(not_run, "run(s) of the reference not run");
+  return fmt::format("{}", fmt::join(parts, ", "));
+}
+
+std::vector<std::string> compareToReference(const BenchResult& res, const std::string& text) {
+  return compareWithReference(res, text).lines;
+}
+
+ReferenceComparison compareWithReference(const BenchResult& res, const std::string& text) {
+  const Json ref = parseReference(text);
+  ReferenceComparison cmp;
+  std::vector<std::string>& out = cmp.lines;
   std::set<std::string> seen;
   try {
     for (const Json& rr : ref["runs"]) {
@@ -633,16 +675,20 @@ std::vector<std::string> compareToReference(const BenchResult& res, const std::s
         if (runLabel(r) == label) run = &r;
       if (run == nullptr) {
         out.push_back(label + ": in the reference but not run");
+        ++cmp.not_run;
         continue;
       }
-      if (rr.at("reconstruction_ok").get<bool>() != run->reconstruction_ok)
+      if (rr.at("reconstruction_ok").get<bool>() != run->reconstruction_ok) {
+        ++cmp.one_sided;
         out.push_back(fmt::format("{}: reconstruction {} (reference: {}): {}", label,
                                   run->reconstruction_ok ? "succeeded" : "failed",
                                   run->reconstruction_ok ? "failed" : "succeeded",
                                   run->reconstruction_message));
+      }
       for (const auto& [key, value] : rr.at("metrics").items()) {
         const std::optional<double> now = run->metric(key);
         if (value.is_null() != !now.has_value()) {
+          ++cmp.one_sided;
           out.push_back(fmt::format(
               "{}: {} is {} (reference: {})", label, key,
               now ? fmt::format("{:.6g}", *now) : "no value",
@@ -652,6 +698,7 @@ std::vector<std::string> compareToReference(const BenchResult& res, const std::s
         if (value.is_null()) continue;
         const bool own = rr.contains("tolerances") && rr["tolerances"].contains(key);
         if (!own && !ref["tolerances"].contains(key)) {
+          ++cmp.no_tolerance;
           out.push_back(fmt::format("{}: {}: the reference states no tolerance", label, key));
           continue;
         }
@@ -660,20 +707,24 @@ std::vector<std::string> compareToReference(const BenchResult& res, const std::s
         const double allowed =
             std::max(t.at("abs").get<double>(), t.at("rel").get<double>() * std::abs(r));
         const double d = *now - r;
-        if (!(std::abs(d) <= allowed))
+        if (!(std::abs(d) <= allowed)) {
+          ++cmp.outside;
           out.push_back(
               fmt::format("{}: {} {:.6g}, reference {:.6g}: off by {:+.3g}, tolerance "
                           "{:.3g}",
                           label, key, *now, r, d, allowed));
+        }
       }
     }
   } catch (const Json::exception& e) {
     throw std::runtime_error(std::string("the reference is malformed: ") + e.what());
   }
   for (const BenchRun& r : res.runs)
-    if (seen.count(runLabel(r)) == 0)
+    if (seen.count(runLabel(r)) == 0) {
+      ++cmp.missing;
       out.push_back(runLabel(r) + ": not in the reference (refresh it)");
-  return out;
+    }
+  return cmp;
 }
 
 }  // namespace surfmap::session

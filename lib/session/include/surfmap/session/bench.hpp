@@ -91,6 +91,7 @@ struct BenchRun {
   std::uint64_t seed = 0;
   double simulated_s = 0.0;
   std::string reconstruction_method;
+  bool reconstruction_enabled = true;  // the run's reconstruction.enabled
   bool reconstruction_ok = false;
   std::string reconstruction_message;  // why not ok, or the method's notes
   // benchMetricKeys() order; nullopt where the run has no value (no mesh, no map answer).
@@ -143,5 +144,25 @@ Tolerance defaultTolerance(const std::string& metric);
 // reference that is not valid JSON or lacks runs or tolerances.
 std::vector<std::string> compareToReference(const BenchResult& result,
                                             const std::string& reference_json);
+
+// compareToReference's lines, counted by what they say.
+struct ReferenceComparison {
+  std::vector<std::string> lines;
+  int outside = 0;       // a value outside its tolerance
+  int one_sided = 0;     // a value or a mesh that one of the run and the reference has
+  int missing = 0;       // a run the reference does not hold (a new case, mode or seed)
+  int no_tolerance = 0;  // a value the reference states no tolerance for
+  int not_run = 0;       // a run of the reference that this result lacks
+  // The counts that are not zero, e.g. "2 value(s) outside the tolerance, 60 run(s) missing from
+  // the reference"; empty when there are none.
+  std::string summary() const;
+};
+ReferenceComparison compareWithReference(const BenchResult& result,
+                                         const std::string& reference_json);
+
+// The suite a reference was saved from (its "suite"; empty when it names none). Throws as
+// compareToReference does for text that is not a reference, so that a command can refuse a
+// reference before its runs.
+std::string referenceSuite(const std::string& reference_json);
 
 }  // namespace surfmap::session
