@@ -32,6 +32,7 @@ struct EvaluateOptions {
   std::uint64_t seed = 1;
   double swept_radius_mm = evaluation::ReconstructionMetricsConfig{}.swept_radius_m * 1e3;
   bool swept_ball = false;
+  bool swept_radius_given = false;
   std::string json;
   std::string histogram;
 };
@@ -173,8 +174,19 @@ void writeHistogram(const evaluation::ReconstructionEvaluation& e,
 void runEvaluate(const EvaluateOptions& opt) {
   // Checked before the work, so a typo costs no wait.
   if (opt.thresholds_mm.empty()) throw std::runtime_error("--thresholds: give at least one value");
+  if (opt.swept.empty() && (opt.swept_radius_given || opt.swept_ball))
+    throw std::runtime_error(std::string(opt.swept_ball ? "--swept-ball" : "--swept-radius") +
+                             " needs --swept POINTS (the points the beam swept)");
   if (!opt.histogram.empty() && fs::path(opt.histogram).extension() != ".png")
     throw std::runtime_error("--histogram '" + opt.histogram + "': the file must end in .png");
+  if (!opt.json.empty()) checkOutputFile(opt.json, "--json");
+  if (!opt.histogram.empty()) {
+    checkOutputFile(opt.histogram, "--histogram");
+    // Its data and gnuplot script go to plots/ beside it.
+    const fs::path p(opt.histogram);
+    checkOutputFile((p.parent_path() / "plots" / (p.stem().string() + ".csv")).string(),
+                    "--histogram");
+  }
   evaluation::ReconstructionMetricsConfig config;
   config.sample_density_per_m2 = opt.density_per_m2;
   config.seed = opt.seed;
@@ -207,25 +219,6 @@ void runEvaluate(const EvaluateOptions& opt) {
   }
 }
 
-// CLI11's PositiveNumber prints its whole range (up to DBL_MAX) when a value is wrong.
-const CLI::Validator kPositive(
-    [](std::string& s) -> std::string {
-      char* end = nullptr;
-      const double v = std::strtod(s.c_str(), &end);
-      if (s.empty() || *end != '\0') return "'" + s + "' is not a number";
-      if (!(v > 0.0) || !std::isfinite(v)) return "'" + s + "' must be positive";
-      return {};
-    },
-    "POSITIVE");
-
-const CLI::Validator kCount(
-    [](std::string& s) -> std::string {
-      if (s.empty() || s.find_first_not_of("0123456789") != std::string::npos)
-        return "'" + s + "' is not a non-negative integer";
-      return {};
-    },
-    "UINT");
-
 }  // namespace
 
 void addEvaluateCommand(CLI::App& app) {
@@ -240,26 +233,31 @@ void addEvaluateCommand(CLI::App& app) {
   cmd->add_option("--swept", opt->swept,
                   "Points the beam swept (a run's points.ply or log.csv): restricts the truth")
       ->check(CLI::ExistingFile);
-  cmd->add_option("--swept-radius", opt->swept_radius_mm,
-                  "Truth inside the hull of the swept points within this distance is swept (mm)")
-      ->capture_default_str()
-      ->check(kPositive);
+  CLI::Option* swept_radius =
+      cmd->add_option(
+             "--swept-radius", opt->swept_radius_mm,
+             "Truth inside the hull of the swept points within this distance is swept (mm)")
+          ->capture_default_str()
+          ->check(positiveNumber());
   cmd->add_flag("--swept-ball", opt->swept_ball,
                 "Count all truth within --swept-radius of a swept point as swept, also beyond "
                 "the scan's edges");
   cmd->add_option("--density", opt->density_per_m2, "Surface samples per m² on each mesh")
       ->capture_default_str()
-      ->check(kPositive);
+      ->check(positiveNumber());
   cmd->add_option("--thresholds", opt->thresholds_mm, "Precision/recall thresholds (mm)")
       ->delimiter(',')
       ->capture_default_str()
-      ->check(kPositive);
+      ->check(positiveNumber());
   cmd->add_option("--seed", opt->seed, "Seed of the surface sampling")
       ->capture_default_str()
-      ->check(kCount);
+      ->check(wholeNumber(0, UINT64_MAX));
   cmd->add_option("--json", opt->json, "Write the metrics as JSON");
   cmd->add_option("--histogram", opt->histogram, "Plot the distance histogram (PNG, gnuplot)");
-  cmd->callback([opt] { runEvaluate(*opt); });
+  cmd->callback([opt, swept_radius] {
+    opt->swept_radius_given = swept_radius->count() > 0;
+    runEvaluate(*opt);
+  });
 }
 
 }  // namespace surfmap::app

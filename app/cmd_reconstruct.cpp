@@ -1,5 +1,4 @@
 // `surfmap reconstruct POINTS`: a mesh from a run's points and normals, saved by extension.
-#include <cctype>
 #include <cmath>
 #include <filesystem>
 #include <iostream>
@@ -23,20 +22,24 @@ struct ReconstructOptions {
   std::string method = "afsr";
   std::string output;
   reconstruction::ReconstructionConfig config;
+  bool trim_given = false, max_edge_given = false;
 };
 
 // Checked before the reconstruction so a typo does not cost its run time.
 void checkMeshExtension(const std::string& path) {
-  std::string ext = fs::path(path).extension().string();
-  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  for (const char* ok : {".ply", ".obj", ".stl", ".glb", ".gltf", ".off"})
-    if (ext == ok) return;
+  if (hasMeshExtension(path)) return;
   throw std::runtime_error("cannot write mesh '" + path +
                            "': use a .ply, .obj, .stl, .glb, .gltf or .off name");
 }
 
 void runReconstruct(const ReconstructOptions& opt) {
   const reconstruction::Method method = reconstruction::parseMethod(opt.method);
+  // An option the method does not read is a mistake, not something to ignore.
+  const bool poisson = method == reconstruction::Method::Poisson;
+  if (opt.trim_given && !poisson)
+    throw std::runtime_error("--trim-distance applies to --method poisson only");
+  if (opt.max_edge_given && poisson)
+    throw std::runtime_error("--max-edge-factor applies to --method afsr and scale-space only");
   const fs::path in(opt.points);
   const std::string out = opt.output.empty()
                               ? (in.parent_path() / (in.stem().string() + "_mesh.ply")).string()
@@ -48,6 +51,8 @@ void runReconstruct(const ReconstructOptions& opt) {
   const reconstruction::OrientedPoints oriented = session::orientedPoints(map, dropped);
   if (oriented.points.empty() && dropped > 0)
     throw std::runtime_error("'" + opt.points + "' has no point with a normal");
+  // The input first (a missing one is the problem), then the output, before the long part.
+  checkOutputFile(out, opt.output.empty() ? "the mesh beside the points" : "-o");
 
   const reconstruction::ReconstructionResult r =
       reconstruction::reconstruct(oriented, method, opt.config);
@@ -85,15 +90,22 @@ void addReconstructCommand(CLI::App& app) {
   cmd->add_option("--time-limit", opt->config.time_limit_s,
                   "Seconds after which the method is stopped and reported")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
-  cmd->add_option("--max-edge-factor", opt->config.afsr_max_edge_factor,
-                  "afsr and scale-space: longest facet edge, x the average point spacing "
-                  "(<= 0: no bound)")
-      ->capture_default_str();
-  cmd->add_option("--trim-distance", opt->config.trim_distance_m,
-                  "Poisson: remove faces farther than this from every point, metres "
-                  "(default 2 x the average spacing)");
-  cmd->callback([opt] { runReconstruct(*opt); });
+      ->check(positiveNumber(1e6));
+  CLI::Option* max_edge =
+      cmd->add_option("--max-edge-factor", opt->config.afsr_max_edge_factor,
+                      "afsr and scale-space: longest facet edge, x the average point spacing "
+                      "(<= 0: no bound)")
+          ->capture_default_str()
+          ->check(finiteNumber());
+  CLI::Option* trim = cmd->add_option("--trim-distance", opt->config.trim_distance_m,
+                                      "Poisson: remove faces farther than this from every point, "
+                                      "metres, > 0 (default 2 x the average spacing)")
+                          ->check(positiveNumber());
+  cmd->callback([opt, max_edge, trim] {
+    opt->max_edge_given = max_edge->count() > 0;
+    opt->trim_given = trim->count() > 0;
+    runReconstruct(*opt);
+  });
 }
 
 }  // namespace surfmap::app

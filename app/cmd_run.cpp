@@ -133,7 +133,10 @@ void runCommand(const RunOptions& o) {
   for (char& ch : stem)
     if (!std::isalnum(static_cast<unsigned char>(ch)) && ch != '-' && ch != '_' && ch != '.')
       ch = '_';
-  if (stem.empty() || stem.find_first_not_of('.') == std::string::npos) stem = "run";
+  // Leading dots, dashes and the underscores left of separators ("../../etc") would hide the
+  // folder or read as an option: "etc-seed1". Nothing left: "run".
+  stem.erase(0, stem.find_first_not_of("._-"));
+  if (stem.empty()) stem = "run";
   const std::string out =
       o.out.empty() ? io::uniqueFolder("runs/" + stem + "-seed" + std::to_string(cfg.seed)) : o.out;
   auto bar = std::make_shared<ProgressBar>();
@@ -162,10 +165,16 @@ void addRunCommand(CLI::App& app) {
   cmd->add_option("--continue", o->resume,
                   "Start from a previous run folder's map (its points.pcd and map.bt)");
   cmd->add_option("--seed", o->seed, "Random seed (overrides the scenario's)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(wholeNumber(0));
   cmd->add_flag("--force", o->force, "Replace an existing --out folder");
   cmd->add_flag("--list-keys", o->list_keys, "List every scenario key and exit");
-  cmd->callback([o] { runCommand(*o); });
+  cmd->callback([o] {
+    // A mesh named as the scenario would fail as YAML: say what the user meant instead.
+    if (hasMeshExtension(o->scenario))
+      throw std::runtime_error(o->scenario + " is a mesh, not a scenario: map it with --mesh " +
+                               o->scenario);
+    runCommand(*o);
+  });
 }
 
 }  // namespace surfmap::app

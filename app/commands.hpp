@@ -2,6 +2,10 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <string>
 
 namespace surfmap::app {
 
@@ -11,5 +15,28 @@ void addMeshCommand(CLI::App& app);
 void addReconstructCommand(CLI::App& app);
 void addReplayCommand(CLI::App& app);
 void addRunCommand(CLI::App& app);
+
+// Checks for numeric options, shared by every subcommand (options.cpp). Their messages name the
+// rule and the value ("--seed: must be a whole number >= 0, got -3", "--density: 'abc' is not a
+// number"; CLI11 puts the option first); CLI11's own PositiveNumber and Range print the range of
+// a double (a 309-digit maximum) and call a word "not in range".
+//
+// A whole number in [min, max], written in digits.
+CLI::Validator wholeNumber(std::uint64_t min,
+                           std::uint64_t max = std::numeric_limits<std::int64_t>::max());
+// A finite number > 0, at most max.
+CLI::Validator positiveNumber(double max = HUGE_VAL);
+// A finite number.
+CLI::Validator finiteNumber();
+
+// Whether the file name ends in one of the mesh extensions surfmap reads and writes (.ply .obj
+// .stl .off .glb .gltf, any case).
+bool hasMeshExtension(const std::string& path);
+
+// Refuses (std::runtime_error, one line starting with `what` and the path) an output file that
+// could not be written once the work is done: a folder, or one whose folder does not exist and
+// cannot be made, or takes no new file. Leaves nothing behind: the test makes and removes a
+// temporary folder in the nearest folder that exists.
+void checkOutputFile(const std::string& path, const std::string& what);
 
 }  // namespace surfmap::app

@@ -5,6 +5,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -195,12 +196,63 @@ TEST(Cli, BadMeshFiles) {
   expectRunError("--set object.mesh=" + (d / "corrupt.ply").string(), "corrupt.ply");
 }
 
+TEST(Cli, AFailedRunLeavesNoFolderAboveItsOut) {
+  const fs::path d = scratch("parents");
+  const Result r = surfmap("run --out '" + (d / "newparent" / "deeper" / "run").string() +
+                           "' --set object.mesh=" + (d / "nope.obj").string());
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE(r.output.find("nope.obj"), std::string::npos) << r.output;
+  EXPECT_TRUE(fs::is_empty(d)) << "newparent/deeper/ left behind";
+  // A folder that cannot be made is named as the user gave it, not as its temporary name.
+  const Result proc = surfmap("run --out /proc/run1");
+  EXPECT_NE(proc.code, 0);
+  EXPECT_EQ(lines(proc.output), 1) << proc.output;
+  EXPECT_NE(proc.output.find("cannot create the run folder '/proc/run1'"), std::string::npos)
+      << proc.output;
+}
+
+TEST(Cli, TheDefaultRunFolderIsVisibleWhateverTheName) {
+  // Run from a folder of its own, so that the default runs/ is made there.
+  const fs::path d = scratch("names");
+  const auto runIn = [&d](const std::string& name) {
+    const std::string cmd = "cd '" + d.string() + "' && '" + SURFMAP_EXE +
+                            "' run --set duration_s=1 --set reconstruction.enabled=false --set "
+                            "'name=" +
+                            name + "' 2>&1";
+    FILE* p = popen(cmd.c_str(), "r");
+    std::string out;
+    char buf[4096];
+    while (fgets(buf, sizeof buf, p)) out += buf;
+    return std::make_pair(pclose(p), out);
+  };
+  const auto [code, out] = runIn("../../etc");
+  ASSERT_EQ(code, 0) << out;
+  EXPECT_TRUE(fs::is_directory(d / "runs" / "etc-seed1")) << out;
+  const auto [code2, out2] = runIn("./.");
+  ASSERT_EQ(code2, 0) << out2;
+  EXPECT_TRUE(fs::is_directory(d / "runs" / "run-seed1")) << out2;
+  for (const auto& e : fs::directory_iterator(d / "runs"))
+    EXPECT_NE(e.path().filename().string()[0], '.') << "hidden: " << e.path();
+}
+
 TEST(Cli, UnknownScenarioKeyIsNamedWithItsFile) {
   const fs::path d = scratch("keys");
   std::ofstream(d / "typo.yaml") << "name: typo\ncontroller:\n  deltaa: 0.01\n";
   expectRunError((d / "typo.yaml").string(), "controller.deltaa");
   expectRunError((d / "typo.yaml").string(), "typo.yaml");
   expectRunError("--set controller.MM=3", "controller.MM");
+}
+
+TEST(Cli, AMeshGivenAsTheScenarioOrSuiteSaysHowToMapIt) {
+  expectRunError("meshes/sphere.ply",
+                 "meshes/sphere.ply is a mesh, not a scenario: map it with --mesh "
+                 "meshes/sphere.ply");
+  expectRunError("scan.OBJ", "scan.OBJ is a mesh, not a scenario");
+  const Result bench = surfmap("bench meshes/sphere.ply");
+  EXPECT_NE(bench.code, 0);
+  EXPECT_EQ(lines(bench.output), 1) << bench.output;
+  EXPECT_NE(bench.output.find("meshes/sphere.ply is a mesh, not a suite"), std::string::npos)
+      << bench.output;
 }
 
 TEST(Cli, ValuesOutOfRange) {
@@ -255,6 +307,74 @@ TEST(Cli, AnInterruptedRunLeavesNothing) {
       EXPECT_EQ(WTERMSIG(status), sig);
       EXPECT_TRUE(fs::is_empty(parent)) << fs::directory_iterator(parent)->path();
     }
+  }
+}
+
+TEST(Cli, UnknownCommandListsTheCommandsAndVersionPrintsIt) {
+  const Result typo = surfmap("runn");
+  EXPECT_NE(typo.code, 0);
+  EXPECT_EQ(lines(typo.output), 1) << typo.output;
+  EXPECT_NE(typo.output.find("surfmap: error: unknown command 'runn' (commands: mesh, run, "
+                             "reconstruct, evaluate, bench, replay"),
+            std::string::npos)
+      << typo.output;
+  const Result none = surfmap("");
+  EXPECT_NE(none.code, 0);
+  EXPECT_NE(none.output.find("no command given (commands: mesh, run"), std::string::npos)
+      << none.output;
+  const Result version = surfmap("--version");
+  EXPECT_EQ(version.code, 0) << version.output;
+  EXPECT_EQ(lines(version.output), 1) << version.output;
+  EXPECT_EQ(version.output.rfind("surfmap ", 0), 0u) << version.output;
+  EXPECT_TRUE(version.output.size() > 8 &&
+              std::isdigit(static_cast<unsigned char>(version.output[8])))
+      << version.output;
+}
+
+TEST(Cli, NumericOptionsSayTheRuleInOneShortLine) {
+  // Checked as the options are read: no input file is opened, so none needs to exist.
+  for (const auto& [args, message] : std::vector<std::pair<std::string, std::string>>{
+           {"run --seed -3", "--seed: must be a whole number >= 0, got -3"},
+           {"run --seed abc", "--seed: 'abc' is not a number"},
+           {"run --seed 1.5", "--seed: must be a whole number >= 0, got 1.5"},
+           {"run --seed 99999999999999999999", "--seed: must be a whole number from 0 to "},
+           {"reconstruct p.pcd --time-limit 0", "--time-limit: must be a number > 0, got 0"},
+           {"reconstruct p.pcd --time-limit abc", "--time-limit: 'abc' is not a number"},
+           {"reconstruct p.pcd --time-limit 2e6", "--time-limit: must be at most 1e+06, got 2e6"},
+           {"evaluate r.ply --truth t.ply --seed -1", "--seed: must be a whole number >= 0"},
+           {"evaluate r.ply --truth t.ply --density nan", "--density: must be a number > 0"},
+           {"evaluate r.ply --truth t.ply --thresholds 1,x", "--thresholds: 'x' is not a number"},
+           {"mesh sphere --segments 2", "--segments: must be a whole number from 3 to 1048576"},
+           {"mesh sphere --rings abc", "--rings: 'abc' is not a number"}}) {
+    const Result r = surfmap(args);
+    EXPECT_NE(r.code, 0) << args;
+    EXPECT_EQ(lines(r.output), 1) << args << "\n" << r.output;
+    EXPECT_NE(r.output.find(message), std::string::npos) << args << "\n" << r.output;
+    EXPECT_LT(r.output.size(), 120u) << args << "\n" << r.output;
+  }
+}
+
+TEST(Cli, ReconstructAndEvaluateOptionsAreCheckedBeforeTheWork) {
+  // Refused before the input is read (p.pcd does not exist), each with its own line.
+  for (const auto& [args, message] : std::vector<std::pair<std::string, std::string>>{
+           {"reconstruct p.pcd --method poisson --trim-distance -1",
+            "--trim-distance: must be a number > 0, got -1"},
+           {"reconstruct p.pcd --method poisson --trim-distance nan",
+            "--trim-distance: must be a number > 0, got nan"},
+           {"reconstruct p.pcd --method poisson --trim-distance 0",
+            "--trim-distance: must be a number > 0, got 0"},
+           {"reconstruct p.pcd --max-edge-factor nan",
+            "--max-edge-factor: must be a finite number, got nan"},
+           {"reconstruct p.pcd --trim-distance 0.001",
+            "--trim-distance applies to --method poisson"},
+           {"reconstruct p.pcd --method poisson --max-edge-factor 5",
+            "--max-edge-factor applies to --method afsr and scale-space"},
+           {"evaluate r.ply --truth t.ply --swept-radius 3", "--swept-radius needs --swept"},
+           {"evaluate r.ply --truth t.ply --swept-ball", "--swept-ball needs --swept"}}) {
+    const Result r = surfmap(args);
+    EXPECT_NE(r.code, 0) << args;
+    EXPECT_EQ(lines(r.output), 1) << args << "\n" << r.output;
+    EXPECT_NE(r.output.find(message), std::string::npos) << args << "\n" << r.output;
   }
 }
 
@@ -365,6 +485,26 @@ TEST(Cli, EvaluateIdenticalMeshesScoresOne) {
     EXPECT_NE(bad.code, 0) << args;
     EXPECT_EQ(lines(bad.output), 1) << args << "\n" << bad.output;
   }
+  // An output that cannot be written is refused before the work, not after the table; a folder
+  // that can be made is made only when the command gets that far.
+  for (const auto& [args, message] : std::vector<std::pair<std::string, std::string>>{
+           {"--json /proc/x/e.json", "--json '/proc/x/e.json': cannot create the folder '/proc/x'"},
+           {"--histogram /proc/x/h.png",
+            "--histogram '/proc/x/h.png': cannot create the folder '/proc/x'"},
+           {"--json /proc/e.json", "--json '/proc/e.json': cannot write in the folder '/proc'"},
+           {"--json '" + d.string() + "'", "is a folder"}}) {
+    const Result bad = surfmap("evaluate meshes/barrel.ply --truth meshes/barrel.ply " + args);
+    EXPECT_NE(bad.code, 0) << args;
+    EXPECT_EQ(lines(bad.output), 1) << args << "\n" << bad.output;
+    EXPECT_NE(bad.output.find(message), std::string::npos) << args << "\n" << bad.output;
+  }
+  const fs::path later = scratch("later");
+  const Result missing_truth =
+      surfmap("evaluate meshes/barrel.ply --truth /nonexistent.ply --json '" +
+              (later / "new" / "e.json").string() + "'");
+  EXPECT_NE(missing_truth.code, 0);
+  EXPECT_TRUE(fs::is_empty(later)) << "left behind by the output check";
+
   std::ofstream(d / "empty.csv") << "xs_m,ys_m,zs_m\n";
   const Result empty =
       surfmap("evaluate '" + (d / "empty.csv").string() + "' --truth meshes/barrel.ply");
@@ -403,4 +543,12 @@ TEST(Cli, ReconstructARunsPoints) {
   EXPECT_NE(ext.code, 0);
   EXPECT_NE(ext.output.find("mesh.xyz"), std::string::npos) << ext.output;
   EXPECT_FALSE(fs::exists(d / "x.ply"));
+  // An output folder that cannot be made is refused before Poisson's seconds, not after.
+  const Result proc = surfmap("reconstruct '" + (d / "run" / "points.pcd").string() +
+                              "' --method poisson -o /proc/x/p.ply");
+  EXPECT_NE(proc.code, 0);
+  EXPECT_EQ(lines(proc.output), 1) << proc.output;
+  EXPECT_NE(proc.output.find("-o '/proc/x/p.ply': cannot create the folder '/proc/x'"),
+            std::string::npos)
+      << proc.output;
 }
