@@ -32,6 +32,13 @@ void runMesh(const MeshOptions& opt) {
   scene::ShapeResolution res = scene::defaultResolution(opt.shape);
   if (opt.segments) res.segments = *opt.segments;
   if (opt.rings) res.rings = *opt.rings;
+  // Each bound alone allows 2^40 vertices (tens of TB); 2e7 vertices are about 1.5 GB in memory
+  // and ten times the finest shape anyone would commit.
+  constexpr double kMaxVertices = 2e7;
+  if (static_cast<double>(res.segments) * static_cast<double>(res.rings + 1) > kMaxVertices)
+    throw std::runtime_error("--segments " + std::to_string(res.segments) + " x --rings " +
+                             std::to_string(res.rings) +
+                             " is more than 20 million vertices; choose fewer");
   const scene::TriangleMesh mesh = scene::makeShape(opt.shape, res);
 
   const std::string out = opt.output.empty() ? "meshes/" + opt.shape + ".ply" : opt.output;

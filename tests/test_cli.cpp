@@ -397,6 +397,14 @@ TEST(Cli, MeshCommand) {
   const Result bad = surfmap("mesh teapot");
   EXPECT_NE(bad.code, 0);
   EXPECT_NE(bad.output.find("teapot"), std::string::npos) << bad.output;
+  // Each count within its bound, together far too many: refused before any memory is taken (it
+  // was std::bad_alloc), and no file written.
+  const Result huge =
+      surfmap("mesh sphere --segments 1048576 --rings 1048576 -o '" + (d / "h.ply").string() + "'");
+  EXPECT_NE(huge.code, 0);
+  EXPECT_EQ(lines(huge.output), 1) << huge.output;
+  EXPECT_NE(huge.output.find("more than 20 million vertices"), std::string::npos) << huge.output;
+  EXPECT_FALSE(fs::exists(d / "h.ply"));
 }
 
 TEST(Cli, MeshRunMapsTheSphereAndContinues) {
