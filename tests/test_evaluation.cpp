@@ -103,6 +103,15 @@ TEST(ReconstructionMetrics, SamplingIsUniformByArea) {
   c.sample_density_per_m2 = 1000.0;
   EXPECT_EQ(sampleCount(4.0, c), 4000u);
   EXPECT_EQ(sampleCount(1e-6, c), c.min_samples);
+  // A density that would take more memory than the machine has is refused, naming it.
+  c.sample_density_per_m2 = 1e8;
+  EXPECT_EQ(sampleCount(0.5, c), 50000000u);
+  try {
+    sampleCount(2.0, c);
+    ADD_FAILURE() << "2e8 samples accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("asks for 2e+08 samples"), std::string::npos) << e.what();
+  }
 }
 
 TEST(ReconstructionMetrics, PlaneOffsetByOneMillimetre) {

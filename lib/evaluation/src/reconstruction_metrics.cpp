@@ -253,8 +253,14 @@ double surfaceArea(const scene::TriangleMesh& mesh) {
 std::size_t sampleCount(double area_m2, const ReconstructionMetricsConfig& config) {
   // The small shrink keeps an exact product such as 0.01 m² x 1e6 from rounding up to 10001.
   const double n = std::ceil(area_m2 * config.sample_density_per_m2 * (1.0 - 1e-12));
-  if (!(n < 1e9))
-    throw std::invalid_argument("the sample density asks for more than 1e9 samples: lower it");
+  // 5e7 samples hold about 3 GB with their normals, distances and kd-tree: 25 times the
+  // drum's 2e6 at the default density. More would run the machine out of memory first.
+  if (!(n <= 5e7)) {
+    std::ostringstream m;
+    m << "the sample density " << config.sample_density_per_m2 << " per m² asks for " << n
+      << " samples on " << area_m2 << " m², more than 5e7: lower it";
+    throw std::invalid_argument(m.str());
+  }
   return std::max(config.min_samples, static_cast<std::size_t>(n));
 }
 
