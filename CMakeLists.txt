@@ -47,7 +47,7 @@ endfunction()
 # The repository root, so tests and the default scenario find meshes/ and datasets/.
 set(SURFMAP_SOURCE_DIR ${CMAKE_CURRENT_SOURCE_DIR})
 
-# In dependency order: a module uses only the modules above it (DESIGN.md §3).
+# In dependency order: a module uses only the modules above it.
 add_subdirectory(lib/geometry)
 add_subdirectory(lib/scene)
 add_subdirectory(lib/robot)

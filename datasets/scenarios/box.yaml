@@ -37,7 +37,7 @@ trajectory:
   accel_mps2: 0.3        # as paper_barrel
   # theta_c still lags 17 deg when the platform stops; delta turns it back in 3 s, so 4 s.
   end_dwell_s: 4.0
-controller:              # the paper's constants (DESIGN.md sec. 1), as paper_barrel
+controller:              # the paper's constants, as paper_barrel
   M: 10
   mu: 0.1
   delta_rad: 0.01

@@ -28,7 +28,7 @@ trajectory:
   # 0.45 m/s limit (the limit allows up to 0.386 m/s here).
   speed_mps: 0.3
   accel_mps2: 0.3        # as paper_barrel
-controller:              # the paper's constants (DESIGN.md sec. 1), as paper_barrel
+controller:              # the paper's constants, as paper_barrel
   M: 10
   mu: 0.1
   delta_rad: 0.01

@@ -24,7 +24,7 @@ namespace {
 namespace fs = std::filesystem;
 using Json = nlohmann::ordered_json;
 
-// The thresholds whose precision, recall and F-score the bench reports (DESIGN.md §5).
+// The thresholds whose precision, recall and F-score the bench reports.
 const std::vector<double> kThresholdsMm = {1.0, 2.0, 5.0};
 
 std::string thresholdSuffix(double mm) { return fmt::format("{:g}mm", mm); }

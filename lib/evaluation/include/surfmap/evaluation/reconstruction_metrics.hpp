@@ -1,4 +1,4 @@
-// Reconstruction vs ground truth (DESIGN.md §5): accuracy, completeness, Chamfer-L1,
+// Reconstruction vs ground truth: accuracy, completeness, Chamfer-L1,
 // precision/recall/F-score (Tanks and Temples), Hausdorff and 95th percentile.
 #pragma once
 

@@ -1,6 +1,6 @@
 // `surfmap bench`: a suite of sessions (scenario or mesh x controller mode x seed), each
 // simulated, reconstructed and scored against its truth, tabulated with targets and totals, and
-// compared with a committed reference result (DESIGN.md §5-§6, issue 4).
+// compared with a committed reference result.
 #pragma once
 
 #include <cstdint>

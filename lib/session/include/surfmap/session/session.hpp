@@ -14,7 +14,7 @@
 
 namespace surfmap::session {
 
-// The run's figures of merit (DESIGN.md §5). Lengths in metres, angles in degrees.
+// The run's figures of merit (metrics.json). Lengths in metres, angles in degrees.
 struct Metrics {
   // Standoff e = D - D_g over every valid 100 Hz sample.
   double standoff_mean_m = 0, standoff_rms_m = 0, standoff_max_abs_m = 0;
