@@ -278,8 +278,9 @@ TEST(Cli, AnInterruptedRunLeavesNothing) {
   for (const std::string stage : {"", "log.csv"}) {
     for (const int sig : {SIGINT, SIGTERM}) {
       SCOPED_TRACE(stage + " " + strsignal(sig));
+      // --out two folders deep that do not exist yet: those go too.
       const fs::path parent = scratch("interrupt");
-      const fs::path out = parent / "band";
+      const fs::path out = parent / "new" / "deeper" / "band";
       const pid_t pid = ::fork();
       ASSERT_GE(pid, 0);
       if (pid == 0) {
@@ -293,8 +294,9 @@ TEST(Cli, AnInterruptedRunLeavesNothing) {
       // Wait for the stage: the temporary folder (and the file in it) appearing beside --out.
       bool reached = false;
       const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+      std::error_code ec;
       while (!reached && std::chrono::steady_clock::now() < give_up) {
-        for (const auto& e : fs::directory_iterator(parent))
+        for (const auto& e : fs::directory_iterator(out.parent_path(), ec))
           reached = reached || stage.empty() || fs::exists(e.path() / stage);
         if (!reached) std::this_thread::sleep_for(std::chrono::milliseconds(2));
       }

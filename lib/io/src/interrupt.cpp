@@ -23,6 +23,7 @@ constexpr std::size_t kPathMax = 4096;
 struct Slot {
   std::atomic<bool> used{false};
   std::atomic<bool> armed{false};
+  bool whole_tree = true;
   char path[kPathMax];
 };
 Slot slots[kSlots];
@@ -69,7 +70,9 @@ bool removeTree(int parent, const char* name, int depth) {
 void onSignal(int sig) {
   const int saved = errno;
   for (Slot& s : slots)
-    if (s.armed.load()) removeTree(AT_FDCWD, s.path, 0);
+    if (s.armed.load() && s.whole_tree) removeTree(AT_FDCWD, s.path, 0);
+  for (Slot& s : slots)
+    if (s.armed.load() && !s.whole_tree) ::rmdir(s.path);
   errno = saved;
   // End by the same signal: blocked while this handler runs, it is delivered as it returns.
   ::signal(sig, SIG_DFL);
@@ -93,12 +96,13 @@ void installInterruptCleanup() {
 #endif
 }
 
-int removeOnInterrupt(const std::string& folder) {
+int removeOnInterrupt(const std::string& folder, bool whole_tree) {
   if (folder.size() + 1 > kPathMax) return -1;
   for (int i = 0; i < kSlots; ++i) {
     bool expected = false;
     if (slots[i].used.compare_exchange_strong(expected, true)) {
       std::memcpy(slots[i].path, folder.c_str(), folder.size() + 1);
+      slots[i].whole_tree = whole_tree;
       slots[i].armed.store(true);
       return i;
     }

@@ -68,7 +68,8 @@ RunFolder::RunFolder(const std::string& final_path, bool overwrite)
   fs::remove_all(temp_, ec);
   if (!fs::create_directory(temp_, ec))
     throw cannot(ec ? ec : std::make_error_code(std::errc::file_exists));
-  interrupt_slot_ = removeOnInterrupt(temp_);
+  interrupt_slots_.push_back(removeOnInterrupt(temp_));
+  for (const std::string& p : created_) interrupt_slots_.push_back(removeOnInterrupt(p, false));
 }
 
 RunFolder::~RunFolder() {
@@ -77,7 +78,7 @@ RunFolder::~RunFolder() {
     fs::remove_all(temp_, ec);
     removeCreatedParents();
   }
-  forgetOnInterrupt(interrupt_slot_);
+  for (const int slot : interrupt_slots_) forgetOnInterrupt(slot);
 }
 
 void RunFolder::removeCreatedParents() noexcept {
@@ -110,8 +111,8 @@ void RunFolder::commit() {
   fs::rename(temp_, final_, ec);
   if (ec) throw std::runtime_error("cannot move the run to '" + final_ + "': " + ec.message());
   committed_ = true;
-  forgetOnInterrupt(interrupt_slot_);
-  interrupt_slot_ = -1;
+  for (const int slot : interrupt_slots_) forgetOnInterrupt(slot);
+  interrupt_slots_.clear();
 }
 
 std::string uniqueFolder(const std::string& base) {

@@ -12,10 +12,12 @@ namespace surfmap::io {
 // registrations below are kept but nothing acts on them.
 void installInterruptCleanup();
 
-// A folder tree to remove if a signal ends the process while it is registered. At most 8 at once
-// (a run holds one); returns the slot to pass to forgetOnInterrupt, or -1 when none is free or
-// the path is too long, in which case an interrupt leaves the folder behind.
-int removeOnInterrupt(const std::string& folder);
+// A folder to remove if a signal ends the process while it is registered: with everything in it
+// (whole_tree), or only if it is empty by then (a parent folder the run made; emptied folders go
+// after every tree, in the order registered). At most 8 at once; returns the slot to pass to
+// forgetOnInterrupt, or -1 when none is free or the path is too long, in which case an interrupt
+// leaves the folder behind.
+int removeOnInterrupt(const std::string& folder, bool whole_tree = true);
 void forgetOnInterrupt(int slot);
 
 }  // namespace surfmap::io

@@ -34,7 +34,8 @@ class RunFolder {
   std::string final_, temp_;
   std::vector<std::string> created_;  // folders above final_ made by the constructor, deepest first
   bool overwrite_ = false, committed_ = false;
-  int interrupt_slot_ = -1;  // removeOnInterrupt's, while the temporary folder exists
+  // removeOnInterrupt's slots while the temporary folder exists: it, then the folders created.
+  std::vector<int> interrupt_slots_;
 };
 
 // The first of base, base-2, base-3, ... that does not exist yet.
