@@ -90,7 +90,9 @@ void installInterruptCleanup() {
     if (::sigaction(sig, nullptr, &old) == 0 && old.sa_handler == SIG_IGN) continue;
     struct sigaction sa {};
     sa.sa_handler = onSignal;
-    sigemptyset(&sa.sa_mask);
+    // Every signal waits while the handler runs: one arriving on top of another would otherwise
+    // end the process by its default action halfway through the cleaning up.
+    sigfillset(&sa.sa_mask);
     ::sigaction(sig, &sa, nullptr);
   }
 #endif

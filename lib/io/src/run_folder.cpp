@@ -54,22 +54,30 @@ RunFolder::RunFolder(const std::string& final_path, bool overwrite)
   // The folders above it that are not there yet are made here, and go again unless committed.
   for (fs::path p = parent; !p.empty() && !fs::exists(p) && p != p.root_path(); p = p.parent_path())
     created_.push_back(p.string());
+  temp_ =
+      (parent / ("." + fs::path(final_).filename().string() + ".tmp-" + std::to_string(::getpid())))
+          .string();
+  // Registered before anything is made, so that a signal from here on finds all of it (the
+  // handler passes over what is not there yet).
+  interrupt_slots_.push_back(removeOnInterrupt(temp_));
+  for (const std::string& p : created_) interrupt_slots_.push_back(removeOnInterrupt(p, false));
   // Errors name the folder the user asked for, not the temporary one beside it.
   const auto cannot = [&](const std::error_code& e) {
     removeCreatedParents();
+    forgetOnInterrupt();
     return std::runtime_error("cannot create the run folder '" + final_path + "': " + e.message());
   };
   std::error_code ec;
   fs::create_directories(parent, ec);
   if (ec) throw cannot(ec);
-  temp_ =
-      (parent / ("." + fs::path(final_).filename().string() + ".tmp-" + std::to_string(::getpid())))
-          .string();
   fs::remove_all(temp_, ec);
   if (!fs::create_directory(temp_, ec))
     throw cannot(ec ? ec : std::make_error_code(std::errc::file_exists));
-  interrupt_slots_.push_back(removeOnInterrupt(temp_));
-  for (const std::string& p : created_) interrupt_slots_.push_back(removeOnInterrupt(p, false));
+}
+
+void RunFolder::forgetOnInterrupt() noexcept {
+  for (const int slot : interrupt_slots_) io::forgetOnInterrupt(slot);
+  interrupt_slots_.clear();
 }
 
 RunFolder::~RunFolder() {
@@ -78,7 +86,7 @@ RunFolder::~RunFolder() {
     fs::remove_all(temp_, ec);
     removeCreatedParents();
   }
-  for (const int slot : interrupt_slots_) forgetOnInterrupt(slot);
+  forgetOnInterrupt();
 }
 
 void RunFolder::removeCreatedParents() noexcept {
@@ -106,13 +114,14 @@ void RunFolder::commit() {
   if (fs::exists(final_)) {
     if (!overwrite_ && !fs::is_empty(final_))
       throw std::runtime_error("output folder '" + final_ + "' appeared during the run");
+    // From here a signal must not take the new run as well as the old one: it stays, hidden.
+    forgetOnInterrupt();
     fs::remove_all(final_, ec);
   }
   fs::rename(temp_, final_, ec);
   if (ec) throw std::runtime_error("cannot move the run to '" + final_ + "': " + ec.message());
   committed_ = true;
-  for (const int slot : interrupt_slots_) forgetOnInterrupt(slot);
-  interrupt_slots_.clear();
+  forgetOnInterrupt();
 }
 
 std::string uniqueFolder(const std::string& base) {

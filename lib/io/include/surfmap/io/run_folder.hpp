@@ -36,6 +36,7 @@ class RunFolder {
   bool overwrite_ = false, committed_ = false;
   // removeOnInterrupt's slots while the temporary folder exists: it, then the folders created.
   std::vector<int> interrupt_slots_;
+  void forgetOnInterrupt() noexcept;  // the slots above
 };
 
 // The first of base, base-2, base-3, ... that does not exist yet.
