@@ -46,7 +46,7 @@ class ProgressBar {
  public:
   ProgressBar() : tty_(::isatty(STDERR_FILENO) == 1), start_(std::chrono::steady_clock::now()) {}
   ~ProgressBar() {
-    if (shown_) std::fprintf(stderr, "\r%60s\r", "");
+    if (shown_) std::fprintf(stderr, "\r%79s\r", "");
   }
   void operator()(double f) {
     if (!tty_) return;
@@ -65,7 +65,7 @@ class ProgressBar {
   void stage(const std::string& what) {
     if (!tty_) return;
     shown_ = true;
-    std::fprintf(stderr, "\r%-60.60s", (what + " ...").c_str());
+    std::fprintf(stderr, "\r%-79.79s", (what + " ...").c_str());
     std::fflush(stderr);
   }
 
@@ -86,20 +86,32 @@ bool sameMesh(const std::string& a, const std::string& b) {
 
 // A continued map must be of this run's object, placed as it is: another object's points would
 // be scored against the wrong truth and would steer the map controller. Checked against the
-// folder's config.yaml; a folder without one (a map from elsewhere) is taken as it is.
+// object.* keys of the folder's config.yaml (its other keys may be another version's); a folder
+// without one (a map from elsewhere) is taken as it is.
 void checkSameObject(const std::string& resume, const io::ScenarioConfig& cfg) {
   const fs::path previous = fs::path(resume) / "config.yaml";
   if (!fs::exists(previous)) return;
-  const io::ScenarioConfig before = io::loadScenario(previous.string());
+  const std::string where = "--continue " + resume + ": ";
+  io::ScenarioConfig before;
+  try {
+    before = io::loadObjectOnly(previous.string());
+  } catch (const std::exception& e) {
+    throw std::runtime_error(where + "cannot read its config.yaml: " + e.what());
+  }
   const io::ObjectConfig &a = before.object, &b = cfg.object;
   const std::string mesh_a = io::resolvePath(before, a.mesh), mesh_b = io::resolvePath(cfg, b.mesh);
-  if (!sameMesh(mesh_a, mesh_b))
-    throw std::runtime_error("--continue " + resume + ": its map is of " + mesh_a +
-                             ", not of this run's object " + mesh_b +
-                             "; continue a run of the same object");
+  if (!fs::exists(mesh_a)) {
+    // The folder came from another checkout or machine: its mesh can only be known by name.
+    if (fs::path(mesh_a).filename() != fs::path(mesh_b).filename())
+      throw std::runtime_error(where + "its map is of " + mesh_a +
+                               " (not on this machine), not of this run's object " + mesh_b);
+  } else if (!sameMesh(mesh_a, mesh_b)) {
+    throw std::runtime_error(where + "its map is of " + mesh_a + ", not of this run's object " +
+                             mesh_b + "; continue a run of the same object");
+  }
   if (a.scale != b.scale || a.position_m != b.position_m || a.rpy_deg != b.rpy_deg)
-    throw std::runtime_error("--continue " + resume +
-                             ": its object was scaled or placed differently (object.scale, "
+    throw std::runtime_error(where +
+                             "its object was scaled or placed differently (object.scale, "
                              "object.position_m, object.rpy_deg in its config.yaml)");
 }
 

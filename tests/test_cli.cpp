@@ -10,6 +10,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <string>
 #include <thread>
 #include <vector>
@@ -435,7 +436,21 @@ TEST(Cli, MeshRunMapsTheSphereAndContinues) {
   // A map that does not exist, or is corrupt, is an error naming it, and leaves no folder.
   expectRunError("--continue /nonexistent/run", "/nonexistent/run");
   std::ofstream(d / "a" / "points.pcd") << "garbage";
-  expectRunError("--set object.mesh=" SURFMAP_SOURCE_DIR "/meshes/sphere.ply" + a, "points.pcd");
+  const std::string sphere = "--set object.mesh=" SURFMAP_SOURCE_DIR "/meshes/sphere.ply";
+  expectRunError(sphere + a, "points.pcd");
+  // A folder from another checkout or version: its mesh path not on this machine, a key this
+  // version does not know. Only its object is read; a mesh it cannot open is known by name.
+  const auto recorded = [&](const std::string& mesh) {
+    std::ifstream in(d / "a" / "config.yaml");
+    std::string yaml((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const std::size_t at = yaml.find("  mesh: ");
+    yaml.replace(at, yaml.find('\n', at) - at, "  mesh: " + mesh);
+    std::ofstream(d / "a" / "config.yaml") << yaml << "legacy_key: 1\n";
+  };
+  recorded("/elsewhere/meshes/sphere.ply");
+  expectRunError(sphere + a, "points.pcd");  // accepted: the next error is the corrupt map
+  recorded("/elsewhere/meshes/bowl.ply");
+  expectRunError(sphere + a, "(not on this machine)");
 }
 
 TEST(Cli, MeshRunSaysWhatItPlanned) {

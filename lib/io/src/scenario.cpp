@@ -318,6 +318,23 @@ ScenarioConfig loadScenario(const std::string& path) {
   return c;
 }
 
+ScenarioConfig loadObjectOnly(const std::string& path) {
+  ScenarioConfig c;
+  c.source_path = fs::absolute(path).lexically_normal().string();
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(path);
+  } catch (const YAML::Exception& e) {
+    throw std::runtime_error(path + ": not valid YAML: " + e.what());
+  }
+  if (!root.IsMap()) throw std::runtime_error(path + ": not a YAML mapping");
+  std::vector<std::pair<std::string, YAML::Node>> leaves;
+  flatten(root, "", leaves);
+  for (const auto& [key, value] : leaves)
+    if (key.rfind("object.", 0) == 0) setKey(c, path, key, value);
+  return c;
+}
+
 void applyOverrides(ScenarioConfig& c, const std::vector<std::string>& assignments) {
   for (const auto& a : assignments) {
     const auto eq = a.find('=');

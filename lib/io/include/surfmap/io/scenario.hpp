@@ -108,6 +108,10 @@ struct ScenarioConfig {
 // Reads a scenario file. Throws std::runtime_error naming the file and the key for a missing or
 // malformed file, an unknown key, a value of the wrong type or out of range.
 ScenarioConfig loadScenario(const std::string& path);
+// The defaults with only the file's object.* keys (a run folder's config.yaml, which may come
+// from another version of surfmap and hold keys this one does not know): what the run mapped.
+// Throws std::runtime_error for a file that is not YAML or an object key it cannot read.
+ScenarioConfig loadObjectOnly(const std::string& path);
 
 // Applies `key=value` overrides (YAML values, dotted keys as in the file).
 void applyOverrides(ScenarioConfig& config, const std::vector<std::string>& assignments);
