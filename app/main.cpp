@@ -28,9 +28,14 @@ int main(int argc, char** argv) {
     names += (names.empty() ? "" : ", ") + sub->get_name();
     known = known || sub->check_name(first);
   }
-  if (first.empty() || (first[0] != '-' && !known)) {
+  // Before the command only --help and --version exist: anything else (a typo of those, or a
+  // command's option put first) is named too.
+  const bool option = !first.empty() && first[0] == '-';
+  const bool top_option = first == "-h" || first == "--help" || first == "--version";
+  if (first.empty() || (!option && !known) || (option && !top_option)) {
     std::cerr << "surfmap: error: "
               << (first.empty() ? std::string("no command given")
+                  : option      ? "unknown option '" + first + "' before the command"
                                 : "unknown command '" + first + "'")
               << " (commands: " << names << "; surfmap --help describes them)\n";
     return static_cast<int>(CLI::ExitCodes::ExtrasError);

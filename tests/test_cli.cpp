@@ -325,6 +325,16 @@ TEST(Cli, UnknownCommandListsTheCommandsAndVersionPrintsIt) {
   EXPECT_NE(none.code, 0);
   EXPECT_NE(none.output.find("no command given (commands: mesh, run"), std::string::npos)
       << none.output;
+  // An option before the command: a typo of --version, or a command's option put first.
+  for (const std::string args : {"--versio", "--seed 3 run"}) {
+    const Result r = surfmap(args);
+    EXPECT_NE(r.code, 0) << args;
+    EXPECT_EQ(lines(r.output), 1) << r.output;
+    EXPECT_NE(r.output.find("unknown option '" + args.substr(0, args.find(' ')) +
+                            "' before the command (commands: mesh"),
+              std::string::npos)
+        << r.output;
+  }
   const Result version = surfmap("--version");
   EXPECT_EQ(version.code, 0) << version.output;
   EXPECT_EQ(lines(version.output), 1) << version.output;
