@@ -61,17 +61,14 @@ TEST(PaperBarrel, YawLagsItsTargetByOneToTwoCycles) {
 }
 
 TEST(PaperBarrel, TheYawLagDoesNotDependOnTheLogRate) {
-  // Measured on the controller's instants, so a finer log (as for replay) reports the same lag;
-  // searched on its own rows, a 100 Hz log said 0.50 cycles (its search stopped at 5 rows), and
-  // with a longer search 0.95 (each target held for ten rows).
+  // Measured on the instants the log shares with the controller, so a finer log (as for replay)
+  // reports the same lag; searched on its own rows, a 100 Hz log said 0.50 cycles (its search
+  // stopped at 5 rows), and with a longer search 0.95 (each target held for ten rows). A 25 Hz
+  // log shares every other controller instant, a 5 Hz one is slower than the controller.
   const double at10 = metricsFor({}).yaw_lag_cycles;
-  EXPECT_EQ(metricsFor({"rates.log_hz=100"}).yaw_lag_cycles, at10);
-  EXPECT_EQ(metricsFor({"rates.log_hz=30"}).yaw_lag_cycles, at10);
-  // A log at 25 Hz shares only every other controller instant: searched on its own rows
-  // (measured 1.00), still within the paper's 1-2 cycles.
-  const double at25 = metricsFor({"rates.log_hz=25"}).yaw_lag_cycles;
-  EXPECT_GE(at25, 0.9);
-  EXPECT_LE(at25, 2.0);
+  for (const char* rate :
+       {"rates.log_hz=100", "rates.log_hz=30", "rates.log_hz=25", "rates.log_hz=5"})
+    EXPECT_EQ(metricsFor({rate}).yaw_lag_cycles, at10) << rate;
 }
 
 // The paper's proposal, `decoupled`: the distance loop on each raw D in the arm frame, without

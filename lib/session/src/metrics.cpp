@@ -1,6 +1,7 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <numeric>
 #include <random>
 #include <sstream>
 #include <stdexcept>
@@ -99,23 +100,23 @@ Metrics SeriesCollector::finish(const io::ScenarioConfig& cfg, double sim_s, dou
   m.theta_c_highfreq_std_deg = highFrequencyStd(scaled(theta_c_, deg), cycles_per_s);
   // The lag in controller cycles, found on the controller's own instants as the paper's 10 Hz
   // log shows it (Fig. 6): a finer log holds each target for several rows, and that hold would
-  // take half a cycle off the figure (0.9 instead of 1.35 cycles at 100 Hz). A log whose rate is
-  // not a whole multiple of the controller's is searched as it is, in steps of a twentieth of a
-  // cycle, up to 5 cycles.
-  const double samples_per_cycle = cfg.rates.log_hz / cfg.controller.rate_hz;
-  const auto every = static_cast<std::size_t>(std::lround(samples_per_cycle));
-  if (every >= 1 && std::abs(samples_per_cycle - static_cast<double>(every)) < 1e-9) {
-    std::vector<double> target, measured;
-    for (std::size_t i = 0; i < yaw_target_.size() && i < yaw_meas_.size(); i += every) {
-      target.push_back(yaw_target_[i]);
-      measured.push_back(yaw_meas_[i]);
-    }
-    m.yaw_lag_cycles = estimateLag(target, measured, 5.0);
-  } else {
-    const int subdivisions = std::max(1, static_cast<int>(std::ceil(20.0 / samples_per_cycle)));
-    m.yaw_lag_cycles = estimateLag(yaw_target_, yaw_meas_, 5.0 * samples_per_cycle, subdivisions) /
-                       samples_per_cycle;
+  // take half a cycle off the figure (0.9 instead of 1.35 cycles at 100 Hz). The rows kept are
+  // those at the instants the log and the controller share (every row at 10 Hz, every tenth at
+  // 100 Hz, every fifth at 25 Hz, whose common instants are 5 Hz); searched up to 5 cycles in
+  // steps of a twentieth of a cycle. Both rates divide the clock (the session checks).
+  const long log_ticks = std::lround(cfg.rates.clock_hz / cfg.rates.log_hz);
+  const long cycle_ticks = std::lround(cfg.rates.clock_hz / cfg.controller.rate_hz);
+  const long common = std::lcm(log_ticks, cycle_ticks);
+  const auto every = static_cast<std::size_t>(common / log_ticks);
+  const double cycles_per_sample = static_cast<double>(common / cycle_ticks);
+  std::vector<double> target, measured;
+  for (std::size_t i = 0; i < yaw_target_.size() && i < yaw_meas_.size(); i += every) {
+    target.push_back(yaw_target_[i]);
+    measured.push_back(yaw_meas_[i]);
   }
+  m.yaw_lag_cycles = estimateLag(target, measured, 5.0 / cycles_per_sample,
+                                 static_cast<int>(std::lround(20.0 * cycles_per_sample))) *
+                     cycles_per_sample;
   const std::vector<double> w = finite(world_error_);
   const ErrorStats we = summarize(w);
   m.world_error_mean_m = we.mean;
