@@ -14,9 +14,9 @@ struct Result {
   std::string output;  // stdout and stderr together
 };
 
-inline Result runSurfmap(const std::string& args) {
-  const std::string cmd =
-      std::string("cd '") + SURFMAP_SOURCE_DIR + "' && '" + SURFMAP_EXE + "' " + args + " 2>&1";
+// Runs in `folder` (default: the source tree, so that relative paths such as meshes/ resolve).
+inline Result runSurfmap(const std::string& args, const std::string& folder = SURFMAP_SOURCE_DIR) {
+  const std::string cmd = "cd '" + folder + "' && '" + SURFMAP_EXE + "' " + args + " 2>&1";
   Result r;
   FILE* p = popen(cmd.c_str(), "r");
   std::array<char, 4096> buf{};

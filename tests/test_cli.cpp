@@ -38,14 +38,19 @@ int lines(const std::string& s) {
   return n;
 }
 
-// Runs `surfmap run` with the arguments and expects one error line containing `needle`, a
-// non-zero exit and nothing at the output folder.
-void expectRunError(const std::string& args, const std::string& needle) {
-  const fs::path out = scratch("err") / "run";
-  const Result r = surfmap("run " + args + " --out '" + out.string() + "'");
+// Runs surfmap with the arguments and expects a non-zero exit and one line containing `needle`.
+Result expectOneLineError(const std::string& args, const std::string& needle) {
+  const Result r = surfmap(args);
   EXPECT_NE(r.code, 0) << args;
   EXPECT_EQ(lines(r.output), 1) << args << "\n" << r.output;
   EXPECT_NE(r.output.find(needle), std::string::npos) << args << "\n" << r.output;
+  return r;
+}
+
+// The same for `surfmap run`, and nothing at the output folder.
+void expectRunError(const std::string& args, const std::string& needle) {
+  const fs::path out = scratch("err") / "run";
+  expectOneLineError("run " + args + " --out '" + out.string() + "'", needle);
   EXPECT_FALSE(fs::exists(out)) << args;
   EXPECT_TRUE(fs::is_empty(out.parent_path())) << "temporary files left by: " << args;
 }
@@ -205,26 +210,17 @@ TEST(Cli, AFailedRunLeavesNoFolderAboveItsOut) {
   EXPECT_NE(r.output.find("nope.obj"), std::string::npos) << r.output;
   EXPECT_TRUE(fs::is_empty(d)) << "newparent/deeper/ left behind";
   // A folder that cannot be made is named as the user gave it, not as its temporary name.
-  const Result proc = surfmap("run --out /proc/run1");
-  EXPECT_NE(proc.code, 0);
-  EXPECT_EQ(lines(proc.output), 1) << proc.output;
-  EXPECT_NE(proc.output.find("cannot create the run folder '/proc/run1'"), std::string::npos)
-      << proc.output;
+  expectOneLineError("run --out /proc/run1", "cannot create the run folder '/proc/run1'");
 }
 
 TEST(Cli, TheDefaultRunFolderIsVisibleWhateverTheName) {
   // Run from a folder of its own, so that the default runs/ is made there.
   const fs::path d = scratch("names");
   const auto runIn = [&d](const std::string& name) {
-    const std::string cmd = "cd '" + d.string() + "' && '" + SURFMAP_EXE +
-                            "' run --set duration_s=1 --set reconstruction.enabled=false --set "
-                            "'name=" +
-                            name + "' 2>&1";
-    FILE* p = popen(cmd.c_str(), "r");
-    std::string out;
-    char buf[4096];
-    while (fgets(buf, sizeof buf, p)) out += buf;
-    return std::make_pair(pclose(p), out);
+    const Result r = surfmap_test::runSurfmap(
+        "run --set duration_s=1 --set reconstruction.enabled=false --set 'name=" + name + "'",
+        d.string());
+    return std::make_pair(r.code, r.output);
   };
   const auto [code, out] = runIn("../../etc");
   ASSERT_EQ(code, 0) << out;
@@ -249,11 +245,7 @@ TEST(Cli, AMeshGivenAsTheScenarioOrSuiteSaysHowToMapIt) {
                  "meshes/sphere.ply is a mesh, not a scenario: map it with --mesh "
                  "meshes/sphere.ply");
   expectRunError("scan.OBJ", "scan.OBJ is a mesh, not a scenario");
-  const Result bench = surfmap("bench meshes/sphere.ply");
-  EXPECT_NE(bench.code, 0);
-  EXPECT_EQ(lines(bench.output), 1) << bench.output;
-  EXPECT_NE(bench.output.find("meshes/sphere.ply is a mesh, not a suite"), std::string::npos)
-      << bench.output;
+  expectOneLineError("bench meshes/sphere.ply", "meshes/sphere.ply is a mesh, not a suite");
 }
 
 TEST(Cli, ValuesOutOfRange) {
@@ -314,27 +306,17 @@ TEST(Cli, AnInterruptedRunLeavesNothing) {
 }
 
 TEST(Cli, UnknownCommandListsTheCommandsAndVersionPrintsIt) {
-  const Result typo = surfmap("runn");
-  EXPECT_NE(typo.code, 0);
-  EXPECT_EQ(lines(typo.output), 1) << typo.output;
-  EXPECT_NE(typo.output.find("surfmap: error: unknown command 'runn' (commands: mesh, run, "
-                             "reconstruct, evaluate, bench, replay"),
-            std::string::npos)
-      << typo.output;
+  expectOneLineError("runn",
+                     "surfmap: error: unknown command 'runn' (commands: mesh, run, "
+                     "reconstruct, evaluate, bench, replay");
   const Result none = surfmap("");
   EXPECT_NE(none.code, 0);
   EXPECT_NE(none.output.find("no command given (commands: mesh, run"), std::string::npos)
       << none.output;
   // An option before the command: a typo of --version, or a command's option put first.
-  for (const std::string args : {"--versio", "--seed 3 run"}) {
-    const Result r = surfmap(args);
-    EXPECT_NE(r.code, 0) << args;
-    EXPECT_EQ(lines(r.output), 1) << r.output;
-    EXPECT_NE(r.output.find("unknown option '" + args.substr(0, args.find(' ')) +
-                            "' before the command (commands: mesh"),
-              std::string::npos)
-        << r.output;
-  }
+  for (const std::string args : {"--versio", "--seed 3 run"})
+    expectOneLineError(args, "unknown option '" + args.substr(0, args.find(' ')) +
+                                 "' before the command (commands: mesh");
   const Result version = surfmap("--version");
   EXPECT_EQ(version.code, 0) << version.output;
   EXPECT_EQ(lines(version.output), 1) << version.output;
@@ -359,10 +341,7 @@ TEST(Cli, NumericOptionsSayTheRuleInOneShortLine) {
            {"evaluate r.ply --truth t.ply --thresholds 1,x", "--thresholds: 'x' is not a number"},
            {"mesh sphere --segments 2", "--segments: must be a whole number from 3 to 1048576"},
            {"mesh sphere --rings abc", "--rings: 'abc' is not a number"}}) {
-    const Result r = surfmap(args);
-    EXPECT_NE(r.code, 0) << args;
-    EXPECT_EQ(lines(r.output), 1) << args << "\n" << r.output;
-    EXPECT_NE(r.output.find(message), std::string::npos) << args << "\n" << r.output;
+    const Result r = expectOneLineError(args, message);
     EXPECT_LT(r.output.size(), 120u) << args << "\n" << r.output;
   }
 }
@@ -383,12 +362,8 @@ TEST(Cli, ReconstructAndEvaluateOptionsAreCheckedBeforeTheWork) {
            {"reconstruct p.pcd --method poisson --max-edge-factor 5",
             "--max-edge-factor applies to --method afsr and scale-space"},
            {"evaluate r.ply --truth t.ply --swept-radius 3", "--swept-radius needs --swept"},
-           {"evaluate r.ply --truth t.ply --swept-ball", "--swept-ball needs --swept"}}) {
-    const Result r = surfmap(args);
-    EXPECT_NE(r.code, 0) << args;
-    EXPECT_EQ(lines(r.output), 1) << args << "\n" << r.output;
-    EXPECT_NE(r.output.find(message), std::string::npos) << args << "\n" << r.output;
-  }
+           {"evaluate r.ply --truth t.ply --swept-ball", "--swept-ball needs --swept"}})
+    expectOneLineError(args, message);
 }
 
 TEST(Cli, ObjectOutOfReachAndSurfaceNeverSeen) {
@@ -412,11 +387,9 @@ TEST(Cli, MeshCommand) {
   EXPECT_NE(bad.output.find("teapot"), std::string::npos) << bad.output;
   // Each count within its bound, together far too many: refused before any memory is taken (it
   // was std::bad_alloc), and no file written.
-  const Result huge =
-      surfmap("mesh sphere --segments 1048576 --rings 1048576 -o '" + (d / "h.ply").string() + "'");
-  EXPECT_NE(huge.code, 0);
-  EXPECT_EQ(lines(huge.output), 1) << huge.output;
-  EXPECT_NE(huge.output.find("more than 20 million vertices"), std::string::npos) << huge.output;
+  expectOneLineError(
+      "mesh sphere --segments 1048576 --rings 1048576 -o '" + (d / "h.ply").string() + "'",
+      "more than 20 million vertices");
   EXPECT_FALSE(fs::exists(d / "h.ply"));
 }
 
@@ -528,10 +501,7 @@ TEST(Cli, EvaluateIdenticalMeshesScoresOne) {
             "--histogram '/proc/x/h.png': cannot create the folder '/proc/x'"},
            {"--json /proc/e.json", "--json '/proc/e.json': cannot write in the folder '/proc'"},
            {"--json '" + d.string() + "'", "is a folder"}}) {
-    const Result bad = surfmap("evaluate meshes/barrel.ply --truth meshes/barrel.ply " + args);
-    EXPECT_NE(bad.code, 0) << args;
-    EXPECT_EQ(lines(bad.output), 1) << args << "\n" << bad.output;
-    EXPECT_NE(bad.output.find(message), std::string::npos) << args << "\n" << bad.output;
+    expectOneLineError("evaluate meshes/barrel.ply --truth meshes/barrel.ply " + args, message);
   }
   const fs::path later = scratch("later");
   const Result missing_truth =
@@ -579,11 +549,7 @@ TEST(Cli, ReconstructARunsPoints) {
   EXPECT_NE(ext.output.find("mesh.xyz"), std::string::npos) << ext.output;
   EXPECT_FALSE(fs::exists(d / "x.ply"));
   // An output folder that cannot be made is refused before Poisson's seconds, not after.
-  const Result proc = surfmap("reconstruct '" + (d / "run" / "points.pcd").string() +
-                              "' --method poisson -o /proc/x/p.ply");
-  EXPECT_NE(proc.code, 0);
-  EXPECT_EQ(lines(proc.output), 1) << proc.output;
-  EXPECT_NE(proc.output.find("-o '/proc/x/p.ply': cannot create the folder '/proc/x'"),
-            std::string::npos)
-      << proc.output;
+  expectOneLineError(
+      "reconstruct '" + (d / "run" / "points.pcd").string() + "' --method poisson -o /proc/x/p.ply",
+      "-o '/proc/x/p.ply': cannot create the folder '/proc/x'");
 }
