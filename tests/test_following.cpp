@@ -125,6 +125,29 @@ TEST(Following, PlannerKeepsTheBowlsRasterBelowTheRim) {
   EXPECT_GT(c.coverage.raster_amplitude_m, 0.0);
 }
 
+// The same bowl in millimetres, scaled back by object.scale, plans the same passes. The band is
+// searched in 5 mm steps from mid-height (0.2 m) and its last step lands on the rim (0.3 m): the
+// scaled rim came a rounding below that step, the metre one a rounding above, and the millimetre
+// plan was a step shorter (passes 8 mm apart and a raster of +-7.5 mm, against 9 and 8.75 mm).
+TEST(Planner, AMeshInMillimetresPlansAsInMetres) {
+  scene::TriangleMesh mm = scene::loadMesh(SURFMAP_SOURCE_DIR "/meshes/bowl.ply");
+  for (auto& v : mm.vertices) v = (v.cast<float>() * 1000.0f).cast<double>();
+  const std::string path = (surfmap_test::scratchRoot() / "bowl_mm.ply").string();
+  scene::saveMesh(mm, path);
+  const auto metres = byMesh("bowl", {});
+  io::ScenarioConfig base =
+      io::loadScenario(SURFMAP_SOURCE_DIR "/datasets/scenarios/paper_barrel.yaml");
+  io::applyOverrides(base, {"object.scale=0.001"});
+  const auto millimetres = session::planForMesh(path, base);
+  EXPECT_EQ(millimetres.coverage.passes, metres.coverage.passes);
+  EXPECT_NEAR(millimetres.coverage.z_step_m, metres.coverage.z_step_m, 1e-6);
+  EXPECT_NEAR(millimetres.coverage.raster_amplitude_m, metres.coverage.raster_amplitude_m, 1e-6);
+  EXPECT_NEAR(millimetres.robot.home_z_m, metres.robot.home_z_m, 1e-6);
+  EXPECT_NEAR(millimetres.robot.start_world.x, metres.robot.start_world.x, 1e-6);
+  EXPECT_NEAR(millimetres.robot.start_world.y, metres.robot.start_world.y, 1e-6);
+  EXPECT_DOUBLE_EQ(millimetres.trajectory.sweep_deg, metres.trajectory.sweep_deg);
+}
+
 // The bowl on a 0.35 m stand: the arm now serves its lower outside, which faces down by up to
 // ~45 deg (an overhang). The paper's level beam meets it far off its normal and loses the
 // distance; the map's 3-D normal keeps both. Measured: noise off, stand-off RMS 0.46 vs 5.29 mm

@@ -320,16 +320,25 @@ io::ScenarioConfig planForMesh(const std::string& mesh_path, const io::ScenarioC
   };
   constexpr double kStep = 0.005;  // the band is searched in 5 mm steps
   const double top = std::min(box.max().z(), home_z_world + 0.25);
+  // A step that lands on the mesh's top or bottom to within kTol (a drum's lid, a bowl's rim, 5 mm
+  // steps from a round mid-height) is in the band, and tested kTol inside it: the same mesh in
+  // millimetres, scaled, puts its rim a rounding below the step instead of a rounding above, and
+  // planned a band one step shorter.
+  constexpr double kTol = 1e-6;
+  const auto usableIn = [&](double h, Eigen::VectorXd& seed) {
+    return usable(std::clamp(h, box.min().z() + kTol, top - kTol), seed);
+  };
   double lo = z, hi = z;
   bool any = false;
-  for (double h = z; h <= top && !any; h += kStep) {  // the lowest usable height from z up
+  for (double h = z; h <= top + kTol && !any; h += kStep) {  // the lowest usable height from z up
     Eigen::VectorXd seed = robot::ArmKinematics::homeJoints();
-    if (usable(h, seed)) {
+    if (usableIn(h, seed)) {
       any = true;
       lo = hi = h;
       Eigen::VectorXd up = seed;
-      while (hi + kStep <= top && usable(hi + kStep, up)) hi += kStep;
-      while (h == z && lo - kStep >= box.min().z() && usable(lo - kStep, seed)) lo -= kStep;
+      while (hi + kStep <= top + kTol && usableIn(hi + kStep, up)) hi += kStep;
+      while (h == z && lo - kStep >= box.min().z() - kTol && usableIn(lo - kStep, seed))
+        lo -= kStep;
     }
   }
   double amplitude = 0.02, first = z, room = 0.0;
