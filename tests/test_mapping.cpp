@@ -566,6 +566,31 @@ TEST_F(SurfaceMapFiles, NormalsNotYetEstimatedRoundTripAsNaN) {
   expectSameCloud(map, SurfaceMap::load(path("raw.ply"), "", SurfaceMapConfig{}));
 }
 
+// A continued session: the loaded points keep their estimated normals, the points added after
+// have none until the next estimate, and a save in between writes both as they are.
+TEST_F(SurfaceMapFiles, PointsAddedAfterAnEstimateHaveNoNormalUntilTheNext) {
+  std::mt19937 rng(10);
+  const auto first = scanPlane(0.0, 0.1, true, rng, 0.01);
+  const auto later = scanPlane(0.0, 0.1, true, rng, 0.01);
+  SurfaceMap map(SurfaceMapConfig{});
+  insertAll(map, first);
+  map.estimateNormals();
+  map.savePcd(path("estimated.pcd"));
+  SurfaceMap continued = SurfaceMap::load(path("estimated.pcd"), "", SurfaceMapConfig{});
+  insertAll(continued, later);
+  ASSERT_EQ(continued.size(), static_cast<long>(first.size() + later.size()));
+  auto normals = continued.normals();
+  ASSERT_EQ(normals.size(), first.size() + later.size());
+  for (std::size_t i = 0; i < normals.size(); ++i)
+    EXPECT_EQ(normals[i].allFinite(), i < first.size()) << i;
+  continued.savePly(path("mixed.ply"));
+  expectSameCloud(continued, SurfaceMap::load(path("mixed.ply"), "", SurfaceMapConfig{}));
+  continued.estimateNormals();
+  normals = continued.normals();
+  for (std::size_t i = 0; i < normals.size(); ++i)
+    EXPECT_LT(angleDeg(normals[i], Eigen::Vector3d::UnitZ()), 1.0) << i;
+}
+
 TEST_F(SurfaceMapFiles, EmptyMapSavesAndLoads) {
   SurfaceMap map(SurfaceMapConfig{});
   map.savePcd(path("empty.pcd"));

@@ -68,7 +68,16 @@ void SurfaceMap::Impl::addPoint(const pcl::PointXYZ& p, const Eigen::Vector3f& o
                                 const pcl::Normal& normal) {
   index.addPointToCloud(p, cloud);
   origins.push_back(origin);
-  normals->push_back(normal);
+  const bool known = !std::isnan(normal.normal_x) || !std::isnan(normal.normal_y) ||
+                     !std::isnan(normal.normal_z) || !std::isnan(normal.curvature);
+  if (known) {
+    normals->resize(cloud->size() - 1, nanNormal());
+    normals->push_back(normal);
+  }
+}
+
+pcl::Normal SurfaceMap::Impl::normalAt(std::size_t i) const {
+  return i < normals->size() ? (*normals)[i] : nanNormal();
 }
 
 SurfaceMap::SurfaceMap(const SurfaceMapConfig& config) {
@@ -189,9 +198,9 @@ std::vector<Eigen::Vector3d> SurfaceMap::points() const {
 
 std::vector<Eigen::Vector3d> SurfaceMap::normals() const {
   std::vector<Eigen::Vector3d> out;
-  out.reserve(impl_->normals->size());
-  for (const pcl::Normal& n : *impl_->normals)
-    out.push_back(n.getNormalVector3fMap().cast<double>());
+  out.reserve(impl_->cloud->size());
+  for (std::size_t i = 0; i < impl_->cloud->size(); ++i)
+    out.push_back(impl_->normalAt(i).getNormalVector3fMap().cast<double>());
   return out;
 }
 

@@ -16,8 +16,11 @@ namespace surfmap::mapping {
 struct SurfaceMap::Impl {
   explicit Impl(const SurfaceMapConfig& c);
 
-  // Appends one point that already passed insert()'s checks (also used by load()).
+  // Appends one point that already passed insert()'s checks (also used by load()); a NaN normal
+  // (not yet estimated) is not stored.
   void addPoint(const pcl::PointXYZ& p, const Eigen::Vector3f& origin, const pcl::Normal& normal);
+  // Point i's normal: NaN where it has none yet.
+  pcl::Normal normalAt(std::size_t i) const;
 
   SurfaceMapConfig config;
   pcl::PointCloud<pcl::PointXYZ>::Ptr cloud;
@@ -25,8 +28,11 @@ struct SurfaceMap::Impl {
   // inserted; a kd-tree (FLANN/nanoflann) would need a full rebuild after every insert, i.e.
   // O(n log n) per 10 Hz query instead of O(log n) per point.
   pcl::octree::OctreePointCloudSearch<pcl::PointXYZ> index;
-  std::vector<Eigen::Vector3f> origins;       // ray origin of cloud point i
-  pcl::PointCloud<pcl::Normal>::Ptr normals;  // NaN until estimateNormals()
+  std::vector<Eigen::Vector3f> origins;  // ray origin of cloud point i
+  // The first normals->size() points' normals; every later point has none (NaN) until
+  // estimateNormals(). Inserting a point stores no NaN normal for it: 32 bytes a point that a live
+  // session never reads, and a ninth of a revisited map's insert time in their writing.
+  pcl::PointCloud<pcl::Normal>::Ptr normals;
   PooledOcTree tree;
   RayBatch batch;  // rays inserted since the last integrate()
   MapStats stats;

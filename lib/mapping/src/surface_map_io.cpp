@@ -121,7 +121,7 @@ pcl::PointCloud<MapPoint> toCloud(const SurfaceMap::Impl& m) {
   for (std::size_t i = 0; i < cloud.size(); ++i) {
     MapPoint& q = cloud[i];
     const pcl::PointXYZ& p = (*m.cloud)[i];
-    const pcl::Normal& n = (*m.normals)[i];
+    const pcl::Normal n = m.normalAt(i);
     q.x = p.x;
     q.y = p.y;
     q.z = p.z;
