@@ -123,13 +123,15 @@ void runCommand(const RunOptions& o) {
   // The paper's robot and noise come from the scenario (default: paper_barrel); --mesh then plans
   // the path for the mesh, and --set has the last word.
   io::ScenarioConfig cfg = io::loadScenario(o.scenario.empty() ? defaultScenario() : o.scenario);
-  std::string plan;  // what --mesh planned, said once the configuration is accepted
+  std::string plan_notes;  // what --mesh planned, said once the configuration is accepted
   if (!o.mesh.empty()) {
     // The plan needs the object as the user places it (--set object.scale=0.001 for a mesh in
     // millimetres, object.position_m for one on a stand); the overrides are applied again below
-    // so that a key the user set also wins over what the planner chose.
+    // so that a key the user set also wins over what the planner chose. Validated first, so that
+    // a bad value is named rather than planned with (object.scale=0 has no triangles).
     io::applyOverrides(cfg, o.set);
-    cfg = session::planForMesh(o.mesh, cfg, &plan);
+    io::validate(cfg);
+    cfg = session::planForMesh(o.mesh, cfg, &plan_notes);
   }
   if (!o.resume.empty()) {
     cfg.map_initial_points = fs::absolute(fs::path(o.resume) / "points.pcd").string();
@@ -139,7 +141,7 @@ void runCommand(const RunOptions& o) {
   if (o.seed >= 0) cfg.seed = static_cast<std::uint64_t>(o.seed);
   io::validate(cfg);
   if (!o.resume.empty()) checkSameObject(o.resume, cfg);
-  if (!plan.empty()) std::cout << plan << "\n";
+  if (!o.mesh.empty()) std::cout << session::describePlan(cfg) << plan_notes << "\n";
   // The scenario's name becomes a folder name: keep it to letters, digits and - _ .
   std::string stem = cfg.name;
   for (char& ch : stem)

@@ -447,6 +447,27 @@ TEST(Cli, MeshRunSaysWhatItPlanned) {
   EXPECT_NE(r.output.find("planned: an arc of 6.5 deg and back about (10.000, "), std::string::npos)
       << r.output;
   EXPECT_NE(r.output.find(") at 0.04 m/s; 3 passes"), std::string::npos) << r.output;
+
+  // What is printed is what runs: the user's --set has the last word over the plan, and the line
+  // said the planner's 360 degrees and 3 passes before.
+  const Result set = surfmap(
+      "run --mesh meshes/sphere.ply --set trajectory.sweep_deg=90 --set coverage.passes=1 "
+      "--set coverage.raster_amplitude_m=0 --set duration_s=1 --set reconstruction.enabled=false "
+      "--out '" +
+      (d / "set").string() + "'");
+  ASSERT_EQ(set.code, 0) << set.output;
+  EXPECT_NE(set.output.find("planned: an arc of 90.0 deg about (0.000, 0.000) at 0.30 m/s; 1 pass "
+                            "at z 0.300 m\n"),
+            std::string::npos)
+      << set.output;
+}
+
+TEST(Cli, MeshRunNamesABadValueBeforePlanning) {
+  // Planned with, these said "scene mesh has no triangles" and "beyond the map's +--32768.0 m".
+  expectRunError("--mesh meshes/sphere.ply --set object.scale=0",
+                 "object.scale = 0: must be positive");
+  expectRunError("--mesh meshes/sphere.ply --set map.resolution_m=-1",
+                 "map.resolution_m = -1: must be positive");
 }
 
 TEST(Cli, MeshRunPlansForTheObjectAsPlaced) {

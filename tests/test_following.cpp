@@ -203,8 +203,8 @@ TEST(Planner, OpenWallsGetAnArcAlongTheirFaceAndClosedObjectsAFullCircle) {
   // A box 1.8 x 1.2 m: closed, but 0.48 m nearer its axis on its faces than at its corners, more
   // than the arm absorbs round a circle: one face instead, on a 10 m arc along it (1.73 m).
   scene::saveMesh(scene::makeBox(1.8, 1.2, 2.4), dir + "/big_box.ply");
-  std::string said;
-  const auto big = session::planForMesh(dir + "/big_box.ply", byMesh("barrel", {}), &said);
+  const auto big = session::planForMesh(dir + "/big_box.ply", byMesh("barrel", {}));
+  const std::string said = session::describePlan(big);
   EXPECT_TRUE(big.trajectory.return_to_start);
   EXPECT_NEAR(big.trajectory.sweep_deg * kPi / 180.0 * 10.0, 1.74, 0.06) << said;
   // Its mid-height (1.2 m) is above what the arm reaches comfortably, so the passes start at the

@@ -270,6 +270,7 @@ io::ScenarioConfig caseConfig(const BenchCase& c, const std::string& mode,
       // As `surfmap run --mesh`: the overrides place the object before the plan, and win after.
       cfg = io::loadScenario(c.base);
       io::applyOverrides(cfg, c.set);
+      io::validate(cfg);  // a bad value named, not planned with
       cfg = planForMesh(c.mesh, cfg);
     }
     if (!mode.empty()) cfg.mode = mode;

@@ -235,8 +235,29 @@ Path arcAlongOneFace(const scene::Scene& world, const Eigen::AlignedBox3d& box, 
 
 }  // namespace
 
+std::string describePlan(const io::ScenarioConfig& c) {
+  const std::string path =
+      c.trajectory.return_to_start
+          ? fmt::format("an arc of {:.1f} deg and back", c.trajectory.sweep_deg)
+          : (c.trajectory.sweep_deg == 360.0
+                 ? std::string("a full circle")
+                 : fmt::format("an arc of {:.1f} deg", c.trajectory.sweep_deg));
+  std::string out =
+      fmt::format("planned: {} about ({:.3f}, {:.3f}) at {:.2f} m/s; ", path,
+                  c.trajectory.center_m.x(), c.trajectory.center_m.y(), c.trajectory.speed_mps);
+  const double first_z = c.robot.arm_base_height_m + c.robot.home_z_m;
+  if (c.coverage.passes == 1)
+    out += fmt::format("1 pass at z {:.3f} m", first_z);
+  else
+    out += fmt::format("{} passes from z {:.3f} m, {:+.3f} m apart", c.coverage.passes, first_z,
+                       c.coverage.z_step_m);
+  if (c.coverage.raster_amplitude_m > 0.0)
+    out += fmt::format(", z raster +-{:.3f} m", c.coverage.raster_amplitude_m);
+  return out;
+}
+
 io::ScenarioConfig planForMesh(const std::string& mesh_path, const io::ScenarioConfig& base,
-                               std::string* description) {
+                               std::string* notes) {
   io::ScenarioConfig c = base;
   c.object.mesh = std::filesystem::absolute(mesh_path).lexically_normal().string();
   c.name = std::filesystem::path(mesh_path).stem().string();
@@ -380,21 +401,15 @@ io::ScenarioConfig planForMesh(const std::string& mesh_path, const io::ScenarioC
   c.coverage.raster_amplitude_m = amplitude;
   c.coverage.raster_period_s = 0.6;
   c.map.normal_radius_m = 0.02;
-  if (description) {
-    const double first_z = c.robot.arm_base_height_m + c.robot.home_z_m;
-    *description = fmt::format(
-        "planned: {} about ({:.3f}, {:.3f}) at {:.2f} m/s; {} passes from z {:.3f} m, {:+.3f} m "
-        "apart, z raster +-{:.3f} m",
-        path.back ? fmt::format("an arc of {:.1f} deg and back", path.sweep_deg) : "a full circle",
-        path.center.x(), path.center.y(), c.trajectory.speed_mps, c.coverage.passes, first_z,
-        c.coverage.z_step_m, c.coverage.raster_amplitude_m);
+  if (notes) {
+    notes->clear();
     if (!any)
-      *description +=
+      *notes +=
           "; the arm holds the sensor along the surface's normal at no height in "
           "view, so the passes stay at one height";
     const double size = box.diagonal().norm();
     if (size > 20.0)
-      *description += fmt::format(
+      *notes += fmt::format(
           "; the mesh is {:.0f} m across: if its units are millimetres, add "
           "--set object.scale=0.001",
           size);

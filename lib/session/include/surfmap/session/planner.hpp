@@ -15,10 +15,15 @@ namespace surfmap::session {
 // platform starts with the sensor at D_g from the surface, at a speed every wheel can drive and
 // slow enough for the beam to turn with the surface's normal; three passes climb the height band
 // where the arm can hold the sensor along the normal, with a z raster.
-// With `description`, says in one line what was planned, and when the arm can hold the sensor
-// along the normal at no height in view (the passes then stay at one height).
+// With `notes`, what the user should know of the plan beyond describePlan's line, each starting
+// "; " (empty when nothing): the arm can hold the sensor along the normal at no height in view
+// (the passes then stay at one height), the mesh is so large its units may be millimetres.
 // Throws std::runtime_error when the mesh does not load or no side of it can be followed.
 io::ScenarioConfig planForMesh(const std::string& mesh_path, const io::ScenarioConfig& base,
-                               std::string* description = nullptr);
+                               std::string* notes = nullptr);
+
+// One line saying what a configuration's path and passes are ("planned: a full circle about
+// ..."), for a plan after the user's overrides have had their say.
+std::string describePlan(const io::ScenarioConfig& config);
 
 }  // namespace surfmap::session
