@@ -67,8 +67,9 @@ void benchCommand(const BenchOptions& o) {
                                parent.string() + "' does not exist");
     checkOutputFile(o.save_reference, "--save-reference");
   }
-  io::RunFolder folder(o.out.empty() ? io::uniqueFolder("runs/bench-" + suite.name) : o.out,
-                       o.force);
+  io::RunFolder folder(
+      o.out.empty() ? io::uniqueFolder("runs/bench-" + io::folderName(suite.name, "suite")) : o.out,
+      o.force);
   const session::BenchResult result =
       session::runSuite(suite, [](int i, int total, const std::string& label) {
         std::cerr << "[" << i + 1 << "/" << total << "] " << label << "\n";

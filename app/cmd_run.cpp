@@ -2,7 +2,6 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <cctype>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -142,15 +141,7 @@ void runCommand(const RunOptions& o) {
   io::validate(cfg);
   if (!o.resume.empty()) checkSameObject(o.resume, cfg);
   if (!o.mesh.empty()) std::cout << session::describePlan(cfg) << plan_notes << "\n";
-  // The scenario's name becomes a folder name: keep it to letters, digits and - _ .
-  std::string stem = cfg.name;
-  for (char& ch : stem)
-    if (!std::isalnum(static_cast<unsigned char>(ch)) && ch != '-' && ch != '_' && ch != '.')
-      ch = '_';
-  // Leading dots, dashes and the underscores left of separators ("../../etc") would hide the
-  // folder or read as an option: "etc-seed1". Nothing left: "run".
-  stem.erase(0, stem.find_first_not_of("._-"));
-  if (stem.empty()) stem = "run";
+  const std::string stem = io::folderName(cfg.name, "run");
   const std::string out =
       o.out.empty() ? io::uniqueFolder("runs/" + stem + "-seed" + std::to_string(cfg.seed)) : o.out;
   auto bar = std::make_shared<ProgressBar>();

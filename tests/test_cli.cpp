@@ -230,6 +230,15 @@ TEST(Cli, TheDefaultRunFolderIsVisibleWhateverTheName) {
   EXPECT_TRUE(fs::is_directory(d / "runs" / "run-seed1")) << out2;
   for (const auto& e : fs::directory_iterator(d / "runs"))
     EXPECT_NE(e.path().filename().string()[0], '.') << "hidden: " << e.path();
+
+  // A suite's name likewise: "x/../../escaped" wrote the bench folder two levels above runs/.
+  std::ofstream(d / "suite.yaml") << "name: x/../../escaped\ncases:\n  - name: drum\n    scenario: "
+                                  << SURFMAP_SOURCE_DIR "/datasets/scenarios/paper_barrel.yaml\n"
+                                  << "    set: [duration_s=1, reconstruction.enabled=false]\n";
+  const Result bench = surfmap_test::runSurfmap("bench suite.yaml", d.string());
+  ASSERT_EQ(bench.code, 0) << bench.output;
+  EXPECT_TRUE(fs::is_directory(d / "runs" / "bench-x_.._.._escaped")) << bench.output;
+  EXPECT_FALSE(fs::exists(d / "escaped")) << bench.output;
 }
 
 TEST(Cli, UnknownScenarioKeyIsNamedWithItsFile) {

@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cctype>
 #include <filesystem>
 #include <fstream>
 #include <stdexcept>
@@ -122,6 +123,15 @@ void RunFolder::commit() {
   if (ec) throw std::runtime_error("cannot move the run to '" + final_ + "': " + ec.message());
   committed_ = true;
   forgetOnInterrupt();
+}
+
+std::string folderName(const std::string& name, const std::string& fallback) {
+  std::string stem = name;
+  for (char& ch : stem)
+    if (!std::isalnum(static_cast<unsigned char>(ch)) && ch != '-' && ch != '_' && ch != '.')
+      ch = '_';
+  stem.erase(0, stem.find_first_not_of("._-"));
+  return stem.empty() ? fallback : stem;
 }
 
 std::string uniqueFolder(const std::string& base) {

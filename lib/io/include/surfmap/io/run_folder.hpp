@@ -42,6 +42,11 @@ class RunFolder {
 // The first of base, base-2, base-3, ... that does not exist yet.
 std::string uniqueFolder(const std::string& base);
 
+// A scenario's or suite's name as one folder name: letters, digits and - _ . kept, everything
+// else (a '/' above all) '_', and never starting with . - or _ (a hidden folder, an option, or
+// what "../../etc" leaves): "etc". `fallback` when nothing is left.
+std::string folderName(const std::string& name, const std::string& fallback);
+
 // Writes a file through a temporary name and a rename.
 void writeFileAtomic(const std::string& path, const std::string& contents);
 
