@@ -16,6 +16,7 @@
 #include "surfmap/evaluation/reconstruction_metrics.hpp"
 #include "surfmap/io/csv.hpp"
 #include "surfmap/io/plot.hpp"
+#include "surfmap/io/run_folder.hpp"
 #include "surfmap/scene/mesh.hpp"
 
 namespace surfmap::app {
@@ -110,14 +111,7 @@ void writeFile(const std::string& path, const std::string& text) {
   if (!parent.empty()) fs::create_directories(parent, ec);
   if (ec)
     throw std::runtime_error("cannot create folder '" + parent.string() + "': " + ec.message());
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream f(tmp, std::ios::binary);
-    f << text;
-    if (!f) throw std::runtime_error("cannot write '" + path + "'");
-  }
-  fs::rename(tmp, path, ec);
-  if (ec) throw std::runtime_error("cannot write '" + path + "': " + ec.message());
+  io::writeFileAtomic(path, text);
 }
 
 // Both directions' distances as shares per bin, drawn by gnuplot through io::renderFigures (which
@@ -168,7 +162,8 @@ void writeHistogram(const evaluation::ReconstructionEvaluation& e,
      << "with boxes title 'd(r, G)', \\\n     '' using 'distance_mm':'truth_to_reconstruction_pct' "
      << "with boxes title '" << (e.swept ? "d(g, R), swept truth" : "d(g, R)") << "'\n";
   const io::PlotResult r = io::renderFigures(folder, {io::Figure{stem, gp.str()}});
-  if (!r.warning.empty()) std::cerr << "surfmap: warning: " << r.warning << "\n";
+  // Asked for by name, a histogram that was not drawn is an error, not a warning.
+  if (r.written.empty()) throw std::runtime_error("--histogram '" + path + "': " + r.warning);
 }
 
 void runEvaluate(const EvaluateOptions& opt) {
@@ -215,7 +210,7 @@ void runEvaluate(const EvaluateOptions& opt) {
   }
   if (!opt.histogram.empty()) {
     writeHistogram(e, config, opt.histogram);
-    if (fs::exists(opt.histogram)) std::cout << "wrote " << opt.histogram << "\n";
+    std::cout << "wrote " << opt.histogram << "\n";
   }
 }
 

@@ -1,11 +1,16 @@
 // Scenario parsing (strict keys, ranges, round trip), CSV format and the atomic run folder.
 #include <gtest/gtest.h>
 
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
+#include <string>
+#include <vector>
 
 #include "scratch.hpp"
 #include "surfmap/io/csv.hpp"
+#include "surfmap/io/plot.hpp"
 #include "surfmap/io/run_folder.hpp"
 #include "surfmap/io/scenario.hpp"
 
@@ -254,4 +259,40 @@ TEST(RunFolder, AFolderThatCannotBeMadeIsNamedAsGiven) {
   const std::string deep = errorOf([] { io::RunFolder f("/proc/new/run1", false); });
   EXPECT_NE(deep.find("cannot create the run folder '/proc/new/run1': "), std::string::npos)
       << deep;
+}
+
+// gnuplot exits 0 when it cannot write its figure: a script that moves its output elsewhere leaves
+// the figure's PNG at 0 bytes, as a full disk did. Such a PNG is no figure: not listed, removed.
+TEST(Plot, AnEmptyFigureIsNotWrittenButNamed) {
+  const fs::path d = scratch("plot");
+  const io::PlotResult r =
+      io::renderFigures(d.string(), {io::Figure{"empty", "set output 'elsewhere.png'\nplot x\n"},
+                                     io::Figure{"drawn", "plot x\n"}});
+  if (r.warning.find("gnuplot not found") != std::string::npos) GTEST_SKIP() << r.warning;
+  EXPECT_EQ(r.written, std::vector<std::string>{"drawn.png"});
+  EXPECT_NE(r.warning.find("did not write empty.png"), std::string::npos) << r.warning;
+  EXPECT_FALSE(fs::exists(d / "empty.png"));
+  EXPECT_GT(fs::file_size(d / "drawn.png"), 1000u);
+}
+
+// A full disk, where the machine lets the test mount a small tmpfs (root, outside most
+// containers): the write fails with the system's reason, the file there before is kept intact,
+// and no temporary is left.
+TEST(RunFolder, AFullDiskFailsTheWriteAndKeepsTheFileBefore) {
+  const fs::path d = scratch("full");
+  if (std::system(("mount -t tmpfs -o size=64k tmpfs '" + d.string() + "' 2>/dev/null").c_str()) !=
+      0)
+    GTEST_SKIP() << "cannot mount a tmpfs here";
+  struct Unmount {
+    fs::path at;
+    ~Unmount() { std::system(("umount '" + at.string() + "'").c_str()); }
+  } unmount{d};
+  const std::string target = (d / "e.json").string();
+  io::writeFileAtomic(target, "before\n");
+  const std::string error = errorOf([&] { io::writeFileAtomic(target, std::string(200000, 'x')); });
+  EXPECT_NE(error.find("cannot write '" + target + "': No space left on device"), std::string::npos)
+      << error;
+  std::ifstream in(target);
+  EXPECT_EQ(std::string(std::istreambuf_iterator<char>(in), {}), "before\n");
+  EXPECT_EQ(std::distance(fs::directory_iterator(d), fs::directory_iterator()), 1);
 }

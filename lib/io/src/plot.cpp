@@ -5,6 +5,8 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <stdexcept>
+#include <string>
 
 namespace surfmap::io {
 namespace fs = std::filesystem;
@@ -28,27 +30,47 @@ std::string quoted(const std::string& s) {
 
 }  // namespace
 
+// Whether the file is a PNG with more than its signature: gnuplot exits 0 when it cannot write
+// its output (a full disk left 0-byte figures).
+bool isPng(const fs::path& p) {
+  std::ifstream f(p, std::ios::binary);
+  char head[8] = {};
+  f.read(head, sizeof head);
+  return f.gcount() == 8 && std::string(head, 8) == "\x89PNG\r\n\x1a\n" && fs::file_size(p) > 64;
+}
+
 PlotResult renderFigures(const std::string& folder, const std::vector<Figure>& figures) {
   PlotResult result;
   fs::create_directories(fs::path(folder) / "plots");
   for (const auto& f : figures) {
-    std::ofstream gp(fs::path(folder) / "plots" / (f.name + ".gp"));
+    const fs::path script = fs::path(folder) / "plots" / (f.name + ".gp");
+    std::ofstream gp(script);
     gp << "set terminal pngcairo size 1000,560 font 'sans,11'\n"
        << "set output '" << f.name << ".png'\n"
        << kPreamble << f.script;
+    gp.close();
+    if (!gp) throw std::runtime_error("cannot write '" + script.string() + "'");
   }
   if (!haveGnuplot()) {
     result.warning = "figures not rendered: gnuplot not found (scripts are in plots/)";
     return result;
   }
+  std::string failed;
   for (const auto& f : figures) {
+    const fs::path png = fs::path(folder) / (f.name + ".png");
     const std::string cmd = "cd " + quoted(folder) + " && gnuplot " +
                             quoted("plots/" + f.name + ".gp") + " >/dev/null 2>&1";
-    if (std::system(cmd.c_str()) == 0 && fs::exists(fs::path(folder) / (f.name + ".png")))
+    std::error_code ec;
+    if (std::system(cmd.c_str()) == 0 && fs::exists(png, ec) && isPng(png)) {
       result.written.push_back(f.name + ".png");
-    else
-      result.warning = "gnuplot failed on plots/" + f.name + ".gp";
+    } else {
+      fs::remove(png, ec);  // nothing half-written: an empty or cut PNG is not a figure
+      failed += (failed.empty() ? "" : ", ") + f.name + ".png";
+    }
   }
+  if (!failed.empty())
+    result.warning = "gnuplot did not write " + failed +
+                     " (a full disk? run its script in plots/ with gnuplot to see why)";
   return result;
 }
 

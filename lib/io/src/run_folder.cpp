@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cerrno>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <stdexcept>
@@ -144,16 +146,24 @@ std::string uniqueFolder(const std::string& base) {
 
 void writeFileAtomic(const std::string& path, const std::string& contents) {
   const std::string tmp = path + ".tmp-" + std::to_string(::getpid());
-  {
-    std::ofstream f(tmp, std::ios::binary);
-    f << contents;
-    if (!f.good()) {
-      std::error_code ec;
-      fs::remove(tmp, ec);
-      throw std::runtime_error("cannot write '" + path + "'");
-    }
+  errno = 0;
+  std::ofstream f(tmp, std::ios::binary);
+  f << contents;
+  f.close();  // the flush, where a full disk shows
+  std::error_code ec;
+  if (!f) {
+    // The stream keeps no reason; the failed call's errno is the best there is (ENOSPC, ENOENT).
+    const int why = errno;
+    fs::remove(tmp, ec);
+    throw std::runtime_error("cannot write '" + path + "'" +
+                             (why != 0 ? std::string(": ") + std::strerror(why) : std::string()));
   }
-  fs::rename(tmp, path);
+  fs::rename(tmp, path, ec);
+  if (ec) {
+    std::error_code ignored;
+    fs::remove(tmp, ignored);
+    throw std::runtime_error("cannot write '" + path + "': " + ec.message());
+  }
 }
 
 }  // namespace surfmap::io
