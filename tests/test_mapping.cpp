@@ -679,6 +679,28 @@ TEST(SurfaceMapQuery, TooFewNeighboursOrALineIsInvalid) {
   EXPECT_FALSE(q.valid);
 }
 
+// A level scan line on the wall x = 0, seen from +x: one row exact, one with +-1.5 mm of scatter
+// across it, wide enough to pass as a patch (as SurfaceMapQuery.APlaneTheBeamCouldNotHaveSeen-
+// IsInvalid) but whose plane is the horizontal one through the line. The plane through either
+// is free to turn about the line, and pcl::NormalEstimation gave the exported normals straight
+// up (paper_barrel's points.ply: 89.8 deg RMS off the truth with slip off, 0.4 deg now). Across
+// the line, towards the sensor, is what the line and its rays fix.
+TEST(SurfaceMapNormals, AScanLinesNormalsLieAcrossItTowardsTheSensor) {
+  const Eigen::Vector3d view(0.1, 0.0, 0.5);
+  for (const double scatter : {0.0, 0.0015}) {
+    SCOPED_TRACE(scatter);
+    SurfaceMap line(SurfaceMapConfig{});
+    for (int i = -20; i <= 20; ++i)
+      line.insert({Eigen::Vector3d(i % 2 == 0 ? scatter : -scatter, 0.001 * i, 0.5), view, 0.0, 0});
+    line.estimateNormals();
+    const auto normals = line.normals();
+    ASSERT_EQ(normals.size(), 41u);
+    // The wall's normal: the ray's direction without its part along the line.
+    for (std::size_t i = 0; i < normals.size(); ++i)
+      EXPECT_LT(angleDeg(normals[i], Eigen::Vector3d::UnitX()), 8.0) << i;  // 7 at the ends
+  }
+}
+
 TEST(SurfaceMapQuery, TwoLayersThatDisagreeAreInvalid) {
   // A 3 x 3 cm patch of the plane z = 0 in 2 mm steps: one layer, a valid plane.
   const Eigen::Vector3d view(0.0, 0.0, 0.1);

@@ -2,7 +2,9 @@
 #include <pcl/common/centroid.h>
 #include <pcl/common/eigen.h>
 #include <pcl/features/normal_3d.h>
+#include <pcl/search/kdtree.h>
 
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -172,16 +174,50 @@ LocalSurface SurfaceMap::query(const Eigen::Vector3d& p_world,
 void SurfaceMap::estimateNormals() {
   Impl& m = *impl_;
   if (m.cloud->empty()) return;
-  // One kd-tree build for the whole cloud is cheaper than n octree radius searches.
-  pcl::NormalEstimation<pcl::PointXYZ, pcl::Normal> estimation;
-  estimation.setInputCloud(m.cloud);
-  estimation.setRadiusSearch(m.config.normal_radius_m);
-  estimation.compute(*m.normals);
-  for (std::size_t i = 0; i < m.normals->size(); ++i) {
-    pcl::Normal& n = (*m.normals)[i];
+  // pcl::NormalEstimation's fit point by point (one kd-tree for the whole cloud is cheaper than n
+  // octree radius searches; unsorted, as NormalEstimation searches), with one case it cannot see:
+  // neighbours along a line (one scan line) leave the plane's normal free to turn about the line,
+  // and its smallest eigenvector then points anywhere across it, on a level line straight up. The
+  // normal there is the one the line and the ray that saw the point fix: across the line's main
+  // direction, towards the ray's origin.
+  pcl::search::KdTree<pcl::PointXYZ> tree(false);
+  tree.setInputCloud(m.cloud);
+  const std::size_t n = m.cloud->size();
+  m.normals->resize(n);
+  pcl::Indices neighbours;
+  std::vector<float> sqr_distances;
+  for (std::size_t i = 0; i < n; ++i) {
+    pcl::Normal& normal = (*m.normals)[i];
+    normal = nanNormal();
+    const pcl::PointXYZ& p = (*m.cloud)[i];
+    if (tree.radiusSearch(p, m.config.normal_radius_m, neighbours, sqr_distances) < 3) continue;
+    EIGEN_ALIGN16 Eigen::Matrix3f covariance;
+    Eigen::Vector4f centroid;
+    if (pcl::computeMeanAndCovarianceMatrix(*m.cloud, neighbours, covariance, centroid) == 0)
+      continue;
+    pcl::solvePlaneParameters(covariance, normal.normal_x, normal.normal_y, normal.normal_z,
+                              normal.curvature);
     const Eigen::Vector3f& o = m.origins[i];
-    pcl::flipNormalTowardsViewpoint((*m.cloud)[i], o.x(), o.y(), o.z(), n.normal_x, n.normal_y,
-                                    n.normal_z);
+    const Eigen::Vector3f to_origin = o - p.getVector3fMap();
+    Eigen::Vector3f eigenvalues;  // ascending
+    pcl::eigen33(covariance, eigenvalues);
+    // As query() judges a plane: narrower than min_width_m is a line; one whose normal is farther
+    // than max_view_angle_deg from the ray is a noisy line's (its scatter across the track made a
+    // "plane" through it, on a level line the horizontal one), which no beam could have seen.
+    const bool line = std::sqrt(std::max(0.0f, eigenvalues[1])) < m.config.min_width_m;
+    const bool unseen = std::abs(normal.getNormalVector3fMap().dot(to_origin)) <
+                        std::cos(m.config.max_view_angle_deg * M_PI / 180.0) * to_origin.norm();
+    if (line || unseen) {
+      const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3f> solver(covariance);
+      const Eigen::Vector3f along = solver.eigenvectors().col(2);
+      const Eigen::Vector3f across = to_origin - to_origin.dot(along) * along;
+      if (across.norm() > 0.0f) {
+        normal.getNormalVector3fMap() = across.normalized();
+        continue;
+      }
+    }
+    pcl::flipNormalTowardsViewpoint(p, o.x(), o.y(), o.z(), normal.normal_x, normal.normal_y,
+                                    normal.normal_z);
   }
 }
 
