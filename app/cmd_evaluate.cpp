@@ -174,9 +174,10 @@ void runEvaluate(const EvaluateOptions& opt) {
                              " needs --swept POINTS (the points the beam swept)");
   if (!opt.histogram.empty() && fs::path(opt.histogram).extension() != ".png")
     throw std::runtime_error("--histogram '" + opt.histogram + "': the file must end in .png");
-  if (!opt.json.empty()) checkOutputFile(opt.json, "--json");
+  const std::vector<std::string> inputs{opt.input, opt.truth, opt.swept};
+  if (!opt.json.empty()) checkOutputFile(opt.json, "--json", inputs);
   if (!opt.histogram.empty()) {
-    checkOutputFile(opt.histogram, "--histogram");
+    checkOutputFile(opt.histogram, "--histogram", inputs);
     // Its data and gnuplot script go to plots/ beside it.
     const fs::path p(opt.histogram);
     checkOutputFile((p.parent_path() / "plots" / (p.stem().string() + ".csv")).string(),

@@ -52,7 +52,7 @@ void runReconstruct(const ReconstructOptions& opt) {
   if (oriented.points.empty() && dropped > 0)
     throw std::runtime_error("'" + opt.points + "' has no point with a normal");
   // The input first (a missing one is the problem), then the output, before the long part.
-  checkOutputFile(out, opt.output.empty() ? "the mesh beside the points" : "-o");
+  checkOutputFile(out, opt.output.empty() ? "the mesh beside the points" : "-o", {opt.points});
 
   const reconstruction::ReconstructionResult r =
       reconstruction::reconstruct(oriented, method, opt.config);

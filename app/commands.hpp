@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <limits>
 #include <string>
+#include <vector>
 
 namespace surfmap::app {
 
@@ -36,7 +37,9 @@ bool hasMeshExtension(const std::string& path);
 // Refuses (std::runtime_error, one line starting with `what` and the path) an output file that
 // could not be written once the work is done: a folder, or one whose folder does not exist and
 // cannot be made, or takes no new file. Leaves nothing behind: the test makes and removes a
-// temporary folder in the nearest folder that exists.
-void checkOutputFile(const std::string& path, const std::string& what);
+// temporary folder in the nearest folder that exists. Refuses too a file that is one of `inputs`
+// (the same file by any name), which the output would replace.
+void checkOutputFile(const std::string& path, const std::string& what,
+                     const std::vector<std::string>& inputs = {});
 
 }  // namespace surfmap::app

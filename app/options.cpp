@@ -87,13 +87,18 @@ bool hasMeshExtension(const std::string& path) {
   return false;
 }
 
-void checkOutputFile(const std::string& path, const std::string& what) {
+void checkOutputFile(const std::string& path, const std::string& what,
+                     const std::vector<std::string>& inputs) {
   namespace fs = std::filesystem;
   const std::string named = what + " '" + path + "'";
   const fs::path file = fs::absolute(path);
   std::error_code ec;
   if (fs::is_directory(file, ec))
     throw std::runtime_error(named + " is a folder; give a file name");
+  for (const std::string& input : inputs)
+    if (!input.empty() && fs::equivalent(file, input, ec))
+      throw std::runtime_error(named + " is this command's input '" + input +
+                               "': writing it would replace it; give another file name");
   const fs::path folder = file.parent_path();
   fs::path existing = folder;
   while (!fs::exists(existing, ec) && existing != existing.root_path())

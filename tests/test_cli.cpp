@@ -582,4 +582,13 @@ TEST(Cli, ReconstructARunsPoints) {
   expectOneLineError(
       "reconstruct '" + (d / "run" / "points.pcd").string() + "' --method poisson -o /proc/x/p.ply",
       "-o '/proc/x/p.ply': cannot create the folder '/proc/x'");
+  // The input by any name is not an output: it replaced the cloud with the mesh.
+  const std::string points = (d / "run" / "points.ply").string();
+  const auto size = fs::file_size(points);
+  expectOneLineError(
+      "reconstruct '" + points + "' -o '" + (d / "run" / "." / "points.ply").string() + "'",
+      "is this command's input '" + points + "'");
+  expectOneLineError("evaluate meshes/sphere.ply --truth '" + points + "' --json '" + points + "'",
+                     "--json '" + points + "' is this command's input");
+  EXPECT_EQ(fs::file_size(points), size);
 }
