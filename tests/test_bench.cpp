@@ -196,6 +196,30 @@ TEST(BenchSuite, ABadCaseFailsBeforeAnySimulation) {
   EXPECT_EQ(runs, 0);
 }
 
+// A path in a case's `set` is relative to the suite, as its scenario is; and a mesh it names that
+// is not there stops the suite before the first case runs, as a bad key does.
+TEST(BenchSuite, PathsInSetAreTheSuitesAndAMissingMeshFailsFirst) {
+  const session::BenchSuite s = session::parseSuite(
+      "cases:\n"
+      "  - {name: long, scenario: ../scenarios/paper_barrel.yaml, mode: paper}\n"
+      "  - {name: boxed, scenario: ../scenarios/paper_barrel.yaml, "
+      "set: [object.mesh=../../meshes/box.ply]}\n"
+      "  - {name: gone, scenario: ../scenarios/paper_barrel.yaml, set: [object.mesh=gone.ply]}\n",
+      kSuiteName);
+  EXPECT_EQ(session::caseConfig(s.cases[1], "", std::nullopt).object.mesh,
+            (kSource / "meshes/box.ply").lexically_normal().string());
+  int runs = 0;
+  try {
+    session::runSuite(s, [&runs](int, int, const std::string&) { ++runs; });
+    FAIL() << "no error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_CONTAINS(e.what(), "case 'gone'");
+    EXPECT_CONTAINS(e.what(), (kSource / "datasets/bench/gone.ply").lexically_normal().string() +
+                                  "' does not exist");
+  }
+  EXPECT_EQ(runs, 0);
+}
+
 TEST(BenchSuite, CommittedSuitesParseAndHaveTheIssuesTargets) {
   for (const char* f : {"suite.yaml", "short.yaml", "controller_params.yaml"}) {
     const session::BenchSuite s = session::loadSuite((kSource / "datasets/bench" / f).string());

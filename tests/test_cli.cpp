@@ -241,6 +241,19 @@ TEST(Cli, TheDefaultRunFolderIsVisibleWhateverTheName) {
   EXPECT_FALSE(fs::exists(d / "escaped")) << bench.output;
 }
 
+TEST(Cli, APathInSetIsRelativeToWhereTheUserIs) {
+  // It was taken relative to the scenario's folder (datasets/scenarios/box.ply, not there).
+  const fs::path d = scratch("relative");
+  fs::copy_file(fs::path(SURFMAP_SOURCE_DIR) / "meshes" / "box.ply", d / "box.ply");
+  const Result r = surfmap_test::runSurfmap(
+      "run --set object.mesh=box.ply --set duration_s=1 --set reconstruction.enabled=false "
+      "--out run",
+      d.string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  const std::string config = readText(d / "run" / "config.yaml");
+  EXPECT_NE(config.find("mesh: " + (d / "box.ply").string() + "\n"), std::string::npos) << config;
+}
+
 TEST(Cli, UnknownScenarioKeyIsNamedWithItsFile) {
   const fs::path d = scratch("keys");
   std::ofstream(d / "typo.yaml") << "name: typo\ncontroller:\n  deltaa: 0.01\n";

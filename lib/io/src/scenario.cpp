@@ -335,7 +335,16 @@ ScenarioConfig loadObjectOnly(const std::string& path) {
   return c;
 }
 
-void applyOverrides(ScenarioConfig& c, const std::vector<std::string>& assignments) {
+void applyOverrides(ScenarioConfig& c, const std::vector<std::string>& assignments,
+                    const std::string& relative_to) {
+  // A path given here is the user's, relative to where they are (or to the suite that lists it),
+  // not to the scenario file's folder as the scenario's own paths are.
+  const fs::path dir = relative_to.empty() ? fs::current_path() : fs::path(relative_to);
+  const std::pair<const char*, std::string*> paths[] = {
+      {"object.mesh", &c.object.mesh},
+      {"robot.urdf", &c.robot.urdf},
+      {"map.initial_points", &c.map_initial_points},
+      {"map.initial_octree", &c.map_initial_octree}};
   for (const auto& a : assignments) {
     const auto eq = a.find('=');
     if (eq == std::string::npos || eq == 0)
@@ -346,7 +355,11 @@ void applyOverrides(ScenarioConfig& c, const std::vector<std::string>& assignmen
     } catch (const YAML::Exception& e) {
       throw std::runtime_error("--set '" + a + "': value is not valid YAML");
     }
-    setKey(c, "--set", a.substr(0, eq), value);
+    const std::string key = a.substr(0, eq);
+    setKey(c, "--set", key, value);
+    for (const auto& [name, path] : paths)
+      if (key == name && !path->empty() && fs::path(*path).is_relative())
+        *path = (dir / *path).lexically_normal().string();
   }
 }
 

@@ -107,6 +107,7 @@ BenchCase parseCase(const YAML::Node& n, const std::string& where, const fs::pat
   if (!n.IsMap()) fail(where, "a case is a mapping");
   BenchCase c;
   c.base = suite_base;
+  c.dir = dir.string();
   for (const auto& kv : n) {
     const std::string key = kv.first.as<std::string>();
     const std::string at = where + ": " + key;
@@ -269,14 +270,18 @@ io::ScenarioConfig caseConfig(const BenchCase& c, const std::string& mode,
     } else {
       // As `surfmap run --mesh`: the overrides place the object before the plan, and win after.
       cfg = io::loadScenario(c.base);
-      io::applyOverrides(cfg, c.set);
+      io::applyOverrides(cfg, c.set, c.dir);
       io::validate(cfg);  // a bad value named, not planned with
       cfg = planForMesh(c.mesh, cfg);
     }
     if (!mode.empty()) cfg.mode = mode;
-    io::applyOverrides(cfg, c.set);
+    io::applyOverrides(cfg, c.set, c.dir);
     if (seed) cfg.seed = *seed;
     io::validate(cfg);
+    // Before any case runs, as a bad key is: a mesh named in `set` is read only when its case runs.
+    const std::string mesh = io::resolvePath(cfg, cfg.object.mesh);
+    if (!fs::is_regular_file(mesh))
+      throw std::runtime_error("object.mesh '" + mesh + "' does not exist");
     return cfg;
   } catch (const std::exception& e) {
     throw std::runtime_error("case '" + c.name + "': " + e.what());

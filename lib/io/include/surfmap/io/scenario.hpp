@@ -113,8 +113,11 @@ ScenarioConfig loadScenario(const std::string& path);
 // Throws std::runtime_error for a file that is not YAML or an object key it cannot read.
 ScenarioConfig loadObjectOnly(const std::string& path);
 
-// Applies `key=value` overrides (YAML values, dotted keys as in the file).
-void applyOverrides(ScenarioConfig& config, const std::vector<std::string>& assignments);
+// Applies `key=value` overrides (YAML values, dotted keys as in the file). A relative path
+// (object.mesh, robot.urdf, map.initial_*) is taken relative to `relative_to`, by default the
+// current directory, and stored absolute.
+void applyOverrides(ScenarioConfig& config, const std::vector<std::string>& assignments,
+                    const std::string& relative_to = "");
 
 // Checks every value's range; throws std::runtime_error naming the key.
 void validate(const ScenarioConfig& config);

@@ -38,6 +38,7 @@ struct BenchCase {
   std::vector<std::string> modes;    // paper | map; empty: the scenario's (or plan's) own mode
   std::vector<std::uint64_t> seeds;  // empty: the scenario's seed
   std::vector<std::string> set;      // key=value, as `surfmap run --set`
+  std::string dir;                   // the suite's folder: what relative paths in `set` are in
   std::vector<BenchTarget> targets;  // checked on every run of the case
   // Per-metric tolerances for this case's runs in a reference, where they must differ from
   // defaultTolerance (e.g. a reconstruction that moves more between runs than most).
