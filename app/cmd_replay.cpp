@@ -39,6 +39,23 @@ void runReplay(const ReplayOptions& o) {
   if (config_path.empty() && fs::is_regular_file(beside)) config_path = beside.string();
   io::ScenarioConfig cfg =
       config_path.empty() ? io::ScenarioConfig{} : io::loadScenario(config_path);
+  // The log holds what the controller did, so a key that would have changed it changes nothing
+  // here; taken and written into the replay's config.yaml, it would say it had.
+  for (const std::string& a : o.set) {
+    const std::string key = a.substr(0, a.find('='));
+    const bool used = (key.rfind("map.", 0) == 0 && key.rfind("map.initial_", 0) != 0 &&
+                       key.rfind("map.register", 0) != 0) ||
+                      key.rfind("reconstruction.", 0) == 0 || key.rfind("evaluation.", 0) == 0 ||
+                      key.rfind("object.", 0) == 0 || key == "controller.D_g_m" ||
+                      key == "controller.rate_hz" || key == "seed";
+    if (!used)
+      throw std::runtime_error(
+          "--set " + key +
+          ": a replay rebuilds the map and its products from the log, and "
+          "uses only map.* (not map.register*, map.initial_*), reconstruction.*, "
+          "evaluation.*, object.*, controller.D_g_m, controller.rate_hz and "
+          "seed");
+  }
   io::applyOverrides(cfg, o.set);
   io::validate(cfg);
   // The truth: --truth (world frame, as is), else the config's object as placed; without a

@@ -184,7 +184,12 @@ TEST(Cli, ReplayRebuildsTheRunFromItsLog) {
            {"/nonexistent/log.csv", "does not exist"},
            {"'" + (d / "run" / "log.csv").string() + "' --truth /nonexistent.ply", "nonexistent"},
            {"'" + (d / "run" / "log.csv").string() + "' --set reconstruction.method=x",
-            "reconstruction.method"}}) {
+            "reconstruction.method"},
+           // Keys of what the log already holds: taken, they were written into its config.yaml.
+           {"'" + (d / "run" / "log.csv").string() + "' --set controller.mu=0.5",
+            "--set controller.mu: a replay rebuilds the map and its products from the log"},
+           {"'" + (d / "run" / "log.csv").string() + "' --set map.register=true",
+            "--set map.register: a replay"}}) {
     const Result bad = surfmap("replay " + args + " --out '" + (d / "bad").string() + "'");
     EXPECT_NE(bad.code, 0) << args;
     EXPECT_EQ(lines(bad.output), 1) << args << "\n" << bad.output;
