@@ -220,6 +220,22 @@ TEST(BenchSuite, PathsInSetAreTheSuitesAndAMissingMeshFailsFirst) {
   EXPECT_EQ(runs, 0);
 }
 
+// A case's own thresholds are scored, and the table's 1, 2 and 5 mm as well: with [3] alone its
+// F@2mm column was '-' and a target on fscore_2mm 'no value: missed'.
+TEST(BenchSuite, TheTablesThresholdsAreAlwaysScored) {
+  const session::BenchSuite s = session::parseSuite(
+      "cases:\n"
+      "  - {name: three, scenario: ../scenarios/paper_barrel.yaml, "
+      "set: ['evaluation.thresholds_mm=[3]']}\n",
+      kSuiteName);
+  const auto taus = session::caseConfig(s.cases[0], "", std::nullopt).evaluation.thresholds_m;
+  ASSERT_EQ(taus.size(), 4u);
+  EXPECT_DOUBLE_EQ(taus[0], 0.003);
+  EXPECT_DOUBLE_EQ(taus[1], 0.001);
+  EXPECT_DOUBLE_EQ(taus[2], 0.002);
+  EXPECT_DOUBLE_EQ(taus[3], 0.005);
+}
+
 TEST(BenchSuite, CommittedSuitesParseAndHaveTheIssuesTargets) {
   for (const char* f : {"suite.yaml", "short.yaml", "controller_params.yaml"}) {
     const session::BenchSuite s = session::loadSuite((kSource / "datasets/bench" / f).string());

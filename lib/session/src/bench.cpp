@@ -277,6 +277,13 @@ io::ScenarioConfig caseConfig(const BenchCase& c, const std::string& mode,
     if (!mode.empty()) cfg.mode = mode;
     io::applyOverrides(cfg, c.set, c.dir);
     if (seed) cfg.seed = *seed;
+    // The table's precision, recall and F-score columns (and targets on them) need their
+    // thresholds scored, whatever else a case's evaluation.thresholds_mm asks for.
+    std::vector<double>& taus = cfg.evaluation.thresholds_m;
+    for (const double mm : kThresholdsMm)
+      if (std::none_of(taus.begin(), taus.end(),
+                       [mm](double t) { return std::abs(1e3 * t - mm) < 1e-9; }))
+        taus.push_back(mm * 1e-3);
     io::validate(cfg);
     // Before any case runs, as a bad key is: a mesh named in `set` is read only when its case runs.
     const std::string mesh = io::resolvePath(cfg, cfg.object.mesh);
