@@ -212,9 +212,15 @@ TEST(Planner, OpenWallsGetAnArcAlongTheirFaceAndClosedObjectsAFullCircle) {
   EXPECT_LT(big.coverage.z_step_m, 0.0) << said;
   EXPECT_NE(said.find("apart"), std::string::npos);
 
-  for (const std::string closed : {"barrel", "box", "sphere", "bowl"}) {
-    SCOPED_TRACE(closed);
-    const auto c = byMesh(closed, {});
+  // The box turned 45 degrees too: its level rays meet faces on their triangles' shared edges.
+  for (const auto& [closed, set] : std::vector<std::pair<std::string, std::vector<std::string>>>{
+           {"barrel", {}},
+           {"box", {}},
+           {"box", {"object.rpy_deg=[0, 0, 45]"}},
+           {"sphere", {}},
+           {"bowl", {}}}) {
+    SCOPED_TRACE(closed + (set.empty() ? "" : " " + set[0]));
+    const auto c = byMesh(closed, set);
     EXPECT_DOUBLE_EQ(c.trajectory.sweep_deg, 360.0);
     EXPECT_FALSE(c.trajectory.return_to_start);
     EXPECT_DOUBLE_EQ(c.trajectory.speed_mps, 0.3);  // the scenario's: no normal turns too fast

@@ -70,6 +70,30 @@ TEST(Raycast, BoxFaceIsExact) {
   EXPECT_LT(angleDeg(top->normal_world, Vector3d::UnitZ()), 1e-6);
 }
 
+// A ray through the edge two triangles share: the committed box turned 45 degrees about z, hit at
+// the middle of a face, on its diagonal. With inexact predicates both triangles said no and the ray
+// went on to the far face from behind (the --mesh planner then took the box for an open object).
+TEST(Raycast, ARayThroughTheEdgeTwoTrianglesShareHitsThem) {
+  // As a scenario's object.rpy_deg = [0, 0, 45] turns it.
+  Eigen::Isometry3d yaw = Eigen::Isometry3d::Identity();
+  yaw.linear() =
+      (Eigen::AngleAxisd(45.0 * (kPi / 180.0), Vector3d::UnitZ()) *
+       Eigen::AngleAxisd(0.0, Vector3d::UnitY()) * Eigen::AngleAxisd(0.0, Vector3d::UnitX()))
+          .toRotationMatrix();
+  const Scene scene(transformed(loadMesh(SURFMAP_SOURCE_DIR "/meshes/box.ply"), 1.0, yaw));
+  // The ray the planner casts (closedAround): from beyond the bounds, through their centre.
+  const Eigen::AlignedBox3d box = scene.bounds();
+  const Eigen::Vector2d axis = box.center().head<2>();
+  const double far = box.diagonal().norm() + 1.0;
+  const Eigen::Vector2d dir2(std::cos(2.0 * kPi * 9 / 72), std::sin(2.0 * kPi * 9 / 72));
+  const Vector3d dir(dir2.x(), dir2.y(), 0.0);
+  const Eigen::Vector2d from = axis - far * dir2;
+  const auto hit = scene.raycast(Vector3d(from.x(), from.y(), box.center().z()), dir, 2.0 * far);
+  ASSERT_TRUE(hit);
+  EXPECT_NEAR(hit->distance_m, far - 0.3, 1e-6);  // the face 0.3 m out along the box's x
+  EXPECT_LT(hit->normal_world.dot(dir), -0.999);  // its front, not the far face's back
+}
+
 TEST(Raycast, ObliqueOntoPlane) {
   TriangleMesh plane;
   plane.vertices = {{-5, -5, 0}, {5, -5, 0}, {5, 5, 0}, {-5, 5, 0}};

@@ -7,7 +7,7 @@
 #include <CGAL/AABB_traits.h>
 #include <CGAL/AABB_tree.h>
 #include <CGAL/AABB_triangle_primitive.h>
-#include <CGAL/Simple_cartesian.h>
+#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 
 #include <cmath>
 #include <mutex>
@@ -16,7 +16,11 @@
 namespace surfmap::scene {
 namespace {
 
-using Kernel = CGAL::Simple_cartesian<double>;
+// Exact predicates: with plain doubles, a ray through the edge two triangles share could be told
+// "no" by both (the committed box turned 45 degrees, hit mid-face on its diagonal, passed through
+// to the far face's back). The constructions, and so every hit that was found before, are the same
+// double arithmetic; the filtered predicates cost the session ~3 % of its speed.
+using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
 using Point = Kernel::Point_3;
 using Triangle = Kernel::Triangle_3;
 using Triangles = std::vector<Triangle>;
