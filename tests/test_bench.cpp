@@ -151,6 +151,21 @@ TEST(BenchSuite, MalformedCasesAreErrorsNamingTheCase) {
   EXPECT_CONTAINS(suiteError("cases:\n  - {name: a, scenario: s.yaml}\n"
                              "  - {name: a, scenario: t.yaml}\n"),
                   "cases[1]: duplicate case name 'a'");
+  // What yaml-cpp takes without a word: a key twice (the last won), mode and modes (merged),
+  // repeated seeds (identical runs, stored twice in a reference), base on a scenario case.
+  EXPECT_CONTAINS(suiteError("name: x\nname: y\ncases:\n  - {name: a, scenario: s.yaml}\n"),
+                  "'name' is given twice");
+  EXPECT_CONTAINS(suiteError("cases:\n  - {name: a, scenario: s.yaml, set: [a=1], set: [b=2]}\n"),
+                  "cases[0]: 'set' is given twice");
+  EXPECT_CONTAINS(
+      suiteError("cases:\n  - {name: a, scenario: s.yaml, mode: map, modes: [paper]}\n"),
+      "'mode' and 'modes' are both given");
+  EXPECT_CONTAINS(suiteError("cases:\n  - {name: a, scenario: s.yaml, seeds: [1, 2, 1]}\n"),
+                  "seed 1 is listed twice");
+  EXPECT_CONTAINS(suiteError("cases:\n  - {name: a, scenario: s.yaml, mode: [map, map]}\n"),
+                  "mode 'map' is listed twice");
+  EXPECT_CONTAINS(suiteError("cases:\n  - {name: a, scenario: s.yaml, base: b.yaml}\n"),
+                  "'base' (the scenario a mesh is planned from) applies to a mesh case only");
   const std::string e = suiteError(
       "cases:\n  - {name: a, scenario: s.yaml, targets: [{metric: f2, at_least: 0.9}]}\n");
   EXPECT_CONTAINS(e, "unknown metric 'f2'");

@@ -56,6 +56,15 @@ TEST(Scenario, UnknownKeyIsNamedWithItsFile) {
   EXPECT_NE(e.find(f), std::string::npos) << e;
 }
 
+TEST(Scenario, AKeyGivenTwiceIsAnError) {
+  // yaml-cpp keeps both, and the second silently won.
+  const fs::path d = scratch("twice");
+  const std::string twice = writeFile(d / "twice.yaml", "name: a\ncontroller:\n  M: 3\n  M: 4\n");
+  EXPECT_NE(
+      errorOf([&] { io::loadScenario(twice); }).find("twice.yaml: controller.M is given twice"),
+      std::string::npos);
+}
+
 TEST(Scenario, WrongTypeAndBadYaml) {
   const fs::path d = scratch("types");
   const std::string f1 = writeFile(d / "a.yaml", "controller:\n  M: ten\n");

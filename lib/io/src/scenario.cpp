@@ -8,6 +8,7 @@
 #include <fstream>
 #include <functional>
 #include <map>
+#include <set>
 #include <sstream>
 #include <stdexcept>
 
@@ -314,6 +315,11 @@ ScenarioConfig loadScenario(const std::string& path) {
   if (!root.IsMap()) throw std::runtime_error(path + ": a scenario must be a YAML mapping");
   std::vector<std::pair<std::string, YAML::Node>> leaves;
   flatten(root, "", leaves);
+  // yaml-cpp keeps both of a key given twice, and the second would silently win.
+  std::set<std::string> seen;
+  for (const auto& [key, value] : leaves)
+    if (!seen.insert(key).second)
+      throw std::runtime_error(path + ": " + key + " is given twice; keep one");
   for (const auto& [key, value] : leaves) setKey(c, path, key, value);
   return c;
 }

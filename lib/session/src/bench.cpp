@@ -108,9 +108,14 @@ BenchCase parseCase(const YAML::Node& n, const std::string& where, const fs::pat
   BenchCase c;
   c.base = suite_base;
   c.dir = dir.string();
+  std::set<std::string> seen;  // mode and modes are one key, as are seed and seeds
   for (const auto& kv : n) {
     const std::string key = kv.first.as<std::string>();
     const std::string at = where + ": " + key;
+    const std::string one = key == "modes" ? "mode" : key == "seeds" ? "seed" : key;
+    if (!seen.insert(one).second)
+      fail(where, one == key ? "'" + key + "' is given twice; keep one"
+                             : "'" + one + "' and '" + key + "' are both given; keep one");
     if (key == "name") {
       c.name = scalar(kv.second, at);
     } else if (key == "scenario") {
@@ -124,6 +129,8 @@ BenchCase parseCase(const YAML::Node& n, const std::string& where, const fs::pat
         const std::string mode = m.as<std::string>();
         if (mode != "paper" && mode != "decoupled" && mode != "map")
           fail(at, "unknown controller mode '" + mode + "' (available: paper, decoupled, map)");
+        if (std::find(c.modes.begin(), c.modes.end(), mode) != c.modes.end())
+          fail(at, "mode '" + mode + "' is listed twice (its runs would repeat each other)");
         c.modes.push_back(mode);
       }
     } else if (key == "seed" || key == "seeds") {
@@ -135,6 +142,10 @@ BenchCase parseCase(const YAML::Node& n, const std::string& where, const fs::pat
           fail(at, "expected a non-negative integer, got '" + s.as<std::string>() + "'");
         }
         if (v < 0) fail(at, "expected a non-negative integer, got " + std::to_string(v));
+        if (std::find(c.seeds.begin(), c.seeds.end(), static_cast<std::uint64_t>(v)) !=
+            c.seeds.end())
+          fail(at,
+               "seed " + std::to_string(v) + " is listed twice (its runs would repeat each other)");
         c.seeds.push_back(static_cast<std::uint64_t>(v));
       }
     } else if (key == "set") {
@@ -179,6 +190,8 @@ BenchCase parseCase(const YAML::Node& n, const std::string& where, const fs::pat
   }
   if (c.scenario.empty() == c.mesh.empty())
     fail(where, "a case names exactly one of scenario and mesh");
+  if (seen.count("base") != 0 && c.mesh.empty())
+    fail(where, "'base' (the scenario a mesh is planned from) applies to a mesh case only");
   if (c.name.empty()) c.name = fs::path(c.scenario.empty() ? c.mesh : c.scenario).stem().string();
   return c;
 }
@@ -221,8 +234,10 @@ BenchSuite parseSuite(const std::string& yaml, const std::string& path) {
   s.name = fs::path(path).stem().string();
   std::string base = defaultBase();
   const YAML::Node* cases = nullptr;
+  std::set<std::string> seen;
   for (const auto& kv : root) {
     const std::string key = kv.first.as<std::string>();
+    if (!seen.insert(key).second) fail(path, "'" + key + "' is given twice; keep one");
     if (key == "name") {
       s.name = scalar(kv.second, path + ": name");
     } else if (key == "description") {
