@@ -352,6 +352,9 @@ TEST(BenchTargets, TheTableStatesEachTargetAndTheTotals) {
   EXPECT_CONTAINS(md, "1 cases, 1 runs");
   EXPECT_CONTAINS(md, "targets: 1 met, 1 missed");
   EXPECT_CONTAINS(md, "| 0.912 |");
+  // A '|' in a case's name is escaped, not a cell's end.
+  res.runs[0].case_name = "a|b";
+  EXPECT_CONTAINS(session::benchMarkdown(res), "| a\\|b | map | 1 |");
   const nlohmann::json j = nlohmann::json::parse(session::benchJson(res));
   EXPECT_EQ(j["totals"]["targets_missed"], 1);
   EXPECT_EQ(j["runs"][0]["targets"][0]["met"], false);

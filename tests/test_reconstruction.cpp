@@ -250,7 +250,7 @@ TEST(Reconstruction, ASlowMethodIsStoppedAtTheTimeLimit) {
   c.time_limit_s = 0.05;  // far less than Poisson needs for 5000 points (~1 s)
   const rec::ReconstructionResult r = rec::reconstruct(barrelScan(), rec::Method::Poisson, c);
   EXPECT_FALSE(r.ok);
-  EXPECT_NE(r.message.find("time limit"), std::string::npos) << r.message;
+  EXPECT_NE(r.message.find("time limit of 0.05 s"), std::string::npos) << r.message;  // not 0.1
   EXPECT_LT(r.seconds, 1.0);
   EXPECT_TRUE(r.mesh.faces.empty());
 }

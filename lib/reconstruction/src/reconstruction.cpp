@@ -22,6 +22,7 @@
 #include <cstring>
 #include <initializer_list>
 #include <numeric>
+#include <sstream>
 #include <stdexcept>
 #include <unordered_map>
 
@@ -443,8 +444,11 @@ ReconstructionResult reconstruct(const OrientedPoints& input, Method method,
   const std::string what =
       methodName(method) + " on " + std::to_string(pts.points.size()) + " points";
   if (timed_out) {
-    result.message = what + " stopped at the time limit of " + fixed(config.time_limit_s, 1) +
-                     " s: raise the limit or thin the cloud";
+    result.message = what + " stopped at the time limit of " + [&] {
+      std::ostringstream limit;
+      limit << config.time_limit_s;  // 0.04, not 0.0
+      return limit.str();
+    }() + " s: raise the limit or thin the cloud";
     return finish();
   }
   if (WIFSIGNALED(wstatus)) {

@@ -464,7 +464,10 @@ std::string benchMarkdown(const BenchResult& res) {
   s += "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
        "---:|---:|---:|---:|\n";
   for (const BenchRun& r : res.runs) {
-    s += fmt::format("| {} | {} | {} | {:.1f} ", r.case_name, r.mode, r.seed, r.simulated_s);
+    // A '|' in a case's name would end its table cell: escaped, as Markdown tables want it.
+    std::string name;
+    for (const char ch : r.case_name) name += ch == '|' ? std::string("\\|") : std::string(1, ch);
+    s += fmt::format("| {} | {} | {} | {:.1f} ", name, r.mode, r.seed, r.simulated_s);
     for (const char* k : {"standoff_rms_mm", "orientation_rms_deg", "map_normal_rms_deg",
                           "world_error_mean_mm", "drift_final_mm"})
       s += "| " + cell(r.metric(k), "{:.2f}") + " ";

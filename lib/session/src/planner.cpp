@@ -153,7 +153,9 @@ Path arcAlongOneFace(const scene::Scene& world, const Eigen::AlignedBox3d& box, 
   }
   if (points.size() < 3)
     throw std::runtime_error(
-        fmt::format("no side of the mesh '{}' faces a level sensor at z {:.3f} m", mesh_path, z));
+        fmt::format("no side of the mesh '{}' faces a level sensor at z {:.3f} m (if it is closed, "
+                    "its faces may be wound inside out: their normals point in)",
+                    mesh_path, z));
 
   // Kasa's algebraic circle fit: x^2 + y^2 + a x + b y + c = 0 in the least-squares sense.
   Eigen::MatrixXd A(points.size(), 3);
