@@ -14,9 +14,12 @@ struct Result {
   std::string output;  // stdout and stderr together
 };
 
-// Runs in `folder` (default: the source tree, so that relative paths such as meshes/ resolve).
-inline Result runSurfmap(const std::string& args, const std::string& folder = SURFMAP_SOURCE_DIR) {
-  const std::string cmd = "cd '" + folder + "' && '" + SURFMAP_EXE + "' " + args + " 2>&1";
+// Runs in `folder` (default: the source tree, so that relative paths such as meshes/ resolve),
+// after the shell commands `before` where given (such as a ulimit).
+inline Result runSurfmap(const std::string& args, const std::string& folder = SURFMAP_SOURCE_DIR,
+                         const std::string& before = "") {
+  const std::string cmd = "cd '" + folder + "' && " + (before.empty() ? "" : before + " && ") +
+                          "'" + SURFMAP_EXE + "' " + args + " 2>&1";
   Result r;
   FILE* p = popen(cmd.c_str(), "r");
   std::array<char, 4096> buf{};

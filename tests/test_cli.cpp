@@ -5,6 +5,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cctype>
 #include <chrono>
 #include <cmath>
@@ -391,6 +392,33 @@ TEST(Cli, MeshCommand) {
       "mesh sphere --segments 1048576 --rings 1048576 -o '" + (d / "h.ply").string() + "'",
       "more than 20 million vertices");
   EXPECT_FALSE(fs::exists(d / "h.ply"));
+}
+
+// A file that is being written and cannot be: a non-zero exit, one line with the file and the
+// cause, and the file that was there before kept. Writes past `ulimit -f` fail with EFBIG (SIGXFSZ
+// ignored) as they do on a full disk with ENOSPC, and also for root.
+TEST(Cli, AMeshThatCannotBeWrittenLeavesTheOldFile) {
+  const fs::path d = scratch("limit");
+  for (const std::string name : {"b.ply", "b.obj", "b.stl"}) {
+    const std::string path = (d / name).string();
+    ASSERT_EQ(surfmap("mesh box -o '" + path + "'").code, 0);
+    std::ifstream f(path, std::ios::binary);
+    const std::string old((std::istreambuf_iterator<char>(f)), {});
+    const Result r = surfmap_test::runSurfmap("mesh barrel -o '" + path + "'", SURFMAP_SOURCE_DIR,
+                                              "trap '' XFSZ && ulimit -f 64");  // 32 kB, barrel 240
+    EXPECT_NE(r.code, 0) << name;
+    EXPECT_EQ(lines(r.output), 1) << r.output;
+    EXPECT_NE(r.output.find("cannot write mesh '" + path + "': File too large"), std::string::npos)
+        << r.output;
+    std::ifstream g(path, std::ios::binary);
+    EXPECT_TRUE(std::string((std::istreambuf_iterator<char>(g)), {}) == old) << name << " changed";
+  }
+  // Only the old files (and the old .mtl): no temporary, no new side file.
+  std::vector<std::string> left;
+  for (const fs::directory_entry& e : fs::directory_iterator(d))
+    left.push_back(e.path().filename().string());
+  std::sort(left.begin(), left.end());
+  EXPECT_EQ(left, (std::vector<std::string>{"b.mtl", "b.obj", "b.ply", "b.stl"}));
 }
 
 TEST(Cli, MeshRunMapsTheSphereAndContinues) {

@@ -4,11 +4,15 @@
 #include <CGAL/Simple_cartesian.h>
 #include <CGAL/Surface_mesh.h>
 #include <gtest/gtest.h>
+#include <sys/resource.h>
 
+#include <cerrno>
 #include <cmath>
+#include <csignal>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <map>
 #include <random>
 #include <thread>
@@ -290,6 +294,67 @@ TEST(MeshIo, RoundTripEveryFormat) {
   EXPECT_TRUE(fs::exists(dir.path / "barrel.bin"));
   for (const fs::directory_entry& e : fs::directory_iterator(dir.path))
     EXPECT_EQ(e.path().string().find(".tmp-"), std::string::npos) << e.path();
+}
+
+// A write that fails part-way through, as on a full disk. Writes past RLIMIT_FSIZE fail with
+// EFBIG (SIGXFSZ ignored), which holds for root too, unlike a read-only folder.
+class FileSizeLimit {
+ public:
+  explicit FileSizeLimit(rlim_t bytes) {
+    getrlimit(RLIMIT_FSIZE, &old_);
+    old_handler_ = std::signal(SIGXFSZ, SIG_IGN);
+    rlimit limit = old_;
+    limit.rlim_cur = bytes;
+    setrlimit(RLIMIT_FSIZE, &limit);
+  }
+  ~FileSizeLimit() {
+    setrlimit(RLIMIT_FSIZE, &old_);
+    std::signal(SIGXFSZ, old_handler_);
+  }
+
+ private:
+  rlimit old_{};
+  void (*old_handler_)(int) = nullptr;
+};
+
+TEST(MeshIo, AWriteThatFailsLeavesNoFileAndKeepsTheOldOne) {
+  // assimp's PLY, OBJ and STL writers reported success for a truncated file.
+  const TempDir dir;
+  const TriangleMesh big = makeShape("barrel");  // every format over 200 kB
+  for (const std::string ext : {"ply", "obj", "stl", "glb", "gltf"}) {
+    SCOPED_TRACE(ext);
+    const fs::path sub = dir.path / ext;
+    fs::create_directories(sub);
+    const std::string path = (sub / ("mesh." + ext)).string();
+    saveMesh(makeShape("box"), path);  // the old file, well under the limit
+    std::map<fs::path, std::string> before;
+    for (const fs::directory_entry& e : fs::directory_iterator(sub)) {
+      std::ifstream f(e.path(), std::ios::binary);
+      before[e.path()] = std::string((std::istreambuf_iterator<char>(f)), {});
+    }
+    std::string message = "no error";
+    {
+      const FileSizeLimit limit(16 * 1024);
+      try {
+        saveMesh(big, path);
+      } catch (const std::runtime_error& e) {
+        message = e.what();
+      }
+    }
+    EXPECT_NE(message.find("cannot write mesh '" + path + "'"), std::string::npos) << message;
+    EXPECT_NE(message.find(std::strerror(EFBIG)), std::string::npos) << message;
+    if (ext == "gltf") {  // the .gltf is written, its .bin is not: the side file is named
+      EXPECT_NE(message.find("mesh.bin"), std::string::npos) << message;
+    }
+    // The old file and its side files as they were, nothing else: no temporary, no new .mtl.
+    std::map<fs::path, std::string> after;
+    for (const fs::directory_entry& e : fs::directory_iterator(sub)) {
+      std::ifstream f(e.path(), std::ios::binary);
+      after[e.path()] = std::string((std::istreambuf_iterator<char>(f)), {});
+    }
+    EXPECT_TRUE(after == before);
+    EXPECT_EQ(loadMesh(path).faces.size(), 12u);
+  }
 }
 
 TEST(MeshIo, ErrorColourScale) {

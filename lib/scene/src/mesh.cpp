@@ -1,6 +1,7 @@
 // Mesh import/export through assimp. OFF is written here: assimp 5.2 reads OFF but has no exporter.
 #include "surfmap/scene/mesh.hpp"
 
+#include <assimp/config.h>
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
 #include <unistd.h>
@@ -9,8 +10,10 @@
 #include <assimp/Exporter.hpp>
 #include <assimp/Importer.hpp>
 #include <cctype>
+#include <cerrno>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -105,6 +108,26 @@ std::unique_ptr<aiScene> toAiScene(const TriangleMesh& mesh, bool per_face_verti
   return scene;
 }
 
+// Writes the bytes to `file`, checking every write, the flush and the close; throws the cause
+// (errno's text) on a failure. Written here because assimp's own file writer ignores failed
+// writes: on a full disk Exporter::Export returned AI_SUCCESS for a truncated PLY, OBJ or STL.
+void writeChecked(const fs::path& file, const void* data, std::size_t size) {
+  int err = 0;  // the first failure's errno, or -1 where the failing call set none
+  const auto check = [&err](bool ok) {
+    if (!ok && err == 0) err = errno != 0 ? errno : -1;
+    errno = 0;
+  };
+  errno = 0;
+  std::FILE* out = std::fopen(file.c_str(), "wb");
+  check(out != nullptr);
+  if (out) {
+    check(size == 0 || std::fwrite(data, 1, size, out) == size);
+    check(err != 0 || std::fflush(out) == 0);
+    check(std::fclose(out) == 0);  // the last buffered bytes may fail only here
+  }
+  if (err != 0) throw std::runtime_error(err > 0 ? std::strerror(err) : "write failed");
+}
+
 void writeOff(const TriangleMesh& mesh, const fs::path& file) {
   std::ofstream out(file);
   out.precision(std::numeric_limits<double>::max_digits10);
@@ -139,18 +162,38 @@ TriangleMesh plySafe(const TriangleMesh& mesh) {
   return out;
 }
 
-void exportWithAssimp(const TriangleMesh& mesh, const char* id, const fs::path& file) {
+// Exports to memory and writes the file (and the side files OBJ and glTF name from it: .mtl,
+// .bin) into `folder` with checked writes. The blob's base name is the file's own name, so the
+// bytes, the names of the side files included, are those Exporter::Export would write.
+void exportWithAssimp(const TriangleMesh& mesh, const char* id, const fs::path& folder,
+                      const std::string& filename) {
   Assimp::Exporter exporter;
+  Assimp::ExportProperties properties;
+  properties.SetPropertyString(AI_CONFIG_EXPORT_BLOB_NAME, filename);
   const auto scene = toAiScene(mesh, std::string(id) == "stlb");
-  if (exporter.Export(scene.get(), id, file.string()) != AI_SUCCESS)
-    throw std::runtime_error(oneLine(exporter.GetErrorString()));
+  const aiExportDataBlob* blob = exporter.ExportToBlob(scene.get(), id, 0u, &properties);
+  if (!blob) throw std::runtime_error(oneLine(exporter.GetErrorString()));
+  for (; blob; blob = blob->next) {
+    const std::string name = blob->name.C_Str();
+    // Each blob is named as the exporter would have opened it, beside the main file.
+    if (name.empty() || name.find_first_of("/\\") != std::string::npos)
+      throw std::runtime_error("assimp named an output file '" + name + "'");
+    try {
+      writeChecked(folder / name, blob->data, blob->size);
+    } catch (const std::exception& e) {
+      if (name == filename) throw;
+      throw std::runtime_error(name + ": " + e.what());  // a side file: say which
+    }
+  }
 }
 
 void writeFile(const TriangleMesh& mesh, const char* id, const fs::path& file) {
   if (std::string(id) == "off") return writeOff(mesh, file);
+  const fs::path folder = file.parent_path();
+  const std::string name = file.filename().string();
   if (std::string(id) == "plyb" && plyMisread(mesh, 0))
-    return exportWithAssimp(plySafe(mesh), id, file);
-  exportWithAssimp(mesh, id, file);
+    return exportWithAssimp(plySafe(mesh), id, folder, name);
+  exportWithAssimp(mesh, id, folder, name);
 }
 
 // Every mesh of the scene in one TriangleMesh; points and lines (which survive triangulation)
