@@ -321,7 +321,7 @@ TEST(MeshIo, AWriteThatFailsLeavesNoFileAndKeepsTheOldOne) {
   // assimp's PLY, OBJ and STL writers reported success for a truncated file.
   const TempDir dir;
   const TriangleMesh big = makeShape("barrel");  // every format over 200 kB
-  for (const std::string ext : {"ply", "obj", "stl", "glb", "gltf"}) {
+  for (const std::string ext : {"ply", "obj", "stl", "glb", "gltf", "off"}) {
     SCOPED_TRACE(ext);
     const fs::path sub = dir.path / ext;
     fs::create_directories(sub);
@@ -355,6 +355,29 @@ TEST(MeshIo, AWriteThatFailsLeavesNoFileAndKeepsTheOldOne) {
     EXPECT_TRUE(after == before);
     EXPECT_EQ(loadMesh(path).faces.size(), 12u);
   }
+}
+
+TEST(MeshIo, VertexValuesThatCannotBeWrittenSayWhy) {
+  const TempDir dir;
+  const std::string path = (dir.path / "error.ply").string();
+  const TriangleMesh box = makeShape("box");
+  saveMeshWithVertexValues(box, std::vector<double>(box.vertices.size(), 0.0), 0.005, path);
+  const auto old_size = fs::file_size(path);
+  const TriangleMesh big = makeShape("barrel");
+  std::string message = "no error";
+  {
+    const FileSizeLimit limit(16 * 1024);
+    try {
+      saveMeshWithVertexValues(big, std::vector<double>(big.vertices.size(), 0.0), 0.005, path);
+    } catch (const std::runtime_error& e) {
+      message = e.what();
+    }
+  }
+  EXPECT_NE(message.find("cannot write mesh '" + path + "': " + std::strerror(EFBIG)),
+            std::string::npos)
+      << message;
+  EXPECT_EQ(fs::file_size(path), old_size);
+  EXPECT_EQ(std::distance(fs::directory_iterator(dir.path), fs::directory_iterator()), 1);
 }
 
 TEST(MeshIo, ErrorColourScale) {

@@ -16,9 +16,9 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <limits>
 #include <memory>
+#include <sstream>
 #include <stdexcept>
 
 namespace surfmap::scene {
@@ -129,15 +129,15 @@ void writeChecked(const fs::path& file, const void* data, std::size_t size) {
 }
 
 void writeOff(const TriangleMesh& mesh, const fs::path& file) {
-  std::ofstream out(file);
+  std::ostringstream out;
   out.precision(std::numeric_limits<double>::max_digits10);
   out << "OFF\n" << mesh.vertices.size() << ' ' << mesh.faces.size() << " 0\n";
   for (const Eigen::Vector3d& v : mesh.vertices)
     out << v.x() << ' ' << v.y() << ' ' << v.z() << '\n';
   for (const Eigen::Vector3i& f : mesh.faces)
     out << "3 " << f[0] << ' ' << f[1] << ' ' << f[2] << '\n';
-  out.close();
-  if (!out) throw std::runtime_error("write failed");
+  const std::string text = out.str();
+  writeChecked(file, text.data(), text.size());
 }
 
 // assimp 5.2 drops a '\n' right after a binary PLY header (assimp issue #5341), misreading the
@@ -364,15 +364,12 @@ void saveMeshWithVertexValues(const TriangleMesh& mesh, const std::vector<double
     for (int k = 0; k < 3; ++k) put(static_cast<std::int32_t>(f[k]));
   }
   const std::string tmp = path + ".tmp-" + std::to_string(::getpid());
-  {
-    std::ofstream file(tmp, std::ios::binary);
-    file.write(out.data(), static_cast<std::streamsize>(out.size()));
-    file.close();  // a flush that fails at close is a failed write too
-    if (!file) {
-      std::error_code ec;
-      fs::remove(tmp, ec);
-      throw fail("the file cannot be written");
-    }
+  try {
+    writeChecked(tmp, out.data(), out.size());
+  } catch (const std::exception& e) {
+    std::error_code ec;
+    fs::remove(tmp, ec);
+    throw fail(e.what());
   }
   std::error_code ec;
   fs::rename(tmp, path, ec);
