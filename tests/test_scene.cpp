@@ -9,6 +9,7 @@
 #include <cerrno>
 #include <cmath>
 #include <csignal>
+#include <cstdint>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -296,6 +297,8 @@ TEST(MeshIo, RoundTripEveryFormat) {
     EXPECT_EQ(e.path().string().find(".tmp-"), std::string::npos) << e.path();
 }
 
+namespace {
+
 // A write that fails part-way through, as on a full disk. Writes past RLIMIT_FSIZE fail with
 // EFBIG (SIGXFSZ ignored), which holds for root too, unlike a read-only folder.
 class FileSizeLimit {
@@ -316,6 +319,8 @@ class FileSizeLimit {
   rlimit old_{};
   void (*old_handler_)(int) = nullptr;
 };
+
+}  // namespace
 
 TEST(MeshIo, AWriteThatFailsLeavesNoFileAndKeepsTheOldOne) {
   // assimp's PLY, OBJ and STL writers reported success for a truncated file.
@@ -470,6 +475,87 @@ TEST(MeshIo, ErrorsNameTheFile) {
   }
   EXPECT_THROW(saveMesh(makeBox(1, 1, 1), (dir.path / "no" / "box.ply").string()),
                std::runtime_error);
+}
+
+namespace {
+
+// A glTF of one unit square (z = 0, facing +z) that the nodes place: `nodes` is the JSON array of
+// nodes, `roots` the scene's. Each node with "mesh": 0 holds a copy.
+std::string squareGltf(const fs::path& dir, const std::string& name, const std::string& nodes,
+                       const std::string& roots = "[0]") {
+  const float positions[12] = {0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0};
+  const std::uint32_t indices[6] = {0, 1, 2, 0, 2, 3};
+  std::ofstream bin(dir / (name + ".bin"), std::ios::binary);
+  bin.write(reinterpret_cast<const char*>(positions), sizeof positions);
+  bin.write(reinterpret_cast<const char*>(indices), sizeof indices);
+  const std::string path = (dir / (name + ".gltf")).string();
+  std::ofstream(path) << R"({"asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": )"
+                      << roots << R"(}], "nodes": )" << nodes << R"(,
+    "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1}]}],
+    "accessors": [
+      {"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3",
+       "min": [0, 0, 0], "max": [1, 1, 0]},
+      {"bufferView": 1, "componentType": 5125, "count": 6, "type": "SCALAR"}],
+    "bufferViews": [{"buffer": 0, "byteOffset": 0, "byteLength": 48},
+                    {"buffer": 0, "byteOffset": 48, "byteLength": 24}],
+    "buffers": [{"byteLength": 72, "uri": ")"
+                      << name << R"(.bin"}]})";
+  return path;
+}
+
+double area(const TriangleMesh& m) {
+  double a = 0.0;
+  for (const Eigen::Vector3i& f : m.faces)
+    a += 0.5 *
+         (m.vertices[f[1]] - m.vertices[f[0]]).cross(m.vertices[f[2]] - m.vertices[f[0]]).norm();
+  return a;
+}
+
+}  // namespace
+
+TEST(MeshIo, NodeTransformsAreAppliedHoweverSmall) {
+  // assimp's PreTransformVertices took transforms within 1 % of identity for identity.
+  const TempDir dir;
+  for (const auto load : {&loadMesh, &loadPointsOrMesh}) {
+    const TriangleMesh up =
+        load(squareGltf(dir.path, "up", R"([{"mesh": 0, "translation": [0, 0, 0.002]}])"));
+    ASSERT_EQ(up.vertices.size(), 4u);
+    for (const Vector3d& v : up.vertices) EXPECT_NEAR(v.z(), 0.002, 1e-9);
+
+    const TriangleMesh scaled =
+        load(squareGltf(dir.path, "scaled", R"([{"mesh": 0, "scale": [1.005, 1.005, 1.005]}])"));
+    EXPECT_NEAR(area(scaled), 1.005 * 1.005, 1e-6);
+
+    // A parent's transform and its child's, 1 mm each.
+    const TriangleMesh nested = load(squareGltf(dir.path, "nested",
+                                                R"([{"children": [1], "translation": [0, 0, 0.001]},
+            {"mesh": 0, "translation": [0, 0, 0.001]}])"));
+    for (const Vector3d& v : nested.vertices) EXPECT_NEAR(v.z(), 0.002, 1e-9);
+
+    // One mesh placed by two nodes: both copies, each where its node puts it.
+    const TriangleMesh twice = load(squareGltf(
+        dir.path, "twice",
+        R"([{"children": [1, 2]}, {"mesh": 0}, {"mesh": 0, "translation": [0, 0, 0.003]}])"));
+    ASSERT_EQ(twice.vertices.size(), 8u);
+    ASSERT_EQ(twice.faces.size(), 4u);
+    int low = 0, high = 0;
+    for (const Vector3d& v : twice.vertices) {
+      low += std::abs(v.z()) < 1e-9;
+      high += std::abs(v.z() - 0.003) < 1e-9;
+    }
+    EXPECT_EQ(low, 4);
+    EXPECT_EQ(high, 4);
+
+    // A mirror keeps the faces facing the way they did (+z): the winding is reversed with it.
+    const TriangleMesh mirrored =
+        load(squareGltf(dir.path, "mirrored", R"([{"mesh": 0, "scale": [-1, 1, 1]}])"));
+    EXPECT_NEAR(bounds(mirrored).min().x(), -1.0, 1e-9);
+    for (const Eigen::Vector3i& f : mirrored.faces) {
+      const Vector3d n = (mirrored.vertices[f[1]] - mirrored.vertices[f[0]])
+                             .cross(mirrored.vertices[f[2]] - mirrored.vertices[f[0]]);
+      EXPECT_GT(n.z(), 0.0);
+    }
+  }
 }
 
 TEST(MeshIo, CommittedMeshesMatchTheGenerators) {

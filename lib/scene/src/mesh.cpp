@@ -1,6 +1,7 @@
 // Mesh import/export through assimp. OFF is written here: assimp 5.2 reads OFF but has no exporter.
 #include "surfmap/scene/mesh.hpp"
 
+#include <assimp/SceneCombiner.h>
 #include <assimp/config.h>
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
@@ -20,6 +21,7 @@
 #include <memory>
 #include <sstream>
 #include <stdexcept>
+#include <vector>
 
 namespace surfmap::scene {
 namespace {
@@ -196,6 +198,66 @@ void writeFile(const TriangleMesh& mesh, const char* id, const fs::path& file) {
   exportWithAssimp(mesh, id, folder, name);
 }
 
+// The importer's scene, to change between post-processing steps as the steps themselves do. It
+// is allocated non-const; the importer hands it out as const only.
+aiScene* ownScene(const Assimp::Importer& importer) {
+  return const_cast<aiScene*>(importer.GetScene());
+}
+
+// Moves every node's transform into the positions of its meshes and leaves the nodes at identity,
+// so that PreTransformVertices, which runs next, only merges the meshes. Left to it, the
+// transforms within 1 % of identity (aiMatrix4x4::IsIdentity's epsilon) are dropped: a node 2 mm
+// up or scaled by 1.005 read as if it were not moved. A mesh that several nodes place is copied
+// for each further node; a mirroring transform reverses the winding so that faces keep facing
+// out. Only positions are read from the scene, so normals and tangents are left as they are.
+void applyNodeTransforms(aiScene* scene) {
+  struct Instance {
+    aiNode* node;
+    unsigned int slot;  // in node->mMeshes
+    aiMatrix4x4 world;
+  };
+  std::vector<Instance> instances;
+  const auto collect = [&instances](const auto& self, aiNode* node,
+                                    const aiMatrix4x4& parent) -> void {
+    const aiMatrix4x4 world = parent * node->mTransformation;
+    node->mTransformation = aiMatrix4x4();
+    for (unsigned int i = 0; i < node->mNumMeshes; ++i) instances.push_back({node, i, world});
+    for (unsigned int i = 0; i < node->mNumChildren; ++i) self(self, node->mChildren[i], world);
+  };
+  if (scene->mRootNode) collect(collect, scene->mRootNode, aiMatrix4x4());
+
+  // Copies first, from meshes not transformed yet; each instance then owns its mesh.
+  std::vector<aiMesh*> meshes(scene->mMeshes, scene->mMeshes + scene->mNumMeshes);
+  std::vector<bool> placed(meshes.size(), false);
+  for (const Instance& in : instances) {
+    unsigned int& index = in.node->mMeshes[in.slot];
+    if (!placed[index]) {
+      placed[index] = true;
+      continue;
+    }
+    aiMesh* copy = nullptr;
+    Assimp::SceneCombiner::Copy(&copy, meshes[index]);
+    index = static_cast<unsigned int>(meshes.size());
+    meshes.push_back(copy);
+  }
+  if (meshes.size() > scene->mNumMeshes) {
+    auto* array = new aiMesh*[meshes.size()];  // the scene deletes it with delete[]
+    std::copy(meshes.begin(), meshes.end(), array);
+    delete[] scene->mMeshes;
+    scene->mMeshes = array;
+    scene->mNumMeshes = static_cast<unsigned int>(meshes.size());
+  }
+
+  for (const Instance& in : instances) {
+    if (in.world == aiMatrix4x4()) continue;  // exactly identity: the positions as read
+    aiMesh* m = scene->mMeshes[in.node->mMeshes[in.slot]];
+    for (unsigned int v = 0; v < m->mNumVertices; ++v) m->mVertices[v] = in.world * m->mVertices[v];
+    if (in.world.Determinant() < 0)
+      for (unsigned int f = 0; f < m->mNumFaces; ++f)
+        std::reverse(m->mFaces[f].mIndices, m->mFaces[f].mIndices + m->mFaces[f].mNumIndices);
+  }
+}
+
 // Every mesh of the scene in one TriangleMesh; points and lines (which survive triangulation)
 // keep their vertices but give no faces.
 TriangleMesh merged(const aiScene* scene, const std::string& path) {
@@ -235,12 +297,19 @@ TriangleMesh loadMesh(const std::string& path) {
                               aiComponent_NORMALS | aiComponent_TANGENTS_AND_BITANGENTS |
                                   aiComponent_COLORS | aiComponent_TEXCOORDS |
                                   aiComponent_BONEWEIGHTS);
-  const aiScene* scene = importer.ReadFile(
-      path, aiProcess_ValidateDataStructure | aiProcess_Triangulate | aiProcess_RemoveComponent |
-                aiProcess_JoinIdenticalVertices | aiProcess_PreTransformVertices);
-  if (!scene)
-    throw std::runtime_error("cannot read mesh " + quoted(path) + ": " +
-                             oneLine(importer.GetErrorString()));
+  // The node transforms are applied between the steps assimp runs before PreTransformVertices
+  // and those it runs after it, so the steps and their order are assimp's own.
+  const auto fail = [&] {
+    return std::runtime_error("cannot read mesh " + quoted(path) + ": " +
+                              oneLine(importer.GetErrorString()));
+  };
+  const aiScene* scene =
+      importer.ReadFile(path, aiProcess_ValidateDataStructure | aiProcess_RemoveComponent);
+  if (!scene) throw fail();
+  applyNodeTransforms(ownScene(importer));
+  scene = importer.ApplyPostProcessing(aiProcess_PreTransformVertices | aiProcess_Triangulate |
+                                       aiProcess_JoinIdenticalVertices);
+  if (!scene) throw fail();
 
   TriangleMesh mesh = merged(scene, path);
   if (mesh.faces.empty()) throw std::runtime_error("mesh " + quoted(path) + " has no triangles");
@@ -265,8 +334,10 @@ TriangleMesh loadPointsOrMesh(const std::string& path) {
   for (unsigned int i = 0; i < scene->mNumMeshes; ++i)
     has_faces |= scene->mMeshes[i]->mNumFaces > 0;
   if (has_faces) {
-    scene = importer.ApplyPostProcessing(aiProcess_ValidateDataStructure | aiProcess_Triangulate |
-                                         aiProcess_PreTransformVertices);
+    scene = importer.ApplyPostProcessing(aiProcess_ValidateDataStructure);
+    if (!scene) throw fail();
+    applyNodeTransforms(ownScene(importer));  // see loadMesh
+    scene = importer.ApplyPostProcessing(aiProcess_PreTransformVertices | aiProcess_Triangulate);
     if (!scene) throw fail();
   }
   return merged(scene, path);
