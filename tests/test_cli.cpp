@@ -538,6 +538,14 @@ TEST(Cli, EvaluateIdenticalMeshesScoresOne) {
   EXPECT_NE(missing_truth.code, 0);
   EXPECT_TRUE(fs::is_empty(later)) << "left behind by the output check";
 
+  // A corrupt OFF is refused as a corrupt OBJ is, with the index at fault, not scored.
+  std::ofstream(d / "bad.off") << "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 7\n";
+  for (const std::string& args :
+       {"evaluate '" + (d / "bad.off").string() + "' --truth meshes/box.ply",
+        "evaluate meshes/box.ply --truth '" + (d / "bad.off").string() + "'"})
+    expectOneLineError(args,
+                       (d / "bad.off").string() + "': OFF: line 6: vertex index 7 is out of range");
+
   std::ofstream(d / "empty.csv") << "xs_m,ys_m,zs_m\n";
   const Result empty =
       surfmap("evaluate '" + (d / "empty.csv").string() + "' --truth meshes/barrel.ply");

@@ -558,6 +558,38 @@ TEST(MeshIo, NodeTransformsAreAppliedHoweverSmall) {
   }
 }
 
+TEST(MeshIo, AnOffFaceIndexingAMissingVertexIsRefused) {
+  // assimp's OFF reader used the last vertex instead, and 0 for an index that is not there.
+  const TempDir dir;
+  const std::string past = (dir.path / "past.off").string();
+  const std::string missing = (dir.path / "missing.off").string();
+  const std::string renamed = (dir.path / "past.mesh3d").string();  // read as OFF by its content
+  std::ofstream(past) << "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 7\n";
+  std::ofstream(missing) << "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1\n";
+  fs::copy_file(past, renamed);
+  for (const auto load : {&loadMesh, &loadPointsOrMesh})
+    for (const auto& [path, what] :
+         {std::pair{past, "line 6: vertex index 7 is out of range (3 vertices, 0 to 2)"},
+          {missing, "line 6: a face of 3 vertices lists 2 vertex indices"},
+          {renamed, "vertex index 7"}}) {
+      std::string message = "no error";
+      try {
+        load(path);
+      } catch (const std::runtime_error& e) {
+        message = e.what();
+      }
+      EXPECT_NE(message.find("'" + path + "'"), std::string::npos) << message;
+      EXPECT_NE(message.find(what), std::string::npos) << message;
+      EXPECT_EQ(message.find('\n'), std::string::npos) << message;
+    }
+  // The rest of what assimp reads still reads: comments, blank and CRLF lines, a face colour.
+  const std::string ok = (dir.path / "ok.off").string();
+  std::ofstream(ok) << "# made by hand\nOFF\r\n# counts\n4 2 0\r\n0 0 0\r\n1 0 0\r\n\r\n1 1 0\n"
+                       "0 1 0\n3 0 1 2 255 0 0\n3  0\t2 3\n";
+  EXPECT_EQ(loadMesh(ok).faces.size(), 2u);
+  EXPECT_EQ(loadMesh(ok).vertices.size(), 4u);
+}
+
 TEST(MeshIo, CommittedMeshesMatchTheGenerators) {
   for (const std::string& name : shapeNames()) {
     SCOPED_TRACE(name);

@@ -17,6 +17,8 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <limits>
 #include <memory>
 #include <sstream>
@@ -258,6 +260,95 @@ void applyNodeTransforms(aiScene* scene) {
   }
 }
 
+// Whether assimp's OFF reader read the scene (it names the root node so), whatever the file's
+// extension.
+bool readAsOff(const aiScene* scene) {
+  return scene->mRootNode && std::strcmp(scene->mRootNode->mName.C_Str(), "<OFFRoot>") == 0;
+}
+
+// assimp's OFF reader replaces a face's vertex index past the last vertex by the last vertex and
+// reads a missing or non-numeric one as 0, so a corrupt file loads as a different mesh (its OBJ
+// reader refuses the same fault). Nothing in the scene shows it; only a message to assimp's
+// logger does, which is one for the whole process and names neither the index nor the line. So
+// the face lines are read again here, as assimp 5.2 reads them (the header and its counts, one
+// line per vertex, one per face), and the first bad index is described with its line; "" when
+// there is none.
+std::string offIndexError(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::string text((std::istreambuf_iterator<char>(in)), {});
+  // assimp drops a UTF-8 byte order mark too.
+  if (text.rfind("\xEF\xBB\xBF", 0) == 0) text.erase(0, 3);
+  const char* c = text.c_str();  // '\0'-terminated, as assimp's buffer is
+  const auto space = [](char ch) { return ch == ' ' || ch == '\t'; };
+  const auto lineEnd = [](char ch) { return ch == '\0' || ch == '\r' || ch == '\n' || ch == '\f'; };
+  // Spaces, line ends and comment lines, between the header's tokens.
+  const auto skipBlank = [&c, &space] {
+    while (space(*c) || *c == '\r' || *c == '\n') ++c;
+    while (*c == '#') {
+      while (*c != '\0' && *c != '\r' && *c != '\n') ++c;
+      while (space(*c) || *c == '\r' || *c == '\n') ++c;
+    }
+  };
+  const auto number = [](const char*& p) {
+    unsigned long long v = 0;
+    for (; *p >= '0' && *p <= '9'; ++p) v = std::min(v * 10 + unsigned(*p - '0'), 1ull << 40);
+    return v;
+  };
+
+  // "[ST][C][N][4][n]OFF", then the dimension after "n", the vertex, face and edge counts.
+  skipBlank();
+  if (c[0] == 'S' && c[1] == 'T') c += 2;
+  for (const char prefix : {'C', 'N', '4'})
+    if (*c == prefix) ++c;
+  const bool dimension = *c == 'n';
+  if (dimension) ++c;
+  if (std::strncmp(c, "OFF", 3) == 0) c += 3;
+  skipBlank();
+  if (dimension) {
+    number(c);
+    skipBlank();
+  }
+  const unsigned long long vertices = number(c);
+  skipBlank();
+  const unsigned long long faces = number(c);
+  skipBlank();
+  number(c);
+  skipBlank();
+
+  // Then one line per vertex and one per face. A line is at most 4096 characters (assimp's
+  // buffer), the rest is read as the next one; empty lines are skipped.
+  const auto nextLine = [&c, &lineEnd] {
+    const char* begin = c;
+    while (!lineEnd(*c) && c - begin < 4096) ++c;
+    const std::pair<const char*, const char*> line{begin, c};
+    while (*c != '\0' && lineEnd(*c)) ++c;
+    return line;
+  };
+  for (unsigned long long i = 0; i < vertices && *c != '\0'; ++i) nextLine();
+  for (unsigned long long i = 0; i < faces && *c != '\0'; ++i) {
+    const auto [begin, end] = nextLine();
+    const auto where = [&text, begin = begin] {
+      return "OFF: line " + std::to_string(1 + std::count(text.c_str(), begin, '\n')) + ": ";
+    };
+    const char* p = begin;
+    while (space(*p)) ++p;
+    const unsigned long long count = number(p);
+    if (count < 1 || count > 9) continue;  // assimp skips such a face
+    for (unsigned long long k = 0; k < count; ++k) {
+      while (p < end && space(*p)) ++p;
+      const char* digits = p;
+      const unsigned long long index = number(p);
+      if (p == digits || p > end)
+        return where() + "a face of " + std::to_string(count) + " vertices lists " +
+               std::to_string(k) + " vertex indices";
+      if (index >= vertices)
+        return where() + "vertex index " + std::to_string(index) + " is out of range (" +
+               std::to_string(vertices) + " vertices, 0 to " + std::to_string(vertices - 1) + ")";
+    }
+  }
+  return "";
+}
+
 // Every mesh of the scene in one TriangleMesh; points and lines (which survive triangulation)
 // keep their vertices but give no faces.
 TriangleMesh merged(const aiScene* scene, const std::string& path) {
@@ -306,6 +397,8 @@ TriangleMesh loadMesh(const std::string& path) {
   const aiScene* scene =
       importer.ReadFile(path, aiProcess_ValidateDataStructure | aiProcess_RemoveComponent);
   if (!scene) throw fail();
+  if (const std::string bad = readAsOff(scene) ? offIndexError(path) : ""; !bad.empty())
+    throw std::runtime_error("cannot read mesh " + quoted(path) + ": " + bad);
   applyNodeTransforms(ownScene(importer));
   scene = importer.ApplyPostProcessing(aiProcess_PreTransformVertices | aiProcess_Triangulate |
                                        aiProcess_JoinIdenticalVertices);
@@ -330,6 +423,8 @@ TriangleMesh loadPointsOrMesh(const std::string& path) {
                               oneLine(importer.GetErrorString()));
   };
   if (!scene) throw fail();
+  if (const std::string bad = readAsOff(scene) ? offIndexError(path) : ""; !bad.empty())
+    throw std::runtime_error("cannot read " + quoted(path) + ": " + bad);
   bool has_faces = false;
   for (unsigned int i = 0; i < scene->mNumMeshes; ++i)
     has_faces |= scene->mMeshes[i]->mNumFaces > 0;

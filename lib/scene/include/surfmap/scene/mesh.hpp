@@ -17,7 +17,8 @@ struct TriangleMesh {
 // Loads any mesh format assimp reads (OBJ, STL, PLY, OFF, glTF/GLB, ...), all meshes of the file
 // placed by its node transforms (exactly, however small) and merged, triangulated, identical
 // vertices joined. Throws std::runtime_error with a message naming the file when it is missing,
-// empty, unreadable or holds no triangles.
+// empty, unreadable (an OFF face indexing a vertex it does not have included) or holds no
+// triangles.
 TriangleMesh loadMesh(const std::string& path);
 
 // Like loadMesh, but a file of points only (a PLY without faces, such as a run's points.ply) is
