@@ -28,6 +28,23 @@ std::string describe(const Eigen::Vector3d& v) {
 }
 
 void runMesh(const MeshOptions& opt) {
+  // An option the shape cannot use is refused, not ignored; a count too coarse for a solid is
+  // refused with the least that is one, rather than failing on the empty mesh it would give.
+  const std::optional<scene::ShapeResolution> least = scene::minimumResolution(opt.shape);
+  if (!least && (opt.segments || opt.rings)) {
+    const std::string given = opt.segments && opt.rings ? "--segments and --rings do"
+                              : opt.segments            ? "--segments does"
+                                                        : "--rings does";
+    throw std::runtime_error(given + " not apply to the " + opt.shape +
+                             ", which has no resolution");
+  }
+  if (least && opt.segments && *opt.segments < least->segments)
+    throw std::runtime_error("--segments " + std::to_string(*opt.segments) + ": the " + opt.shape +
+                             " needs at least " + std::to_string(least->segments) + " segments");
+  if (least && opt.rings && *opt.rings < least->rings)
+    throw std::runtime_error("--rings " + std::to_string(*opt.rings) + ": the " + opt.shape +
+                             " needs at least " + std::to_string(least->rings) + " rings");
+
   // Start from the shape's own resolution so that one flag overrides just its own field.
   scene::ShapeResolution res = scene::defaultResolution(opt.shape);
   if (opt.segments) res.segments = *opt.segments;

@@ -392,6 +392,16 @@ TEST(Cli, MeshCommand) {
       "mesh sphere --segments 1048576 --rings 1048576 -o '" + (d / "h.ply").string() + "'",
       "more than 20 million vertices");
   EXPECT_FALSE(fs::exists(d / "h.ply"));
+  // A count the shape does not use is refused, not ignored; one too coarse for a solid is refused
+  // up front with the least there is, not as a mesh without triangles.
+  const std::string out = " -o '" + (d / "x.ply").string() + "'";
+  expectOneLineError("mesh box --segments 100 --rings 50" + out,
+                     "--segments and --rings do not apply to the box");
+  expectOneLineError("mesh box --rings 5" + out, "--rings does not apply to the box");
+  expectOneLineError("mesh sphere --rings 1" + out, "--rings 1: the sphere needs at least 2 rings");
+  EXPECT_FALSE(fs::exists(d / "x.ply"));
+  EXPECT_EQ(surfmap("mesh sphere --rings 2" + out).code, 0);
+  EXPECT_EQ(surfmap("mesh bowl --segments 3 --rings 1" + out).code, 0);
 }
 
 // A file that is being written and cannot be: a non-zero exit, one line with the file and the

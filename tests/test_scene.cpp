@@ -229,6 +229,22 @@ TEST(Shapes, ResolutionOverrideAndNames) {
   }
 }
 
+TEST(Shapes, TheMinimumResolutionIsTheCoarsestSolid) {
+  EXPECT_FALSE(minimumResolution("box"));
+  EXPECT_THROW(minimumResolution("cone"), std::invalid_argument);
+  for (const std::string& name : shapeNames()) {
+    SCOPED_TRACE(name);
+    const std::optional<ShapeResolution> least = minimumResolution(name);
+    if (!least) continue;
+    const MeshReport report = inspectMesh(makeShape(name, *least));
+    EXPECT_TRUE(report.closed && report.outward);
+    EXPECT_GT(report.volume_m3, 0.0);
+  }
+  // One ring less is no solid: the sphere of 1 ring was two poles and no face.
+  EXPECT_EQ(minimumResolution("sphere")->rings, 2);
+  EXPECT_THROW(makeSphere(0.3, {3, 1}), std::invalid_argument);
+}
+
 TEST(Shapes, InspectFlagsBadMeshes) {
   TriangleMesh m = makeBox(1, 1, 1);
   std::swap(m.faces[0][1], m.faces[0][2]);  // one face wound inwards

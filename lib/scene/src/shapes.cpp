@@ -144,6 +144,7 @@ TriangleMesh makeWavyWall(double width_m, double height_m, double amplitude_m, d
 TriangleMesh makeSphere(double radius_m, const ShapeResolution& res) {
   require(radius_m > 0.0, "sphere needs a positive radius");
   const ShapeResolution r = resolve(res, defaultResolution("sphere"));
+  require(r.rings >= minimumResolution("sphere")->rings, "sphere needs rings >= 2");
   std::vector<Eigen::Vector2d> profile{{0.0, 0.0}};
   for (int k = 1; k < r.rings; ++k) {
     const double theta = kPi * k / r.rings;
@@ -188,6 +189,12 @@ ShapeResolution defaultResolution(const std::string& name) {
   std::string list;
   for (const std::string& n : shapeNames()) list += (list.empty() ? "" : ", ") + n;
   throw std::invalid_argument("unknown shape '" + name + "' (valid: " + list + ")");
+}
+
+std::optional<ShapeResolution> minimumResolution(const std::string& name) {
+  defaultResolution(name);  // rejects unknown names with the list of valid ones
+  if (name == "box") return std::nullopt;
+  return ShapeResolution{3, name == "sphere" ? 2 : 1};
 }
 
 TriangleMesh makeShape(const std::string& name, const ShapeResolution& res) {

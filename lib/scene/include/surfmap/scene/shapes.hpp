@@ -3,6 +3,7 @@
 // stated. Vertices lie exactly on the analytic surfaces; the chordal error is between them.
 #pragma once
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -36,7 +37,7 @@ TriangleMesh makeConcaveWall(double radius_m, double sweep_deg, double height_m,
 TriangleMesh makeWavyWall(double width_m, double height_m, double amplitude_m, double wavelength_m,
                           double thickness_m, const ShapeResolution& res = {});
 // Sphere of the given radius, resting on z = 0 (centre at z = radius). Default 192 segments,
-// 96 rings (chordal error 0.08 mm for r = 0.3 m).
+// 96 rings (chordal error 0.08 mm for r = 0.3 m); at least 2 rings.
 TriangleMesh makeSphere(double radius_m, const ShapeResolution& res = {});
 // A hemispherical bowl (open on top, inner surface facing up/inward) with a wall thickness: the
 // lower half of a spherical shell centred at z = radius, outer radius radius_m (touching z = 0),
@@ -48,6 +49,10 @@ std::vector<std::string> shapeNames();
 // The resolution a shape uses when given the default-constructed ShapeResolution (the box has
 // none and returns ShapeResolution{}); throws std::invalid_argument for an unknown name.
 ShapeResolution defaultResolution(const std::string& name);
+// The coarsest resolution at which the shape is still a closed solid: 3 segments and 1 ring, but 2
+// rings for the sphere (with 1 it is only its two poles); std::nullopt for the box, which has no
+// resolution. Throws std::invalid_argument for an unknown name.
+std::optional<ShapeResolution> minimumResolution(const std::string& name);
 // The named shape with its default (paper) dimensions; throws std::invalid_argument naming the
 // valid shapes when the name is unknown. Defaults: barrel r 0.286 h 0.851; box 0.6 x 0.4 x 0.8;
 // concave_wall r 0.6, 120 deg, h 0.8, t 0.02; wavy_wall w 1.2, h 0.8, amplitude 0.03,
