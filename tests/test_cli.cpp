@@ -5,6 +5,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cctype>
 #include <chrono>
 #include <cmath>
@@ -418,6 +419,43 @@ TEST(Cli, MeshCommand) {
       "mesh sphere --segments 1048576 --rings 1048576 -o '" + (d / "h.ply").string() + "'",
       "more than 20 million vertices");
   EXPECT_FALSE(fs::exists(d / "h.ply"));
+  // A count the shape does not use is refused, not ignored; one too coarse for a solid is refused
+  // up front with the least there is, not as a mesh without triangles.
+  const std::string out = " -o '" + (d / "x.ply").string() + "'";
+  expectOneLineError("mesh box --segments 100 --rings 50" + out,
+                     "--segments and --rings do not apply to the box");
+  expectOneLineError("mesh box --rings 5" + out, "--rings does not apply to the box");
+  expectOneLineError("mesh sphere --rings 1" + out, "--rings 1: the sphere needs at least 2 rings");
+  EXPECT_FALSE(fs::exists(d / "x.ply"));
+  EXPECT_EQ(surfmap("mesh sphere --rings 2" + out).code, 0);
+  EXPECT_EQ(surfmap("mesh bowl --segments 3 --rings 1" + out).code, 0);
+}
+
+// A file that is being written and cannot be: a non-zero exit, one line with the file and the
+// cause, and the file that was there before kept. Writes past `ulimit -f` fail with EFBIG (SIGXFSZ
+// ignored) as they do on a full disk with ENOSPC, and also for root.
+TEST(Cli, AMeshThatCannotBeWrittenLeavesTheOldFile) {
+  const fs::path d = scratch("limit");
+  for (const std::string name : {"b.ply", "b.obj", "b.stl"}) {
+    const std::string path = (d / name).string();
+    ASSERT_EQ(surfmap("mesh box -o '" + path + "'").code, 0);
+    std::ifstream f(path, std::ios::binary);
+    const std::string old((std::istreambuf_iterator<char>(f)), {});
+    const Result r = surfmap_test::runSurfmap("mesh barrel -o '" + path + "'", SURFMAP_SOURCE_DIR,
+                                              "trap '' XFSZ && ulimit -f 64");  // 32 kB, barrel 240
+    EXPECT_NE(r.code, 0) << name;
+    EXPECT_EQ(lines(r.output), 1) << r.output;
+    EXPECT_NE(r.output.find("cannot write mesh '" + path + "': File too large"), std::string::npos)
+        << r.output;
+    std::ifstream g(path, std::ios::binary);
+    EXPECT_TRUE(std::string((std::istreambuf_iterator<char>(g)), {}) == old) << name << " changed";
+  }
+  // Only the old files (and the old .mtl): no temporary, no new side file.
+  std::vector<std::string> left;
+  for (const fs::directory_entry& e : fs::directory_iterator(d))
+    left.push_back(e.path().filename().string());
+  std::sort(left.begin(), left.end());
+  EXPECT_EQ(left, (std::vector<std::string>{"b.mtl", "b.obj", "b.ply", "b.stl"}));
 }
 
 TEST(Cli, MeshRunMapsTheSphereAndContinues) {
@@ -557,6 +595,14 @@ TEST(Cli, EvaluateIdenticalMeshesScoresOne) {
               (later / "new" / "e.json").string() + "'");
   EXPECT_NE(missing_truth.code, 0);
   EXPECT_TRUE(fs::is_empty(later)) << "left behind by the output check";
+
+  // A corrupt OFF is refused as a corrupt OBJ is, with the index at fault, not scored.
+  std::ofstream(d / "bad.off") << "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 7\n";
+  for (const std::string& args :
+       {"evaluate '" + (d / "bad.off").string() + "' --truth meshes/box.ply",
+        "evaluate meshes/box.ply --truth '" + (d / "bad.off").string() + "'"})
+    expectOneLineError(args,
+                       (d / "bad.off").string() + "': OFF: line 6: vertex index 7 is out of range");
 
   std::ofstream(d / "empty.csv") << "xs_m,ys_m,zs_m\n";
   const Result empty =

@@ -4,11 +4,16 @@
 #include <CGAL/Simple_cartesian.h>
 #include <CGAL/Surface_mesh.h>
 #include <gtest/gtest.h>
+#include <sys/resource.h>
 
+#include <cerrno>
 #include <cmath>
+#include <csignal>
+#include <cstdint>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <map>
 #include <random>
 #include <thread>
@@ -248,6 +253,22 @@ TEST(Shapes, ResolutionOverrideAndNames) {
   }
 }
 
+TEST(Shapes, TheMinimumResolutionIsTheCoarsestSolid) {
+  EXPECT_FALSE(minimumResolution("box"));
+  EXPECT_THROW(minimumResolution("cone"), std::invalid_argument);
+  for (const std::string& name : shapeNames()) {
+    SCOPED_TRACE(name);
+    const std::optional<ShapeResolution> least = minimumResolution(name);
+    if (!least) continue;
+    const MeshReport report = inspectMesh(makeShape(name, *least));
+    EXPECT_TRUE(report.closed && report.outward);
+    EXPECT_GT(report.volume_m3, 0.0);
+  }
+  // One ring less is no solid: the sphere of 1 ring was two poles and no face.
+  EXPECT_EQ(minimumResolution("sphere")->rings, 2);
+  EXPECT_THROW(makeSphere(0.3, {3, 1}), std::invalid_argument);
+}
+
 TEST(Shapes, InspectFlagsBadMeshes) {
   TriangleMesh m = makeBox(1, 1, 1);
   std::swap(m.faces[0][1], m.faces[0][2]);  // one face wound inwards
@@ -314,6 +335,94 @@ TEST(MeshIo, RoundTripEveryFormat) {
   EXPECT_TRUE(fs::exists(dir.path / "barrel.bin"));
   for (const fs::directory_entry& e : fs::directory_iterator(dir.path))
     EXPECT_EQ(e.path().string().find(".tmp-"), std::string::npos) << e.path();
+}
+
+namespace {
+
+// A write that fails part-way through, as on a full disk. Writes past RLIMIT_FSIZE fail with
+// EFBIG (SIGXFSZ ignored), which holds for root too, unlike a read-only folder.
+class FileSizeLimit {
+ public:
+  explicit FileSizeLimit(rlim_t bytes) {
+    getrlimit(RLIMIT_FSIZE, &old_);
+    old_handler_ = std::signal(SIGXFSZ, SIG_IGN);
+    rlimit limit = old_;
+    limit.rlim_cur = bytes;
+    setrlimit(RLIMIT_FSIZE, &limit);
+  }
+  ~FileSizeLimit() {
+    setrlimit(RLIMIT_FSIZE, &old_);
+    std::signal(SIGXFSZ, old_handler_);
+  }
+
+ private:
+  rlimit old_{};
+  void (*old_handler_)(int) = nullptr;
+};
+
+}  // namespace
+
+TEST(MeshIo, AWriteThatFailsLeavesNoFileAndKeepsTheOldOne) {
+  // assimp's PLY, OBJ and STL writers reported success for a truncated file.
+  const TempDir dir;
+  const TriangleMesh big = makeShape("barrel");  // every format over 200 kB
+  for (const std::string ext : {"ply", "obj", "stl", "glb", "gltf", "off"}) {
+    SCOPED_TRACE(ext);
+    const fs::path sub = dir.path / ext;
+    fs::create_directories(sub);
+    const std::string path = (sub / ("mesh." + ext)).string();
+    saveMesh(makeShape("box"), path);  // the old file, well under the limit
+    std::map<fs::path, std::string> before;
+    for (const fs::directory_entry& e : fs::directory_iterator(sub)) {
+      std::ifstream f(e.path(), std::ios::binary);
+      before[e.path()] = std::string((std::istreambuf_iterator<char>(f)), {});
+    }
+    std::string message = "no error";
+    {
+      const FileSizeLimit limit(16 * 1024);
+      try {
+        saveMesh(big, path);
+      } catch (const std::runtime_error& e) {
+        message = e.what();
+      }
+    }
+    EXPECT_NE(message.find("cannot write mesh '" + path + "'"), std::string::npos) << message;
+    EXPECT_NE(message.find(std::strerror(EFBIG)), std::string::npos) << message;
+    if (ext == "gltf") {  // the .gltf is written, its .bin is not: the side file is named
+      EXPECT_NE(message.find("mesh.bin"), std::string::npos) << message;
+    }
+    // The old file and its side files as they were, nothing else: no temporary, no new .mtl.
+    std::map<fs::path, std::string> after;
+    for (const fs::directory_entry& e : fs::directory_iterator(sub)) {
+      std::ifstream f(e.path(), std::ios::binary);
+      after[e.path()] = std::string((std::istreambuf_iterator<char>(f)), {});
+    }
+    EXPECT_TRUE(after == before);
+    EXPECT_EQ(loadMesh(path).faces.size(), 12u);
+  }
+}
+
+TEST(MeshIo, VertexValuesThatCannotBeWrittenSayWhy) {
+  const TempDir dir;
+  const std::string path = (dir.path / "error.ply").string();
+  const TriangleMesh box = makeShape("box");
+  saveMeshWithVertexValues(box, std::vector<double>(box.vertices.size(), 0.0), 0.005, path);
+  const auto old_size = fs::file_size(path);
+  const TriangleMesh big = makeShape("barrel");
+  std::string message = "no error";
+  {
+    const FileSizeLimit limit(16 * 1024);
+    try {
+      saveMeshWithVertexValues(big, std::vector<double>(big.vertices.size(), 0.0), 0.005, path);
+    } catch (const std::runtime_error& e) {
+      message = e.what();
+    }
+  }
+  EXPECT_NE(message.find("cannot write mesh '" + path + "': " + std::strerror(EFBIG)),
+            std::string::npos)
+      << message;
+  EXPECT_EQ(fs::file_size(path), old_size);
+  EXPECT_EQ(std::distance(fs::directory_iterator(dir.path), fs::directory_iterator()), 1);
 }
 
 TEST(MeshIo, ErrorColourScale) {
@@ -406,6 +515,119 @@ TEST(MeshIo, ErrorsNameTheFile) {
   }
   EXPECT_THROW(saveMesh(makeBox(1, 1, 1), (dir.path / "no" / "box.ply").string()),
                std::runtime_error);
+}
+
+namespace {
+
+// A glTF of one unit square (z = 0, facing +z) that the nodes place: `nodes` is the JSON array of
+// nodes, `roots` the scene's. Each node with "mesh": 0 holds a copy.
+std::string squareGltf(const fs::path& dir, const std::string& name, const std::string& nodes,
+                       const std::string& roots = "[0]") {
+  const float positions[12] = {0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0};
+  const std::uint32_t indices[6] = {0, 1, 2, 0, 2, 3};
+  std::ofstream bin(dir / (name + ".bin"), std::ios::binary);
+  bin.write(reinterpret_cast<const char*>(positions), sizeof positions);
+  bin.write(reinterpret_cast<const char*>(indices), sizeof indices);
+  const std::string path = (dir / (name + ".gltf")).string();
+  std::ofstream(path) << R"({"asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": )"
+                      << roots << R"(}], "nodes": )" << nodes << R"(,
+    "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1}]}],
+    "accessors": [
+      {"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3",
+       "min": [0, 0, 0], "max": [1, 1, 0]},
+      {"bufferView": 1, "componentType": 5125, "count": 6, "type": "SCALAR"}],
+    "bufferViews": [{"buffer": 0, "byteOffset": 0, "byteLength": 48},
+                    {"buffer": 0, "byteOffset": 48, "byteLength": 24}],
+    "buffers": [{"byteLength": 72, "uri": ")"
+                      << name << R"(.bin"}]})";
+  return path;
+}
+
+double area(const TriangleMesh& m) {
+  double a = 0.0;
+  for (const Eigen::Vector3i& f : m.faces)
+    a += 0.5 *
+         (m.vertices[f[1]] - m.vertices[f[0]]).cross(m.vertices[f[2]] - m.vertices[f[0]]).norm();
+  return a;
+}
+
+}  // namespace
+
+TEST(MeshIo, NodeTransformsAreAppliedHoweverSmall) {
+  // assimp's PreTransformVertices took transforms within 1 % of identity for identity.
+  const TempDir dir;
+  for (const auto load : {&loadMesh, &loadPointsOrMesh}) {
+    const TriangleMesh up =
+        load(squareGltf(dir.path, "up", R"([{"mesh": 0, "translation": [0, 0, 0.002]}])"));
+    ASSERT_EQ(up.vertices.size(), 4u);
+    for (const Vector3d& v : up.vertices) EXPECT_NEAR(v.z(), 0.002, 1e-9);
+
+    const TriangleMesh scaled =
+        load(squareGltf(dir.path, "scaled", R"([{"mesh": 0, "scale": [1.005, 1.005, 1.005]}])"));
+    EXPECT_NEAR(area(scaled), 1.005 * 1.005, 1e-6);
+
+    // A parent's transform and its child's, 1 mm each.
+    const TriangleMesh nested = load(squareGltf(dir.path, "nested",
+                                                R"([{"children": [1], "translation": [0, 0, 0.001]},
+            {"mesh": 0, "translation": [0, 0, 0.001]}])"));
+    for (const Vector3d& v : nested.vertices) EXPECT_NEAR(v.z(), 0.002, 1e-9);
+
+    // One mesh placed by two nodes: both copies, each where its node puts it.
+    const TriangleMesh twice = load(squareGltf(
+        dir.path, "twice",
+        R"([{"children": [1, 2]}, {"mesh": 0}, {"mesh": 0, "translation": [0, 0, 0.003]}])"));
+    ASSERT_EQ(twice.vertices.size(), 8u);
+    ASSERT_EQ(twice.faces.size(), 4u);
+    int low = 0, high = 0;
+    for (const Vector3d& v : twice.vertices) {
+      low += std::abs(v.z()) < 1e-9;
+      high += std::abs(v.z() - 0.003) < 1e-9;
+    }
+    EXPECT_EQ(low, 4);
+    EXPECT_EQ(high, 4);
+
+    // A mirror keeps the faces facing the way they did (+z): the winding is reversed with it.
+    const TriangleMesh mirrored =
+        load(squareGltf(dir.path, "mirrored", R"([{"mesh": 0, "scale": [-1, 1, 1]}])"));
+    EXPECT_NEAR(bounds(mirrored).min().x(), -1.0, 1e-9);
+    for (const Eigen::Vector3i& f : mirrored.faces) {
+      const Vector3d n = (mirrored.vertices[f[1]] - mirrored.vertices[f[0]])
+                             .cross(mirrored.vertices[f[2]] - mirrored.vertices[f[0]]);
+      EXPECT_GT(n.z(), 0.0);
+    }
+  }
+}
+
+TEST(MeshIo, AnOffFaceIndexingAMissingVertexIsRefused) {
+  // assimp's OFF reader used the last vertex instead, and 0 for an index that is not there.
+  const TempDir dir;
+  const std::string past = (dir.path / "past.off").string();
+  const std::string missing = (dir.path / "missing.off").string();
+  const std::string renamed = (dir.path / "past.mesh3d").string();  // read as OFF by its content
+  std::ofstream(past) << "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 7\n";
+  std::ofstream(missing) << "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1\n";
+  fs::copy_file(past, renamed);
+  for (const auto load : {&loadMesh, &loadPointsOrMesh})
+    for (const auto& [path, what] :
+         {std::pair{past, "line 6: vertex index 7 is out of range (3 vertices, 0 to 2)"},
+          {missing, "line 6: a face of 3 vertices lists 2 vertex indices"},
+          {renamed, "vertex index 7"}}) {
+      std::string message = "no error";
+      try {
+        load(path);
+      } catch (const std::runtime_error& e) {
+        message = e.what();
+      }
+      EXPECT_NE(message.find("'" + path + "'"), std::string::npos) << message;
+      EXPECT_NE(message.find(what), std::string::npos) << message;
+      EXPECT_EQ(message.find('\n'), std::string::npos) << message;
+    }
+  // The rest of what assimp reads still reads: comments, blank and CRLF lines, a face colour.
+  const std::string ok = (dir.path / "ok.off").string();
+  std::ofstream(ok) << "# made by hand\nOFF\r\n# counts\n4 2 0\r\n0 0 0\r\n1 0 0\r\n\r\n1 1 0\n"
+                       "0 1 0\n3 0 1 2 255 0 0\n3  0\t2 3\n";
+  EXPECT_EQ(loadMesh(ok).faces.size(), 2u);
+  EXPECT_EQ(loadMesh(ok).vertices.size(), 4u);
 }
 
 TEST(MeshIo, CommittedMeshesMatchTheGenerators) {

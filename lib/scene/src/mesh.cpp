@@ -1,6 +1,8 @@
 // Mesh import/export through assimp. OFF is written here: assimp 5.2 reads OFF but has no exporter.
 #include "surfmap/scene/mesh.hpp"
 
+#include <assimp/SceneCombiner.h>
+#include <assimp/config.h>
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
 #include <unistd.h>
@@ -9,14 +11,19 @@
 #include <assimp/Exporter.hpp>
 #include <assimp/Importer.hpp>
 #include <cctype>
+#include <cerrno>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <limits>
 #include <memory>
+#include <sstream>
 #include <stdexcept>
+#include <vector>
 
 namespace surfmap::scene {
 namespace {
@@ -105,16 +112,36 @@ std::unique_ptr<aiScene> toAiScene(const TriangleMesh& mesh, bool per_face_verti
   return scene;
 }
 
+// Writes the bytes to `file`, checking every write, the flush and the close; throws the cause
+// (errno's text) on a failure. Written here because assimp's own file writer ignores failed
+// writes: on a full disk Exporter::Export returned AI_SUCCESS for a truncated PLY, OBJ or STL.
+void writeChecked(const fs::path& file, const void* data, std::size_t size) {
+  int err = 0;  // the first failure's errno, or -1 where the failing call set none
+  const auto check = [&err](bool ok) {
+    if (!ok && err == 0) err = errno != 0 ? errno : -1;
+    errno = 0;
+  };
+  errno = 0;
+  std::FILE* out = std::fopen(file.c_str(), "wb");
+  check(out != nullptr);
+  if (out) {
+    check(size == 0 || std::fwrite(data, 1, size, out) == size);
+    check(err != 0 || std::fflush(out) == 0);
+    check(std::fclose(out) == 0);  // the last buffered bytes may fail only here
+  }
+  if (err != 0) throw std::runtime_error(err > 0 ? std::strerror(err) : "write failed");
+}
+
 void writeOff(const TriangleMesh& mesh, const fs::path& file) {
-  std::ofstream out(file);
+  std::ostringstream out;
   out.precision(std::numeric_limits<double>::max_digits10);
   out << "OFF\n" << mesh.vertices.size() << ' ' << mesh.faces.size() << " 0\n";
   for (const Eigen::Vector3d& v : mesh.vertices)
     out << v.x() << ' ' << v.y() << ' ' << v.z() << '\n';
   for (const Eigen::Vector3i& f : mesh.faces)
     out << "3 " << f[0] << ' ' << f[1] << ' ' << f[2] << '\n';
-  out.close();
-  if (!out) throw std::runtime_error("write failed");
+  const std::string text = out.str();
+  writeChecked(file, text.data(), text.size());
 }
 
 // assimp 5.2 drops a '\n' right after a binary PLY header (assimp issue #5341), misreading the
@@ -139,18 +166,187 @@ TriangleMesh plySafe(const TriangleMesh& mesh) {
   return out;
 }
 
-void exportWithAssimp(const TriangleMesh& mesh, const char* id, const fs::path& file) {
+// Exports to memory and writes the file (and the side files OBJ and glTF name from it: .mtl,
+// .bin) into `folder` with checked writes. The blob's base name is the file's own name, so the
+// bytes, the names of the side files included, are those Exporter::Export would write.
+void exportWithAssimp(const TriangleMesh& mesh, const char* id, const fs::path& folder,
+                      const std::string& filename) {
   Assimp::Exporter exporter;
+  Assimp::ExportProperties properties;
+  properties.SetPropertyString(AI_CONFIG_EXPORT_BLOB_NAME, filename);
   const auto scene = toAiScene(mesh, std::string(id) == "stlb");
-  if (exporter.Export(scene.get(), id, file.string()) != AI_SUCCESS)
-    throw std::runtime_error(oneLine(exporter.GetErrorString()));
+  const aiExportDataBlob* blob = exporter.ExportToBlob(scene.get(), id, 0u, &properties);
+  if (!blob) throw std::runtime_error(oneLine(exporter.GetErrorString()));
+  for (; blob; blob = blob->next) {
+    const std::string name = blob->name.C_Str();
+    // Each blob is named as the exporter would have opened it, beside the main file.
+    if (name.empty() || name.find_first_of("/\\") != std::string::npos)
+      throw std::runtime_error("assimp named an output file '" + name + "'");
+    try {
+      writeChecked(folder / name, blob->data, blob->size);
+    } catch (const std::exception& e) {
+      if (name == filename) throw;
+      throw std::runtime_error(name + ": " + e.what());  // a side file: say which
+    }
+  }
 }
 
 void writeFile(const TriangleMesh& mesh, const char* id, const fs::path& file) {
   if (std::string(id) == "off") return writeOff(mesh, file);
+  const fs::path folder = file.parent_path();
+  const std::string name = file.filename().string();
   if (std::string(id) == "plyb" && plyMisread(mesh, 0))
-    return exportWithAssimp(plySafe(mesh), id, file);
-  exportWithAssimp(mesh, id, file);
+    return exportWithAssimp(plySafe(mesh), id, folder, name);
+  exportWithAssimp(mesh, id, folder, name);
+}
+
+// The importer's scene, to change between post-processing steps as the steps themselves do. It
+// is allocated non-const; the importer hands it out as const only.
+aiScene* ownScene(const Assimp::Importer& importer) {
+  return const_cast<aiScene*>(importer.GetScene());
+}
+
+// Moves every node's transform into the positions of its meshes and leaves the nodes at identity,
+// so that PreTransformVertices, which runs next, only merges the meshes. Left to it, the
+// transforms within 1 % of identity (aiMatrix4x4::IsIdentity's epsilon) are dropped: a node 2 mm
+// up or scaled by 1.005 read as if it were not moved. A mesh that several nodes place is copied
+// for each further node; a mirroring transform reverses the winding so that faces keep facing
+// out. Only positions are read from the scene, so normals and tangents are left as they are.
+void applyNodeTransforms(aiScene* scene) {
+  struct Instance {
+    aiNode* node;
+    unsigned int slot;  // in node->mMeshes
+    aiMatrix4x4 world;
+  };
+  std::vector<Instance> instances;
+  const auto collect = [&instances](const auto& self, aiNode* node,
+                                    const aiMatrix4x4& parent) -> void {
+    const aiMatrix4x4 world = parent * node->mTransformation;
+    node->mTransformation = aiMatrix4x4();
+    for (unsigned int i = 0; i < node->mNumMeshes; ++i) instances.push_back({node, i, world});
+    for (unsigned int i = 0; i < node->mNumChildren; ++i) self(self, node->mChildren[i], world);
+  };
+  if (scene->mRootNode) collect(collect, scene->mRootNode, aiMatrix4x4());
+
+  // Copies first, from meshes not transformed yet; each instance then owns its mesh.
+  std::vector<aiMesh*> meshes(scene->mMeshes, scene->mMeshes + scene->mNumMeshes);
+  std::vector<bool> placed(meshes.size(), false);
+  for (const Instance& in : instances) {
+    unsigned int& index = in.node->mMeshes[in.slot];
+    if (!placed[index]) {
+      placed[index] = true;
+      continue;
+    }
+    aiMesh* copy = nullptr;
+    Assimp::SceneCombiner::Copy(&copy, meshes[index]);
+    index = static_cast<unsigned int>(meshes.size());
+    meshes.push_back(copy);
+  }
+  if (meshes.size() > scene->mNumMeshes) {
+    auto* array = new aiMesh*[meshes.size()];  // the scene deletes it with delete[]
+    std::copy(meshes.begin(), meshes.end(), array);
+    delete[] scene->mMeshes;
+    scene->mMeshes = array;
+    scene->mNumMeshes = static_cast<unsigned int>(meshes.size());
+  }
+
+  for (const Instance& in : instances) {
+    if (in.world == aiMatrix4x4()) continue;  // exactly identity: the positions as read
+    aiMesh* m = scene->mMeshes[in.node->mMeshes[in.slot]];
+    for (unsigned int v = 0; v < m->mNumVertices; ++v) m->mVertices[v] = in.world * m->mVertices[v];
+    if (in.world.Determinant() < 0)
+      for (unsigned int f = 0; f < m->mNumFaces; ++f)
+        std::reverse(m->mFaces[f].mIndices, m->mFaces[f].mIndices + m->mFaces[f].mNumIndices);
+  }
+}
+
+// Whether assimp's OFF reader read the scene (it names the root node so), whatever the file's
+// extension.
+bool readAsOff(const aiScene* scene) {
+  return scene->mRootNode && std::strcmp(scene->mRootNode->mName.C_Str(), "<OFFRoot>") == 0;
+}
+
+// assimp's OFF reader replaces a face's vertex index past the last vertex by the last vertex and
+// reads a missing or non-numeric one as 0, so a corrupt file loads as a different mesh (its OBJ
+// reader refuses the same fault). Nothing in the scene shows it; only a message to assimp's
+// logger does, which is one for the whole process and names neither the index nor the line. So
+// the face lines are read again here, as assimp 5.2 reads them (the header and its counts, one
+// line per vertex, one per face), and the first bad index is described with its line; "" when
+// there is none.
+std::string offIndexError(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::string text((std::istreambuf_iterator<char>(in)), {});
+  // assimp drops a UTF-8 byte order mark too.
+  if (text.rfind("\xEF\xBB\xBF", 0) == 0) text.erase(0, 3);
+  const char* c = text.c_str();  // '\0'-terminated, as assimp's buffer is
+  const auto space = [](char ch) { return ch == ' ' || ch == '\t'; };
+  const auto lineEnd = [](char ch) { return ch == '\0' || ch == '\r' || ch == '\n' || ch == '\f'; };
+  // Spaces, line ends and comment lines, between the header's tokens.
+  const auto skipBlank = [&c, &space] {
+    while (space(*c) || *c == '\r' || *c == '\n') ++c;
+    while (*c == '#') {
+      while (*c != '\0' && *c != '\r' && *c != '\n') ++c;
+      while (space(*c) || *c == '\r' || *c == '\n') ++c;
+    }
+  };
+  const auto number = [](const char*& p) {
+    unsigned long long v = 0;
+    for (; *p >= '0' && *p <= '9'; ++p) v = std::min(v * 10 + unsigned(*p - '0'), 1ull << 40);
+    return v;
+  };
+
+  // "[ST][C][N][4][n]OFF", then the dimension after "n", the vertex, face and edge counts.
+  skipBlank();
+  if (c[0] == 'S' && c[1] == 'T') c += 2;
+  for (const char prefix : {'C', 'N', '4'})
+    if (*c == prefix) ++c;
+  const bool dimension = *c == 'n';
+  if (dimension) ++c;
+  if (std::strncmp(c, "OFF", 3) == 0) c += 3;
+  skipBlank();
+  if (dimension) {
+    number(c);
+    skipBlank();
+  }
+  const unsigned long long vertices = number(c);
+  skipBlank();
+  const unsigned long long faces = number(c);
+  skipBlank();
+  number(c);
+  skipBlank();
+
+  // Then one line per vertex and one per face. A line is at most 4096 characters (assimp's
+  // buffer), the rest is read as the next one; empty lines are skipped.
+  const auto nextLine = [&c, &lineEnd] {
+    const char* begin = c;
+    while (!lineEnd(*c) && c - begin < 4096) ++c;
+    const std::pair<const char*, const char*> line{begin, c};
+    while (*c != '\0' && lineEnd(*c)) ++c;
+    return line;
+  };
+  for (unsigned long long i = 0; i < vertices && *c != '\0'; ++i) nextLine();
+  for (unsigned long long i = 0; i < faces && *c != '\0'; ++i) {
+    const auto [begin, end] = nextLine();
+    const auto where = [&text, begin = begin] {
+      return "OFF: line " + std::to_string(1 + std::count(text.c_str(), begin, '\n')) + ": ";
+    };
+    const char* p = begin;
+    while (space(*p)) ++p;
+    const unsigned long long count = number(p);
+    if (count < 1 || count > 9) continue;  // assimp skips such a face
+    for (unsigned long long k = 0; k < count; ++k) {
+      while (p < end && space(*p)) ++p;
+      const char* digits = p;
+      const unsigned long long index = number(p);
+      if (p == digits || p > end)
+        return where() + "a face of " + std::to_string(count) + " vertices lists " +
+               std::to_string(k) + " vertex indices";
+      if (index >= vertices)
+        return where() + "vertex index " + std::to_string(index) + " is out of range (" +
+               std::to_string(vertices) + " vertices, 0 to " + std::to_string(vertices - 1) + ")";
+    }
+  }
+  return "";
 }
 
 // Every mesh of the scene in one TriangleMesh; points and lines (which survive triangulation)
@@ -192,12 +388,21 @@ TriangleMesh loadMesh(const std::string& path) {
                               aiComponent_NORMALS | aiComponent_TANGENTS_AND_BITANGENTS |
                                   aiComponent_COLORS | aiComponent_TEXCOORDS |
                                   aiComponent_BONEWEIGHTS);
-  const aiScene* scene = importer.ReadFile(
-      path, aiProcess_ValidateDataStructure | aiProcess_Triangulate | aiProcess_RemoveComponent |
-                aiProcess_JoinIdenticalVertices | aiProcess_PreTransformVertices);
-  if (!scene)
-    throw std::runtime_error("cannot read mesh " + quoted(path) + ": " +
-                             oneLine(importer.GetErrorString()));
+  // The node transforms are applied between the steps assimp runs before PreTransformVertices
+  // and those it runs after it, so the steps and their order are assimp's own.
+  const auto fail = [&] {
+    return std::runtime_error("cannot read mesh " + quoted(path) + ": " +
+                              oneLine(importer.GetErrorString()));
+  };
+  const aiScene* scene =
+      importer.ReadFile(path, aiProcess_ValidateDataStructure | aiProcess_RemoveComponent);
+  if (!scene) throw fail();
+  if (const std::string bad = readAsOff(scene) ? offIndexError(path) : ""; !bad.empty())
+    throw std::runtime_error("cannot read mesh " + quoted(path) + ": " + bad);
+  applyNodeTransforms(ownScene(importer));
+  scene = importer.ApplyPostProcessing(aiProcess_PreTransformVertices | aiProcess_Triangulate |
+                                       aiProcess_JoinIdenticalVertices);
+  if (!scene) throw fail();
 
   TriangleMesh mesh = merged(scene, path);
   if (mesh.faces.empty()) throw std::runtime_error("mesh " + quoted(path) + " has no triangles");
@@ -218,12 +423,16 @@ TriangleMesh loadPointsOrMesh(const std::string& path) {
                               oneLine(importer.GetErrorString()));
   };
   if (!scene) throw fail();
+  if (const std::string bad = readAsOff(scene) ? offIndexError(path) : ""; !bad.empty())
+    throw std::runtime_error("cannot read " + quoted(path) + ": " + bad);
   bool has_faces = false;
   for (unsigned int i = 0; i < scene->mNumMeshes; ++i)
     has_faces |= scene->mMeshes[i]->mNumFaces > 0;
   if (has_faces) {
-    scene = importer.ApplyPostProcessing(aiProcess_ValidateDataStructure | aiProcess_Triangulate |
-                                         aiProcess_PreTransformVertices);
+    scene = importer.ApplyPostProcessing(aiProcess_ValidateDataStructure);
+    if (!scene) throw fail();
+    applyNodeTransforms(ownScene(importer));  // see loadMesh
+    scene = importer.ApplyPostProcessing(aiProcess_PreTransformVertices | aiProcess_Triangulate);
     if (!scene) throw fail();
   }
   return merged(scene, path);
@@ -321,15 +530,12 @@ void saveMeshWithVertexValues(const TriangleMesh& mesh, const std::vector<double
     for (int k = 0; k < 3; ++k) put(static_cast<std::int32_t>(f[k]));
   }
   const std::string tmp = path + ".tmp-" + std::to_string(::getpid());
-  {
-    std::ofstream file(tmp, std::ios::binary);
-    file.write(out.data(), static_cast<std::streamsize>(out.size()));
-    file.close();  // a flush that fails at close is a failed write too
-    if (!file) {
-      std::error_code ec;
-      fs::remove(tmp, ec);
-      throw fail("the file cannot be written");
-    }
+  try {
+    writeChecked(tmp, out.data(), out.size());
+  } catch (const std::exception& e) {
+    std::error_code ec;
+    fs::remove(tmp, ec);
+    throw fail(e.what());
   }
   std::error_code ec;
   fs::rename(tmp, path, ec);
