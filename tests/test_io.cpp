@@ -304,4 +304,16 @@ TEST(RunFolder, AFullDiskFailsTheWriteAndKeepsTheFileBefore) {
   std::ifstream in(target);
   EXPECT_EQ(std::string(std::istreambuf_iterator<char>(in), {}), "before\n");
   EXPECT_EQ(std::distance(fs::directory_iterator(d), fs::directory_iterator()), 1);
+  // A run folder's file: named where the user will look for it, with the reason; nothing left.
+  fs::remove(target);
+  {
+    io::RunFolder folder((d / "run").string(), false);
+    const std::string run_error =
+        errorOf([&] { folder.write("log.csv", std::string(200000, 'x')); });
+    EXPECT_NE(run_error.find("cannot write '" + (d / "run" / "log.csv").string() +
+                             "': No space left on device"),
+              std::string::npos)
+        << run_error;
+  }
+  EXPECT_TRUE(fs::is_empty(d));
 }

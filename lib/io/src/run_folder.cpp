@@ -106,10 +106,16 @@ std::string RunFolder::path(const std::string& name) const {
 void RunFolder::write(const std::string& name, const std::string& contents) const {
   const fs::path p = fs::path(temp_) / name;
   fs::create_directories(p.parent_path());
+  errno = 0;
   std::ofstream f(p, std::ios::binary);
   f << contents;
   f.close();  // flush now, so that a full disk is reported here
-  if (!f) throw std::runtime_error("cannot write '" + p.string() + "'");
+  if (!f) {
+    const int why = errno;  // as in writeFileAtomic: the failed call's reason
+    // Named where the user will look for it, not by the hidden folder it is written in first.
+    throw std::runtime_error("cannot write '" + (fs::path(final_) / name).string() + "'" +
+                             (why != 0 ? std::string(": ") + std::strerror(why) : std::string()));
+  }
 }
 
 void RunFolder::commit() {
