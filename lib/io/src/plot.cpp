@@ -28,8 +28,6 @@ std::string quoted(const std::string& s) {
   return q + "'";
 }
 
-}  // namespace
-
 // Whether the file is a PNG with more than its signature: gnuplot exits 0 when it cannot write
 // its output (a full disk left 0-byte figures).
 bool isPng(const fs::path& p) {
@@ -38,6 +36,8 @@ bool isPng(const fs::path& p) {
   f.read(head, sizeof head);
   return f.gcount() == 8 && std::string(head, 8) == "\x89PNG\r\n\x1a\n" && fs::file_size(p) > 64;
 }
+
+}  // namespace
 
 PlotResult renderFigures(const std::string& folder, const std::vector<Figure>& figures) {
   PlotResult result;

@@ -349,7 +349,8 @@ io::ScenarioConfig planForMesh(const std::string& mesh_path, const io::ScenarioC
   // planned a band one step shorter.
   constexpr double kTol = 1e-6;
   const auto usableIn = [&](double h, Eigen::VectorXd& seed) {
-    return usable(std::clamp(h, box.min().z() + kTol, top - kTol), seed);
+    const double bottom_in = box.min().z() + kTol, top_in = top - kTol;
+    return usable(bottom_in <= top_in ? std::clamp(h, bottom_in, top_in) : h, seed);
   };
   double lo = z, hi = z;
   bool any = false;
