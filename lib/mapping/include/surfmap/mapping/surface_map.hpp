@@ -119,8 +119,9 @@ class SurfaceMap {
   // min_width_m) or farther than max_residual_m from it.
   PlanarAlignment alignPlanar(const std::vector<Eigen::Vector3d>& points, long reference_count,
                               const PlanarAlignmentConfig& config = {}) const;
-  // Normals of the whole cloud, each turned toward its own ray origin. Points inserted later, or
-  // with fewer than 3 neighbours, have NaN normals.
+  // Normals of the whole cloud, each turned toward its own ray origin: the plane fitted to the
+  // neighbours within normal_radius_m, or where they are a line (one scan line), the ray's
+  // direction across it. Points inserted later, or with fewer than 3 neighbours, have NaN normals.
   void estimateNormals();
 
   const SurfaceMapConfig& config() const;
