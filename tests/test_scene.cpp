@@ -244,6 +244,10 @@ TEST(Shapes, ResolutionOverrideAndNames) {
   EXPECT_EQ(coarse.vertices.size(), 64u * 3 + 2);
   EXPECT_EQ(coarse.faces.size(), 64u * 2 * 2 + 2 * 64);
   EXPECT_EQ(makeShape("barrel").vertices.size(), 720u * 9 + 2);
+  // 256 x 64 is a resolution like any other, not the marker for the shape's own (192 x 96 for the
+  // sphere): it was, so that asking for it gave the default.
+  EXPECT_EQ(makeBarrel(1.0, 1.0, {256, 64}).vertices.size(), 256u * 65 + 2);
+  EXPECT_NE(makeShape("sphere", {256, 64}).vertices.size(), makeShape("sphere").vertices.size());
   EXPECT_EQ(makeShape("box").faces.size(), 12u);
   try {
     makeShape("cone");

@@ -14,10 +14,10 @@ void require(bool ok, const char* what) {
   if (!ok) throw std::invalid_argument(what);
 }
 
-// The default-constructed struct stands for "this shape's own resolution".
+// The default-constructed struct ({0, 0}) stands for "this shape's own resolution". It used to be
+// {256, 64}, which made `surfmap mesh sphere --segments 256 --rings 64` the default 192 x 96.
 ShapeResolution resolve(const ShapeResolution& res, ShapeResolution shape_default) {
-  const ShapeResolution unset;
-  if (res.segments == unset.segments && res.rings == unset.rings) return shape_default;
+  if (res.segments == 0 && res.rings == 0) return shape_default;
   require(res.segments >= 3 && res.rings >= 1, "shape resolution needs segments >= 3, rings >= 1");
   return res;
 }

@@ -13,10 +13,12 @@ namespace surfmap::scene {
 
 // Tessellation override. Passing the default-constructed struct (exactly {256, 64}) selects the
 // shape's own resolution, see defaultResolution(); any other value is used as given.
+// Both 0 (the default) stand for the shape's own resolution (defaultResolution); any other pair is
+// taken as given, so that every resolution a user may ask for is one.
 struct ShapeResolution {
-  int segments = 256;  // around the axis (cylinders, spheres), across an arc or a wavy wall
-  int rings = 64;      // along z (barrel side, walls) / in latitude (sphere pole to pole, bowl
-                       // bottom to rim)
+  int segments = 0;  // around the axis (cylinders, spheres), across an arc or a wavy wall
+  int rings = 0;     // along z (barrel side, walls) / in latitude (sphere pole to pole, bowl
+                     // bottom to rim)
 };
 
 // Closed cylinder with caps: the paper's 55-gallon drum is radius 0.286 m, height 0.851 m.
