@@ -33,6 +33,20 @@ std::string readFile(const fs::path& p) {
   return s.str();
 }
 
+// The message runSuite throws for the suite, which must come before any case has run.
+std::string errorBeforeAnyRun(const session::BenchSuite& s) {
+  int runs = 0;
+  std::string message;
+  try {
+    session::runSuite(s, [&runs](int, int, const std::string&) { ++runs; });
+    ADD_FAILURE() << "no error";
+  } catch (const std::runtime_error& e) {
+    message = e.what();
+  }
+  EXPECT_EQ(runs, 0);
+  return message;
+}
+
 // The message parseSuite throws for the text (empty when it parses).
 std::string suiteError(const std::string& yaml) {
   try {
@@ -200,15 +214,9 @@ TEST(BenchSuite, ABadCaseFailsBeforeAnySimulation) {
       "  - {name: long, scenario: ../scenarios/paper_barrel.yaml, mode: paper}\n"
       "  - {name: typo, scenario: ../scenarios/box.yaml, set: [controler.mu=0.2]}\n",
       kSuiteName);
-  int runs = 0;
-  try {
-    session::runSuite(s, [&runs](int, int, const std::string&) { ++runs; });
-    FAIL() << "no error";
-  } catch (const std::runtime_error& e) {
-    EXPECT_CONTAINS(e.what(), "case 'typo'");
-    EXPECT_CONTAINS(e.what(), "unknown key 'controler.mu'");
-  }
-  EXPECT_EQ(runs, 0);
+  const std::string e = errorBeforeAnyRun(s);
+  EXPECT_CONTAINS(e, "case 'typo'");
+  EXPECT_CONTAINS(e, "unknown key 'controler.mu'");
 }
 
 // A path in a case's `set` is relative to the suite, as its scenario is; and a mesh it names that
@@ -223,16 +231,10 @@ TEST(BenchSuite, PathsInSetAreTheSuitesAndAMissingMeshFailsFirst) {
       kSuiteName);
   EXPECT_EQ(session::caseConfig(s.cases[1], "", std::nullopt).object.mesh,
             (kSource / "meshes/box.ply").lexically_normal().string());
-  int runs = 0;
-  try {
-    session::runSuite(s, [&runs](int, int, const std::string&) { ++runs; });
-    FAIL() << "no error";
-  } catch (const std::runtime_error& e) {
-    EXPECT_CONTAINS(e.what(), "case 'gone'");
-    EXPECT_CONTAINS(e.what(), (kSource / "datasets/bench/gone.ply").lexically_normal().string() +
-                                  "' does not exist");
-  }
-  EXPECT_EQ(runs, 0);
+  const std::string e = errorBeforeAnyRun(s);
+  EXPECT_CONTAINS(e, "case 'gone'");
+  EXPECT_CONTAINS(
+      e, (kSource / "datasets/bench/gone.ply").lexically_normal().string() + "' does not exist");
 }
 
 // A case's own thresholds are scored, and the table's 1, 2 and 5 mm as well: with [3] alone its

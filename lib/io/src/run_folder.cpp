@@ -34,6 +34,20 @@ bool isRunFolder(const fs::path& p) {
           (fs::exists(p / "bench.json") && fs::exists(p / "bench.md")));
 }
 
+// Writes `contents` to `file`, the flush at close included (where a full disk shows); on a failure
+// throws "cannot write 'named': <reason>". The stream keeps no reason: the failed call's errno is
+// the best there is (ENOSPC, ENOENT).
+void writeOrThrow(const fs::path& file, const std::string& contents, const std::string& named) {
+  errno = 0;
+  std::ofstream f(file, std::ios::binary);
+  f << contents;
+  f.close();
+  if (f) return;
+  const int why = errno;
+  throw std::runtime_error("cannot write '" + named + "'" +
+                           (why != 0 ? std::string(": ") + std::strerror(why) : std::string()));
+}
+
 }  // namespace
 
 RunFolder::RunFolder(const std::string& final_path, bool overwrite)
@@ -106,16 +120,8 @@ std::string RunFolder::path(const std::string& name) const {
 void RunFolder::write(const std::string& name, const std::string& contents) const {
   const fs::path p = fs::path(temp_) / name;
   fs::create_directories(p.parent_path());
-  errno = 0;
-  std::ofstream f(p, std::ios::binary);
-  f << contents;
-  f.close();  // flush now, so that a full disk is reported here
-  if (!f) {
-    const int why = errno;  // as in writeFileAtomic: the failed call's reason
-    // Named where the user will look for it, not by the hidden folder it is written in first.
-    throw std::runtime_error("cannot write '" + (fs::path(final_) / name).string() + "'" +
-                             (why != 0 ? std::string(": ") + std::strerror(why) : std::string()));
-  }
+  // Named where the user will look for it, not by the hidden folder it is written in first.
+  writeOrThrow(p, contents, (fs::path(final_) / name).string());
 }
 
 void RunFolder::commit() {
@@ -152,17 +158,12 @@ std::string uniqueFolder(const std::string& base) {
 
 void writeFileAtomic(const std::string& path, const std::string& contents) {
   const std::string tmp = path + ".tmp-" + std::to_string(::getpid());
-  errno = 0;
-  std::ofstream f(tmp, std::ios::binary);
-  f << contents;
-  f.close();  // the flush, where a full disk shows
   std::error_code ec;
-  if (!f) {
-    // The stream keeps no reason; the failed call's errno is the best there is (ENOSPC, ENOENT).
-    const int why = errno;
+  try {
+    writeOrThrow(tmp, contents, path);
+  } catch (const std::runtime_error&) {
     fs::remove(tmp, ec);
-    throw std::runtime_error("cannot write '" + path + "'" +
-                             (why != 0 ? std::string(": ") + std::strerror(why) : std::string()));
+    throw;
   }
   fs::rename(tmp, path, ec);
   if (ec) {
