@@ -65,7 +65,8 @@ void benchCommand(const BenchOptions& o) {
     if (!fs::is_directory(parent))
       throw std::runtime_error("--save-reference '" + o.save_reference + "': folder '" +
                                parent.string() + "' does not exist");
-    checkOutputFile(o.save_reference, "--save-reference", {o.suite});
+    // Refreshing a reference in place is what the option is for: an existing one is replaced.
+    checkOutputFile(o.save_reference, "--save-reference", {o.suite}, true);
   }
   io::RunFolder folder(
       o.out.empty() ? io::uniqueFolder("runs/bench-" + io::folderName(suite.name, "suite")) : o.out,

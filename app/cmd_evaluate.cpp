@@ -36,6 +36,7 @@ struct EvaluateOptions {
   bool swept_radius_given = false;
   std::string json;
   std::string histogram;
+  bool force = false;
 };
 
 std::string fixed(double v, int digits) {
@@ -175,13 +176,13 @@ void runEvaluate(const EvaluateOptions& opt) {
   if (!opt.histogram.empty() && fs::path(opt.histogram).extension() != ".png")
     throw std::runtime_error("--histogram '" + opt.histogram + "': the file must end in .png");
   const std::vector<std::string> inputs{opt.input, opt.truth, opt.swept};
-  if (!opt.json.empty()) checkOutputFile(opt.json, "--json", inputs);
+  if (!opt.json.empty()) checkOutputFile(opt.json, "--json", inputs, opt.force);
   if (!opt.histogram.empty()) {
-    checkOutputFile(opt.histogram, "--histogram", inputs);
+    checkOutputFile(opt.histogram, "--histogram", inputs, opt.force);
     // Its data and gnuplot script go to plots/ beside it.
     const fs::path p(opt.histogram);
     checkOutputFile((p.parent_path() / "plots" / (p.stem().string() + ".csv")).string(),
-                    "--histogram");
+                    "--histogram's data", inputs, opt.force);
   }
   evaluation::ReconstructionMetricsConfig config;
   config.sample_density_per_m2 = opt.density_per_m2;
@@ -250,6 +251,7 @@ void addEvaluateCommand(CLI::App& app) {
       ->check(wholeNumber(0, UINT64_MAX));
   cmd->add_option("--json", opt->json, "Write the metrics as JSON");
   cmd->add_option("--histogram", opt->histogram, "Plot the distance histogram (PNG, gnuplot)");
+  cmd->add_flag("--force", opt->force, "Replace an existing --json or --histogram file");
   cmd->callback([opt, swept_radius] {
     opt->swept_radius_given = swept_radius->count() > 0;
     runEvaluate(*opt);

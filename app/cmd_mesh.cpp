@@ -19,6 +19,7 @@ struct MeshOptions {
   std::string output;
   std::optional<int> segments;
   std::optional<int> rings;
+  bool force = false;
 };
 
 std::string describe(const Eigen::Vector3d& v) {
@@ -56,9 +57,9 @@ void runMesh(const MeshOptions& opt) {
     throw std::runtime_error("--segments " + std::to_string(res.segments) + " x --rings " +
                              std::to_string(res.rings) +
                              " is more than 20 million vertices; choose fewer");
-  const scene::TriangleMesh mesh = scene::makeShape(opt.shape, res);
-
   const std::string out = opt.output.empty() ? "meshes/" + opt.shape + ".ply" : opt.output;
+  checkOutputFile(out, opt.output.empty() ? "the shape's file" : "-o", {}, opt.force);
+  const scene::TriangleMesh mesh = scene::makeShape(opt.shape, res);
   const std::filesystem::path parent = std::filesystem::path(out).parent_path();
   std::error_code ec;
   if (!parent.empty()) std::filesystem::create_directories(parent, ec);
@@ -81,6 +82,7 @@ void addMeshCommand(CLI::App& app) {
       ->check(CLI::IsMember(scene::shapeNames()));
   cmd->add_option("-o,--output", opt->output,
                   "Output file; the format follows the extension (default meshes/<shape>.ply)");
+  cmd->add_flag("--force", opt->force, "Replace an existing file (meshes/<shape>.ply included)");
   cmd->add_option("--segments", opt->segments, "Segments around the axis / across the wall")
       ->check(wholeNumber(3, 1 << 20));
   cmd->add_option("--rings", opt->rings, "Rings along z / in latitude")

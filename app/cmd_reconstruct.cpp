@@ -23,6 +23,7 @@ struct ReconstructOptions {
   std::string output;
   reconstruction::ReconstructionConfig config;
   bool trim_given = false, max_edge_given = false;
+  bool force = false;
 };
 
 // Checked before the reconstruction so a typo does not cost its run time.
@@ -48,11 +49,14 @@ void runReconstruct(const ReconstructOptions& opt) {
 
   const mapping::SurfaceMap map = mapping::SurfaceMap::load(opt.points, "", {});
   std::size_t dropped = 0;
+  if (const auto why = session::cannotReconstruct(map, method))
+    throw std::runtime_error("'" + opt.points + "': " + *why + "; --method afsr meshes its ribbon");
   const reconstruction::OrientedPoints oriented = session::orientedPoints(map, dropped);
   if (oriented.points.empty() && dropped > 0)
     throw std::runtime_error("'" + opt.points + "' has no point with a normal");
   // The input first (a missing one is the problem), then the output, before the long part.
-  checkOutputFile(out, opt.output.empty() ? "the mesh beside the points" : "-o", {opt.points});
+  checkOutputFile(out, opt.output.empty() ? "the mesh beside the points" : "-o", {opt.points},
+                  opt.force);
 
   const reconstruction::ReconstructionResult r =
       reconstruction::reconstruct(oriented, method, opt.config);
@@ -87,6 +91,7 @@ void addReconstructCommand(CLI::App& app) {
   cmd->add_option("-o,--output", opt->output,
                   "Mesh file; the format follows the extension: .ply .obj .stl .glb .gltf .off "
                   "(default <points stem>_mesh.ply beside the input)");
+  cmd->add_flag("--force", opt->force, "Replace an existing mesh file");
   cmd->add_option("--time-limit", opt->config.time_limit_s,
                   "Seconds after which the method is stopped and reported")
       ->capture_default_str()

@@ -3,12 +3,14 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <iterator>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 
 #include "commands.hpp"
@@ -28,7 +30,7 @@ struct RunOptions {
   std::string out;
   std::string mesh;
   std::string resume;
-  long long seed = -1;
+  std::optional<std::uint64_t> seed;  // as the scenario's `seed`: any 64-bit value
   bool force = false;
   bool list_keys = false;
 };
@@ -137,7 +139,7 @@ void runCommand(const RunOptions& o) {
     cfg.map_initial_octree = fs::absolute(fs::path(o.resume) / "map.bt").string();
   }
   io::applyOverrides(cfg, o.set);
-  if (o.seed >= 0) cfg.seed = static_cast<std::uint64_t>(o.seed);
+  if (o.seed) cfg.seed = *o.seed;
   io::validate(cfg);
   if (!o.resume.empty()) checkSameObject(o.resume, cfg);
   if (!o.mesh.empty()) std::cout << session::describePlan(cfg) << plan_notes << "\n";
@@ -170,7 +172,7 @@ void addRunCommand(CLI::App& app) {
   cmd->add_option("--continue", o->resume,
                   "Start from a previous run folder's map (its points.pcd and map.bt)");
   cmd->add_option("--seed", o->seed, "Random seed (overrides the scenario's)")
-      ->check(wholeNumber(0));
+      ->check(wholeNumber(0, UINT64_MAX));
   cmd->add_flag("--force", o->force, "Replace an existing --out folder");
   cmd->add_flag("--list-keys", o->list_keys, "List every scenario key and exit");
   cmd->callback([o] {

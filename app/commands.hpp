@@ -38,8 +38,10 @@ bool hasMeshExtension(const std::string& path);
 // could not be written once the work is done: a folder, or one whose folder does not exist and
 // cannot be made, or takes no new file. Leaves nothing behind: the test makes and removes a
 // temporary folder in the nearest folder that exists. Refuses too a file that is one of `inputs`
-// (the same file by any name), which the output would replace.
+// (the same file by any name), which the output would replace, and, unless `force`, a file that
+// exists: as `run`, `bench` and `replay` refuse an existing --out folder, no command replaces a
+// file the user did not ask to replace.
 void checkOutputFile(const std::string& path, const std::string& what,
-                     const std::vector<std::string>& inputs = {});
+                     const std::vector<std::string>& inputs, bool force);
 
 }  // namespace surfmap::app

@@ -88,7 +88,7 @@ bool hasMeshExtension(const std::string& path) {
 }
 
 void checkOutputFile(const std::string& path, const std::string& what,
-                     const std::vector<std::string>& inputs) {
+                     const std::vector<std::string>& inputs, bool force) {
   namespace fs = std::filesystem;
   const std::string named = what + " '" + path + "'";
   const fs::path file = fs::absolute(path);
@@ -115,6 +115,8 @@ void checkOutputFile(const std::string& path, const std::string& what,
         "': " + why);
   }
   fs::remove(probe, ec);
+  if (fs::exists(file, ec) && !force)
+    throw std::runtime_error(named + " already exists; pass --force to replace it");
   if (fs::exists(file, ec) && ::access(file.c_str(), W_OK) != 0)
     throw std::runtime_error(named + " cannot be replaced: " + std::strerror(errno));
 }

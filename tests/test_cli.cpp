@@ -219,6 +219,25 @@ TEST(Cli, AFailedRunLeavesNoFolderAboveItsOut) {
   expectOneLineError("run --out /proc/run1", "cannot create the run folder '/proc/run1'");
 }
 
+// --seed takes every seed the scenario's `seed` does (it stopped at 2^63 - 1), and gives the same
+// run.
+TEST(Cli, TheSeedOptionTakesAnySixtyFourBitSeed) {
+  const fs::path d = scratch("seed64");
+  const std::string quick = "run --set duration_s=1 --set reconstruction.enabled=false ";
+  const Result by_option =
+      surfmap_test::runSurfmap(quick + "--seed 18446744073709551615", d.string());
+  ASSERT_EQ(by_option.code, 0) << by_option.output;
+  const fs::path a = d / "runs" / "paper_barrel-seed18446744073709551615";
+  ASSERT_TRUE(fs::is_directory(a)) << by_option.output;
+  const Result by_key =
+      surfmap(quick + "--set seed=18446744073709551615 --out '" + (d / "by_key").string() + "'");
+  ASSERT_EQ(by_key.code, 0) << by_key.output;
+  EXPECT_EQ(readText(a / "log.csv"), readText(d / "by_key" / "log.csv"));
+  EXPECT_NE(readText(a / "config.yaml").find("seed: 18446744073709551615"), std::string::npos);
+  expectOneLineError("run --seed 18446744073709551616",
+                     "--seed: must be a whole number from 0 to 18446744073709551615");
+}
+
 TEST(Cli, TheDefaultRunFolderIsVisibleWhateverTheName) {
   // Run from a folder of its own, so that the default runs/ is made there.
   const fs::path d = scratch("names");
@@ -428,7 +447,13 @@ TEST(Cli, MeshCommand) {
   expectOneLineError("mesh sphere --rings 1" + out, "--rings 1: the sphere needs at least 2 rings");
   EXPECT_FALSE(fs::exists(d / "x.ply"));
   EXPECT_EQ(surfmap("mesh sphere --rings 2" + out).code, 0);
-  EXPECT_EQ(surfmap("mesh bowl --segments 3 --rings 1" + out).code, 0);
+  // An existing file is replaced only when asked, and is kept whole when not.
+  const std::string sphere = readText(d / "x.ply");
+  expectOneLineError("mesh bowl --segments 3 --rings 1" + out,
+                     "-o '" + (d / "x.ply").string() + "' already exists; pass --force");
+  EXPECT_EQ(readText(d / "x.ply"), sphere);
+  EXPECT_EQ(surfmap("mesh bowl --segments 3 --rings 1 --force" + out).code, 0);
+  EXPECT_NE(readText(d / "x.ply"), sphere);
 }
 
 // A file that is being written and cannot be: a non-zero exit, one line with the file and the
@@ -441,8 +466,9 @@ TEST(Cli, AMeshThatCannotBeWrittenLeavesTheOldFile) {
     ASSERT_EQ(surfmap("mesh box -o '" + path + "'").code, 0);
     std::ifstream f(path, std::ios::binary);
     const std::string old((std::istreambuf_iterator<char>(f)), {});
-    const Result r = surfmap_test::runSurfmap("mesh barrel -o '" + path + "'", SURFMAP_SOURCE_DIR,
-                                              "trap '' XFSZ && ulimit -f 64");  // 32 kB, barrel 240
+    const Result r =
+        surfmap_test::runSurfmap("mesh barrel --force -o '" + path + "'", SURFMAP_SOURCE_DIR,
+                                 "trap '' XFSZ && ulimit -f 64");  // 32 kB, barrel 240
     EXPECT_NE(r.code, 0) << name;
     EXPECT_EQ(lines(r.output), 1) << r.output;
     EXPECT_NE(r.output.find("cannot write mesh '" + path + "': File too large"), std::string::npos)
@@ -565,6 +591,15 @@ TEST(Cli, EvaluateIdenticalMeshesScoresOne) {
   std::ifstream j(json);
   const std::string text((std::istreambuf_iterator<char>(j)), {});
   EXPECT_NE(text.find("\"fscore\": 1.0"), std::string::npos) << text;
+  // Asked again, the files are kept unless --force is given.
+  const std::string again = "evaluate meshes/box.ply --truth meshes/barrel.ply --density 2e4 ";
+  expectOneLineError(again + "--json '" + json + "'",
+                     "--json '" + json + "' already exists; pass --force to replace it");
+  expectOneLineError(again + "--histogram '" + (d / "h.png").string() + "'",
+                     "--histogram '" + (d / "h.png").string() + "' already exists");
+  EXPECT_EQ(readText(json), text);
+  ASSERT_EQ(surfmap(again + "--force --json '" + json + "'").code, 0);
+  EXPECT_NE(readText(json), text);
 
   // Bad input: one line, non-zero exit.
   for (const std::string& args :
@@ -611,6 +646,28 @@ TEST(Cli, EvaluateIdenticalMeshesScoresOne) {
   EXPECT_NE(empty.output.find("no points"), std::string::npos) << empty.output;
 }
 
+// One scan line is a curve: Poisson took 38 s on it to give a ribbon. It is refused up front, in
+// a run (whose other outputs stand) and by `reconstruct`; afsr still meshes the ribbon.
+TEST(Cli, PoissonRefusesOneScanLineUpFront) {
+  const fs::path d = scratch("curve");
+  const Result run = surfmap("run --set duration_s=4 --set reconstruction.method=poisson --out '" +
+                             (d / "run").string() + "'");
+  ASSERT_EQ(run.code, 0) << run.output;
+  EXPECT_NE(run.output.find("reconstruction (poisson) failed: the points are one curve"),
+            std::string::npos)
+      << run.output;
+  EXPECT_FALSE(fs::exists(d / "run" / "mesh.ply"));
+  EXPECT_TRUE(fs::exists(d / "run" / "points.ply"));
+  const std::string points = (d / "run" / "points.ply").string();
+  expectOneLineError(
+      "reconstruct '" + points + "' --method poisson -o '" + (d / "p.ply").string() + "'",
+      points + "': the points are one curve");
+  EXPECT_FALSE(fs::exists(d / "p.ply"));
+  const Result afsr = surfmap("reconstruct '" + points + "' -o '" + (d / "a.ply").string() + "'");
+  EXPECT_EQ(afsr.code, 0) << afsr.output;
+  EXPECT_TRUE(fs::exists(d / "a.ply"));
+}
+
 TEST(Cli, ReconstructARunsPoints) {
   const fs::path d = scratch("reconstruct");
   // A raster in z makes the scan a band, not one line that no surface could be fitted to.
@@ -623,6 +680,14 @@ TEST(Cli, ReconstructARunsPoints) {
   ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_NE(r.output.find("faces"), std::string::npos) << r.output;
   EXPECT_GT(fs::file_size(d / "mesh.obj"), 1000u);
+  // Made again, the mesh is replaced only with --force: refused before the reconstruction.
+  const std::string again = "reconstruct '" + (d / "run" / "points.pcd").string() +
+                            "' --method scale-space -o '" + (d / "mesh.obj").string() + "'";
+  const std::string afsr = readText(d / "mesh.obj");
+  expectOneLineError(again, "-o '" + (d / "mesh.obj").string() + "' already exists; pass --force");
+  EXPECT_EQ(readText(d / "mesh.obj"), afsr);
+  ASSERT_EQ(surfmap(again + " --force").code, 0);
+  EXPECT_NE(readText(d / "mesh.obj"), afsr);
   // Without -o the mesh goes beside the points, named after them.
   const Result def =
       surfmap("reconstruct '" + (d / "run" / "points.ply").string() + "' --method scale-space");

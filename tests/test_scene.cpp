@@ -526,7 +526,8 @@ namespace {
 // A glTF of one unit square (z = 0, facing +z) that the nodes place: `nodes` is the JSON array of
 // nodes, `roots` the scene's. Each node with "mesh": 0 holds a copy.
 std::string squareGltf(const fs::path& dir, const std::string& name, const std::string& nodes,
-                       const std::string& roots = "[0]") {
+                       const std::string& roots = "[0]",
+                       const std::string& primitive = R"("indices": 1)") {
   const float positions[12] = {0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0};
   const std::uint32_t indices[6] = {0, 1, 2, 0, 2, 3};
   std::ofstream bin(dir / (name + ".bin"), std::ios::binary);
@@ -535,7 +536,8 @@ std::string squareGltf(const fs::path& dir, const std::string& name, const std::
   const std::string path = (dir / (name + ".gltf")).string();
   std::ofstream(path) << R"({"asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": )"
                       << roots << R"(}], "nodes": )" << nodes << R"(,
-    "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1}]}],
+    "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, )"
+                      << primitive << R"(}]}],
     "accessors": [
       {"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3",
        "min": [0, 0, 0], "max": [1, 1, 0]},
@@ -556,6 +558,19 @@ double area(const TriangleMesh& m) {
 }
 
 }  // namespace
+
+TEST(MeshIo, ACloudsNodeTransformIsApplied) {
+  // The square's corners as points (glTF mode 0), 2 mm up: placed as a mesh is (assimp gives
+  // each point a face of one index, so the mesh path places them).
+  const TempDir dir;
+  const TriangleMesh cloud = loadPointsOrMesh(
+      squareGltf(dir.path, "cloud", R"([{"mesh": 0, "translation": [0.5, 0, 0.002]}])", "[0]",
+                 R"("mode": 0)"));
+  ASSERT_EQ(cloud.vertices.size(), 4u);
+  EXPECT_TRUE(cloud.faces.empty());
+  for (const Vector3d& v : cloud.vertices) EXPECT_NEAR(v.z(), 0.002, 1e-9);
+  EXPECT_NEAR(bounds(cloud).min().x(), 0.5, 1e-9);
+}
 
 TEST(MeshIo, NodeTransformsAreAppliedHoweverSmall) {
   // assimp's PreTransformVertices took transforms within 1 % of identity for identity.

@@ -21,6 +21,19 @@ reconstruction::OrientedPoints orientedPoints(const mapping::SurfaceMap& map,
   return oriented;
 }
 
+std::optional<std::string> cannotReconstruct(const mapping::SurfaceMap& map,
+                                             reconstruction::Method method) {
+  if (method != reconstruction::Method::Poisson || map.size() == 0) return std::nullopt;
+  const std::vector<Eigen::Vector3d> points = map.points(), origins = map.origins();
+  constexpr std::size_t kProbes = 200;
+  const std::size_t stride = std::max<std::size_t>(1, (points.size() + kProbes - 1) / kProbes);
+  for (std::size_t i = 0; i < points.size(); i += stride)
+    if (map.query(points[i], origins[i]).valid) return std::nullopt;
+  return std::string(
+      "the points are one curve (no local plane anywhere, as on a single scan line) and poisson "
+      "needs a surface");
+}
+
 SurfaceProducts makeSurfaceProducts(const mapping::SurfaceMap& map, const io::ScenarioConfig& cfg,
                                     const scene::TriangleMesh* truth_world) {
   SurfaceProducts p;
@@ -35,6 +48,10 @@ SurfaceProducts makeSurfaceProducts(const mapping::SurfaceMap& map, const io::Sc
     return p;
   }
   const reconstruction::Method method = reconstruction::parseMethod(cfg.reconstruction.method);
+  if (const auto why = cannotReconstruct(map, method)) {
+    p.message = *why + "; reconstruction.method=afsr meshes its ribbon";
+    return p;
+  }
   reconstruction::ReconstructionConfig params = cfg.reconstruction.params;
   params.seed = cfg.seed;
   try {

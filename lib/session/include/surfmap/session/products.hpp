@@ -32,6 +32,14 @@ struct SurfaceProducts {
 // for a normal (NaN): they cannot orient a surface, so they are left out and counted in `dropped`.
 reconstruction::OrientedPoints orientedPoints(const mapping::SurfaceMap& map, std::size_t& dropped);
 
+// Why `method` cannot mesh the map's points, or nothing when it can try. Poisson solves for a
+// closed indicator function: on points that are one curve (the map finds no local plane at any
+// of up to 200 evenly spread points, as on a single scan line) it takes tens of seconds to give a
+// ribbon, so it is refused up front. afsr and scale-space interpolate the points and mesh a
+// line's ribbon quickly.
+std::optional<std::string> cannotReconstruct(const mapping::SurfaceMap& map,
+                                             reconstruction::Method method);
+
 // Reconstructs the map's points that have a normal (the map's normals must be estimated) with
 // the scenario's method and parameters, and scores the mesh against `truth_world` (may be null:
 // no scoring), restricted to the region the map's points swept. A failing method is reported in
