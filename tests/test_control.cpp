@@ -335,6 +335,30 @@ TEST(MapController, FallBackOnACurvedNoisyLevelTrackStaysLevel) {
   EXPECT_NEAR(ctl.normalEstimate().y(), std::sin(a), 1e-9);
 }
 
+TEST(MapController, FallBackAimsAtTheCyclesMeanDistanceAlongTheNormal) {
+  // A wall facing -x at x = 1: the cycle's hits scatter along the normal as the arm's compliance
+  // puts them. The goal moves by their mean offset; a hit 5 mm off the plane (another face) and
+  // one 2 cm along the track (a sweep) are not scatter and are left out.
+  MapControllerConfig c;
+  c.delta_rad = 1.0;
+  const Eigen::Vector3d p(1.0, 0.0, 0.5), n(-1.0, 0.0, 0.0);
+  const std::vector<Eigen::Vector3d> hits = {
+      p + Eigen::Vector3d(0.0003, 0.001, 0.0),  p + Eigen::Vector3d(-0.0005, 0.002, 0.0),
+      p + Eigen::Vector3d(0.0008, -0.003, 0.0), p,
+      p + Eigen::Vector3d(-0.005, 0.004, 0.0),  p + Eigen::Vector3d(0.0001, 0.02, 0.0)};
+  MapGoal goal[2];
+  for (int k = 0; k < 2; ++k) {
+    MapController ctl(c);
+    ctl.reset({1.0, 0.0, 0.0});
+    goal[k] = ctl.fallBack(p, 0.0, p.z(), k == 0 ? std::vector<Eigen::Vector3d>{} : hits);
+  }
+  // Mean offset of the four kept hits along n: -(0.3 - 0.5 + 0.8 + 0) / 4 mm.
+  const Eigen::Vector3d moved = goal[1].hand_world - goal[0].hand_world;
+  EXPECT_NEAR(moved.dot(n), -0.00015, 1e-12);
+  EXPECT_NEAR((moved - moved.dot(n) * n).norm(), 0.0, 1e-12);
+  EXPECT_LT((goal[1].beam_world - goal[0].beam_world).norm(), 1e-12);
+}
+
 TEST(Coverage, PassesAtSeveralHeightsAndARaster) {
   ArcTrajectoryConfig a;
   a.sweep_deg = 30.0;

@@ -230,8 +230,8 @@ TEST(Planner, OpenWallsGetAnArcAlongTheirFaceAndClosedObjectsAFullCircle) {
 // `surfmap run --mesh meshes/wavy_wall.ply`: the waves turn the normal by +-25 deg every 0.2 m.
 // The paper's filter (delta 0.01 rad a cycle) cannot turn the beam that fast and meets the face
 // 15 deg off its normal; the map's normal keeps it within about 5. Measured, default noise: map
-// stand-off 1.12 mm RMS, beam 5.5 deg off the normal, the map driving 1979 of 2045 cycles; paper
-// 1.78 mm, 15.5 deg. Noise off: map 0.47 mm, 4.0 deg; paper 0.68 mm, 14.7 deg.
+// stand-off 1.00 mm RMS, beam 5.6 deg off the normal, the map driving 1979 of 2045 cycles; paper
+// 1.78 mm, 15.5 deg. Noise off: map 0.49 mm, 3.9 deg; paper 0.68 mm, 14.7 deg.
 TEST(Following, WavyWallIsFollowedAlongItsFaceWithTheBeamOnTheNormal) {
   for (bool noise : {false, true}) {
     SCOPED_TRACE(noise ? "default noise" : "noise off");
@@ -241,15 +241,15 @@ TEST(Following, WavyWallIsFollowedAlongItsFaceWithTheBeamOnTheNormal) {
     EXPECT_LT(map.orientation_rms_deg, 8.0);
     EXPECT_LT(map.orientation_rms_deg, paper.orientation_rms_deg / 2.0);
     EXPECT_GE(map.map_cycles_used, 0.9 * map.cycles);
-    EXPECT_GE(returnShare(map), noise ? 0.99 : 1.0);  // measured: 72 of 20441 lost with noise
+    EXPECT_GE(returnShare(map), noise ? 0.99 : 1.0);  // measured: 57 of 20441 lost with noise
   }
 }
 
 // The box by --mesh: a full circle past four vertical edges on each of three passes. Where the beam
 // runs off an edge the map mode searches (the hand rides with the platform, the beam aims behind
-// the last hit) and finds the next face. Measured (seed 1): 12293 of 13158 samples valid, the
-// paper mode 12991; without the search (map.search_after_s beyond the run) 3006. The stand-off
-// RMS is 11.5 mm against the paper's 4.8 mm: the first returns after a search come 5-15 cm out.
+// the last hit) and finds the next face. Measured (seed 1): 12368 of 13158 samples valid, the
+// paper mode 12991; without the search (map.search_after_s beyond the run) 4787. The stand-off
+// RMS is 10.2 mm against the paper's 4.8 mm: the first returns after a search come 5-15 cm out.
 // The runs are chaotic at the edges (one rounding moved seed 1's RMS by 30 %): hence margins.
 TEST(Following, BoxEdgesAreFoundAgainByTheMapsSearch) {
   const auto& map = run("box", true, "map");
@@ -258,11 +258,11 @@ TEST(Following, BoxEdgesAreFoundAgainByTheMapsSearch) {
   // Seeds 1-6 keep 90-94 %, the paper mode 99 %.
   EXPECT_GE(returnShare(map), 0.85);
   EXPECT_GE(returnShare(paper), 0.98);
-  EXPECT_LT(returnShare(held), 0.6);  // seeds 1-6: 23-45 %
+  EXPECT_LT(returnShare(held), 0.6);  // seeds 1-6: 13-54 %
   EXPECT_GT(map.map_search_cycles, 0);
   EXPECT_EQ(held.map_search_cycles, 0);
   EXPECT_LT(map.orientation_rms_deg, paper.orientation_rms_deg);
-  EXPECT_LT(map.standoff_rms_m, 0.02);  // seeds 1-6: 11.5-13.4 mm
+  EXPECT_LT(map.standoff_rms_m, 0.02);  // seeds 1-6: 9.6-17.7 mm
 }
 
 // The concave wall by --mesh: its outer (convex) face, followed about its axis.

@@ -300,20 +300,20 @@ io::ScenarioConfig sphereByMesh(const std::vector<std::string>& overrides = {}) 
 TEST(MapMode, FollowsTheSphereThatThePaperModeCannot) {
   const auto map = session::simulate(sphereByMesh()).metrics;
   const auto paper = session::simulate(sphereByMesh({"mode=paper"})).metrics;
-  // The map drives the arm most of the time (measured 980 of 1316 cycles, seed 1).
+  // The map drives the arm most of the time (measured 984 of 1316 cycles, seed 1).
   EXPECT_GE(map.map_cycles_used, map.cycles / 2);
   // Off the equator the paper's level beam meets the sphere obliquely (measured 21.5 deg RMS);
-  // the map's 3-D normal keeps the beam near the normal (measured 4.5 deg).
+  // the map's 3-D normal keeps the beam near the normal (measured 3.8 deg).
   EXPECT_GE(paper.orientation_rms_deg, 15.0);
   EXPECT_LE(map.orientation_rms_deg, 8.0);
-  // Stand-off with default noise: measured 0.91 mm RMS (paper mode 5.9 mm).
+  // Stand-off with default noise: measured 0.54 mm RMS (paper mode 5.9 mm).
   EXPECT_LT(map.standoff_rms_m, 2e-3);
   EXPECT_LT(map.standoff_rms_m, paper.standoff_rms_m / 2.0);
 }
 
 TEST(MapMode, SphereWithNoiseOffStaysWithinTwoMillimetres) {
   const auto m = session::simulate(sphereByMesh(kAllOff)).metrics;
-  EXPECT_LT(m.standoff_rms_m, 2e-3);     // measured 0.66 mm
+  EXPECT_LT(m.standoff_rms_m, 2e-3);     // measured 0.49 mm
   EXPECT_LT(m.map_normal_rms_deg, 4.0);  // measured 2.1 deg against the mesh's normals
   EXPECT_EQ(m.map_refused, 0);
 }

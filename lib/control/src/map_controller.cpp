@@ -72,7 +72,8 @@ bool MapController::addTrackPoint(const Eigen::Vector3d& p) {
   return added;
 }
 
-MapGoal MapController::fallBack(const Eigen::Vector3d& p, double yaw, double z_target) {
+MapGoal MapController::fallBack(const Eigen::Vector3d& p, double yaw, double z_target,
+                                const std::vector<Eigen::Vector3d>& cycle_points) {
   searching_ = false;
   // No new hit since the last cycle: nothing new is known, so the last normal stands.
   const bool repeated = track_count_ > 0 && (p - track_[0]).squaredNorm() == 0.0;
@@ -109,7 +110,28 @@ MapGoal MapController::fallBack(const Eigen::Vector3d& p, double yaw, double z_t
     beam = -normal_;
   }
   beam_g_ = beam_c_ = rotateTowards(beam_c_, beam, config_.delta_rad);
-  return goalFrom(p, normal_, z_target);
+  // The cycle's hits lie within a few mm of one another along the track, where the surface is as
+  // good as its tangent plane: their mean offset along the normal averages the arm's deflection
+  // at each hit (paper_barrel in map mode: stand-off RMS 0.32 -> 0.28 mm; 0.25 with the true
+  // surface point as the aim, the deflection while the goal is served being the rest). Hits
+  // farther than kNear from this one, or off its tangent plane by more than kOff (4 x the
+  // deflection's 0.5 mm RMS), belong to a sweep across an edge or to another face, not to the
+  // scatter; averaged in they pulled the box's goals off its faces. A repeated point brought no
+  // hit to average.
+  constexpr double kNear = 0.01, kOff = 0.002;
+  Eigen::Vector3d aim = p;
+  if (!repeated) {
+    double offset = 0.0;
+    int used = 0;
+    for (const Eigen::Vector3d& q : cycle_points) {
+      const double o = (q - p).dot(normal_);
+      if (std::abs(o) > kOff || (q - p).norm() > kNear) continue;
+      offset += o;
+      ++used;
+    }
+    if (used > 0) aim += (offset / used) * normal_;
+  }
+  return goalFrom(aim, normal_, z_target);
 }
 
 MapGoal MapController::update(const SurfaceEstimate& e, double z_target) {

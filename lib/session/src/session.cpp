@@ -288,6 +288,7 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
   // This control cycle's returns, for the map controller's stand-off trim.
   double cycle_error_sum = 0.0;
   int cycle_returns = 0;
+  std::vector<Eigen::Vector3d> cycle_points;  // map frame, for the map controller's fall-back
 
   const auto ticks = static_cast<std::int64_t>(std::llround(duration / dt));
   const std::int64_t progress_every = std::max<std::int64_t>(1, ticks / 200);
@@ -337,6 +338,7 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
         origin_W =
             T_map_odom * (T_W_hand.translation() + cfg.sensor.length_m * T_W_hand.linear().col(0));
         point_W = *origin_W + D * beam_W;
+        cycle_points.push_back(*point_W);
         if (map.insert({*point_W, *origin_W, t, plan.pass(t)}) && cfg.registration.enabled)
           recent.emplace_back(t, *point_W);
         series.addSample(D - cfg.controller.D_g_m, reading.incidence_rad,
@@ -422,13 +424,14 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
       } else if (map_mode && point_W && out.has_goal) {
         // The map cannot answer here yet: the paper's line fit steers the yaw (logged as such).
         const control::MapGoal g = map_ctl.fallBack(
-            *point_W, odometry.pose().theta + yaw_map_odom + out.theta_c, z_target);
+            *point_W, odometry.pose().theta + yaw_map_odom + out.theta_c, z_target, cycle_points);
         T_goal = handGoalFrame(T_arm_W * g.hand_world, T_arm_W.linear() * g.beam_world);
       } else if (out.has_goal) {
         // The paper's controller: eqs. (11)-(12) in the plane, the hand at the wanted height.
         const Pose2 goal_arm = paper::handInArm(out.goal_platform, B);
         T_goal = robot::ArmKinematics::handFrame(goal_arm, z_target - cfg.robot.arm_base_height_m);
       }
+      cycle_points.clear();
     }
     if (control::Clock::due(n, div_log)) {
       const Pose2 truth = platform.truePose();

@@ -4,6 +4,7 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <vector>
 
 namespace surfmap::control {
 
@@ -69,8 +70,13 @@ class MapController {
   // undetermined across it). The paper's line fit gives the normal's heading (yaw_world, the
   // beam's heading in the world); its slope comes from the hit's own recent track, whose chords
   // are tangents of the surface: a rastering track pins the pitch, a level track keeps the last
-  // one. Before the track has any chord, the elevation is held.
-  MapGoal fallBack(const Eigen::Vector3d& point_world, double yaw_world, double z_target_m);
+  // one. Before the track has any chord, the elevation is held. cycle_points are the hits since
+  // the last cycle (point_world among them): the goal aims at the mean distance along the normal
+  // of those within 1 cm of point_world and 2 mm of its tangent plane, rather than at the last
+  // hit's alone, since each hit is off by the arm's compliance when it was measured, which no
+  // encoder sees.
+  MapGoal fallBack(const Eigen::Vector3d& point_world, double yaw_world, double z_target_m,
+                   const std::vector<Eigen::Vector3d>& cycle_points = {});
   // The search for a surface the beam has lost (run off a convex edge, or the end of a wall): the
   // beam from hand_world towards the point search_depth_m behind the last hit, along the last
   // normal. Whatever lies beyond the hit, the surface there is between that point and the sensor,
