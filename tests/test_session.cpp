@@ -329,6 +329,18 @@ TEST(MapMode, MapNormalIsQuieterThanTheLineFitOnTheBarrel) {
   EXPECT_LE(m.map_normal_highfreq_std_deg, m.theta_s_highfreq_std_deg / 2.0);
 }
 
+// Issue 3 asks the map mode to halve paper_barrel's stand-off RMS. On one level pass the map has no
+// plane and the line fit steers; the goal aims at the cycle's mean hit along the normal, which
+// averages the arm's compliance at each hit: measured 0.28 against the paper's 0.36 mm (0.32, a
+// ratio of 0.89, when it aimed at the last hit alone). Halving is out of reach: with the true
+// surface point as the aim the stand-off is still 0.25 mm (README, "The map controller, measured").
+TEST(MapMode, TheFallBacksMeanAimLowersTheBarrelsStandoff) {
+  const auto& map = metricsFor({"mode=map"});
+  const auto& paper = metricsFor({});
+  EXPECT_EQ(map.map_cycles_used, 0);
+  EXPECT_LT(map.standoff_rms_m, 0.85 * paper.standoff_rms_m);
+}
+
 TEST(Planner, PutsTheSensorAtTheDesiredDistanceAndKeepsTheWheelsWithinTheirLimit) {
   const auto c = sphereByMesh();
   EXPECT_EQ(c.mode, "map");
