@@ -77,7 +77,7 @@ void benchCommand(const BenchOptions& o) {
       });
   session::writeBench(result, folder);
   folder.commit();
-  std::cout << session::benchMarkdown(result) << "\nwrote " << folder.finalPath()
+  std::cout << session::benchMarkdown(result) << "\nwrote " << folder.shownPath()
             << "/: bench.md bench.csv bench.json\n";
   if (!o.save_reference.empty()) {
     io::writeFileAtomic(o.save_reference, session::referenceJson(result));
@@ -98,14 +98,18 @@ void addBenchCommand(CLI::App& app) {
   auto o = std::make_shared<BenchOptions>();
   CLI::App* cmd = app.add_subcommand(
       "bench", "Run a benchmark suite (scenarios/meshes x modes x seeds) into one table");
-  cmd->add_option("suite", o->suite, "Suite YAML (default: datasets/bench/suite.yaml)");
-  cmd->add_option("--out", o->out, "Output folder (default: runs/bench-<suite>, made unique)");
+  cmd->add_option("suite", o->suite, "Suite YAML (default: datasets/bench/suite.yaml)")
+      ->check(nonEmpty());
+  cmd->add_option("--out", o->out, "Output folder (default: runs/bench-<suite>, made unique)")
+      ->check(nonEmpty());
   cmd->add_flag("--force", o->force, "Replace an existing --out folder");
   cmd->add_option("--reference", o->reference,
                   "Compare with a reference result (e.g. datasets/bench/short_reference.json); "
-                  "exit 1 when a value is outside its tolerance");
+                  "exit 1 when a value is outside its tolerance")
+      ->check(nonEmpty());
   cmd->add_option("--save-reference", o->save_reference,
-                  "Write this result as a reference (metrics and tolerances) to the file");
+                  "Write this result as a reference (metrics and tolerances) to the file")
+      ->check(nonEmpty());
   cmd->callback([o] { benchCommand(*o); });
 }
 

@@ -225,11 +225,13 @@ void addEvaluateCommand(CLI::App& app) {
   cmd->add_option("input", opt->input,
                   "Reconstruction: a mesh (sampled by area) or a point file (.ply without faces, "
                   ".csv), taken as is")
-      ->required();
-  cmd->add_option("--truth", opt->truth, "Ground-truth mesh")->required();
+      ->required()
+      ->check(nonEmpty());
+  cmd->add_option("--truth", opt->truth, "Ground-truth mesh")->required()->check(nonEmpty());
   cmd->add_option("--swept", opt->swept,
                   "Points the beam swept (a run's points.ply or log.csv): restricts the truth")
-      ->check(CLI::ExistingFile);
+      ->check(CLI::ExistingFile)
+      ->check(nonEmpty());
   CLI::Option* swept_radius =
       cmd->add_option(
              "--swept-radius", opt->swept_radius_mm,
@@ -249,8 +251,9 @@ void addEvaluateCommand(CLI::App& app) {
   cmd->add_option("--seed", opt->seed, "Seed of the surface sampling")
       ->capture_default_str()
       ->check(wholeNumber(0, UINT64_MAX));
-  cmd->add_option("--json", opt->json, "Write the metrics as JSON");
-  cmd->add_option("--histogram", opt->histogram, "Plot the distance histogram (PNG, gnuplot)");
+  cmd->add_option("--json", opt->json, "Write the metrics as JSON")->check(nonEmpty());
+  cmd->add_option("--histogram", opt->histogram, "Plot the distance histogram (PNG, gnuplot)")
+      ->check(nonEmpty());
   cmd->add_flag("--force", opt->force, "Replace an existing --json or --histogram file");
   cmd->callback([opt, swept_radius] {
     opt->swept_radius_given = swept_radius->count() > 0;

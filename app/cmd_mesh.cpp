@@ -81,7 +81,8 @@ void addMeshCommand(CLI::App& app) {
       ->required()
       ->check(CLI::IsMember(scene::shapeNames()));
   cmd->add_option("-o,--output", opt->output,
-                  "Output file; the format follows the extension (default meshes/<shape>.ply)");
+                  "Output file; the format follows the extension (default meshes/<shape>.ply)")
+      ->check(nonEmpty());
   cmd->add_flag("--force", opt->force, "Replace an existing file (meshes/<shape>.ply included)");
   cmd->add_option("--segments", opt->segments, "Segments around the axis / across the wall")
       ->check(wholeNumber(3, 1 << 20));

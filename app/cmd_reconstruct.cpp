@@ -85,12 +85,14 @@ void addReconstructCommand(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand(
       "reconstruct", "Reconstruct a mesh from a run's points.ply/.pcd (points with normals)");
   cmd->add_option("points", opt->points, "Points with normals, as `surfmap run` writes them")
-      ->required();
+      ->required()
+      ->check(nonEmpty());
   cmd->add_option("--method", opt->method, "afsr (open surfaces), poisson (trimmed) or scale-space")
       ->capture_default_str();
   cmd->add_option("-o,--output", opt->output,
                   "Mesh file; the format follows the extension: .ply .obj .stl .glb .gltf .off "
-                  "(default <points stem>_mesh.ply beside the input)");
+                  "(default <points stem>_mesh.ply beside the input)")
+      ->check(nonEmpty());
   cmd->add_flag("--force", opt->force, "Replace an existing mesh file");
   cmd->add_option("--time-limit", opt->config.time_limit_s,
                   "Seconds after which the method is stopped and reported")

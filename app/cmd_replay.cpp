@@ -78,18 +78,22 @@ void addReplayCommand(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand(
       "replay", "Rebuild the map, the reconstruction and the metrics from a session's log.csv");
   cmd->add_option("log", o->log, "log.csv of a run (or a real robot's log in its columns)")
-      ->required();
+      ->required()
+      ->check(nonEmpty());
   cmd->add_option("--config", o->config,
                   "Scenario with the map, reconstruction and D_g settings (default: config.yaml "
-                  "beside the log, else the built-in defaults)");
+                  "beside the log, else the built-in defaults)")
+      ->check(nonEmpty());
   cmd->add_option("--truth", o->truth,
-                  "Ground-truth mesh in the log's world frame (default: the config's object)");
+                  "Ground-truth mesh in the log's world frame (default: the config's object)")
+      ->check(nonEmpty());
   cmd->add_flag("--no-truth", o->no_truth, "Do not score against the config's object");
   cmd->add_option("--set", o->set,
                   "Override a config key, e.g. --set reconstruction.method=poisson")
       ->expected(1)
       ->take_all();
-  cmd->add_option("--out", o->out, "Output folder (default: replay/ beside the log, made unique)");
+  cmd->add_option("--out", o->out, "Output folder (default: replay/ beside the log, made unique)")
+      ->check(nonEmpty());
   cmd->add_flag("--force", o->force, "Replace an existing --out folder");
   cmd->callback([o] { runReplay(*o); });
 }

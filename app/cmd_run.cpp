@@ -160,17 +160,21 @@ void addRunCommand(CLI::App& app) {
   auto o = std::make_shared<RunOptions>();
   CLI::App* cmd = app.add_subcommand("run", "Run a surface-following session into a run folder");
   cmd->add_option("scenario", o->scenario,
-                  "Scenario YAML (default: datasets/scenarios/paper_barrel.yaml)");
+                  "Scenario YAML (default: datasets/scenarios/paper_barrel.yaml)")
+      ->check(nonEmpty());
   cmd->add_option("--set", o->set, "Override a scenario key, e.g. --set controller.mu=0.2")
       ->expected(1)
       ->take_all();
-  cmd->add_option("--out", o->out, "Run folder (default: runs/<name>-seed<N>, made unique)");
+  cmd->add_option("--out", o->out, "Run folder (default: runs/<name>-seed<N>, made unique)")
+      ->check(nonEmpty());
   cmd->add_option(
-      "--mesh", o->mesh,
-      "Map any mesh (OBJ, STL, PLY, OFF, glTF): plans a circle about a closed object or an arc "
-      "along an open one's face, mode map");
+         "--mesh", o->mesh,
+         "Map any mesh (OBJ, STL, PLY, OFF, glTF): plans a circle about a closed object or an arc "
+         "along an open one's face, mode map")
+      ->check(nonEmpty());
   cmd->add_option("--continue", o->resume,
-                  "Start from a previous run folder's map (its points.pcd and map.bt)");
+                  "Start from a previous run folder's map (its points.pcd and map.bt)")
+      ->check(nonEmpty());
   cmd->add_option("--seed", o->seed, "Random seed (overrides the scenario's)")
       ->check(wholeNumber(0, UINT64_MAX));
   cmd->add_flag("--force", o->force, "Replace an existing --out folder");
@@ -178,8 +182,12 @@ void addRunCommand(CLI::App& app) {
   cmd->callback([o] {
     // A mesh named as the scenario would fail as YAML: say what the user meant instead.
     if (hasMeshExtension(o->scenario))
-      throw std::runtime_error(o->scenario + " is a mesh, not a scenario: map it with --mesh " +
-                               o->scenario);
+      throw std::runtime_error(
+          std::filesystem::exists(o->scenario)
+              ? o->scenario + " is a mesh, not a scenario: map it with --mesh " + o->scenario
+              : "mesh file '" + o->scenario +
+                    "' does not exist (and a mesh is mapped with --mesh, not given as the "
+                    "scenario)");
     runCommand(*o);
   });
 }

@@ -30,6 +30,9 @@ CLI::Validator positiveNumber(double max = HUGE_VAL);
 // A finite number.
 CLI::Validator finiteNumber();
 
+// A path given as '' (which would silently mean the option's default): refused.
+CLI::Validator nonEmpty();
+
 // Whether the file name ends in one of the mesh extensions surfmap reads and writes (.ply .obj
 // .stl .off .glb .gltf, any case).
 bool hasMeshExtension(const std::string& path);

@@ -79,6 +79,14 @@ CLI::Validator finiteNumber() {
       "FINITE");
 }
 
+CLI::Validator nonEmpty() {
+  return CLI::Validator(
+      [](std::string& s) -> std::string {
+        return s.empty() ? "must not be empty" : "";
+      },
+      "");
+}
+
 bool hasMeshExtension(const std::string& path) {
   std::string ext = std::filesystem::path(path).extension().string();
   for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));

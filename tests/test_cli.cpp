@@ -250,6 +250,8 @@ TEST(Cli, TheDefaultRunFolderIsVisibleWhateverTheName) {
   const auto [code, out] = runIn("../../etc");
   ASSERT_EQ(code, 0) << out;
   EXPECT_TRUE(fs::is_directory(d / "runs" / "etc-seed1")) << out;
+  // Named as the user will find it from where they are, not by its absolute path.
+  EXPECT_NE(out.find("\nwrote runs/etc-seed1/: config.yaml"), std::string::npos) << out;
   const auto [code2, out2] = runIn("./.");
   ASSERT_EQ(code2, 0) << out2;
   EXPECT_TRUE(fs::is_directory(d / "runs" / "run-seed1")) << out2;
@@ -291,8 +293,32 @@ TEST(Cli, AMeshGivenAsTheScenarioOrSuiteSaysHowToMapIt) {
   expectRunError("meshes/sphere.ply",
                  "meshes/sphere.ply is a mesh, not a scenario: map it with --mesh "
                  "meshes/sphere.ply");
-  expectRunError("scan.OBJ", "scan.OBJ is a mesh, not a scenario");
+  // One that is not there is named as missing first.
+  expectRunError("scan.OBJ",
+                 "mesh file 'scan.OBJ' does not exist (and a mesh is mapped with --mesh");
   expectOneLineError("bench meshes/sphere.ply", "meshes/sphere.ply is a mesh, not a suite");
+}
+
+// An empty path silently meant the option's default (`run --out ''` wrote runs/paper_barrel-...).
+TEST(Cli, AnEmptyPathIsRefusedNotTakenForTheDefault) {
+  const fs::path d = scratch("empty");
+  for (const auto& [args, option] : std::vector<std::pair<std::string, std::string>>{
+           {"run --out ''", "--out"},
+           {"run ''", "scenario"},
+           {"run --mesh ''", "--mesh"},
+           {"mesh box -o ''", "--output"},
+           {"reconstruct ''", "points"},
+           {"evaluate meshes/box.ply --truth meshes/box.ply --json ''", "--json"},
+           {"bench --out ''", "--out"},
+           {"replay ''", "log"}}) {
+    const Result r = surfmap_test::runSurfmap(args, d.string());
+    EXPECT_NE(r.code, 0) << args;
+    EXPECT_EQ(lines(r.output), 1) << r.output;
+    EXPECT_NE(r.output.find(option + ": must not be empty"), std::string::npos) << r.output;
+  }
+  EXPECT_TRUE(fs::is_empty(d));
+  // A value YAML reads as empty says so, not just what was expected.
+  expectRunError("--set name=...", "name: expected a string, got no value");
 }
 
 TEST(Cli, ValuesOutOfRange) {

@@ -51,7 +51,11 @@ void writeOrThrow(const fs::path& file, const std::string& contents, const std::
 }  // namespace
 
 RunFolder::RunFolder(const std::string& final_path, bool overwrite)
-    : final_(normalised(final_path).string()), overwrite_(overwrite) {
+    : final_(normalised(final_path).string()),
+      shown_(fs::path(final_path).lexically_normal().string()),
+      overwrite_(overwrite) {
+  // "runs/x/" is shown as "runs/x".
+  if (shown_.size() > 1 && shown_.back() == '/') shown_.pop_back();
   const fs::path cwd = fs::current_path();
   const fs::path target(final_);
   // The working folder, one above it, or the root is never a run folder to write or replace.
@@ -61,10 +65,10 @@ RunFolder::RunFolder(const std::string& final_path, bool overwrite)
                              "' is the working folder or above it; choose a new folder for --out");
   if (fs::exists(target) && !(fs::is_directory(target) && fs::is_empty(target))) {
     if (!overwrite)
-      throw std::runtime_error("output folder '" + final_ +
+      throw std::runtime_error("output folder '" + shown_ +
                                "' already exists; choose another --out or pass --force");
     if (!isRunFolder(target))
-      throw std::runtime_error("output folder '" + final_ +
+      throw std::runtime_error("output folder '" + shown_ +
                                "' is not a surfmap run folder; --force replaces only those");
   }
   const fs::path parent = fs::absolute(final_).parent_path();
@@ -121,20 +125,20 @@ void RunFolder::write(const std::string& name, const std::string& contents) cons
   const fs::path p = fs::path(temp_) / name;
   fs::create_directories(p.parent_path());
   // Named where the user will look for it, not by the hidden folder it is written in first.
-  writeOrThrow(p, contents, (fs::path(final_) / name).string());
+  writeOrThrow(p, contents, (fs::path(shown_) / name).string());
 }
 
 void RunFolder::commit() {
   std::error_code ec;
   if (fs::exists(final_)) {
     if (!overwrite_ && !fs::is_empty(final_))
-      throw std::runtime_error("output folder '" + final_ + "' appeared during the run");
+      throw std::runtime_error("output folder '" + shown_ + "' appeared during the run");
     // From here a signal must not take the new run as well as the old one: it stays, hidden.
     forgetOnInterrupt();
     fs::remove_all(final_, ec);
   }
   fs::rename(temp_, final_, ec);
-  if (ec) throw std::runtime_error("cannot move the run to '" + final_ + "': " + ec.message());
+  if (ec) throw std::runtime_error("cannot move the run to '" + shown_ + "': " + ec.message());
   committed_ = true;
   forgetOnInterrupt();
 }

@@ -25,7 +25,11 @@ struct Field {
 
 template <typename T>
 T scalar(const YAML::Node& n, const char* expected) {
-  if (!n.IsScalar()) throw std::runtime_error(std::string("expected ") + expected);
+  if (!n.IsScalar())
+    throw std::runtime_error(std::string("expected ") + expected + ", got " +
+                             (n.IsSequence() ? "a list"
+                              : n.IsMap()    ? "a mapping"
+                                             : "no value (YAML reads this text as empty: quote it)"));
   try {
     return n.as<T>();
   } catch (const YAML::Exception&) {

@@ -188,7 +188,7 @@ std::string replay(const std::string& log_path, const io::ScenarioConfig& cfg,
   text += "\n" + surfaceProductsSummary(products);
   folder.commit();
   text +=
-      "wrote " + folder.finalPath() + "/: config.yaml metrics.json points.ply points.pcd map.bt";
+      "wrote " + folder.shownPath() + "/: config.yaml metrics.json points.ply points.pcd map.bt";
   for (const auto& f : meshes) text += " " + f;
   return text + "\n";
 }

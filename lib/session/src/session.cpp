@@ -581,7 +581,7 @@ std::string run(const io::ScenarioConfig& config, const std::string& out_dir, bo
       io::renderFigures(folder.path(""), io::paperFigures(config.controller.D_g_m));
   std::string text = summary(config, r.metrics, paper) + surfaceProductsSummary(products);
   folder.commit();
-  text += "wrote " + folder.finalPath() +
+  text += "wrote " + folder.shownPath() +
           "/: config.yaml log.csv metrics.json points.ply points.pcd map.bt section.csv";
   for (const auto& f : meshes) text += " " + f;
   for (const auto& f : plots.written) text += " " + f;

@@ -27,11 +27,13 @@ class RunFolder {
   // Renames the temporary folder to the final path.
   void commit();
   const std::string& finalPath() const { return final_; }
+  // The final path as the user gave it (relative stays relative), for messages.
+  const std::string& shownPath() const { return shown_; }
 
  private:
   void removeCreatedParents() noexcept;
 
-  std::string final_, temp_;
+  std::string final_, shown_, temp_;
   std::vector<std::string> created_;  // folders above final_ made by the constructor, deepest first
   bool overwrite_ = false, committed_ = false;
   // removeOnInterrupt's slots while the temporary folder exists: it, then the folders created.
