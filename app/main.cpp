@@ -1,10 +1,60 @@
 // surfmap: simulated sensor-based surface following, mapping and reconstruction.
+#include <algorithm>
 #include <exception>
 #include <iostream>
 #include <string>
+#include <vector>
 
 #include "commands.hpp"
 #include "surfmap/io/interrupt.hpp"
+
+namespace {
+
+// Levenshtein distance: how many letters to change, add or drop to turn a into b.
+std::size_t editDistance(const std::string& a, const std::string& b) {
+  std::vector<std::size_t> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t diagonal = row[0];
+    row[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t up = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] != b[j - 1] ? 1 : 0)});
+      diagonal = up;
+    }
+  }
+  return row[b.size()];
+}
+
+// " (did you mean --seed?)" for the first word of the command line that looks like an option of
+// `command` and is none, when one of its options is within two letters of it; else "".
+std::string optionHint(const CLI::App& command, int argc, char** argv) {
+  std::vector<std::string> names;
+  for (const CLI::Option* o : command.get_options())
+    for (const std::string& n : o->get_lnames()) names.push_back("--" + n);
+  for (int i = 2; i < argc; ++i) {
+    std::string word = argv[i];
+    if (word == "--") break;
+    if (word.rfind("--", 0) != 0) continue;
+    word = word.substr(0, word.find('='));
+    if (std::find(names.begin(), names.end(), word) != names.end()) continue;
+    std::string best;  // every option at the least distance, "--set or --seed"
+    std::size_t best_distance = 3;
+    for (const std::string& n : names) {
+      const std::size_t d = editDistance(word, n);
+      if (d < best_distance) {
+        best_distance = d;
+        best = n;
+      } else if (d == best_distance) {
+        best += " or " + n;
+      }
+    }
+    return best.empty() ? "" : " (did you mean " + best + "?)";
+  }
+  return "";
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"surfmap: sensor-based surface following, mapping and reconstruction"};
@@ -47,7 +97,11 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     // --help and --version print as CLI11 does; a bad option is one line like any other error.
     if (e.get_exit_code() == 0) return app.exit(e);
-    std::cerr << "surfmap: error: " << e.what() << "\n";
+    std::string hint;
+    if (e.get_exit_code() == static_cast<int>(CLI::ExitCodes::ExtrasError))
+      for (const CLI::App* sub : commands.get_subcommands([](const CLI::App*) { return true; }))
+        if (sub->check_name(first)) hint = optionHint(*sub, argc, argv);
+    std::cerr << "surfmap: error: " << e.what() << hint << "\n";
     return e.get_exit_code();
   } catch (const std::exception& e) {
     // Every user error (file, config key, value, option) ends here as one line.

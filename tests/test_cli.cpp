@@ -321,6 +321,17 @@ TEST(Cli, AnEmptyPathIsRefusedNotTakenForTheDefault) {
   expectRunError("--set name=...", "name: expected a string, got no value");
 }
 
+// A mistyped option is named with the options it is nearest to (within two letters).
+TEST(Cli, AMistypedOptionIsAnsweredWithTheNearestOnes) {
+  expectOneLineError(
+      "run --sed 3",
+      "The following argument was not expected: --sed (did you mean --set or --seed?)");
+  expectOneLineError("mesh barrel --segmnts 8", "(did you mean --segments?)");
+  expectOneLineError("evaluate a.ply --truth b.ply --jsn=x.json", "(did you mean --json?)");
+  const Result far = expectOneLineError("run --zzzzzz", "not expected: --zzzzzz");
+  EXPECT_EQ(far.output.find("did you mean"), std::string::npos) << far.output;
+}
+
 TEST(Cli, ValuesOutOfRange) {
   expectRunError("--set controller.M=1", "controller.M");
   expectRunError("--set controller.mu=0", "controller.mu");
