@@ -7,24 +7,9 @@
 
 #include "commands.hpp"
 #include "surfmap/io/interrupt.hpp"
+#include "surfmap/io/nearest.hpp"
 
 namespace {
-
-// Levenshtein distance: how many letters to change, add or drop to turn a into b.
-std::size_t editDistance(const std::string& a, const std::string& b) {
-  std::vector<std::size_t> row(b.size() + 1);
-  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
-  for (std::size_t i = 1; i <= a.size(); ++i) {
-    std::size_t diagonal = row[0];
-    row[0] = i;
-    for (std::size_t j = 1; j <= b.size(); ++j) {
-      const std::size_t up = row[j];
-      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] != b[j - 1] ? 1 : 0)});
-      diagonal = up;
-    }
-  }
-  return row[b.size()];
-}
 
 // " (did you mean --seed?)" for the first word of the command line that looks like an option of
 // `command` and is none, when one of its options is within two letters of it; else "".
@@ -38,17 +23,7 @@ std::string optionHint(const CLI::App& command, int argc, char** argv) {
     if (word.rfind("--", 0) != 0) continue;
     word = word.substr(0, word.find('='));
     if (std::find(names.begin(), names.end(), word) != names.end()) continue;
-    std::string best;  // every option at the least distance, "--set or --seed"
-    std::size_t best_distance = 3;
-    for (const std::string& n : names) {
-      const std::size_t d = editDistance(word, n);
-      if (d < best_distance) {
-        best_distance = d;
-        best = n;
-      } else if (d == best_distance) {
-        best += " or " + n;
-      }
-    }
+    const std::string best = surfmap::io::nearestNames(word, names, 2);
     return best.empty() ? "" : " (did you mean " + best + "?)";
   }
   return "";
@@ -72,10 +47,12 @@ int main(int argc, char** argv) {
   const std::string first = argc > 1 ? argv[1] : "";
   const CLI::App& commands = app;
   std::string names;
+  std::vector<std::string> command_names;
   bool known = false;
   for (const CLI::App* sub :
        commands.get_subcommands([](const CLI::App* c) { return !c->get_name().empty(); })) {
     names += (names.empty() ? "" : ", ") + sub->get_name();
+    command_names.push_back(sub->get_name());
     known = known || sub->check_name(first);
   }
   // Before the command only --help and --version exist: anything else (a typo of those, or a
@@ -83,11 +60,13 @@ int main(int argc, char** argv) {
   const bool option = !first.empty() && first[0] == '-';
   const bool top_option = first == "-h" || first == "--help" || first == "--version";
   if (first.empty() || (!option && !known) || (option && !top_option)) {
+    const std::string near = option ? "" : surfmap::io::nearestNames(first, command_names, 2);
     std::cerr << "surfmap: error: "
               << (first.empty() ? std::string("no command given")
                   : option      ? "unknown option '" + first + "' before the command"
                                 : "unknown command '" + first + "'")
-              << " (commands: " << names << "; surfmap --help describes them)\n";
+              << " (" << (near.empty() ? "" : "did you mean " + near + "? ")
+              << "commands: " << names << "; surfmap --help describes them)\n";
     return static_cast<int>(CLI::ExitCodes::ExtrasError);
   }
   // Ctrl-C while a command writes its folder removes the folder before the process ends.

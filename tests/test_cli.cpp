@@ -287,6 +287,10 @@ TEST(Cli, UnknownScenarioKeyIsNamedWithItsFile) {
   expectRunError((d / "typo.yaml").string(), "controller.deltaa");
   expectRunError((d / "typo.yaml").string(), "typo.yaml");
   expectRunError("--set controller.MM=3", "controller.MM");
+  // A typo of a key is answered with the nearest keys; one like no key, with the list only.
+  expectRunError("--set controller.deltaa=0.1",
+                 "unknown key 'controller.deltaa' (did you mean controller.delta_rad? see");
+  expectRunError("--set foo=1", "unknown key 'foo' (see `surfmap run --list-keys`)");
 }
 
 TEST(Cli, AMeshGivenAsTheScenarioOrSuiteSaysHowToMapIt) {
@@ -391,8 +395,9 @@ TEST(Cli, AnInterruptedRunLeavesNothing) {
 
 TEST(Cli, UnknownCommandListsTheCommandsAndVersionPrintsIt) {
   expectOneLineError("runn",
-                     "surfmap: error: unknown command 'runn' (commands: mesh, run, "
-                     "reconstruct, evaluate, bench, replay");
+                     "surfmap: error: unknown command 'runn' (did you mean run? commands: mesh, "
+                     "run, reconstruct, evaluate, bench, replay");
+  expectOneLineError("xyzzy", "unknown command 'xyzzy' (commands: mesh");
   const Result none = surfmap("");
   EXPECT_NE(none.code, 0);
   EXPECT_NE(none.output.find("no command given (commands: mesh, run"), std::string::npos)

@@ -10,6 +10,7 @@
 
 #include "scratch.hpp"
 #include "surfmap/io/csv.hpp"
+#include "surfmap/io/nearest.hpp"
 #include "surfmap/io/plot.hpp"
 #include "surfmap/io/run_folder.hpp"
 #include "surfmap/io/scenario.hpp"
@@ -316,4 +317,18 @@ TEST(RunFolder, AFullDiskFailsTheWriteAndKeepsTheFileBefore) {
         << run_error;
   }
   EXPECT_TRUE(fs::is_empty(d));
+}
+
+TEST(Nearest, NamesTheClosestWithinTheDistanceAndTiesTogether) {
+  using surfmap::io::editDistance;
+  using surfmap::io::nearestNames;
+  EXPECT_EQ(editDistance("kitten", "sitting"), 3u);
+  EXPECT_EQ(editDistance("", "abc"), 3u);
+  EXPECT_EQ(editDistance("same", "same"), 0u);
+  const std::vector<std::string> options = {"--set", "--seed", "--out", "--force"};
+  EXPECT_EQ(nearestNames("--sed", options, 2), "--set or --seed");
+  EXPECT_EQ(nearestNames("--forse", options, 2), "--force");
+  // Nothing within the distance: no name, and no stray " or " from ties beyond it.
+  EXPECT_EQ(nearestNames("--zzzzzz", options, 2), "");
+  EXPECT_EQ(nearestNames("foo", {"mode", "name", "seed"}, 2), "");
 }

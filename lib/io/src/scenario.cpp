@@ -12,6 +12,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "surfmap/io/nearest.hpp"
+
 namespace surfmap::io {
 namespace fs = std::filesystem;
 namespace {
@@ -29,7 +31,7 @@ T scalar(const YAML::Node& n, const char* expected) {
     throw std::runtime_error(std::string("expected ") + expected + ", got " +
                              (n.IsSequence() ? "a list"
                               : n.IsMap()    ? "a mapping"
-                                             : "no value (YAML reads this text as empty: quote it)"));
+                                          : "no value (YAML reads this text as empty: quote it)"));
   try {
     return n.as<T>();
   } catch (const YAML::Exception&) {
@@ -272,7 +274,12 @@ void setKey(ScenarioConfig& c, const std::string& where, const std::string& key,
     }
     return;
   }
-  throw std::runtime_error(where + ": unknown key '" + key + "' (see `surfmap run --list-keys`)");
+  // A typo gets the nearest keys: a quarter of the key's letters, at least 2, may differ.
+  const std::string near =
+      nearestNames(key, scenarioKeys(), std::max<std::size_t>(2, key.size() / 4));
+  throw std::runtime_error(where + ": unknown key '" + key + "' (" +
+                           (near.empty() ? "" : "did you mean " + near + "? ") +
+                           "see `surfmap run --list-keys`)");
 }
 
 [[noreturn]] void outOfRange(const std::string& key, double v, const std::string& rule) {

@@ -1,0 +1,18 @@
+// The names nearest to a mistyped one, for "did you mean" hints in error messages.
+#pragma once
+
+#include <cstddef>
+#include <string>
+#include <vector>
+
+namespace surfmap::io {
+
+// Levenshtein distance: how many letters to change, add or drop to turn a into b.
+std::size_t editDistance(const std::string& a, const std::string& b);
+
+// The names at the least edit distance from `word`, if that is at most max_distance, joined as
+// "a or b" (in the order given); "" when none is that near.
+std::string nearestNames(const std::string& word, const std::vector<std::string>& names,
+                         std::size_t max_distance);
+
+}  // namespace surfmap::io
