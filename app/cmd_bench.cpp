@@ -43,8 +43,12 @@ std::string readFile(const std::string& path, const std::string& what) {
 void benchCommand(const BenchOptions& o) {
   if (hasMeshExtension(o.suite))
     throw std::runtime_error(
-        o.suite + " is a mesh, not a suite: name it in a suite's case (mesh: " + o.suite +
-        "), or map it with surfmap run --mesh " + o.suite);
+        std::filesystem::exists(o.suite)
+            ? o.suite + " is a mesh, not a suite: name it in a suite's case (mesh: " + o.suite +
+                  "), or map it with surfmap run --mesh " + o.suite
+            : "mesh file '" + o.suite +
+                  "' does not exist (and a mesh is named in a suite's case, not given as the "
+                  "suite)");
   const session::BenchSuite suite = session::loadSuite(o.suite.empty() ? defaultSuite() : o.suite);
   // Everything that can be refused is refused before the first simulation.
   const std::string reference =

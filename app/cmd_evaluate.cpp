@@ -10,6 +10,7 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "commands.hpp"
@@ -176,13 +177,25 @@ void runEvaluate(const EvaluateOptions& opt) {
   if (!opt.histogram.empty() && fs::path(opt.histogram).extension() != ".png")
     throw std::runtime_error("--histogram '" + opt.histogram + "': the file must end in .png");
   const std::vector<std::string> inputs{opt.input, opt.truth, opt.swept};
-  if (!opt.json.empty()) checkOutputFile(opt.json, "--json", inputs, opt.force);
+  // Every file the command writes, each checked, and no two the same (--json plots/h.csv with
+  // --histogram h.png would have the histogram's data replace the JSON).
+  std::vector<std::pair<std::string, std::string>> outputs;  // (what, path)
+  if (!opt.json.empty()) outputs.emplace_back("--json", opt.json);
   if (!opt.histogram.empty()) {
-    checkOutputFile(opt.histogram, "--histogram", inputs, opt.force);
+    outputs.emplace_back("--histogram", opt.histogram);
     // Its data and gnuplot script go to plots/ beside it.
-    const fs::path p(opt.histogram);
-    checkOutputFile((p.parent_path() / "plots" / (p.stem().string() + ".csv")).string(),
-                    "--histogram's data", inputs, opt.force);
+    const fs::path plots = fs::path(opt.histogram).parent_path() / "plots";
+    const std::string stem = fs::path(opt.histogram).stem().string();
+    outputs.emplace_back("--histogram's data", (plots / (stem + ".csv")).string());
+    outputs.emplace_back("--histogram's gnuplot script", (plots / (stem + ".gp")).string());
+  }
+  for (std::size_t i = 0; i < outputs.size(); ++i) {
+    checkOutputFile(outputs[i].second, outputs[i].first, inputs, opt.force);
+    for (std::size_t j = 0; j < i; ++j)
+      if (fs::weakly_canonical(fs::absolute(outputs[i].second)) ==
+          fs::weakly_canonical(fs::absolute(outputs[j].second)))
+        throw std::runtime_error(outputs[i].first + " '" + outputs[i].second + "' is also " +
+                                 outputs[j].first + "; give each its own file");
   }
   evaluation::ReconstructionMetricsConfig config;
   config.sample_density_per_m2 = opt.density_per_m2;
@@ -230,8 +243,8 @@ void addEvaluateCommand(CLI::App& app) {
   cmd->add_option("--truth", opt->truth, "Ground-truth mesh")->required()->check(nonEmpty());
   cmd->add_option("--swept", opt->swept,
                   "Points the beam swept (a run's points.ply or log.csv): restricts the truth")
-      ->check(CLI::ExistingFile)
-      ->check(nonEmpty());
+      ->check(nonEmpty())
+      ->check(CLI::ExistingFile);
   CLI::Option* swept_radius =
       cmd->add_option(
              "--swept-radius", opt->swept_radius_mm,

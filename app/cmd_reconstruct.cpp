@@ -26,13 +26,6 @@ struct ReconstructOptions {
   bool force = false;
 };
 
-// Checked before the reconstruction so a typo does not cost its run time.
-void checkMeshExtension(const std::string& path) {
-  if (hasMeshExtension(path)) return;
-  throw std::runtime_error("cannot write mesh '" + path +
-                           "': use a .ply, .obj, .stl, .glb, .gltf or .off name");
-}
-
 void runReconstruct(const ReconstructOptions& opt) {
   const reconstruction::Method method = reconstruction::parseMethod(opt.method);
   // An option the method does not read is a mistake, not something to ignore.

@@ -37,6 +37,10 @@ CLI::Validator nonEmpty();
 // .stl .off .glb .gltf, any case).
 bool hasMeshExtension(const std::string& path);
 
+// Refuses a mesh file name surfmap cannot write (checked before the work, so that a typo does not
+// cost its run time).
+void checkMeshExtension(const std::string& path);
+
 // Refuses (std::runtime_error, one line starting with `what` and the path) an output file that
 // could not be written once the work is done: a folder, or one whose folder does not exist and
 // cannot be made, or takes no new file. Leaves nothing behind: the test makes and removes a

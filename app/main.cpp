@@ -3,6 +3,7 @@
 #include <exception>
 #include <iostream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "commands.hpp"
@@ -11,22 +12,23 @@
 
 namespace {
 
-// " (did you mean --seed?)" for the first word of the command line that looks like an option of
-// `command` and is none, when one of its options is within two letters of it; else "".
-std::string optionHint(const CLI::App& command, int argc, char** argv) {
+// The first word of the command line that looks like an option of `command` and is none
+// ("--sed", "-seed"), and the options it may have meant ("--set or --seed", or "").
+std::pair<std::string, std::string> unknownOption(const CLI::App& command, int argc, char** argv) {
   std::vector<std::string> names;
   for (const CLI::Option* o : command.get_options())
     for (const std::string& n : o->get_lnames()) names.push_back("--" + n);
   for (int i = 2; i < argc; ++i) {
     std::string word = argv[i];
     if (word == "--") break;
-    if (word.rfind("--", 0) != 0) continue;
+    // "-o" is a short option; "-seed" is a long one with a dash missing.
+    if (word.size() < 3 || word[0] != '-') continue;
     word = word.substr(0, word.find('='));
     if (std::find(names.begin(), names.end(), word) != names.end()) continue;
-    const std::string best = surfmap::io::nearestNames(word, names, 2);
-    return best.empty() ? "" : " (did you mean " + best + "?)";
+    if (word[1] != '-' && command.get_option_no_throw(word) != nullptr) continue;
+    return {word, surfmap::io::nearestNames(word, names, 2)};
   }
-  return "";
+  return {};
 }
 
 }  // namespace
@@ -76,10 +78,21 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     // --help and --version print as CLI11 does; a bad option is one line like any other error.
     if (e.get_exit_code() == 0) return app.exit(e);
+    // A mistyped option is named with the options it may have meant: after CLI11's own message
+    // when that is about it, and said as well when CLI11 names only what it left missing
+    // ("--truth is required" for "--truh").
     std::string hint;
-    if (e.get_exit_code() == static_cast<int>(CLI::ExitCodes::ExtrasError))
-      for (const CLI::App* sub : commands.get_subcommands([](const CLI::App*) { return true; }))
-        if (sub->check_name(first)) hint = optionHint(*sub, argc, argv);
+    for (const CLI::App* sub : commands.get_subcommands([](const CLI::App*) { return true; })) {
+      if (!sub->check_name(first)) continue;
+      const auto [word, near] = unknownOption(*sub, argc, argv);
+      const std::string guess = near.empty() ? "" : "did you mean " + near + "?";
+      if (word.empty()) break;
+      if (e.get_exit_code() == static_cast<int>(CLI::ExitCodes::ExtrasError))
+        hint = guess.empty() ? "" : " (" + guess + ")";
+      else
+        hint = " ('" + word + "' is not an option of " + first +
+               (guess.empty() ? std::string(")") : "; " + guess + ")");
+    }
     std::cerr << "surfmap: error: " << e.what() << hint << "\n";
     return e.get_exit_code();
   } catch (const std::exception& e) {

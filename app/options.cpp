@@ -81,10 +81,7 @@ CLI::Validator finiteNumber() {
 
 CLI::Validator nonEmpty() {
   return CLI::Validator(
-      [](std::string& s) -> std::string {
-        return s.empty() ? "must not be empty" : "";
-      },
-      "");
+      [](std::string& s) -> std::string { return s.empty() ? "must not be empty" : ""; }, "");
 }
 
 bool hasMeshExtension(const std::string& path) {
@@ -93,6 +90,12 @@ bool hasMeshExtension(const std::string& path) {
   for (const char* mesh : {".ply", ".obj", ".stl", ".off", ".glb", ".gltf"})
     if (ext == mesh) return true;
   return false;
+}
+
+void checkMeshExtension(const std::string& path) {
+  if (hasMeshExtension(path)) return;
+  throw std::runtime_error("cannot write mesh '" + path +
+                           "': use a .ply, .obj, .stl, .glb, .gltf or .off name");
 }
 
 void checkOutputFile(const std::string& path, const std::string& what,

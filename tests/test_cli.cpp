@@ -250,8 +250,17 @@ TEST(Cli, TheDefaultRunFolderIsVisibleWhateverTheName) {
   const auto [code, out] = runIn("../../etc");
   ASSERT_EQ(code, 0) << out;
   EXPECT_TRUE(fs::is_directory(d / "runs" / "etc-seed1")) << out;
-  // Named as the user will find it from where they are, not by its absolute path.
+  // Named as the user will find it from where they are, not by its absolute path, and as given:
+  // after a link, "lnk/../r" is not "r".
   EXPECT_NE(out.find("\nwrote runs/etc-seed1/: config.yaml"), std::string::npos) << out;
+  fs::create_directories(d / "deep" / "a");
+  fs::create_directory_symlink(fs::path("deep") / "a", d / "lnk");
+  const Result linked = surfmap_test::runSurfmap(
+      "run --set duration_s=1 --set reconstruction.enabled=false --out lnk/../r", d.string());
+  ASSERT_EQ(linked.code, 0) << linked.output;
+  EXPECT_TRUE(fs::is_directory(d / "deep" / "r"));
+  EXPECT_NE(linked.output.find("\nwrote lnk/../r/: config.yaml"), std::string::npos)
+      << linked.output;
   const auto [code2, out2] = runIn("./.");
   ASSERT_EQ(code2, 0) << out2;
   EXPECT_TRUE(fs::is_directory(d / "runs" / "run-seed1")) << out2;
@@ -314,7 +323,8 @@ TEST(Cli, AnEmptyPathIsRefusedNotTakenForTheDefault) {
            {"reconstruct ''", "points"},
            {"evaluate meshes/box.ply --truth meshes/box.ply --json ''", "--json"},
            {"bench --out ''", "--out"},
-           {"replay ''", "log"}}) {
+           {"replay ''", "log"},
+           {"evaluate meshes/box.ply --truth meshes/box.ply --swept ''", "--swept"}}) {
     const Result r = surfmap_test::runSurfmap(args, d.string());
     EXPECT_NE(r.code, 0) << args;
     EXPECT_EQ(lines(r.output), 1) << r.output;
@@ -334,6 +344,14 @@ TEST(Cli, AMistypedOptionIsAnsweredWithTheNearestOnes) {
   expectOneLineError("evaluate a.ply --truth b.ply --jsn=x.json", "(did you mean --json?)");
   const Result far = expectOneLineError("run --zzzzzz", "not expected: --zzzzzz");
   EXPECT_EQ(far.output.find("did you mean"), std::string::npos) << far.output;
+  // The long option of another command, a dash missing, the wrong case.
+  expectOneLineError("mesh box --out x.ply", "(did you mean --output?)");
+  expectOneLineError("run -seed 3", "not expected: -seed (did you mean --seed?)");
+  // CLI11 names only the option the typo left missing; the typo is named too.
+  expectOneLineError("evaluate t.ply --truh t.ply",
+                     "--truth is required ('--truh' is not an option of evaluate; did you mean "
+                     "--truth?)");
+  expectOneLineError("rec p.ply", "unknown command 'rec' (did you mean reconstruct? commands:");
 }
 
 TEST(Cli, ValuesOutOfRange) {
@@ -496,6 +514,11 @@ TEST(Cli, MeshCommand) {
   EXPECT_EQ(readText(d / "x.ply"), sphere);
   EXPECT_EQ(surfmap("mesh bowl --segments 3 --rings 1 --force" + out).code, 0);
   EXPECT_NE(readText(d / "x.ply"), sphere);
+  // A name it cannot write is refused as such, before --force is asked for.
+  std::ofstream(d / "notes.txt") << "mine";
+  expectOneLineError("mesh box -o '" + (d / "notes.txt").string() + "'",
+                     "notes.txt': use a .ply, .obj, .stl, .glb, .gltf or .off name");
+  EXPECT_EQ(readText(d / "notes.txt"), "mine");
 }
 
 // A file that is being written and cannot be: a non-zero exit, one line with the file and the
@@ -642,6 +665,12 @@ TEST(Cli, EvaluateIdenticalMeshesScoresOne) {
   EXPECT_EQ(readText(json), text);
   ASSERT_EQ(surfmap(again + "--force --json '" + json + "'").code, 0);
   EXPECT_NE(readText(json), text);
+  // No two outputs the same file: the histogram's data would replace the JSON.
+  const std::string k = (d / "k.png").string(), data = (d / "plots" / "k.csv").string();
+  expectOneLineError(again + "--json '" + data + "' --histogram '" + k + "'",
+                     "--histogram's data '" + data + "' is also --json; give each its own file");
+  expectOneLineError(again + "--json '" + k + "' --histogram '" + k + "'", "is also --json");
+  EXPECT_FALSE(fs::exists(k));
 
   // Bad input: one line, non-zero exit.
   for (const std::string& args :

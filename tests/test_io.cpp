@@ -331,4 +331,13 @@ TEST(Nearest, NamesTheClosestWithinTheDistanceAndTiesTogether) {
   // Nothing within the distance: no name, and no stray " or " from ties beyond it.
   EXPECT_EQ(nearestNames("--zzzzzz", options, 2), "");
   EXPECT_EQ(nearestNames("foo", {"mode", "name", "seed"}, 2), "");
+  // A beginning, or a name the word begins with, comes first; case is ignored.
+  const std::vector<std::string> commands = {"mesh", "run", "reconstruct", "evaluate", "replay"};
+  EXPECT_EQ(nearestNames("re", commands, 2), "reconstruct or replay");
+  EXPECT_EQ(nearestNames("eval", commands, 2), "evaluate");
+  EXPECT_EQ(nearestNames("--output", {"--out", "--seed"}, 2), "--out");
+  EXPECT_EQ(nearestNames("--SEED", {"--out", "--seed"}, 2), "--seed");
+  // A whole section's keys are not all named.
+  EXPECT_EQ(nearestNames("map", {"map.a", "map.b", "map.c", "map.d", "map.e", "map.f"}, 2),
+            "map.a or map.b or map.c or map.d (and 2 more)");
 }

@@ -701,6 +701,31 @@ TEST(SurfaceMapNormals, AScanLinesNormalsLieAcrossItTowardsTheSensor) {
   }
 }
 
+// Poisson is refused on points that span no surface (reconstruct, run). A sparse patch is one:
+// query() finds too few neighbours within normal_radius_m on an 8 mm grid, spansASurface looks
+// as far as 4 spacings. A scan line is not, straight or with 1.5 mm of scatter across it (its
+// plane then faces away from the sensor), and neither is a thick line (thickness is not asked).
+TEST(SurfaceMapQuery, SpansASurfaceTellsASparsePatchFromALine) {
+  const Eigen::Vector3d view(0.0, 0.0, 0.1);
+  SurfaceMap sparse(SurfaceMapConfig{});
+  for (int i = -5; i <= 5; ++i)
+    for (int j = -5; j <= 5; ++j)
+      sparse.insert({Eigen::Vector3d(0.008 * i, 0.008 * j, 0.0), view, 0, 0});
+  EXPECT_FALSE(sparse.query(Eigen::Vector3d::Zero(), view).valid);
+  EXPECT_TRUE(sparse.spansASurface());
+
+  const Eigen::Vector3d side(0.1, 0.0, 0.52);
+  for (const double scatter : {0.0, 0.0015}) {
+    SCOPED_TRACE(scatter);
+    SurfaceMap line(SurfaceMapConfig{});
+    for (int i = -100; i <= 100; ++i)
+      line.insert({Eigen::Vector3d(scatter * ((i % 3) - 1) * 1.2247, 0.001 * i, 0.5), side, 0, 0});
+    EXPECT_FALSE(line.spansASurface());
+  }
+  SurfaceMap empty(SurfaceMapConfig{});
+  EXPECT_FALSE(empty.spansASurface());
+}
+
 TEST(SurfaceMapQuery, TwoLayersThatDisagreeAreInvalid) {
   // A 3 x 3 cm patch of the plane z = 0 in 2 mm steps: one layer, a valid plane.
   const Eigen::Vector3d view(0.0, 0.0, 0.1);

@@ -1,6 +1,7 @@
 #include "surfmap/io/nearest.hpp"
 
 #include <algorithm>
+#include <cctype>
 
 namespace surfmap::io {
 
@@ -21,18 +22,43 @@ std::size_t editDistance(const std::string& a, const std::string& b) {
 
 std::string nearestNames(const std::string& word, const std::vector<std::string>& names,
                          std::size_t max_distance) {
-  std::string best;
-  std::size_t best_distance = max_distance + 1;
+  const auto lower = [](std::string t) {
+    for (char& c : t) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    return t;
+  };
+  const auto bare = [](const std::string& t) {
+    return t.substr(t.find_first_not_of('-') == std::string::npos ? t.size()
+                                                                  : t.find_first_not_of('-'));
+  };
+  const std::string w = lower(word), wb = bare(w);
+  // A beginning of a name, or a name the word begins with ("rec" for reconstruct, "--output" where
+  // the option is --out), of two letters or more, is nearer than any misspelling.
+  std::vector<std::string> found;
   for (const std::string& n : names) {
-    const std::size_t d = editDistance(word, n);
-    if (d < best_distance) {
-      best_distance = d;
-      best = n;
-    } else if (d == best_distance && d <= max_distance) {
-      best += " or " + n;
+    const std::string nb = bare(lower(n));
+    const std::size_t shorter = std::min(wb.size(), nb.size());
+    if (shorter >= 2 && wb != nb && (nb.rfind(wb, 0) == 0 || wb.rfind(nb, 0) == 0))
+      found.push_back(n);
+  }
+  if (found.empty()) {
+    std::size_t best = max_distance + 1;
+    for (const std::string& n : names) {
+      const std::size_t d = editDistance(w, lower(n));
+      if (d < best) {
+        best = d;
+        found.assign(1, n);
+      } else if (d == best && d <= max_distance) {
+        found.push_back(n);
+      }
     }
   }
-  return best;
+  // A few names help; a whole section's keys would not.
+  constexpr std::size_t kMost = 4;
+  std::string out;
+  for (std::size_t i = 0; i < found.size() && i < kMost; ++i)
+    out += (i == 0 ? "" : " or ") + found[i];
+  if (found.size() > kMost) out += " (and " + std::to_string(found.size() - kMost) + " more)";
+  return out;
 }
 
 }  // namespace surfmap::io

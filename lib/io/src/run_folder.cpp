@@ -51,11 +51,10 @@ void writeOrThrow(const fs::path& file, const std::string& contents, const std::
 }  // namespace
 
 RunFolder::RunFolder(const std::string& final_path, bool overwrite)
-    : final_(normalised(final_path).string()),
-      shown_(fs::path(final_path).lexically_normal().string()),
-      overwrite_(overwrite) {
-  // "runs/x/" is shown as "runs/x".
-  if (shown_.size() > 1 && shown_.back() == '/') shown_.pop_back();
+    : final_(normalised(final_path).string()), shown_(final_path), overwrite_(overwrite) {
+  // "runs/x/" is shown as "runs/x"; nothing else is changed ("a/../r" after a link "a" is not
+  // "r").
+  while (shown_.size() > 1 && shown_.back() == '/') shown_.pop_back();
   const fs::path cwd = fs::current_path();
   const fs::path target(final_);
   // The working folder, one above it, or the root is never a run folder to write or replace.

@@ -27,11 +27,15 @@ struct Field {
 
 template <typename T>
 T scalar(const YAML::Node& n, const char* expected) {
-  if (!n.IsScalar())
-    throw std::runtime_error(std::string("expected ") + expected + ", got " +
-                             (n.IsSequence() ? "a list"
-                              : n.IsMap()    ? "a mapping"
-                                          : "no value (YAML reads this text as empty: quote it)"));
+  if (!n.IsScalar()) {
+    // `--set name=...` or `name: ~` is YAML's empty value; only a string can be quoted into one.
+    const std::string got = n.IsSequence() ? "a list"
+                            : n.IsMap()    ? "a mapping"
+                            : std::string(expected) == "a string"
+                                ? "no value (quote text that YAML reads as empty, such as ...)"
+                                : "no value";
+    throw std::runtime_error(std::string("expected ") + expected + ", got " + got);
+  }
   try {
     return n.as<T>();
   } catch (const YAML::Exception&) {

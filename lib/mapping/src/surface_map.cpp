@@ -125,34 +125,27 @@ void SurfaceMap::integrate() {
   m.batch.integrate(m.tree);
 }
 
-LocalSurface SurfaceMap::query(const Eigen::Vector3d& p_world,
-                               const Eigen::Vector3d& view_origin_world) const {
-  const Impl& m = *impl_;
-  LocalSurface out;
-  if (m.cloud->empty() || !p_world.allFinite() || !view_origin_world.allFinite()) return out;
-  pcl::Indices neighbours;
-  std::vector<float> sqr_distances;
-  const pcl::PointXYZ q(static_cast<float>(p_world.x()), static_cast<float>(p_world.y()),
-                        static_cast<float>(p_world.z()));
-  m.index.radiusSearch(q, m.config.normal_radius_m, neighbours, sqr_distances);
-  out.support = static_cast<int>(neighbours.size());
-  if (out.support < m.config.min_support) return out;
+namespace {
 
-  // pcl::computePointNormal's fit, spelled out because the centroid and the eigenvalues are
-  // wanted too.
+// The plane fitted to `neighbours` (pcl::computePointNormal's fit, spelled out because the
+// centroid and the eigenvalues are wanted too), its normal turned toward `view`; the principal
+// standard deviations across the main direction (width) and off the plane (thickness), and whether
+// the plane faces `view` within max_view_angle_deg. False when no plane can be fitted.
+bool fitPlane(const pcl::PointCloud<pcl::PointXYZ>& cloud, const pcl::Indices& neighbours,
+              const Eigen::Vector3d& view, double max_view_angle_deg, LocalSurface& out,
+              double& width_m, double& thickness_m, bool& facing) {
   EIGEN_ALIGN16 Eigen::Matrix3f covariance;
   Eigen::Vector4f centroid;
-  if (pcl::computeMeanAndCovarianceMatrix(*m.cloud, neighbours, covariance, centroid) < 3)
-    return out;
+  if (pcl::computeMeanAndCovarianceMatrix(cloud, neighbours, covariance, centroid) < 3)
+    return false;
   Eigen::Vector4f plane;
   float curvature = 0.0f;
   pcl::solvePlaneParameters(covariance, centroid, plane, curvature);
   Eigen::Vector3f eigenvalues;  // ascending
   pcl::eigen33(covariance, eigenvalues);
   const pcl::PointXYZ c(centroid.x(), centroid.y(), centroid.z());
-  pcl::flipNormalTowardsViewpoint(c, static_cast<float>(view_origin_world.x()),
-                                  static_cast<float>(view_origin_world.y()),
-                                  static_cast<float>(view_origin_world.z()), plane);
+  pcl::flipNormalTowardsViewpoint(c, static_cast<float>(view.x()), static_cast<float>(view.y()),
+                                  static_cast<float>(view.z()), plane);
   // flipNormalTowardsViewpoint only recomputes d when it flips; keep it through the centroid.
   plane[3] = -plane.head<3>().dot(centroid.head<3>());
 
@@ -160,15 +153,74 @@ LocalSurface SurfaceMap::query(const Eigen::Vector3d& p_world,
   out.centroid_world = centroid.head<3>().cast<double>();
   out.plane = plane.cast<double>();
   out.curvature = curvature;
-  const double width_m = std::sqrt(std::max(0.0f, eigenvalues[1]));
-  const double thickness_m = std::sqrt(std::max(0.0f, eigenvalues[0]));
-  const Eigen::Vector3d to_view = view_origin_world - out.centroid_world;
-  const bool facing =
-      out.normal_world.dot(to_view) >= std::cos(m.config.max_view_angle_deg * M_PI / 180.0) *
-                                           to_view.norm() * out.normal_world.norm();
-  out.valid = out.normal_world.allFinite() && width_m >= m.config.min_width_m &&
-              thickness_m <= m.config.max_thickness_m && facing;
+  width_m = std::sqrt(std::max(0.0f, eigenvalues[1]));
+  thickness_m = std::sqrt(std::max(0.0f, eigenvalues[0]));
+  const Eigen::Vector3d to_view = view - out.centroid_world;
+  facing = out.normal_world.dot(to_view) >=
+           std::cos(max_view_angle_deg * M_PI / 180.0) * to_view.norm() * out.normal_world.norm();
+  return out.normal_world.allFinite();
+}
+
+pcl::PointXYZ toPcl(const Eigen::Vector3d& p) {
+  return pcl::PointXYZ(static_cast<float>(p.x()), static_cast<float>(p.y()),
+                       static_cast<float>(p.z()));
+}
+
+}  // namespace
+
+LocalSurface SurfaceMap::query(const Eigen::Vector3d& p_world,
+                               const Eigen::Vector3d& view_origin_world) const {
+  const Impl& m = *impl_;
+  LocalSurface out;
+  if (m.cloud->empty() || !p_world.allFinite() || !view_origin_world.allFinite()) return out;
+  pcl::Indices neighbours;
+  std::vector<float> sqr_distances;
+  m.index.radiusSearch(toPcl(p_world), m.config.normal_radius_m, neighbours, sqr_distances);
+  out.support = static_cast<int>(neighbours.size());
+  if (out.support < m.config.min_support) return out;
+  double width_m = 0.0, thickness_m = 0.0;
+  bool facing = false;
+  if (!fitPlane(*m.cloud, neighbours, view_origin_world, m.config.max_view_angle_deg, out, width_m,
+                thickness_m, facing))
+    return out;
+  out.valid = width_m >= m.config.min_width_m && thickness_m <= m.config.max_thickness_m && facing;
   return out;
+}
+
+bool SurfaceMap::spansASurface(int probes) const {
+  const Impl& m = *impl_;
+  const std::size_t n = m.cloud->size();
+  if (n < 3 || probes < 1) return false;
+  const std::size_t stride = std::max<std::size_t>(1, (n + probes - 1) / probes);
+  // The octree's k-nearest search is not const; a kd-tree of the cloud is a few ms.
+  pcl::search::KdTree<pcl::PointXYZ> tree(false);
+  tree.setInputCloud(m.cloud);
+  // The spacing: the mean distance from a probe to its nearest other point.
+  pcl::Indices nearest;
+  std::vector<float> sqr_distances;
+  double spacing_sum = 0.0;
+  int spacings = 0;
+  for (std::size_t i = 0; i < n; i += stride)
+    if (tree.nearestKSearch((*m.cloud)[i], 2, nearest, sqr_distances) == 2) {
+      spacing_sum += std::sqrt(sqr_distances[1]);
+      ++spacings;
+    }
+  const double spacing = spacings > 0 ? spacing_sum / spacings : 0.0;
+  // Wide enough to hold a sparse scan's neighbours across its rows as well as along them.
+  const double radius = std::max(m.config.normal_radius_m, 4.0 * spacing);
+  pcl::Indices neighbours;
+  for (std::size_t i = 0; i < n; i += stride) {
+    tree.radiusSearch((*m.cloud)[i], radius, neighbours, sqr_distances);
+    LocalSurface fit;
+    double width_m = 0.0, thickness_m = 0.0;
+    bool facing = false;
+    const Eigen::Vector3d origin = m.origins[i].cast<double>();
+    if (fitPlane(*m.cloud, neighbours, origin, m.config.max_view_angle_deg, fit, width_m,
+                 thickness_m, facing) &&
+        width_m >= m.config.min_width_m && facing)
+      return true;
+  }
+  return false;
 }
 
 void SurfaceMap::estimateNormals() {

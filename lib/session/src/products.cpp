@@ -23,15 +23,11 @@ reconstruction::OrientedPoints orientedPoints(const mapping::SurfaceMap& map,
 
 std::optional<std::string> cannotReconstruct(const mapping::SurfaceMap& map,
                                              reconstruction::Method method) {
-  if (method != reconstruction::Method::Poisson || map.size() == 0) return std::nullopt;
-  const std::vector<Eigen::Vector3d> points = map.points(), origins = map.origins();
-  constexpr std::size_t kProbes = 200;
-  const std::size_t stride = std::max<std::size_t>(1, (points.size() + kProbes - 1) / kProbes);
-  for (std::size_t i = 0; i < points.size(); i += stride)
-    if (map.query(points[i], origins[i]).valid) return std::nullopt;
+  if (method != reconstruction::Method::Poisson || map.size() == 0 || map.spansASurface())
+    return std::nullopt;
   return std::string(
-      "the points are one curve (no local plane anywhere, as on a single scan line) and poisson "
-      "needs a surface");
+      "the points are one curve (their neighbours lie along a line everywhere, as on a single "
+      "scan line) and poisson needs a surface");
 }
 
 SurfaceProducts makeSurfaceProducts(const mapping::SurfaceMap& map, const io::ScenarioConfig& cfg,

@@ -111,6 +111,13 @@ class SurfaceMap {
   // toward view_origin_world.
   LocalSurface query(const Eigen::Vector3d& p_world,
                      const Eigen::Vector3d& view_origin_world) const;
+  // Whether the points are a surface somewhere rather than only curves (one scan line, whose
+  // neighbours are a line): at one of up to `probes` evenly spread points, the neighbours within
+  // max(normal_radius_m, 4 x the points' mean spacing) are wider than min_width_m across their
+  // main direction and their plane faces the point's own ray origin within max_view_angle_deg
+  // (query()'s rules for a line). Neither min_support nor max_thickness_m applies: a sparse or a
+  // thick patch is still a surface.
+  bool spansASurface(int probes = 200) const;
   // The planar rigid motion (x, y and yaw about the points' centroid) that best puts `points` on
   // the surface made of the map's first `reference_count` points (in insertion order, so: the
   // points older than some time). Point-to-plane, one Gauss-Newton step (the step is small and

@@ -33,10 +33,9 @@ struct SurfaceProducts {
 reconstruction::OrientedPoints orientedPoints(const mapping::SurfaceMap& map, std::size_t& dropped);
 
 // Why `method` cannot mesh the map's points, or nothing when it can try. Poisson solves for a
-// closed indicator function: on points that are one curve (the map finds no local plane at any
-// of up to 200 evenly spread points, as on a single scan line) it takes tens of seconds to give a
-// ribbon, so it is refused up front. afsr and scale-space interpolate the points and mesh a
-// line's ribbon quickly.
+// closed indicator function: on points that are one curve (SurfaceMap::spansASurface false, as on
+// a single scan line) it takes tens of seconds to give a ribbon, so it is refused up front. afsr
+// and scale-space interpolate the points and mesh a line's ribbon quickly.
 std::optional<std::string> cannotReconstruct(const mapping::SurfaceMap& map,
                                              reconstruction::Method method);
 
