@@ -22,6 +22,8 @@ surfmap_test(test_mapping test_mapping.cpp LIBS surfmap::mapping)
 # RayBatch's byte-equality test against OctoMap needs the module's private header.
 target_include_directories(test_mapping PRIVATE ${PROJECT_SOURCE_DIR}/lib/mapping/src)
 surfmap_test(test_reconstruction test_reconstruction.cpp LIBS surfmap::reconstruction)
+# The clean-up's own test needs the module's private header.
+target_include_directories(test_reconstruction PRIVATE ${PROJECT_SOURCE_DIR}/lib/reconstruction/src)
 surfmap_test(test_evaluation test_evaluation.cpp LIBS surfmap::evaluation surfmap::scene)
 surfmap_test(test_io test_io.cpp LIBS surfmap::io)
 surfmap_test(test_session test_session.cpp LIBS surfmap::session)

@@ -10,6 +10,7 @@
 #include <stdexcept>
 #include <utility>
 
+#include "methods.hpp"  // internal: cleanUp
 #include "surfmap/reconstruction/reconstruction.hpp"
 
 namespace rec = surfmap::reconstruction;
@@ -319,4 +320,28 @@ TEST(Reconstruction, BadInput) {
   c.time_limit_s = 0.0;
   EXPECT_THROW(rec::reconstruct(barrelScan(), rec::Method::AdvancingFront, c),
                std::invalid_argument);
+}
+
+// Two triangles that meet at one vertex only (a bow tie): a halfedge mesh needs that vertex twice,
+// and CGAL's orient_polygon_soup makes the copy. The mesh given back has it once, as every file
+// format then writes it (a Poisson mesh was 1334 vertices as PLY and 1307 as OBJ).
+TEST(Reconstruction, ANonManifoldVertexIsOneVertexInTheResult) {
+  rec::internal::Soup soup;
+  soup.vertices = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {-1, 0, 0}, {-1, -1, 0}};
+  soup.vertex_normals.assign(5, Eigen::Vector3d::UnitZ());
+  soup.faces = {{0, 1, 2}, {0, 3, 4}};
+  int removed = -1;
+  const auto mesh = rec::internal::cleanUp(soup, &removed);
+  EXPECT_EQ(removed, 0);
+  ASSERT_EQ(mesh.faces.size(), 2u);
+  EXPECT_EQ(mesh.vertices.size(), 5u);
+  // Both faces use the one vertex at the origin, and both face +z as the normals do.
+  for (const auto& f : mesh.faces) {
+    int at_origin = 0;
+    for (int k = 0; k < 3; ++k) at_origin += mesh.vertices[f[k]].norm() == 0.0;
+    EXPECT_EQ(at_origin, 1);
+    const Eigen::Vector3d n = (mesh.vertices[f[1]] - mesh.vertices[f[0]])
+                                  .cross(mesh.vertices[f[2]] - mesh.vertices[f[0]]);
+    EXPECT_GT(n.z(), 0.0);
+  }
 }

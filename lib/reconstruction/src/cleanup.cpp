@@ -74,18 +74,26 @@ scene::TriangleMesh cleanUp(const Soup& soup, int* removed_degenerate_faces) {
     PMP::reverse_face_orientations(faces, mesh);
   }
 
+  // The copies orient_polygon_soup made of a non-manifold vertex are one vertex again: a halfedge
+  // mesh needed them apart, a triangle list does not, and assimp's OBJ and glTF writers join them
+  // anyway, so that without this a Poisson mesh had 1334 vertices as PLY and 1307 as OBJ.
   scene::TriangleMesh out;
   out.vertices.reserve(mesh.number_of_vertices());
+  std::map<std::tuple<double, double, double>, int> index_at;
+  std::vector<int> index(mesh.number_of_vertices());
   for (auto v : mesh.vertices()) {
     const Point& q = mesh.point(v);
-    out.vertices.emplace_back(q.x(), q.y(), q.z());
+    const auto [it, fresh] = index_at.emplace(std::make_tuple(q.x(), q.y(), q.z()),
+                                              static_cast<int>(out.vertices.size()));
+    if (fresh) out.vertices.emplace_back(q.x(), q.y(), q.z());
+    index[v.idx()] = it->second;
   }
   out.faces.reserve(mesh.number_of_faces());
   for (auto f : mesh.faces()) {
     Eigen::Vector3i face;
     int k = 0;
     for (auto v : CGAL::vertices_around_face(mesh.halfedge(f), mesh))
-      if (k < 3) face[k++] = static_cast<int>(v.idx());
+      if (k < 3) face[k++] = index[v.idx()];
     out.faces.push_back(face);
   }
   return out;
