@@ -338,7 +338,7 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
         origin_W =
             T_map_odom * (T_W_hand.translation() + cfg.sensor.length_m * T_W_hand.linear().col(0));
         point_W = *origin_W + D * beam_W;
-        cycle_points.push_back(*point_W);
+        if (map_mode) cycle_points.push_back(*point_W);
         if (map.insert({*point_W, *origin_W, t, plan.pass(t)}) && cfg.registration.enabled)
           recent.emplace_back(t, *point_W);
         series.addSample(D - cfg.controller.D_g_m, reading.incidence_rad,
