@@ -1,5 +1,6 @@
 // surfmap: simulated sensor-based surface following, mapping and reconstruction.
 #include <algorithm>
+#include <cctype>
 #include <exception>
 #include <iostream>
 #include <string>
@@ -21,8 +22,10 @@ std::pair<std::string, std::string> unknownOption(const CLI::App& command, int a
   for (int i = 2; i < argc; ++i) {
     std::string word = argv[i];
     if (word == "--") break;
-    // "-o" is a short option; "-seed" is a long one with a dash missing.
-    if (word.size() < 3 || word[0] != '-') continue;
+    // "-o" is a short option; "-seed" is a long one with a dash missing; "-1,2" is a value.
+    if (word.size() < 3 || word[0] != '-' || std::isdigit(static_cast<unsigned char>(word[1])) ||
+        word[1] == '.')
+      continue;
     word = word.substr(0, word.find('='));
     if (std::find(names.begin(), names.end(), word) != names.end()) continue;
     if (word[1] != '-' && command.get_option_no_throw(word) != nullptr) continue;
@@ -89,7 +92,7 @@ int main(int argc, char** argv) {
       if (word.empty()) break;
       if (e.get_exit_code() == static_cast<int>(CLI::ExitCodes::ExtrasError))
         hint = guess.empty() ? "" : " (" + guess + ")";
-      else
+      else if (e.get_exit_code() == static_cast<int>(CLI::ExitCodes::RequiredError))
         hint = " ('" + word + "' is not an option of " + first +
                (guess.empty() ? std::string(")") : "; " + guess + ")");
     }

@@ -352,6 +352,11 @@ TEST(Cli, AMistypedOptionIsAnsweredWithTheNearestOnes) {
                      "--truth is required ('--truh' is not an option of evaluate; did you mean "
                      "--truth?)");
   expectOneLineError("rec p.ply", "unknown command 'rec' (did you mean reconstruct? commands:");
+  // A negative value is not taken for an option, and an error about something else gets no hint.
+  const Result value =
+      expectOneLineError("evaluate meshes/box.ply --truth meshes/box.ply --thresholds -1,2 --zz",
+                         "--thresholds: must be a number > 0, got -1");
+  EXPECT_EQ(value.output.find("not an option"), std::string::npos) << value.output;
 }
 
 TEST(Cli, ValuesOutOfRange) {
