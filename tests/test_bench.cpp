@@ -193,6 +193,13 @@ TEST(BenchSuite, MalformedCasesAreErrorsNamingTheCase) {
   EXPECT_CONTAINS(
       suiteError("cases:\n  - {name: a, scenario: s.yaml, tolerances: {fs: {abs: 1}}}\n"),
       "unknown metric 'fs'");
+  // A typo of a metric gets the nearest ones, in a target and in a tolerance alike.
+  EXPECT_CONTAINS(suiteError("cases:\n  - {name: a, scenario: s.yaml, targets: [{metric: "
+                             "fscore_2m, at_least: 0.9}]}\n"),
+                  "unknown metric 'fscore_2m' (did you mean fscore_2mm? available: ");
+  EXPECT_CONTAINS(
+      suiteError("cases:\n  - {name: a, scenario: s.yaml, tolerances: {verticse: {abs: 1}}}\n"),
+      "unknown metric 'verticse' (did you mean vertices? available: ");
   EXPECT_CONTAINS(suiteError("cases:\n  - {name: a, scenario: s.yaml, targets: [{metric: faces, "
                              "at_least: lots}]}\n"),
                   "expected a number, got 'lots'");

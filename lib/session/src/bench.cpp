@@ -14,6 +14,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "surfmap/io/nearest.hpp"
 #include "surfmap/session/planner.hpp"
 #include "surfmap/session/products.hpp"
 #include "surfmap/session/session.hpp"
@@ -31,6 +32,13 @@ std::string thresholdSuffix(double mm) { return fmt::format("{:g}mm", mm); }
 
 [[noreturn]] void fail(const std::string& where, const std::string& what) {
   throw std::runtime_error(where + ": " + what);
+}
+
+// "unknown metric 'fscore_2m' (did you mean fscore_2mm? available: ...)".
+std::string unknownMetric(const std::string& metric, const std::vector<std::string>& keys) {
+  const std::string near = io::nearestNames(metric, keys, 2);
+  return "unknown metric '" + metric + "' (" + (near.empty() ? "" : "did you mean " + near + "? ") +
+         "available: " + fmt::format("{}", fmt::join(keys, ", ")) + ")";
 }
 
 std::string absolutePath(const std::string& p, const fs::path& dir) {
@@ -96,8 +104,7 @@ BenchTarget parseTarget(const YAML::Node& n, const std::string& where) {
   if (t.metric.empty()) fail(where, "the target names no metric");
   const std::vector<std::string> keys = benchMetricKeys();
   if (std::find(keys.begin(), keys.end(), t.metric) == keys.end())
-    fail(where, "unknown metric '" + t.metric +
-                    "' (available: " + fmt::format("{}", fmt::join(keys, ", ")) + ")");
+    fail(where, unknownMetric(t.metric, keys));
   if (bounds != 1) fail(where, "a target needs exactly one of at_least and at_most");
   return t;
 }
@@ -169,7 +176,7 @@ BenchCase parseCase(const YAML::Node& n, const std::string& where, const fs::pat
         const std::string metric = m.first.as<std::string>();
         const std::string tat = at + ": " + metric;
         if (std::find(keys.begin(), keys.end(), metric) == keys.end())
-          fail(tat, "unknown metric '" + metric + "'");
+          fail(tat, unknownMetric(metric, keys));
         if (!m.second.IsMap()) fail(tat, "expected {abs: A, rel: R}");
         Tolerance t;
         for (const auto& e : m.second) {
