@@ -337,6 +337,8 @@ TEST(Nearest, NamesTheClosestWithinTheDistanceAndTiesTogether) {
   EXPECT_EQ(nearestNames("eval", commands, 2), "evaluate");
   EXPECT_EQ(nearestNames("--output", {"--out", "--seed"}, 2), "--out");
   EXPECT_EQ(nearestNames("--SEED", {"--out", "--seed"}, 2), "--seed");
+  // The same name in other case wins over the names it begins.
+  EXPECT_EQ(nearestNames("controller.m", {"controller.M", "controller.mu"}, 2), "controller.M");
   // A whole section's keys are not all named.
   EXPECT_EQ(nearestNames("map", {"map.a", "map.b", "map.c", "map.d", "map.e", "map.f"}, 2),
             "map.a or map.b or map.c or map.d (and 2 more)");

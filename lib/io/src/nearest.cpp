@@ -27,19 +27,22 @@ std::string nearestNames(const std::string& word, const std::vector<std::string>
     return t;
   };
   const auto bare = [](const std::string& t) {
-    return t.substr(t.find_first_not_of('-') == std::string::npos ? t.size()
-                                                                  : t.find_first_not_of('-'));
+    return t.substr(std::min(t.find_first_not_of('-'), t.size()));
   };
   const std::string w = lower(word), wb = bare(w);
-  // A beginning of a name, or a name the word begins with ("rec" for reconstruct, "--output" where
-  // the option is --out), of two letters or more, is nearer than any misspelling.
+  // The name in other letter case ("controller.m" for controller.M) first; then a beginning of a
+  // name, or a name the word begins with ("rec" for reconstruct, "--output" where the option is
+  // --out), of two letters or more, which is nearer than any misspelling.
   std::vector<std::string> found;
-  for (const std::string& n : names) {
-    const std::string nb = bare(lower(n));
-    const std::size_t shorter = std::min(wb.size(), nb.size());
-    if (shorter >= 2 && wb != nb && (nb.rfind(wb, 0) == 0 || wb.rfind(nb, 0) == 0))
-      found.push_back(n);
-  }
+  for (const std::string& n : names)
+    if (lower(n) == w) found.push_back(n);
+  if (found.empty())
+    for (const std::string& n : names) {
+      const std::string nb = bare(lower(n));
+      const std::size_t shorter = std::min(wb.size(), nb.size());
+      if (shorter >= 2 && wb != nb && (nb.rfind(wb, 0) == 0 || wb.rfind(nb, 0) == 0))
+        found.push_back(n);
+    }
   if (found.empty()) {
     std::size_t best = max_distance + 1;
     for (const std::string& n : names) {
