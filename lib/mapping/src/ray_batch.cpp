@@ -514,48 +514,8 @@ void RayBatch::integrate(Tree& tree) {
   miss_ = tree.getProbMissLog();
   clamp_min_ = tree.getClampingThresMinLog();
   clamp_max_ = tree.getClampingThresMaxLog();
-  prefetchPaths(tree);
   apply(tree, tree.getRoot(), false, 0, codes_.data(), codes_.data() + codes_.size());
   rays_.clear();
-}
-
-// Fetches the child groups of the nodes on the touched paths that exist, a level at a time: all
-// of one level's at once, where apply, going depth first, would wait for each in turn.
-void RayBatch::prefetchPaths(const PooledOcTree& tree) {
-  const std::size_t n = codes_.size();
-  path_nodes_.assign(n, tree.getRoot());
-  const PooledOcTreeNode** const nodes = path_nodes_.data();
-  const std::uint64_t* const codes = codes_.data();
-  // Levels above the first where the codes part are one path, as good as cached.
-  const std::uint64_t spread = codes[0] ^ codes[n - 1];
-  for (unsigned depth = 0; depth + 1 < tree_depth_; ++depth) {
-    // Bits of the block codes from this level's child index up.
-    const unsigned shift = kBlockShift + 3 * (tree_depth_ - 2 - depth);
-    if ((spread >> shift) == 0) {
-      const PooledOcTreeNode* const parent = nodes[0];
-      const PooledOcTreeNode* child = nullptr;
-      if (parent != nullptr && parent->childArray() != nullptr)
-        child =
-            static_cast<const PooledOcTreeNode*>(parent->childArray()[(codes[0] >> shift) & 7u]);
-      std::fill(nodes, nodes + n, child);
-      if (child == nullptr) return;
-      continue;
-    }
-    std::uint64_t prefix = ~std::uint64_t{0};
-    const PooledOcTreeNode* child = nullptr;
-    for (std::size_t i = 0; i < n; ++i) {
-      if ((codes[i] >> shift) != prefix) {
-        prefix = codes[i] >> shift;
-        const PooledOcTreeNode* const parent = nodes[i];
-        child = nullptr;
-        if (parent != nullptr && parent->childArray() != nullptr) {
-          child = static_cast<const PooledOcTreeNode*>(parent->childArray()[prefix & 7u]);
-          if (child != nullptr) prefetchChildren(child);
-        }
-      }
-      nodes[i] = child;
-    }
-  }
 }
 
 // OccupancyOcTreeBase::updateNodeLogOdds, with OcTreeNode::addValue (out of line in liboctomap)

@@ -95,8 +95,6 @@ class RayBatch {
   bool apply(Tree& tree, typename Tree::NodeType* node, bool just_created, unsigned depth,
              const std::uint64_t* begin, const std::uint64_t* end);
   void updateLeaf(octomap::OcTreeNode* leaf, bool occupied) const;
-  void prefetchPaths(const PooledOcTree& tree);
-  void prefetchPaths(const octomap::OcTree&) {}
   template <class Tree>
   bool updateInner(Tree& tree, typename Tree::NodeType* node, float before) const;
 
@@ -104,7 +102,6 @@ class RayBatch {
   // Scratch kept between cycles so that a cycle does not allocate.
   std::vector<std::uint64_t> codes_;  // one entry per 2x2x2 block, see ray_batch.cpp
   std::vector<std::uint64_t> scratch_;
-  std::vector<const PooledOcTreeNode*> path_nodes_;
   unsigned tree_depth_ = 0;
   float hit_ = 0.0f, miss_ = 0.0f, clamp_min_ = 0.0f, clamp_max_ = 0.0f;
 };
