@@ -91,7 +91,8 @@ void benchCommand(const BenchOptions& o) {
     const session::ReferenceComparison cmp = session::compareWithReference(result, reference);
     for (const std::string& line : cmp.lines) std::cerr << "reference: " << line << "\n";
     if (!cmp.lines.empty())
-      throw std::runtime_error("against the reference " + o.reference + ": " + cmp.summary());
+      throw CommandFailure(kExitDiffers,
+                           "against the reference " + o.reference + ": " + cmp.summary());
     std::cout << "within the tolerances of the reference " << o.reference << "\n";
   }
 }
@@ -109,7 +110,7 @@ void addBenchCommand(CLI::App& app) {
   cmd->add_flag("--force", o->force, "Replace an existing --out folder");
   cmd->add_option("--reference", o->reference,
                   "Compare with a reference result (e.g. datasets/bench/short_reference.json); "
-                  "exit 1 when a value is outside its tolerance")
+                  "exit 3 when a value is outside its tolerance")
       ->check(nonEmpty());
   cmd->add_option("--save-reference", o->save_reference,
                   "Write this result as a reference (metrics and tolerances) to the file")

@@ -5,10 +5,27 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
 namespace surfmap::app {
+
+// The exit statuses, as diff and grep use them: 0 done; 1 an error in the input or the work (one
+// line naming it); 2 a command line surfmap cannot parse (an unknown command or option, a bad
+// option value); 3 `bench --reference`: the results differ from the reference.
+enum ExitStatus : int { kExitOk = 0, kExitError = 1, kExitUsage = 2, kExitDiffers = 3 };
+
+// A one-line error whose exit status is not kExitError.
+class CommandFailure : public std::runtime_error {
+ public:
+  CommandFailure(ExitStatus status, const std::string& what)
+      : std::runtime_error(what), status_(status) {}
+  ExitStatus status() const { return status_; }
+
+ private:
+  ExitStatus status_;
+};
 
 void addBenchCommand(CLI::App& app);
 void addEvaluateCommand(CLI::App& app);

@@ -72,7 +72,7 @@ int main(int argc, char** argv) {
                                 : "unknown command '" + first + "'")
               << " (" << (near.empty() ? "" : "did you mean " + near + "? ")
               << "commands: " << names << "; surfmap --help describes them)\n";
-    return static_cast<int>(CLI::ExitCodes::ExtrasError);
+    return surfmap::app::kExitUsage;
   }
   // Ctrl-C while a command writes its folder removes the folder before the process ends.
   surfmap::io::installInterruptCleanup();
@@ -80,7 +80,7 @@ int main(int argc, char** argv) {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     // --help and --version print as CLI11 does; a bad option is one line like any other error.
-    if (e.get_exit_code() == 0) return app.exit(e);
+    if (e.get_exit_code() == 0) return app.exit(e);  // kExitOk
     // A mistyped option is named with the options it may have meant: after CLI11's own message
     // when that is about it, and said as well when CLI11 names only what it left missing
     // ("--truth is required" for "--truh").
@@ -97,11 +97,15 @@ int main(int argc, char** argv) {
                (guess.empty() ? std::string(")") : "; " + guess + ")");
     }
     std::cerr << "surfmap: error: " << e.what() << hint << "\n";
-    return e.get_exit_code();
+    // CLI11's own statuses (105, 106, 109, ...) differ by kind of parse error; one for all.
+    return surfmap::app::kExitUsage;
+  } catch (const surfmap::app::CommandFailure& e) {
+    std::cerr << "surfmap: error: " << e.what() << "\n";
+    return e.status();
   } catch (const std::exception& e) {
     // Every user error (file, config key, value, option) ends here as one line.
     std::cerr << "surfmap: error: " << e.what() << "\n";
-    return 1;
+    return surfmap::app::kExitError;
   }
-  return 0;
+  return surfmap::app::kExitOk;
 }

@@ -544,7 +544,7 @@ TEST(BenchCli, WritesTheTableAndRefusesBadInput) {
   EXPECT_EQ(r.code, 0) << r.output;
   EXPECT_CONTAINS(r.output, "within the tolerances of the reference");
 
-  // A reference the run is far from: exit 1 and the metric named.
+  // A reference the run is far from: exit 3 (not 1, an error) and the metric named.
   {
     nlohmann::json ref = nlohmann::json::parse(readFile(dir / "ref.json"));
     ref["runs"][0]["metrics"]["standoff_rms_mm"] = 10.0;
@@ -552,7 +552,7 @@ TEST(BenchCli, WritesTheTableAndRefusesBadInput) {
   }
   r = runSurfmap("bench '" + (dir / "tiny.yaml").string() + "' --out '" + (dir / "out2").string() +
                  "' --reference '" + (dir / "bad_ref.json").string() + "'");
-  EXPECT_EQ(r.code, 1) << r.output;
+  EXPECT_EQ(r.code, 3) << r.output;
   EXPECT_CONTAINS(r.output, "reference: box paper seed 1: standoff_rms_mm");
   EXPECT_CONTAINS(r.output, ": 1 value(s) outside the tolerance\n");
 
@@ -564,7 +564,7 @@ TEST(BenchCli, WritesTheTableAndRefusesBadInput) {
   }
   r = runSurfmap("bench '" + (dir / "tiny.yaml").string() + "' --out '" + (dir / "out3").string() +
                  "' --reference '" + (dir / "other_seed.json").string() + "'");
-  EXPECT_EQ(r.code, 1) << r.output;
+  EXPECT_EQ(r.code, 3) << r.output;
   EXPECT_CONTAINS(r.output,
                   ": 1 run(s) missing from the reference, 1 run(s) of the reference not run\n");
   EXPECT_EQ(r.output.find("outside the tolerance"), std::string::npos) << r.output;

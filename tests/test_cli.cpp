@@ -438,6 +438,21 @@ TEST(Cli, UnknownCommandListsTheCommandsAndVersionPrintsIt) {
       << version.output;
 }
 
+// 2 for a command line that cannot be parsed, whatever CLI11's own status for the kind; 1 for an
+// error in the input or the work (bench's 3 is in test_bench.cpp).
+TEST(Cli, ExitStatusesSayWhatKindOfFailure) {
+  for (const std::string args :
+       {"", "runn", "--versio", "run --sed 3", "run --seed -3", "evaluate t.ply", "mesh"}) {
+    const Result r = surfmap(args);
+    EXPECT_EQ(r.code, 2) << args << "\n" << r.output;
+  }
+  const fs::path out = scratch("status") / "run";
+  for (const std::string set : {"object.mesh=missing.ply", "controller.M=1", "controler.M=3"}) {
+    const Result r = surfmap("run --set " + set + " --out '" + out.string() + "'");
+    EXPECT_EQ(r.code, 1) << set << "\n" << r.output;
+  }
+}
+
 TEST(Cli, NumericOptionsSayTheRuleInOneShortLine) {
   // Checked as the options are read: no input file is opened, so none needs to exist.
   for (const auto& [args, message] : std::vector<std::pair<std::string, std::string>>{
