@@ -4,6 +4,7 @@
 #include <octomap/OcTree.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <memory>
 #include <random>
@@ -116,6 +117,41 @@ void BM_OcTreeInsertRay(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() * n);
 }
 
+// The two above in one loop, each iteration timing SurfaceMap and then insertRay on the same
+// rays: the machine's speed drifts (tens of per cent over minutes on a shared VM) but not within
+// one iteration, so the ratio of the two, the figure the aim is stated in, is steadier than the
+// ratio of two separate benchmarks. Reports the median ratio as `speedup`; the iteration time is
+// SurfaceMap's.
+void BM_SurfaceMapSpeedupOverInsertRay(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  const bool revisit = state.range(1) != 0;
+  const auto& samples = cylinderSweep(n);
+  using Clock = std::chrono::steady_clock;
+  std::vector<double> ratios;
+  for (auto _ : state) {
+    auto map = std::make_unique<SurfaceMap>(SurfaceMapConfig{});
+    if (revisit) feed(*map, samples, n);
+    const auto t0 = Clock::now();
+    feed(*map, samples, n);
+    const auto t1 = Clock::now();
+    map.reset();
+    auto tree = makeTree();
+    if (revisit) feed(*tree, samples, n);
+    const auto t2 = Clock::now();
+    feed(*tree, samples, n);
+    const auto t3 = Clock::now();
+    tree.reset();
+    const double map_s = std::chrono::duration<double>(t1 - t0).count();
+    ratios.push_back(std::chrono::duration<double>(t3 - t2).count() / map_s);
+    state.SetIterationTime(map_s);
+  }
+  std::sort(ratios.begin(), ratios.end());
+  const std::size_t k = ratios.size();
+  state.counters["speedup"] =
+      k % 2 != 0 ? ratios[k / 2] : 0.5 * (ratios[k / 2 - 1] + ratios[k / 2]);
+  state.SetItemsProcessed(state.iterations() * n);
+}
+
 // Batching as SurfaceMap does it but with OcTree::updateInnerOccupancy() (the whole tree) at the
 // end of every cycle: shows why SurfaceMap updates only the touched paths.
 void BM_OcTreeBatchFullInnerUpdate(benchmark::State& state) {
@@ -179,6 +215,12 @@ BENCHMARK(BM_SurfaceMap)
 BENCHMARK(BM_OcTreeInsertRay)
     ->ArgsProduct({{2000, 20000}, {0, 1}})
     ->ArgNames({"samples", "revisit"})
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_SurfaceMapSpeedupOverInsertRay)
+    ->ArgsProduct({{20000}, {0, 1}})
+    ->ArgNames({"samples", "revisit"})
+    ->UseManualTime()
+    ->Iterations(7)
     ->Unit(benchmark::kMillisecond);
 // Only the small case: the full inner update grows with the tree (20000 samples took 30 s).
 BENCHMARK(BM_OcTreeBatchFullInnerUpdate)->Arg(2000)->Iterations(1)->Unit(benchmark::kMillisecond);
