@@ -142,7 +142,8 @@ void runCommand(const RunOptions& o) {
   if (o.seed) cfg.seed = *o.seed;
   io::validate(cfg);
   if (!o.resume.empty()) checkSameObject(o.resume, cfg);
-  if (!o.mesh.empty()) std::cout << session::describePlan(cfg) << plan_notes << "\n";
+  // Flushed: with stdout in a file, the plan shows before a run of minutes, not after it.
+  if (!o.mesh.empty()) std::cout << session::describePlan(cfg) << plan_notes << std::endl;
   const std::string stem = io::folderName(cfg.name, "run");
   const std::string out =
       o.out.empty() ? io::uniqueFolder("runs/" + stem + "-seed" + std::to_string(cfg.seed)) : o.out;

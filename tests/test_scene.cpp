@@ -51,9 +51,10 @@ struct TempDir {
   ~TempDir() { fs::remove_all(path); }
 };
 
-std::string errorOf(const std::string& path) {
+std::string errorOf(const std::string& path,
+                    TriangleMesh (*load)(const std::string&) = &surfmap::scene::loadMesh) {
   try {
-    loadMesh(path);
+    load(path);
   } catch (const std::runtime_error& e) {
     return e.what();
   }
@@ -647,6 +648,61 @@ TEST(MeshIo, AnOffFaceIndexingAMissingVertexIsRefused) {
                        "0 1 0\n3 0 1 2 255 0 0\n3  0\t2 3\n";
   EXPECT_EQ(loadMesh(ok).faces.size(), 2u);
   EXPECT_EQ(loadMesh(ok).vertices.size(), 4u);
+}
+
+// assimp trusted a PLY header's counts: a file cut short aborted the process in its
+// triangulation, and a count beyond the file allocated gigabytes before reading a byte.
+TEST(MeshIo, APlyEndingBeforeItsHeadersCountsIsRefused) {
+  const TempDir dir;
+  const std::string head =
+      "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+      "property float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n";
+  const std::string ok = (dir.path / "ok.ply").string();
+  const std::string cut_vertex = (dir.path / "cut_vertex.ply").string();
+  const std::string cut_face = (dir.path / "cut_face.ply").string();
+  const std::string huge = (dir.path / "huge.ply").string();
+  std::ofstream(ok) << head << "0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n";
+  std::ofstream(cut_vertex) << head << "0 0 0\n1 0 0\n";
+  std::ofstream(cut_face) << head << "0 0 0\n1 0 0\n0 1 0\n3 0 1\n";
+  // Binary, little-endian: 3 vertices of 12 bytes and a face of 1 + 3 x 4, but 2e9 declared.
+  {
+    std::ofstream f(huge, std::ios::binary);
+    f << "ply\nformat binary_little_endian 1.0\nelement vertex 2000000000\nproperty float x\n"
+         "property float y\nproperty float z\nelement face 1\n"
+         "property list uchar int vertex_indices\nend_header\n";
+    const float v[9] = {0, 0, 0, 1, 0, 0, 0, 1, 0};
+    f.write(reinterpret_cast<const char*>(v), sizeof v);
+  }
+  EXPECT_EQ(loadMesh(ok).faces.size(), 1u);
+  for (const auto load : {&loadMesh, &loadPointsOrMesh})
+    for (const auto& [path, what] :
+         {std::pair{cut_vertex, "ends at vertex 2 of the 3 its header declares (3 vertex, 1 face)"},
+          {cut_face, "ends at face 0 of the 1 its header declares"},
+          {huge, "ends at vertex 3 of the 2000000000"}}) {
+      const std::string message = [&, path = path] {
+        try {
+          load(path);
+        } catch (const std::runtime_error& e) {
+          return std::string(e.what());
+        }
+        return std::string("no error");
+      }();
+      EXPECT_NE(message.find("'" + path + "'"), std::string::npos) << message;
+      EXPECT_NE(message.find(what), std::string::npos) << message;
+    }
+}
+
+TEST(MeshIo, ANonFiniteVertexAndAFolderAreRefused) {
+  const TempDir dir;
+  const std::string obj = (dir.path / "nan.obj").string();
+  std::ofstream(obj) << "v 0 0 0\nv 1 0 0\nv 0 nan 0\nf 1 2 3\n";
+  for (const auto load : {&loadMesh, &loadPointsOrMesh}) {
+    EXPECT_NE(errorOf(obj, load).find("vertex 2 at (0, nan, 0) is not a finite point"),
+              std::string::npos)
+        << errorOf(obj, load);
+    EXPECT_NE(errorOf(dir.path.string(), load).find("is a folder"), std::string::npos)
+        << errorOf(dir.path.string(), load);
+  }
 }
 
 TEST(MeshIo, CommittedMeshesMatchTheGenerators) {

@@ -349,6 +349,135 @@ std::string offIndexError(const std::string& path) {
   return "";
 }
 
+// assimp's PLY reader trusts the header's element counts: a file cut short aborts the process in
+// its triangulation (an assertion, exit 134), and a count far beyond the file allocates for it
+// (22 GB for a 194-byte file declaring 2e9 vertices) before reading a byte. So the data are walked
+// here first, element by element as the header lays them out (ASCII: a token a value, a list its
+// count and then as many tokens; binary: the types' bytes, in the file's byte order), and a file
+// that ends before the last declared element is described; "" when the data are all there, or
+// when the header is one this walk does not understand (assimp then judges the file).
+std::string plyTruncation(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::string text((std::istreambuf_iterator<char>(in)), {});
+  if (text.rfind("ply", 0) != 0) return "";
+  const std::size_t end_header = text.find("end_header");
+  if (end_header == std::string::npos) return "";
+  std::size_t data = text.find('\n', end_header);
+  if (data == std::string::npos) return "";
+  ++data;
+  struct Property {
+    int size = 0;        // bytes of a scalar, or of each list item
+    int count_size = 0;  // bytes of a list's count; 0 for a scalar
+  };
+  struct Element {
+    std::string name;
+    unsigned long long count = 0;
+    std::vector<Property> properties;
+  };
+  const auto bytes = [](const std::string& type) {
+    if (type == "char" || type == "uchar" || type == "int8" || type == "uint8") return 1;
+    if (type == "short" || type == "ushort" || type == "int16" || type == "uint16") return 2;
+    if (type == "int" || type == "uint" || type == "int32" || type == "uint32" || type == "float" ||
+        type == "float32")
+      return 4;
+    if (type == "double" || type == "float64") return 8;
+    return 0;
+  };
+  std::vector<Element> elements;
+  std::string format;
+  std::istringstream header(text.substr(0, end_header));
+  for (std::string line; std::getline(header, line);) {
+    std::istringstream words(line);
+    std::string keyword;
+    words >> keyword;
+    if (keyword == "format") {
+      words >> format;
+    } else if (keyword == "element") {
+      Element e;
+      if (!(words >> e.name >> e.count)) return "";
+      elements.push_back(e);
+    } else if (keyword == "property") {
+      if (elements.empty()) return "";
+      std::string type;
+      words >> type;
+      Property prop;
+      if (type == "list") {
+        std::string count_type, item_type;
+        words >> count_type >> item_type;
+        prop.count_size = bytes(count_type);
+        prop.size = bytes(item_type);
+        if (prop.count_size == 0) return "";
+      } else {
+        prop.size = bytes(type);
+      }
+      if (prop.size == 0) return "";
+      elements.back().properties.push_back(prop);
+    }
+  }
+  const bool ascii = format == "ascii";
+  const bool little = format == "binary_little_endian";
+  if (!ascii && !little && format != "binary_big_endian") return "";
+
+  const char* p = text.data() + data;
+  const char* const end = text.data() + text.size();
+  const auto space = [](char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\n'; };
+  // The next ASCII token as a whole number (a list's count), or false at the end of the file.
+  const auto token = [&](unsigned long long* value) {
+    while (p < end && space(*p)) ++p;
+    if (p == end) return false;
+    const char* start = p;
+    while (p < end && !space(*p)) ++p;
+    if (value) {
+      *value = 0;
+      for (const char* c = start; c < p && *c >= '0' && *c <= '9'; ++c)
+        *value = std::min(*value * 10 + unsigned(*c - '0'), 1ull << 40);
+    }
+    return true;
+  };
+  // A binary list's count, in the file's byte order.
+  const auto count = [&](int size) {
+    unsigned long long v = 0;
+    for (int b = 0; b < size; ++b) {
+      const unsigned long long byte = static_cast<unsigned char>(p[little ? b : size - 1 - b]);
+      v |= byte << (8 * b);
+    }
+    p += size;
+    return v;
+  };
+  for (const Element& e : elements) {
+    for (unsigned long long i = 0; i < e.count; ++i) {
+      bool short_of_data = false;
+      for (const Property& prop : e.properties) {
+        if (ascii) {
+          unsigned long long n = 1;
+          if (!token(prop.count_size ? &n : nullptr)) {
+            short_of_data = true;
+            break;
+          }
+          for (unsigned long long k = 0; prop.count_size && k < n && !short_of_data; ++k)
+            short_of_data = !token(nullptr);
+        } else {
+          const unsigned long long n = prop.count_size == 0        ? 1
+                                       : end - p < prop.count_size ? (short_of_data = true, 0)
+                                                                   : count(prop.count_size);
+          short_of_data = short_of_data || static_cast<unsigned long long>(end - p) < n * prop.size;
+          if (!short_of_data) p += n * prop.size;
+        }
+        if (short_of_data) break;
+      }
+      if (short_of_data) {
+        std::string declared;
+        for (const Element& d : elements)
+          declared += (declared.empty() ? "" : ", ") + std::to_string(d.count) + " " + d.name;
+        return "the file ends at " + e.name + " " + std::to_string(i) + " of the " +
+               std::to_string(e.count) + " its header declares (" + declared +
+               "): truncated or corrupt";
+      }
+    }
+  }
+  return "";
+}
+
 // Every mesh of the scene in one TriangleMesh; points and lines (which survive triangulation)
 // keep their vertices but give no faces.
 TriangleMesh merged(const aiScene* scene, const std::string& path) {
@@ -358,8 +487,16 @@ TriangleMesh merged(const aiScene* scene, const std::string& path) {
     if (m->mNumVertices > 0 && !m->mVertices)
       throw std::runtime_error("cannot read " + quoted(path) + ": vertices without positions");
     const int offset = static_cast<int>(mesh.vertices.size());
-    for (unsigned int v = 0; v < m->mNumVertices; ++v)
-      mesh.vertices.emplace_back(m->mVertices[v].x, m->mVertices[v].y, m->mVertices[v].z);
+    for (unsigned int v = 0; v < m->mNumVertices; ++v) {
+      const aiVector3D& q = m->mVertices[v];
+      if (!std::isfinite(q.x) || !std::isfinite(q.y) || !std::isfinite(q.z))
+        throw std::runtime_error((std::ostringstream()
+                                  << "cannot read " << quoted(path) << ": vertex " << offset + v
+                                  << " at (" << q.x << ", " << q.y << ", " << q.z
+                                  << ") is not a finite point")
+                                     .str());
+      mesh.vertices.emplace_back(q.x, q.y, q.z);
+    }
     for (unsigned int f = 0; f < m->mNumFaces; ++f) {
       const aiFace& face = m->mFaces[f];
       if (face.mNumIndices != 3) continue;
@@ -379,6 +516,10 @@ TriangleMesh loadMesh(const std::string& path) {
     throw std::runtime_error("mesh file " + quoted(path) + " does not exist");
   if (fs::is_regular_file(path, ec) && fs::file_size(path, ec) == 0)
     throw std::runtime_error("mesh file " + quoted(path) + " is empty");
+  if (fs::is_directory(path, ec))
+    throw std::runtime_error("mesh file " + quoted(path) + " is a folder; give a mesh file");
+  if (const std::string cut = plyTruncation(path); !cut.empty())
+    throw std::runtime_error("cannot read mesh " + quoted(path) + ": " + cut);
 
   Assimp::Importer importer;
   // Validation runs first and turns a misparsed file into an error rather than a crash in the
@@ -414,6 +555,10 @@ TriangleMesh loadPointsOrMesh(const std::string& path) {
   if (!fs::exists(path, ec)) throw std::runtime_error("file " + quoted(path) + " does not exist");
   if (fs::is_regular_file(path, ec) && fs::file_size(path, ec) == 0)
     throw std::runtime_error("file " + quoted(path) + " is empty");
+  if (fs::is_directory(path, ec))
+    throw std::runtime_error("file " + quoted(path) + " is a folder; give a mesh or cloud file");
+  if (const std::string cut = plyTruncation(path); !cut.empty())
+    throw std::runtime_error("cannot read " + quoted(path) + ": " + cut);
   Assimp::Importer importer;
   // Validation rejects a mesh without faces, i.e. every point cloud, so it runs only where there
   // are faces. No JoinIdenticalVertices: in a cloud every point is a sample of its own.
