@@ -3,9 +3,12 @@
 #include <CGAL/Polygon_mesh_processing/orientation.h>
 #include <CGAL/Simple_cartesian.h>
 #include <CGAL/Surface_mesh.h>
+#include <assimp/postprocess.h>
+#include <assimp/scene.h>
 #include <gtest/gtest.h>
 #include <sys/resource.h>
 
+#include <assimp/Importer.hpp>
 #include <cerrno>
 #include <cmath>
 #include <csignal>
@@ -569,7 +572,8 @@ TEST(MeshIo, ACloudsNodeTransformIsApplied) {
                  R"("mode": 0)"));
   ASSERT_EQ(cloud.vertices.size(), 4u);
   EXPECT_TRUE(cloud.faces.empty());
-  for (const Vector3d& v : cloud.vertices) EXPECT_NEAR(v.z(), 0.002, 1e-9);
+  // glTF's +z is surfmap's -y (its +y up is surfmap's +z).
+  for (const Vector3d& v : cloud.vertices) EXPECT_NEAR(v.y(), -0.002, 1e-9);
   EXPECT_NEAR(bounds(cloud).min().x(), 0.5, 1e-9);
 }
 
@@ -580,7 +584,8 @@ TEST(MeshIo, NodeTransformsAreAppliedHoweverSmall) {
     const TriangleMesh up =
         load(squareGltf(dir.path, "up", R"([{"mesh": 0, "translation": [0, 0, 0.002]}])"));
     ASSERT_EQ(up.vertices.size(), 4u);
-    for (const Vector3d& v : up.vertices) EXPECT_NEAR(v.z(), 0.002, 1e-9);
+    // glTF's +z is surfmap's -y (its +y up is surfmap's +z).
+    for (const Vector3d& v : up.vertices) EXPECT_NEAR(v.y(), -0.002, 1e-9);
 
     const TriangleMesh scaled =
         load(squareGltf(dir.path, "scaled", R"([{"mesh": 0, "scale": [1.005, 1.005, 1.005]}])"));
@@ -590,7 +595,7 @@ TEST(MeshIo, NodeTransformsAreAppliedHoweverSmall) {
     const TriangleMesh nested = load(squareGltf(dir.path, "nested",
                                                 R"([{"children": [1], "translation": [0, 0, 0.001]},
             {"mesh": 0, "translation": [0, 0, 0.001]}])"));
-    for (const Vector3d& v : nested.vertices) EXPECT_NEAR(v.z(), 0.002, 1e-9);
+    for (const Vector3d& v : nested.vertices) EXPECT_NEAR(v.y(), -0.002, 1e-9);
 
     // One mesh placed by two nodes: both copies, each where its node puts it.
     const TriangleMesh twice = load(squareGltf(
@@ -600,22 +605,48 @@ TEST(MeshIo, NodeTransformsAreAppliedHoweverSmall) {
     ASSERT_EQ(twice.faces.size(), 4u);
     int low = 0, high = 0;
     for (const Vector3d& v : twice.vertices) {
-      low += std::abs(v.z()) < 1e-9;
-      high += std::abs(v.z() - 0.003) < 1e-9;
+      low += std::abs(v.y()) < 1e-9;
+      high += std::abs(v.y() + 0.003) < 1e-9;
     }
     EXPECT_EQ(low, 4);
     EXPECT_EQ(high, 4);
 
-    // A mirror keeps the faces facing the way they did (+z): the winding is reversed with it.
+    // A mirror keeps the faces facing the way they did (glTF +z, surfmap -y): the winding is
+    // reversed with it.
     const TriangleMesh mirrored =
         load(squareGltf(dir.path, "mirrored", R"([{"mesh": 0, "scale": [-1, 1, 1]}])"));
     EXPECT_NEAR(bounds(mirrored).min().x(), -1.0, 1e-9);
     for (const Eigen::Vector3i& f : mirrored.faces) {
       const Vector3d n = (mirrored.vertices[f[1]] - mirrored.vertices[f[0]])
                              .cross(mirrored.vertices[f[2]] - mirrored.vertices[f[0]]);
-      EXPECT_GT(n.z(), 0.0);
+      EXPECT_LT(n.y(), 0.0);
     }
   }
+}
+
+// A glTF is +y up: a square standing in glTF's x-y plane (up its +y) stands in surfmap's x-z
+// plane, and a mesh surfmap writes as glTF lies in the file with its +z along the file's +y.
+TEST(MeshIo, AGltfIsReadAndWrittenYUp) {
+  const TempDir dir;
+  const TriangleMesh standing = loadMesh(squareGltf(dir.path, "standing", R"([{"mesh": 0}])"));
+  const Eigen::AlignedBox3d box = bounds(standing);
+  EXPECT_NEAR(box.min().z(), 0.0, 1e-9);
+  EXPECT_NEAR(box.max().z(), 1.0, 1e-9);
+  EXPECT_NEAR(box.max().y() - box.min().y(), 0.0, 1e-9);
+  // A 2 m tall box written as glb: assimp's own reader (no turn) sees it 2 m along +y.
+  const std::string glb = (dir.path / "tall.glb").string();
+  saveMesh(makeBox(0.5, 0.5, 2.0), glb);
+  Assimp::Importer importer;
+  const aiScene* raw = importer.ReadFile(glb, aiProcess_PreTransformVertices);
+  ASSERT_NE(raw, nullptr);
+  float lo = 1e9f, hi = -1e9f;
+  for (unsigned int v = 0; v < raw->mMeshes[0]->mNumVertices; ++v) {
+    lo = std::min(lo, raw->mMeshes[0]->mVertices[v].y);
+    hi = std::max(hi, raw->mMeshes[0]->mVertices[v].y);
+  }
+  EXPECT_NEAR(hi - lo, 2.0, 1e-6);
+  // And back: the same box, upright.
+  EXPECT_NEAR(bounds(loadMesh(glb)).sizes().z(), 2.0, 1e-6);
 }
 
 TEST(MeshIo, AnOffFaceIndexingAMissingVertexIsRefused) {

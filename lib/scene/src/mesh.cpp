@@ -47,6 +47,17 @@ std::string oneLine(std::string s) {
   return s;
 }
 
+// glTF's up is +y (glTF 2.0, "Coordinate System and Units"), surfmap's world +z, and assimp
+// passes a glTF's points on as they are. So they are turned +90 deg about x as they are read (the
+// file's up to +z) and back as they are written: a glTF from another tool stands in surfmap as it
+// stands there, and one surfmap writes opens upright elsewhere.
+bool isGltf(const std::string& path) {
+  std::string ext = fs::path(path).extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return ext == ".gltf" || ext == ".glb";
+}
+
 const char* formatFor(const std::string& path) {
   std::string ext = fs::path(path).extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(),
@@ -478,8 +489,8 @@ std::string plyTruncation(const std::string& path) {
   return "";
 }
 
-// Every mesh of the scene in one TriangleMesh; points and lines (which survive triangulation)
-// keep their vertices but give no faces.
+// Every mesh of the scene in one TriangleMesh, a glTF's turned to +z up (isGltf); points and
+// lines (which survive triangulation) keep their vertices but give no faces.
 TriangleMesh merged(const aiScene* scene, const std::string& path) {
   TriangleMesh mesh;
   for (unsigned int i = 0; i < scene->mNumMeshes; ++i) {
@@ -505,6 +516,8 @@ TriangleMesh merged(const aiScene* scene, const std::string& path) {
                               offset + static_cast<int>(face.mIndices[2]));
     }
   }
+  if (isGltf(path))
+    for (Eigen::Vector3d& v : mesh.vertices) v = Eigen::Vector3d(v.x(), -v.z(), v.y());
   return mesh;
 }
 
@@ -604,7 +617,13 @@ void saveMesh(const TriangleMesh& mesh, const std::string& path) {
   try {
     const fs::path staged = staging / target.filename();
     try {
-      writeFile(mesh, id, staged);
+      if (isGltf(path)) {
+        TriangleMesh y_up = mesh;
+        for (Eigen::Vector3d& v : y_up.vertices) v = Eigen::Vector3d(v.x(), v.z(), -v.y());
+        writeFile(y_up, id, staged);
+      } else {
+        writeFile(mesh, id, staged);
+      }
     } catch (const std::exception& e) {
       throw fail(e.what());
     }
