@@ -136,6 +136,22 @@ TEST(PaperBarrel, AllSourcesOffKeepsTheStandoffWithinOneMillimetre) {
   EXPECT_LT(m.world_error_max_m, 1e-3);
 }
 
+// A run whose beam missed the object most of the time says so: the figures then describe a small
+// part of the path (a box 0.21 m tall, below the plan's passes: 392 valid samples of 13158).
+TEST(Session, TheSummaryWarnsWhenMostSamplesSawNoSurface) {
+  const io::ScenarioConfig cfg;
+  session::Metrics m;
+  m.samples = 100;
+  m.dropouts = 300;
+  EXPECT_NE(session::summary(cfg, m).find("warning: 75 % of the samples saw no surface"),
+            std::string::npos)
+      << session::summary(cfg, m);
+  m.samples = 300;
+  m.dropouts = 100;
+  EXPECT_EQ(session::summary(cfg, m).find("warning"), std::string::npos)
+      << session::summary(cfg, m);
+}
+
 TEST(Session, EveryRateRunsAsOftenAsItShould) {
   const auto cfg = paperBarrel({"duration_s=5"});
   const auto r = session::simulate(cfg);

@@ -137,6 +137,12 @@ std::string summary(const io::ScenarioConfig& cfg, const Metrics& m,
         a["orientation_rms_deg"].get<double>(), b["orientation_rms_deg"].get<double>());
   }
   s += fmt::format("  samples: {} valid, {} without a return\n", m.samples, m.dropouts);
+  // Said, not only counted: the figures above then describe a small part of the path.
+  if (m.dropouts > m.samples)
+    s += fmt::format(
+        "  warning: {:.0f} % of the samples saw no surface: the path kept the beam off the object "
+        "(is the object within the arm's heights and reach along the whole path?)\n",
+        100.0 * static_cast<double>(m.dropouts) / static_cast<double>(m.samples + m.dropouts));
   return s;
 }
 
