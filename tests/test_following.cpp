@@ -212,6 +212,16 @@ TEST(Planner, OpenWallsGetAnArcAlongTheirFaceAndClosedObjectsAFullCircle) {
   EXPECT_LT(big.coverage.z_step_m, 0.0) << said;
   EXPECT_NE(said.find("apart"), std::string::npos);
 
+  // A wall 5 m long: a 10 m arc would leave it 6 cm at 1.1 m either side of its middle and end
+  // there (the beam's tolerance); the arc is flattened to 62.5 m so that it runs to 3 cm inside
+  // each end.
+  scene::saveMesh(scene::makeBox(0.1, 5.0, 2.0), dir + "/long_wall.ply");
+  const auto wall = session::planForMesh(dir + "/long_wall.ply", byMesh("barrel", {}));
+  const double radius = wall.trajectory.center_m.norm();
+  EXPECT_NEAR(radius, 62.5, 0.5) << session::describePlan(wall);  // measured 62.33
+  EXPECT_NEAR(wall.trajectory.sweep_deg * kPi / 180.0 * radius, 5.0 - 0.06, 0.02)
+      << session::describePlan(wall);
+
   // The box turned 45 degrees too: its level rays meet faces on their triangles' shared edges.
   for (const auto& [closed, set] : std::vector<std::pair<std::string, std::vector<std::string>>>{
            {"barrel", {}},

@@ -116,8 +116,8 @@ bool closedAround(const scene::Scene& world, const Eigen::Vector2d& axis, double
 // An open object (a wall, a shell) is followed along one face, out and back. The face is the
 // longest one that a level view from one of 16 directions sees; a circle fitted to
 // it gives the arc's centre (a face flatter than a 10 m radius is followed along a 10 m arc, which
-// is straight to within 18 mm over 1.2 m), and the arc runs along the circle for as long as the
-// beam meets that face near it.
+// is straight to within 18 mm over 1.2 m, or a longer one for a face over 2 m long), and the arc
+// runs along the circle for as long as the beam meets that face near it.
 Path arcAlongOneFace(const scene::Scene& world, const Eigen::AlignedBox3d& box, double z,
                      double far, const std::string& mesh_path) {
   const Eigen::Vector2d axis = box.center().head<2>();
@@ -187,8 +187,18 @@ Path arcAlongOneFace(const scene::Scene& world, const Eigen::AlignedBox3d& box, 
   constexpr double kMaxRadius = 10.0;
   bool convex = outward > 0.0;
   if (!std::isfinite(radius) || radius > kMaxRadius || !(circle_ss < line_ss)) {
-    radius = kMaxRadius;
-    center = mean_p - kMaxRadius * mean_n;
+    // A 10 m arc departs from a straight face by 6 cm (the beam's tolerance below) 1.1 m either
+    // side of its middle: a face longer than 2 m gets the radius at which the arc stays within
+    // 5 cm of it over its whole length (a 5 m wall: 62.5 m), so that it is followed end to end.
+    const Eigen::Vector2d along(-mean_n.y(), mean_n.x());
+    double lo_s = HUGE_VAL, hi_s = -HUGE_VAL;
+    for (const Eigen::Vector2d& q : points) {
+      lo_s = std::min(lo_s, (q - mean_p).dot(along));
+      hi_s = std::max(hi_s, (q - mean_p).dot(along));
+    }
+    const double half_length = 0.5 * (hi_s - lo_s);
+    radius = std::max(kMaxRadius, half_length * half_length / (2.0 * 0.05));
+    center = mean_p - radius * mean_n;
     convex = true;
   }
 
