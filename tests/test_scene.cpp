@@ -723,6 +723,27 @@ TEST(MeshIo, APlyEndingBeforeItsHeadersCountsIsRefused) {
     }
 }
 
+// assimp reads by the extension: a file named for another format got that reader's complaint.
+TEST(MeshIo, AFileNamedForAnotherFormatIsToldWhatItLooksLike) {
+  const TempDir dir;
+  const std::string ply_as_stl = (dir.path / "part.stl").string();
+  const std::string stl_as_obj = (dir.path / "part.obj").string();
+  saveMesh(makeBox(1, 1, 1), (dir.path / "box.ply").string());
+  saveMesh(makeBox(1, 1, 1), (dir.path / "box.stl").string());  // binary STL
+  fs::copy_file(dir.path / "box.ply", ply_as_stl);
+  fs::copy_file(dir.path / "box.stl", stl_as_obj);
+  EXPECT_NE(errorOf(ply_as_stl).find("(its content looks like PLY, not .stl: rename it part.ply)"),
+            std::string::npos)
+      << errorOf(ply_as_stl);
+  EXPECT_NE(errorOf(stl_as_obj).find("(its content looks like STL, not .obj: rename it part.stl)"),
+            std::string::npos)
+      << errorOf(stl_as_obj);
+  // Content that matches its name gets no hint: a corrupt PLY is just corrupt.
+  const std::string bad_ply = (dir.path / "bad.ply").string();
+  std::ofstream(bad_ply) << "ply\nformat garbage\n";
+  EXPECT_EQ(errorOf(bad_ply).find("looks like"), std::string::npos) << errorOf(bad_ply);
+}
+
 TEST(MeshIo, ANonFiniteVertexAndAFolderAreRefused) {
   const TempDir dir;
   const std::string obj = (dir.path / "nan.obj").string();

@@ -489,6 +489,53 @@ std::string plyTruncation(const std::string& path) {
   return "";
 }
 
+// assimp picks its reader by the file's extension, so a file named for another format fails with
+// that reader's complaint ("Failed to determine STL storage representation" for a PLY named .stl).
+// What the first bytes say the file is, when that is not what its extension says: " (its content
+// looks like PLY, not .stl: rename it)", else "".
+std::string contentHint(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  char head[84] = {};
+  in.read(head, sizeof head);
+  const std::streamsize n = in.gcount();
+  const std::string start(head, static_cast<std::size_t>(std::max<std::streamsize>(n, 0)));
+  std::error_code ec;
+  const auto size = fs::file_size(path, ec);
+  std::uint32_t triangles = 0;
+  if (n >= 84) std::memcpy(&triangles, head + 80, 4);
+  std::string looks, ext_of_content;
+  if (start.rfind("ply", 0) == 0) {
+    looks = "PLY";
+    ext_of_content = ".ply";
+  } else if (start.rfind("glTF", 0) == 0) {
+    looks = "binary glTF";
+    ext_of_content = ".glb";
+  } else if (start.find("OFF") != std::string::npos && start.find("OFF") < 8) {
+    looks = "OFF";
+    ext_of_content = ".off";
+  } else if (start.rfind("solid", 0) == 0 ||
+             (!ec && n >= 84 && size == 84 + 50ull * triangles && triangles > 0)) {
+    looks = "STL";
+    ext_of_content = ".stl";
+  } else if (start.find("\"asset\"") != std::string::npos ||
+             (start.find_first_not_of(" \t\r\n") < start.size() &&
+              start[start.find_first_not_of(" \t\r\n")] == '{')) {
+    looks = "glTF";
+    ext_of_content = ".gltf";
+  } else if (start.rfind("v ", 0) == 0 || start.find("\nv ") != std::string::npos ||
+             start.rfind("#", 0) == 0 || start.rfind("o ", 0) == 0) {
+    looks = "OBJ";
+    ext_of_content = ".obj";
+  }
+  std::string ext = fs::path(path).extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  if (looks.empty() || ext == ext_of_content || (ext_of_content == ".gltf" && ext == ".glb"))
+    return "";
+  return " (its content looks like " + looks + ", not " + (ext.empty() ? "no extension" : ext) +
+         ": rename it " + fs::path(path).stem().string() + ext_of_content + ")";
+}
+
 // Every mesh of the scene in one TriangleMesh, a glTF's turned to +z up (isGltf); points and
 // lines (which survive triangulation) keep their vertices but give no faces.
 TriangleMesh merged(const aiScene* scene, const std::string& path) {
@@ -546,7 +593,7 @@ TriangleMesh loadMesh(const std::string& path) {
   // and those it runs after it, so the steps and their order are assimp's own.
   const auto fail = [&] {
     return std::runtime_error("cannot read mesh " + quoted(path) + ": " +
-                              oneLine(importer.GetErrorString()));
+                              oneLine(importer.GetErrorString()) + contentHint(path));
   };
   const aiScene* scene =
       importer.ReadFile(path, aiProcess_ValidateDataStructure | aiProcess_RemoveComponent);
@@ -578,7 +625,7 @@ TriangleMesh loadPointsOrMesh(const std::string& path) {
   const aiScene* scene = importer.ReadFile(path, 0);
   const auto fail = [&] {
     return std::runtime_error("cannot read " + quoted(path) + ": " +
-                              oneLine(importer.GetErrorString()));
+                              oneLine(importer.GetErrorString()) + contentHint(path));
   };
   if (!scene) throw fail();
   if (const std::string bad = readAsOff(scene) ? offIndexError(path) : ""; !bad.empty())
