@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <fstream>
 #include <map>
 #include <string>
 #include <vector>
@@ -221,6 +222,19 @@ TEST(Planner, OpenWallsGetAnArcAlongTheirFaceAndClosedObjectsAFullCircle) {
   EXPECT_NEAR(radius, 62.5, 0.5) << session::describePlan(wall);  // measured 62.33
   EXPECT_NEAR(wall.trajectory.sweep_deg * kPi / 180.0 * radius, 5.0 - 0.06, 0.02)
       << session::describePlan(wall);
+
+  // A level square (a floor tile, raised or not) has no side for the level beam: said so.
+  for (const double z : {0.0, 0.3}) {
+    const std::string tile = dir + "/tile.obj";
+    std::ofstream(tile) << "v -0.5 -0.5 " << z << "\nv 0.5 -0.5 " << z << "\nv 0.5 0.5 " << z
+                        << "\nv -0.5 0.5 " << z << "\nf 1 2 3 4\n";
+    try {
+      session::planForMesh(tile, byMesh("barrel", {}));
+      ADD_FAILURE() << "planned a level tile at z " << z;
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find("is flat and level"), std::string::npos) << e.what();
+    }
+  }
 
   // The box turned 45 degrees too: its level rays meet faces on their triangles' shared edges.
   for (const auto& [closed, set] : std::vector<std::pair<std::string, std::vector<std::string>>>{

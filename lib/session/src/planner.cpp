@@ -290,6 +290,14 @@ io::ScenarioConfig planForMesh(const std::string& mesh_path, const io::ScenarioC
         "map.resolution_m = {}: a mesh in millimetres? --set object.scale=0.001",
         mesh_path, reach, extent, c.map.resolution_m));
 
+  // A level mesh (a floor tile, a table top) has no side for the level beam to meet, wherever it
+  // is placed: said as such, not as a height out of reach or an inside-out mesh.
+  if (box.max().z() - box.min().z() < 1e-3)
+    throw std::runtime_error(fmt::format(
+        "the mesh '{}' is flat and level (all of it within 1 mm of z {:.3f} m): the sensor "
+        "follows surfaces from the side, so stand it up and place it (object.rpy_deg=[90, 0, 0], "
+        "object.position_m)",
+        mesh_path, box.center().z()));
   // The beam at mid-height, within what the arm reaches comfortably about its home height.
   const double home_z_world = c.robot.arm_base_height_m + c.robot.home_z_m;
   const double z = std::clamp(box.center().z(), home_z_world - 0.25, home_z_world + 0.25);
