@@ -222,6 +222,15 @@ TEST(Planner, OpenWallsGetAnArcAlongTheirFaceAndClosedObjectsAFullCircle) {
   EXPECT_NEAR(radius, 62.5, 0.5) << session::describePlan(wall);  // measured 62.33
   EXPECT_NEAR(wall.trajectory.sweep_deg * kPi / 180.0 * radius, 5.0 - 0.06, 0.02)
       << session::describePlan(wall);
+  // The raster's lines cross the face half a period (0.3 s) apart at the hit's speed, and more
+  // than 3 cm apart (1.5 normal radii) the map has only lines: the hit is kept to 10 cm/s. The
+  // wall's hit moves at the platform's speed (0.3 m/s before); a drum 5 m in radius circled 1.6 m
+  // out, at 5 / 6.6 of it.
+  EXPECT_NEAR(wall.trajectory.speed_mps, 0.10, 0.005) << session::describePlan(wall);
+  scene::saveMesh(scene::makeBarrel(5.0, 1.0), dir + "/tank.ply");
+  const auto tank = session::planForMesh(dir + "/tank.ply", byMesh("barrel", {}));
+  EXPECT_DOUBLE_EQ(tank.trajectory.sweep_deg, 360.0);
+  EXPECT_NEAR(tank.trajectory.speed_mps, 0.132, 0.005) << session::describePlan(tank);
 
   // A level square (a floor tile, raised or not) has no side for the level beam: said so.
   for (const double z : {0.0, 0.3}) {

@@ -422,6 +422,19 @@ io::ScenarioConfig planForMesh(const std::string& mesh_path, const io::ScenarioC
   c.coverage.raster_amplitude_m = amplitude;
   c.coverage.raster_period_s = 0.6;
   c.map.normal_radius_m = 0.02;
+  // The raster draws its lines across the face half a period apart, at the hit's speed along the
+  // face; lines farther apart than 1.5 normal radii leave each neighbourhood one line, which has no
+  // 3-D plane, and the map never answers (a drum 5 m in radius at 0.3 m/s: the map drove 35 of
+  // 4255 cycles; at 0.13 m/s, 8544 of 9538). The hit moves at the platform's speed scaled by its
+  // radius about the centre over the platform's. The committed meshes' hits move at 4.5-8.3 cm/s,
+  // under the 10 cm/s this allows.
+  if (const auto hit = hitAt(c.robot.arm_base_height_m + c.robot.home_z_m)) {
+    const double r_hit = (hit->point_world.head<2>() - path.center).norm();
+    const double v_hit_max =
+        1.5 * c.map.normal_radius_m / (0.5 * c.coverage.raster_period_s);  // m/s
+    if (r_hit * c.trajectory.speed_mps / r_origin > v_hit_max)
+      c.trajectory.speed_mps = std::max(0.02, v_hit_max * r_origin / r_hit);
+  }
   if (notes) {
     notes->clear();
     if (!any)
