@@ -369,8 +369,13 @@ std::string offIndexError(const std::string& path) {
 // when the header is one this walk does not understand (assimp then judges the file).
 std::string plyTruncation(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
+  char magic[3] = {};
+  in.read(magic, 3);  // assimp takes "ply" or "PLY"; other files are not read on
+  if (in.gcount() != 3 || std::tolower(magic[0]) != 'p' || std::tolower(magic[1]) != 'l' ||
+      std::tolower(magic[2]) != 'y')
+    return "";
+  in.seekg(0);
   std::string text((std::istreambuf_iterator<char>(in)), {});
-  if (text.rfind("ply", 0) != 0) return "";
   const std::size_t end_header = text.find("end_header");
   if (end_header == std::string::npos) return "";
   std::size_t data = text.find('\n', end_header);
