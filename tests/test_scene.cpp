@@ -744,6 +744,21 @@ TEST(MeshIo, AFileNamedForAnotherFormatIsToldWhatItLooksLike) {
   EXPECT_EQ(errorOf(bad_ply).find("looks like"), std::string::npos) << errorOf(bad_ply);
 }
 
+// A binary STL cut short got "Failed to determine STL storage representation"; an OBJ cut in a
+// face line assimp's validation text alone.
+TEST(MeshIo, ATruncatedStlOrObjIsSaidToBeTruncated) {
+  const TempDir dir;
+  const std::string stl = (dir.path / "box.stl").string();
+  saveMesh(makeBox(1, 1, 1), stl);  // binary: 84 + 12 x 50 bytes
+  fs::resize_file(stl, 84 + 50 * 5 + 20);
+  EXPECT_NE(errorOf(stl).find("ends at triangle 5 of the 12 its header declares"),
+            std::string::npos)
+      << errorOf(stl);
+  const std::string obj = (dir.path / "cut.obj").string();
+  std::ofstream(obj) << "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 3\nf 2 4\n";
+  EXPECT_NE(errorOf(obj).find("(truncated or corrupt?)"), std::string::npos) << errorOf(obj);
+}
+
 TEST(MeshIo, ANonFiniteVertexAndAFolderAreRefused) {
   const TempDir dir;
   const std::string obj = (dir.path / "nan.obj").string();

@@ -494,6 +494,30 @@ std::string plyTruncation(const std::string& path) {
   return "";
 }
 
+std::string contentHint(const std::string& path);
+
+// A binary STL (a .stl not starting "solid", nor another format's content) holds 84 bytes and 50
+// a triangle; one cut short got assimp's "Failed to determine STL storage representation".
+// Returns where it ends, or "".
+std::string stlTruncation(const std::string& path) {
+  std::string ext = fs::path(path).extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  if (ext != ".stl") return "";
+  std::ifstream in(path, std::ios::binary);
+  char head[84] = {};
+  in.read(head, sizeof head);
+  if (in.gcount() < 84 || std::strncmp(head, "solid", 5) == 0 || !contentHint(path).empty())
+    return "";
+  std::uint32_t triangles = 0;
+  std::memcpy(&triangles, head + 80, 4);  // little-endian, as the format and assimp read it
+  std::error_code ec;
+  const auto size = fs::file_size(path, ec);
+  if (ec || size >= 84 + 50ull * triangles) return "";
+  return "the file ends at triangle " + std::to_string((size - 84) / 50) + " of the " +
+         std::to_string(triangles) + " its header declares: truncated or corrupt";
+}
+
 // assimp picks its reader by the file's extension, so a file named for another format fails with
 // that reader's complaint ("Failed to determine STL storage representation" for a PLY named .stl).
 // What the first bytes say the file is, when that is not what its extension says: " (its content
@@ -541,6 +565,16 @@ std::string contentHint(const std::string& path) {
          ": rename it " + fs::path(path).stem().string() + ext_of_content + ")";
 }
 
+// What to add to assimp's error: the content's format where the name says another, else, for a
+// scene assimp read but its validation refused (a face of the wrong kind, an index out of range,
+// typically where a file was cut short), that the file may be truncated.
+std::string errorHint(const std::string& path, const std::string& assimp_error) {
+  const std::string hint = contentHint(path);
+  if (!hint.empty()) return hint;
+  if (assimp_error.rfind("Validation failed", 0) == 0) return " (truncated or corrupt?)";
+  return "";
+}
+
 // Every mesh of the scene in one TriangleMesh, a glTF's turned to +z up (isGltf); points and
 // lines (which survive triangulation) keep their vertices but give no faces.
 TriangleMesh merged(const aiScene* scene, const std::string& path) {
@@ -583,7 +617,7 @@ TriangleMesh loadMesh(const std::string& path) {
     throw std::runtime_error("mesh file " + quoted(path) + " is empty");
   if (fs::is_directory(path, ec))
     throw std::runtime_error("mesh file " + quoted(path) + " is a folder; give a mesh file");
-  if (const std::string cut = plyTruncation(path); !cut.empty())
+  if (const std::string cut = plyTruncation(path) + stlTruncation(path); !cut.empty())
     throw std::runtime_error("cannot read mesh " + quoted(path) + ": " + cut);
 
   Assimp::Importer importer;
@@ -598,7 +632,8 @@ TriangleMesh loadMesh(const std::string& path) {
   // and those it runs after it, so the steps and their order are assimp's own.
   const auto fail = [&] {
     return std::runtime_error("cannot read mesh " + quoted(path) + ": " +
-                              oneLine(importer.GetErrorString()) + contentHint(path));
+                              oneLine(importer.GetErrorString()) +
+                              errorHint(path, importer.GetErrorString()));
   };
   const aiScene* scene =
       importer.ReadFile(path, aiProcess_ValidateDataStructure | aiProcess_RemoveComponent);
@@ -622,7 +657,7 @@ TriangleMesh loadPointsOrMesh(const std::string& path) {
     throw std::runtime_error("file " + quoted(path) + " is empty");
   if (fs::is_directory(path, ec))
     throw std::runtime_error("file " + quoted(path) + " is a folder; give a mesh or cloud file");
-  if (const std::string cut = plyTruncation(path); !cut.empty())
+  if (const std::string cut = plyTruncation(path) + stlTruncation(path); !cut.empty())
     throw std::runtime_error("cannot read " + quoted(path) + ": " + cut);
   Assimp::Importer importer;
   // Validation rejects a mesh without faces, i.e. every point cloud, so it runs only where there
@@ -630,7 +665,8 @@ TriangleMesh loadPointsOrMesh(const std::string& path) {
   const aiScene* scene = importer.ReadFile(path, 0);
   const auto fail = [&] {
     return std::runtime_error("cannot read " + quoted(path) + ": " +
-                              oneLine(importer.GetErrorString()) + contentHint(path));
+                              oneLine(importer.GetErrorString()) +
+                              errorHint(path, importer.GetErrorString()));
   };
   if (!scene) throw fail();
   if (const std::string bad = readAsOff(scene) ? offIndexError(path) : ""; !bad.empty())
