@@ -695,6 +695,10 @@ TEST(MeshIo, APlyEndingBeforeItsHeadersCountsIsRefused) {
   std::ofstream(ok) << head << "0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n";
   std::ofstream(cut_vertex) << head << "0 0 0\n1 0 0\n";
   std::ofstream(cut_face) << head << "0 0 0\n1 0 0\n0 1 0\n3 0 1\n";
+  // assimp reads an ASCII element from one line: all on one line, it read one vertex and
+  // aborted in its triangulation.
+  const std::string oneline = (dir.path / "oneline.ply").string();
+  std::ofstream(oneline) << head << "0 0 0 1 0 0 0 1 0 3 0 1 2\n";
   // Binary, little-endian: 3 vertices of 12 bytes and a face of 1 + 3 x 4, but 2e9 declared.
   {
     std::ofstream f(huge, std::ios::binary);
@@ -705,11 +709,22 @@ TEST(MeshIo, APlyEndingBeforeItsHeadersCountsIsRefused) {
     f.write(reinterpret_cast<const char*>(v), sizeof v);
   }
   EXPECT_EQ(loadMesh(ok).faces.size(), 1u);
+  // What assimp reads is not refused: a comment naming end_header, an element of no properties
+  // (however many), CRLF lines.
+  const std::string odd = (dir.path / "odd.ply").string();
+  std::ofstream(odd) << "ply\r\nformat ascii 1.0\r\ncomment made before end_header\r\n"
+                        "element junk 1000000000000000000\r\n"
+                        "element vertex 3\r\nproperty float x\r\nproperty float y\r\n"
+                        "property float z\r\nelement face 1\r\n"
+                        "property list uchar int vertex_indices\r\nend_header\r\n"
+                        "0 0 0\r\n1 0 0\r\n0 1 0\r\n3 0 1 2\r\n";
+  EXPECT_EQ(errorOf(odd).find("truncated"), std::string::npos) << errorOf(odd);
   for (const auto load : {&loadMesh, &loadPointsOrMesh})
     for (const auto& [path, what] :
          {std::pair{cut_vertex, "ends at vertex 2 of the 3 its header declares (3 vertex, 1 face)"},
-          {cut_face, "ends at face 0 of the 1 its header declares"},
-          {huge, "ends at vertex 3 of the 2000000000"}}) {
+          {cut_face, "face 0 (line 13) has fewer values than the header's properties"},
+          {oneline, "ends at vertex 1 of the 3 its header declares"},
+          {huge, "has room for at most 36 of the 2000000000 vertex its header declares"}}) {
       const std::string message = [&, path = path] {
         try {
           load(path);
@@ -738,6 +753,27 @@ TEST(MeshIo, AFileNamedForAnotherFormatIsToldWhatItLooksLike) {
   EXPECT_NE(errorOf(stl_as_obj).find("(its content looks like STL, not .obj: rename it part.stl)"),
             std::string::npos)
       << errorOf(stl_as_obj);
+  // An ASCII STL after spaces is not taken for a binary one cut short; an OFF whose first line is
+  // a comment is not taken for an OBJ.
+  const std::string spaced = (dir.path / "spaced.stl").string();
+  saveMesh(makeBox(1, 1, 1), (dir.path / "box.obj").string());
+  {
+    std::ofstream f(spaced);
+    f << "   solid box\n";
+    const TriangleMesh box = makeBox(1, 1, 1);
+    for (const Eigen::Vector3i& t : box.faces) {
+      f << "facet normal 0 0 0\nouter loop\n";
+      for (int k = 0; k < 3; ++k)
+        f << "vertex " << box.vertices[t[k]].x() << " " << box.vertices[t[k]].y() << " "
+          << box.vertices[t[k]].z() << "\n";
+      f << "endloop\nendfacet\n";
+    }
+    f << "endsolid box\n";
+  }
+  EXPECT_EQ(loadMesh(spaced).faces.size(), 12u);
+  const std::string off = (dir.path / "none.off").string();
+  std::ofstream(off) << "# no faces\nOFF\n3 0 0\n0 0 0\n1 0 0\n0 1 0\n";
+  EXPECT_EQ(errorOf(off).find("looks like"), std::string::npos) << errorOf(off);
   // Content that matches its name gets no hint: a corrupt PLY is just corrupt.
   const std::string bad_ply = (dir.path / "bad.ply").string();
   std::ofstream(bad_ply) << "ply\nformat garbage\n";
@@ -761,10 +797,12 @@ TEST(MeshIo, ATruncatedStlOrObjIsSaidToBeTruncated) {
 
 TEST(MeshIo, ANonFiniteVertexAndAFolderAreRefused) {
   const TempDir dir;
+  // JoinIdenticalVertices merged the NaN vertex into another, leaving a degenerate face: it is
+  // refused as read, named by its value (assimp numbers an OBJ's vertices per face corner).
   const std::string obj = (dir.path / "nan.obj").string();
-  std::ofstream(obj) << "v 0 0 0\nv 1 0 0\nv 0 nan 0\nf 1 2 3\n";
+  std::ofstream(obj) << "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 1\nv 0 nan 0\nf 1 2 3\nf 4 5 2\n";
   for (const auto load : {&loadMesh, &loadPointsOrMesh}) {
-    EXPECT_NE(errorOf(obj, load).find("vertex 2 at (0, nan, 0) is not a finite point"),
+    EXPECT_NE(errorOf(obj, load).find("a vertex at (0, nan, 0) is not a finite point"),
               std::string::npos)
         << errorOf(obj, load);
     EXPECT_NE(errorOf(dir.path.string(), load).find("is a folder"), std::string::npos)

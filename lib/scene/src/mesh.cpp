@@ -23,6 +23,7 @@
 #include <memory>
 #include <sstream>
 #include <stdexcept>
+#include <string_view>
 #include <vector>
 
 namespace surfmap::scene {
@@ -376,11 +377,21 @@ std::string plyTruncation(const std::string& path) {
     return "";
   in.seekg(0);
   std::string text((std::istreambuf_iterator<char>(in)), {});
-  const std::size_t end_header = text.find("end_header");
+  // The header ends at the line that is "end_header" (a comment may name it too).
+  std::size_t end_header = std::string::npos, data = 0;
+  for (std::size_t line = 0; line < text.size();) {
+    std::size_t next = text.find('\n', line);
+    if (next == std::string::npos) return "";
+    std::string_view words(text.data() + line, next - line);
+    while (!words.empty() && (words.back() == '\r' || words.back() == ' ')) words.remove_suffix(1);
+    if (words == "end_header") {
+      end_header = line;
+      data = next + 1;
+      break;
+    }
+    line = next + 1;
+  }
   if (end_header == std::string::npos) return "";
-  std::size_t data = text.find('\n', end_header);
-  if (data == std::string::npos) return "";
-  ++data;
   struct Property {
     int size = 0;        // bytes of a scalar, or of each list item
     int count_size = 0;  // bytes of a list's count; 0 for a scalar
@@ -410,7 +421,9 @@ std::string plyTruncation(const std::string& path) {
       words >> format;
     } else if (keyword == "element") {
       Element e;
-      if (!(words >> e.name >> e.count)) return "";
+      long long count = 0;
+      if (!(words >> e.name >> count) || count < 0) return "";
+      e.count = static_cast<unsigned long long>(count);
       elements.push_back(e);
     } else if (keyword == "property") {
       if (elements.empty()) return "";
@@ -436,13 +449,14 @@ std::string plyTruncation(const std::string& path) {
 
   const char* p = text.data() + data;
   const char* const end = text.data() + text.size();
-  const auto space = [](char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\n'; };
-  // The next ASCII token as a whole number (a list's count), or false at the end of the file.
+  const auto space = [](char c) { return c == ' ' || c == '\t' || c == '\r'; };
+  // The next ASCII token of the line as a whole number (a list's count), or false at the line's
+  // end: assimp reads an ASCII element from one line (its values on two lines are two elements).
   const auto token = [&](unsigned long long* value) {
     while (p < end && space(*p)) ++p;
-    if (p == end) return false;
+    if (p == end || *p == '\n') return false;
     const char* start = p;
-    while (p < end && !space(*p)) ++p;
+    while (p < end && !space(*p) && *p != '\n') ++p;
     if (value) {
       *value = 0;
       for (const char* c = start; c < p && *c >= '0' && *c <= '9'; ++c)
@@ -460,9 +474,33 @@ std::string plyTruncation(const std::string& path) {
     p += size;
     return v;
   };
+  const auto declared = [&elements] {
+    std::string list;
+    for (const Element& d : elements)
+      list += (list.empty() ? "" : ", ") + std::to_string(d.count) + " " + d.name;
+    return list;
+  };
+  const auto ends = [&](const Element& e, unsigned long long i) {
+    return "the file ends at " + e.name + " " + std::to_string(i) + " of the " +
+           std::to_string(e.count) + " its header declares (" + declared() +
+           "): truncated or corrupt";
+  };
   for (const Element& e : elements) {
+    // An element without properties takes no data; one with some takes a byte (binary) or two
+    // (ASCII: a digit and a space) at least, so a count beyond that ends here without a walk.
+    if (e.properties.empty()) continue;
+    if (e.count > static_cast<unsigned long long>(end - p))
+      return "the file has room for at most " +
+             std::to_string(static_cast<unsigned long long>(end - p) / (ascii ? 2 : 1)) +
+             " of the " + std::to_string(e.count) + " " + e.name + " its header declares (" +
+             declared() + "): truncated or corrupt";
     for (unsigned long long i = 0; i < e.count; ++i) {
       bool short_of_data = false;
+      if (ascii) {  // the element's line: the next one that is not blank
+        while (p < end && (space(*p) || *p == '\n')) ++p;
+        if (p == end) return ends(e, i);
+      }
+      const char* const line = p;
       for (const Property& prop : e.properties) {
         if (ascii) {
           unsigned long long n = 1;
@@ -481,14 +519,14 @@ std::string plyTruncation(const std::string& path) {
         }
         if (short_of_data) break;
       }
-      if (short_of_data) {
-        std::string declared;
-        for (const Element& d : elements)
-          declared += (declared.empty() ? "" : ", ") + std::to_string(d.count) + " " + d.name;
-        return "the file ends at " + e.name + " " + std::to_string(i) + " of the " +
-               std::to_string(e.count) + " its header declares (" + declared +
-               "): truncated or corrupt";
-      }
+      if (short_of_data && ascii)
+        return e.name + " " + std::to_string(i) + " (line " +
+               std::to_string(1 + std::count(text.c_str(), line, '\n')) +
+               ") has fewer values than the header's properties: truncated or corrupt";
+      if (short_of_data) return ends(e, i);
+      if (ascii)
+        while (p < end && *p++ != '\n') {
+        }
     }
   }
   return "";
@@ -507,8 +545,12 @@ std::string stlTruncation(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   char head[84] = {};
   in.read(head, sizeof head);
-  if (in.gcount() < 84 || std::strncmp(head, "solid", 5) == 0 || !contentHint(path).empty())
-    return "";
+  // An ASCII STL starts "solid", after a byte order mark or spaces as assimp allows.
+  std::string_view start(head, sizeof head);
+  if (start.substr(0, 3) == "\xEF\xBB\xBF") start.remove_prefix(3);
+  while (!start.empty() && std::isspace(static_cast<unsigned char>(start.front())))
+    start.remove_prefix(1);
+  if (in.gcount() < 84 || start.substr(0, 5) == "solid" || !contentHint(path).empty()) return "";
   std::uint32_t triangles = 0;
   std::memcpy(&triangles, head + 80, 4);  // little-endian, as the format and assimp read it
   std::error_code ec;
@@ -533,13 +575,32 @@ std::string contentHint(const std::string& path) {
   std::uint32_t triangles = 0;
   if (n >= 84) std::memcpy(&triangles, head + 80, 4);
   std::string looks, ext_of_content;
-  if (start.rfind("ply", 0) == 0) {
+  // The first line that is not a comment, and its first word (OFF's magic, an OBJ's keyword).
+  std::string first_word;
+  {
+    std::istringstream lines(start);
+    for (std::string line; std::getline(lines, line);) {
+      std::istringstream words(line);
+      if (words >> first_word && first_word[0] != '#') break;
+      first_word.clear();
+    }
+  }
+  const auto offMagic = [](std::string w) {
+    if (w.rfind("ST", 0) == 0) w.erase(0, 2);
+    for (const char prefix : {'C', 'N', '4', 'n'})
+      if (!w.empty() && w[0] == prefix) w.erase(0, 1);
+    return w == "OFF";
+  };
+  std::string magic = start.substr(0, 3);
+  std::transform(magic.begin(), magic.end(), magic.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  if (magic == "ply") {
     looks = "PLY";
     ext_of_content = ".ply";
   } else if (start.rfind("glTF", 0) == 0) {
     looks = "binary glTF";
     ext_of_content = ".glb";
-  } else if (start.find("OFF") != std::string::npos && start.find("OFF") < 8) {
+  } else if (offMagic(first_word)) {
     looks = "OFF";
     ext_of_content = ".off";
   } else if (start.rfind("solid", 0) == 0 ||
@@ -551,8 +612,8 @@ std::string contentHint(const std::string& path) {
               start[start.find_first_not_of(" \t\r\n")] == '{')) {
     looks = "glTF";
     ext_of_content = ".gltf";
-  } else if (start.rfind("v ", 0) == 0 || start.find("\nv ") != std::string::npos ||
-             start.rfind("#", 0) == 0 || start.rfind("o ", 0) == 0) {
+  } else if (first_word == "v" || first_word == "o" || first_word == "g" ||
+             first_word == "mtllib" || start.find("\nv ") != std::string::npos) {
     looks = "OBJ";
     ext_of_content = ".obj";
   }
@@ -575,6 +636,23 @@ std::string errorHint(const std::string& path, const std::string& assimp_error) 
   return "";
 }
 
+// A NaN or infinite coordinate, as read (before JoinIdenticalVertices, which merges a NaN vertex
+// into another and leaves a degenerate face): "" or its description. assimp's numbering of the
+// vertices is not the file's (an OBJ's are per face corner), so the point is named by its value.
+std::string nonFiniteVertex(const aiScene* scene) {
+  for (unsigned int i = 0; i < scene->mNumMeshes; ++i) {
+    const aiMesh* m = scene->mMeshes[i];
+    for (unsigned int v = 0; m->mVertices && v < m->mNumVertices; ++v) {
+      const aiVector3D& q = m->mVertices[v];
+      if (!std::isfinite(q.x) || !std::isfinite(q.y) || !std::isfinite(q.z))
+        return (std::ostringstream() << "a vertex at (" << q.x << ", " << q.y << ", " << q.z
+                                     << ") is not a finite point")
+            .str();
+    }
+  }
+  return "";
+}
+
 // Every mesh of the scene in one TriangleMesh, a glTF's turned to +z up (isGltf); points and
 // lines (which survive triangulation) keep their vertices but give no faces.
 TriangleMesh merged(const aiScene* scene, const std::string& path) {
@@ -584,16 +662,8 @@ TriangleMesh merged(const aiScene* scene, const std::string& path) {
     if (m->mNumVertices > 0 && !m->mVertices)
       throw std::runtime_error("cannot read " + quoted(path) + ": vertices without positions");
     const int offset = static_cast<int>(mesh.vertices.size());
-    for (unsigned int v = 0; v < m->mNumVertices; ++v) {
-      const aiVector3D& q = m->mVertices[v];
-      if (!std::isfinite(q.x) || !std::isfinite(q.y) || !std::isfinite(q.z))
-        throw std::runtime_error((std::ostringstream()
-                                  << "cannot read " << quoted(path) << ": vertex " << offset + v
-                                  << " at (" << q.x << ", " << q.y << ", " << q.z
-                                  << ") is not a finite point")
-                                     .str());
-      mesh.vertices.emplace_back(q.x, q.y, q.z);
-    }
+    for (unsigned int v = 0; v < m->mNumVertices; ++v)
+      mesh.vertices.emplace_back(m->mVertices[v].x, m->mVertices[v].y, m->mVertices[v].z);
     for (unsigned int f = 0; f < m->mNumFaces; ++f) {
       const aiFace& face = m->mFaces[f];
       if (face.mNumIndices != 3) continue;
@@ -640,6 +710,8 @@ TriangleMesh loadMesh(const std::string& path) {
   if (!scene) throw fail();
   if (const std::string bad = readAsOff(scene) ? offIndexError(path) : ""; !bad.empty())
     throw std::runtime_error("cannot read mesh " + quoted(path) + ": " + bad);
+  if (const std::string bad = nonFiniteVertex(scene); !bad.empty())
+    throw std::runtime_error("cannot read mesh " + quoted(path) + ": " + bad);
   applyNodeTransforms(ownScene(importer));
   scene = importer.ApplyPostProcessing(aiProcess_PreTransformVertices | aiProcess_Triangulate |
                                        aiProcess_JoinIdenticalVertices);
@@ -670,6 +742,8 @@ TriangleMesh loadPointsOrMesh(const std::string& path) {
   };
   if (!scene) throw fail();
   if (const std::string bad = readAsOff(scene) ? offIndexError(path) : ""; !bad.empty())
+    throw std::runtime_error("cannot read " + quoted(path) + ": " + bad);
+  if (const std::string bad = nonFiniteVertex(scene); !bad.empty())
     throw std::runtime_error("cannot read " + quoted(path) + ": " + bad);
   bool has_faces = false;
   for (unsigned int i = 0; i < scene->mNumMeshes; ++i)
