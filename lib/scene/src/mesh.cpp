@@ -48,21 +48,25 @@ std::string oneLine(std::string s) {
   return s;
 }
 
+// The file name's extension in lower case (".ply"), "" for none.
+std::string extensionOf(const std::string& path) {
+  std::string ext = fs::path(path).extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return ext;
+}
+
 // glTF's up is +y (glTF 2.0, "Coordinate System and Units"), surfmap's world +z, and assimp
 // passes a glTF's points on as they are. So they are turned +90 deg about x as they are read (the
 // file's up to +z) and back as they are written: a glTF from another tool stands in surfmap as it
 // stands there, and one surfmap writes opens upright elsewhere.
 bool isGltf(const std::string& path) {
-  std::string ext = fs::path(path).extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(),
-                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  const std::string ext = extensionOf(path);
   return ext == ".gltf" || ext == ".glb";
 }
 
 const char* formatFor(const std::string& path) {
-  std::string ext = fs::path(path).extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(),
-                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  const std::string ext = extensionOf(path);
   for (const Format& f : kFormats)
     if (ext == f.extension) return f.assimp_id;
   std::string list;
@@ -538,9 +542,7 @@ std::string contentHint(const std::string& path);
 // a triangle; one cut short got assimp's "Failed to determine STL storage representation".
 // Returns where it ends, or "".
 std::string stlTruncation(const std::string& path) {
-  std::string ext = fs::path(path).extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(),
-                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  const std::string ext = extensionOf(path);
   if (ext != ".stl") return "";
   std::ifstream in(path, std::ios::binary);
   char head[84] = {};
@@ -617,9 +619,7 @@ std::string contentHint(const std::string& path) {
     looks = "OBJ";
     ext_of_content = ".obj";
   }
-  std::string ext = fs::path(path).extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(),
-                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  const std::string ext = extensionOf(path);
   if (looks.empty() || ext == ext_of_content || (ext_of_content == ".gltf" && ext == ".glb"))
     return "";
   return " (its content looks like " + looks + ", not " + (ext.empty() ? "no extension" : ext) +
