@@ -32,6 +32,7 @@ struct EvaluateOptions {
   double density_per_m2 = evaluation::ReconstructionMetricsConfig{}.sample_density_per_m2;
   std::vector<double> thresholds_mm{1.0, 2.0, 5.0};
   std::uint64_t seed = 1;
+  unsigned threads = 0;
   double swept_radius_mm = evaluation::ReconstructionMetricsConfig{}.swept_radius_m * 1e3;
   bool swept_ball = false;
   bool swept_radius_given = false;
@@ -200,6 +201,7 @@ void runEvaluate(const EvaluateOptions& opt) {
   evaluation::ReconstructionMetricsConfig config;
   config.sample_density_per_m2 = opt.density_per_m2;
   config.seed = opt.seed;
+  config.threads = opt.threads;
   config.swept_radius_m = opt.swept_radius_mm * 1e-3;
   config.swept_local_hull = !opt.swept_ball;
   config.thresholds_m.clear();
@@ -213,7 +215,7 @@ void runEvaluate(const EvaluateOptions& opt) {
   }
   const scene::TriangleMesh input = evaluation::loadMeshOrPoints(opt.input);
   std::vector<Eigen::Vector3d> swept;
-  if (!opt.swept.empty()) swept = evaluation::loadMeshOrPoints(opt.swept).vertices;
+  if (!opt.swept.empty()) swept = evaluation::loadMeshOrPoints(opt.swept, true).vertices;
 
   const evaluation::ReconstructionEvaluation e =
       input.faces.empty() ? evaluation::evaluateReconstruction(input.vertices, truth, swept, config)
@@ -264,6 +266,11 @@ void addEvaluateCommand(CLI::App& app) {
   cmd->add_option("--seed", opt->seed, "Seed of the surface sampling")
       ->capture_default_str()
       ->check(wholeNumber(0, UINT64_MAX));
+  cmd->add_option("--threads", opt->threads,
+                  "Threads for the distance queries (0: one per hardware thread); the figures "
+                  "do not depend on it")
+      ->capture_default_str()
+      ->check(wholeNumber(0, 1024));
   cmd->add_option("--json", opt->json, "Write the metrics as JSON")->check(nonEmpty());
   cmd->add_option("--histogram", opt->histogram, "Plot the distance histogram (PNG, gnuplot)")
       ->check(nonEmpty());

@@ -267,6 +267,55 @@ TEST(ReconstructionMetrics, AScanLineSweepsNoArea) {
   EXPECT_NEAR(strip.swept_truth_area_m2, 0.04 * 0.004, 0.4 * 0.04 * 0.004);
 }
 
+TEST(ReconstructionMetrics, AScatteredScanLineSweepsNoAreaButTwoPassesDo) {
+  // One pass along y = 5 cm over 1 <= x <= 9 cm, its samples 0.5 mm apart and scattered across
+  // it by +-0.6 mm (a saw-tooth of period 5), as a run's true hits scatter in z about one level
+  // pass. The truth within the scatter band (8 cm x 1.2 mm, about 96 samples: more than one
+  // 5 mm disc, 78) is surrounded at the scatter's scale, but the points spread 0.4 mm across
+  // the line, less than a fifth of the 5 mm radius: no area.
+  const auto pass = [](double y) {
+    std::vector<Eigen::Vector3d> line;
+    for (int j = 0; j <= 160; ++j)
+      line.emplace_back(0.01 + 0.0005 * j, y + 0.0003 * ((j % 5) - 2), 0.0);
+    return line;
+  };
+  const TriangleMesh truth = rectangle(0, 0.1, 0, 0.1);
+  const auto one = evaluateReconstruction(truth, truth, pass(0.05), planeConfig());
+  ASSERT_TRUE(one.swept.has_value());
+  EXPECT_FALSE(one.swept->hasTruthSide());
+  // Two such passes 3 mm apart (barrel_band's step) sweep the strip between them and their own
+  // scatter bands: 8 cm x 4.2 mm (377 samples were counted, 336 expected without the ends).
+  std::vector<Eigen::Vector3d> two = pass(0.05);
+  for (const Eigen::Vector3d& p : pass(0.053)) two.push_back(p);
+  const auto strip = evaluateReconstruction(truth, truth, two, planeConfig());
+  ASSERT_TRUE(strip.swept->hasTruthSide());
+  EXPECT_NEAR(strip.swept_truth_area_m2, 0.08 * 0.0042, 0.15 * 0.08 * 0.0042);
+}
+
+TEST(ReconstructionMetrics, TheThreadCountDoesNotChangeAnyFigure) {
+  // A half reconstruction 1 mm above the truth, with a swept region: every distance is computed
+  // in its own slot, so one thread and seven give the same vectors, bit for bit.
+  const TriangleMesh truth = rectangle(0, 0.1, 0, 0.1);
+  TriangleMesh half = rectangle(0, 0.05, 0, 0.1, 0.001);
+  std::vector<Eigen::Vector3d> swept;
+  for (int i = 0; i <= 20; ++i)
+    for (int j = 0; j <= 20; ++j) swept.emplace_back(0.002 * i, 0.002 * j + 0.03, 0.0);
+  ReconstructionMetricsConfig c;
+  c.sample_density_per_m2 = 4e6;  // 40 000 truth samples
+  c.threads = 1;
+  std::vector<double> va, vb;
+  const auto a = evaluateReconstruction(half, truth, swept, c, &va);
+  c.threads = 7;
+  const auto b = evaluateReconstruction(half, truth, swept, c, &vb);
+  ASSERT_GT(a.truth_to_reconstruction_m.size(), 7u * 4096u);  // enough for seven slices
+  EXPECT_EQ(a.truth_to_reconstruction_m, b.truth_to_reconstruction_m);
+  EXPECT_EQ(a.reconstruction_to_truth_m, b.reconstruction_to_truth_m);
+  EXPECT_EQ(a.swept_truth_to_reconstruction_m, b.swept_truth_to_reconstruction_m);
+  EXPECT_FALSE(a.swept_truth_to_reconstruction_m.empty());
+  EXPECT_EQ(va, vb);
+  EXPECT_EQ(toJson(a, c), toJson(b, c));
+}
+
 TEST(ReconstructionMetrics, SameSeedSameNumbers) {
   const TriangleMesh truth = rectangle(0, 0.1, 0, 0.1);
   const TriangleMesh half = rectangle(0, 0.05, 0, 0.1, 0.0005);
@@ -307,6 +356,14 @@ TEST(ReconstructionMetrics, PointFiles) {
   ASSERT_EQ(csv.vertices.size(), 2u);
   EXPECT_TRUE(csv.faces.empty());
   EXPECT_EQ(csv.vertices[1], Eigen::Vector3d(4, 5, 6));
+  // A simulated log's true hits, taken first when asked (evaluate's --swept), else ignored.
+  std::ofstream(dir / "sim.csv") << "t_s,xs_m,ys_m,zs_m,true_xs_m,true_ys_m,true_zs_m\n"
+                                 << "0,1,2,3,1.5,2,3\n0.1,nan,nan,nan,nan,nan,nan\n";
+  EXPECT_EQ(loadMeshOrPoints((dir / "sim.csv").string()).vertices.at(0), Eigen::Vector3d(1, 2, 3));
+  const TriangleMesh hits = loadMeshOrPoints((dir / "sim.csv").string(), true);
+  ASSERT_EQ(hits.vertices.size(), 1u);
+  EXPECT_EQ(hits.vertices[0], Eigen::Vector3d(1.5, 2, 3));
+  EXPECT_EQ(loadMeshOrPoints((dir / "log.csv").string(), true).vertices.size(), 2u);
   // A PLY with vertices only is a point cloud.
   std::ofstream(dir / "p.ply") << "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\n"
                                   "property float y\nproperty float z\nend_header\n"

@@ -113,6 +113,7 @@ TEST(Scenario, ValuesOutOfRangeNameTheirKey) {
       {"evaluation.thresholds_mm=[1, -2]", "evaluation.thresholds_mm"},
       {"evaluation.swept_radius_m=-0.01", "evaluation.swept_radius_m"},
       {"evaluation.min_samples=0", "evaluation.min_samples"},
+      {"evaluation.threads=2000", "evaluation.threads"},
       {"evaluation.sample_density_per_m2=1e30", "evaluation.sample_density_per_m2"},
       {"reconstruction.merge_distance_m=1e-30", "reconstruction.merge_distance_m"},
       {"reconstruction.time_limit_s=1e12", "reconstruction.time_limit_s"},
@@ -155,8 +156,10 @@ TEST(Scenario, ReconstructionAndEvaluationKeys) {
   EXPECT_TRUE(c.reconstruction.enabled);
   EXPECT_EQ(c.reconstruction.method, "afsr");
   io::applyOverrides(c, {"reconstruction.method=poisson", "reconstruction.formats=[obj, glb]",
-                         "evaluation.thresholds_mm=[0.5, 3]", "reconstruction.enabled=false"});
+                         "evaluation.thresholds_mm=[0.5, 3]", "reconstruction.enabled=false",
+                         "evaluation.threads=3"});
   io::validate(c);
+  EXPECT_EQ(c.evaluation.threads, 3u);
   EXPECT_EQ(c.reconstruction.formats, (std::vector<std::string>{"obj", "glb"}));
   ASSERT_EQ(c.evaluation.thresholds_m.size(), 2u);
   EXPECT_DOUBLE_EQ(c.evaluation.thresholds_m[0], 0.0005);
@@ -171,6 +174,7 @@ TEST(Scenario, ReconstructionAndEvaluationKeys) {
   const io::ScenarioConfig back = io::loadScenario(writeFile(d / "e.yaml", io::toYaml(c)));
   EXPECT_EQ(back.reconstruction.formats, c.reconstruction.formats);
   EXPECT_EQ(back.evaluation.thresholds_m, c.evaluation.thresholds_m);
+  EXPECT_EQ(back.evaluation.threads, 3u);
   EXPECT_FALSE(back.reconstruction.enabled);
   EXPECT_EQ(back.reconstruction.method, "poisson");
 }

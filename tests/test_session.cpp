@@ -14,6 +14,7 @@
 #include "surfmap/mapping/surface_map.hpp"
 #include "surfmap/reconstruction/reconstruction.hpp"
 #include "surfmap/scene/mesh.hpp"
+#include "surfmap/scene/scene.hpp"
 #include "surfmap/scene/shapes.hpp"
 #include "surfmap/session/planner.hpp"
 #include "surfmap/session/products.hpp"
@@ -327,6 +328,26 @@ TEST(MapMode, FollowsTheSphereThatThePaperModeCannot) {
   EXPECT_LT(map.standoff_rms_m, paper.standoff_rms_m / 2.0);
 }
 
+TEST(MapMode, TheSweptRegionIsWhereTheBeamTrulyHit) {
+  // The reconstruction is scored on the truth the beam scanned: the true hit of every sample the
+  // map took, which lies on the mesh, not the map's own points, which carry the odometry's drift
+  // (5 cm by the end here). Marked by those, the region shrank to where the drifted points
+  // happened to cross the truth, and the sphere's 4 mm accuracy came with 0.86 mm completeness.
+  const io::ScenarioConfig c = sphereByMesh({"duration_s=15"});
+  const auto r = session::simulate(c);
+  ASSERT_EQ(r.swept_world.size(), r.map->size());
+  const scene::Scene truth(r.truth_world);
+  double farthest = 0.0;
+  for (const Eigen::Vector3d& p : r.swept_world) farthest = std::max(farthest, truth.distance(p));
+  EXPECT_LT(farthest, 1e-9);
+  r.map->estimateNormals();
+  const session::SurfaceProducts p =
+      session::makeSurfaceProducts(*r.map, c, &r.truth_world, &r.swept_world);
+  ASSERT_TRUE(p.evaluation && p.evaluation->swept && p.evaluation->swept->hasTruthSide());
+  // The mesh lies as far from the scanned truth as the truth from it (measured 3.9 and 5.6 mm).
+  EXPECT_GT(p.evaluation->swept->completeness_m, 0.5 * p.evaluation->swept->accuracy_m);
+}
+
 TEST(MapMode, SphereWithNoiseOffStaysWithinTwoMillimetres) {
   const auto m = session::simulate(sphereByMesh(kAllOff)).metrics;
   EXPECT_LT(m.standoff_rms_m, 2e-3);     // measured 0.49 mm
@@ -379,6 +400,19 @@ TEST(Planner, PutsTheSensorAtTheDesiredDistanceAndKeepsTheWheelsWithinTheirLimit
   EXPECT_THROW(session::planForMesh("/nonexistent.ply", paperBarrel()), std::runtime_error);
 }
 
+TEST(Replay, ASimulatedLogsTrueHitsMarkTheSweptRegionAsTheLiveRunDid) {
+  // Logged at the clock's rate, the log holds each sample the map took once, with its true hit.
+  const io::ScenarioConfig c = paperBarrel({"duration_s=3", "rates.log_hz=300"});
+  const session::RunResult live = session::simulate(c);
+  const session::ReplayResult again = session::replayLog(live.log, "log.csv", c, nullptr);
+  ASSERT_EQ(again.swept_world.size(), live.swept_world.size());
+  ASSERT_GT(live.swept_world.size(), 200u);
+  double worst = 0.0;
+  for (std::size_t i = 0; i < live.swept_world.size(); ++i)
+    worst = std::max(worst, (again.swept_world[i] - live.swept_world[i]).norm());
+  EXPECT_LT(worst, 1e-8);  // the log's 10 significant digits
+}
+
 // Replay puts each logged sample at origin + D * beam and scores what it rebuilt.
 TEST(Replay, PointsComeFromOriginBeamAndDistance) {
   io::CsvTable log(session::replayColumns());
@@ -395,6 +429,7 @@ TEST(Replay, PointsComeFromOriginBeamAndDistance) {
   EXPECT_EQ(r.metrics.samples, 3);
   EXPECT_EQ(r.metrics.dropouts, 1);
   EXPECT_FALSE(r.metrics.scored);
+  EXPECT_TRUE(r.swept_world.empty());  // no true_* columns: scored on the map's points
   EXPECT_NEAR(r.metrics.standoff_max_abs_m, 0.01, 1e-12);
   EXPECT_NEAR(r.metrics.standoff_rms_m, 0.01 / std::sqrt(3.0), 1e-12);
   const std::vector<Eigen::Vector3d> points = r.map->points();

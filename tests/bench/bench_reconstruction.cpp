@@ -82,12 +82,13 @@ const surfmap::scene::TriangleMesh& bandMesh() {
 }
 
 // Mesh vs truth at the default density (both meshes sampled), the band's points as the swept
-// region.
+// region. The argument is evaluation.threads (0: one per hardware thread); wall time.
 void BM_EvaluateMesh(benchmark::State& state) {
   const auto& truth = barrel();
   const auto& mesh = bandMesh();
   const std::vector<Eigen::Vector3d> swept = band(25000).points;
-  const eval::ReconstructionMetricsConfig config;
+  eval::ReconstructionMetricsConfig config;
+  config.threads = static_cast<unsigned>(state.range(0));
   double f1 = 0.0;
   for (auto _ : state) {
     const eval::ReconstructionEvaluation e =
@@ -102,7 +103,8 @@ void BM_EvaluateMesh(benchmark::State& state) {
 void BM_EvaluateCloud(benchmark::State& state) {
   const auto& truth = barrel();
   const std::vector<Eigen::Vector3d> cloud = band(25000).points;
-  const eval::ReconstructionMetricsConfig config;
+  eval::ReconstructionMetricsConfig config;
+  config.threads = static_cast<unsigned>(state.range(0));
   double f1 = 0.0;
   for (auto _ : state) {
     const eval::ReconstructionEvaluation e =
@@ -124,7 +126,17 @@ void pointCounts(benchmark::internal::Benchmark* b) {
 BENCHMARK(BM_ReconstructAfsr)->Apply(pointCounts);
 BENCHMARK(BM_ReconstructPoisson)->Apply(pointCounts);
 BENCHMARK(BM_ReconstructScaleSpace)->Apply(pointCounts);
-BENCHMARK(BM_EvaluateMesh)->Iterations(1)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_EvaluateCloud)->Iterations(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_EvaluateMesh)
+    ->Arg(1)
+    ->Arg(0)
+    ->Iterations(1)
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_EvaluateCloud)
+    ->Arg(1)
+    ->Arg(0)
+    ->Iterations(1)
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
 
 BENCHMARK_MAIN();

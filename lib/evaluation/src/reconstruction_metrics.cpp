@@ -17,6 +17,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "parallel.hpp"
 #include "surfmap/scene/scene.hpp"
 
 namespace surfmap::evaluation {
@@ -51,6 +52,17 @@ class NearestPoint {
  private:
   Search::Tree tree_;
 };
+
+// The distance of each point to `to` (a scene::Scene or a NearestPoint), in the points' order.
+template <typename Target>
+std::vector<double> distances(const Target& to, const std::vector<Eigen::Vector3d>& points,
+                              unsigned threads) {
+  std::vector<double> d(points.size());
+  internal::parallelFor(points.size(), threads, [&](std::size_t begin, std::size_t end, unsigned) {
+    for (std::size_t i = begin; i < end; ++i) d[i] = to.distance(points[i]);
+  });
+  return d;
+}
 
 void checkConfig(const ReconstructionMetricsConfig& c) {
   if (!(c.sample_density_per_m2 > 0.0) || !std::isfinite(c.sample_density_per_m2))
@@ -104,22 +116,40 @@ std::vector<Eigen::Vector3d> sampleFaces(const scene::TriangleMesh& mesh, std::s
                                          std::mt19937_64& rng, std::vector<std::size_t>* faces);
 
 // Whether g is inside the swept points' local hull: the points within `radius`, projected on
-// the tangent plane (unit normal n) at g, leave no angular gap above 180 deg around g. This is
-// the angle criterion of boundary-point detection (as in PCL's BoundaryEstimation) applied to
-// the query point; written here because the query is a truth sample, not a cloud point.
+// the tangent plane (unit normal n) at g, spread across their main direction by at least a fifth
+// of the radius (standard deviation), and leave no angular gap above 180 deg around g. The gap is
+// the angle criterion of boundary-point detection (as in PCL's BoundaryEstimation) applied to the
+// query point; written here because the query is a truth sample, not a cloud point. The spread
+// keeps a single scan line out: its hits scatter across it (0.6 mm in z on paper_barrel's drum),
+// so the truth samples within that scatter are surrounded, yet the scan is one curve. Two passes
+// 3 mm apart spread 1.5 mm, and a raster's crossing lines more.
 bool insideLocalHull(const NearestPoint& swept, const Eigen::Vector3d& g, const Eigen::Vector3d& n,
                      double radius, std::vector<Kernel::Point_3>* scratch,
                      std::vector<double>* angles) {
   swept.within(g, radius, scratch);
-  if (scratch->empty()) return false;
+  if (scratch->size() < 3) return false;
   const Eigen::Vector3d e1 = n.unitOrthogonal(), e2 = n.cross(e1);
   angles->clear();
+  Eigen::Vector2d sum = Eigen::Vector2d::Zero();
+  Eigen::Matrix2d outer = Eigen::Matrix2d::Zero();
+  bool on_a_point = false;
   for (const auto& q : *scratch) {
     const Eigen::Vector3d d(q.x() - g.x(), q.y() - g.y(), q.z() - g.z());
-    const double u = d.dot(e1), v = d.dot(e2);
-    if (u * u + v * v < 1e-24) return true;  // g is a swept point (seen along the normal)
-    angles->push_back(std::atan2(v, u));
+    const Eigen::Vector2d uv(d.dot(e1), d.dot(e2));
+    sum += uv;
+    outer += uv * uv.transpose();
+    if (uv.squaredNorm() < 1e-24) {
+      on_a_point = true;  // g is a swept point (seen along the normal): no direction to it
+      continue;
+    }
+    angles->push_back(std::atan2(uv.y(), uv.x()));
   }
+  const double count = static_cast<double>(scratch->size());
+  const Eigen::Matrix2d cov = outer / count - (sum / count) * (sum / count).transpose();
+  const double least = 0.5 * (cov.trace() - std::hypot(cov(0, 0) - cov(1, 1), 2.0 * cov(0, 1)));
+  constexpr double kMinSpread = 0.2;  // of the radius
+  if (!(least >= kMinSpread * kMinSpread * radius * radius)) return false;
+  if (on_a_point) return true;
   std::sort(angles->begin(), angles->end());
   double gap = angles->front() + 2.0 * M_PI - angles->back();  // the wrap-around gap
   for (std::size_t i = 1; i < angles->size(); ++i)
@@ -154,17 +184,22 @@ ReconstructionEvaluation finish(std::vector<double> d_rg, const TruthSide& truth
   e.swept_points = swept.size();
   if (!swept.empty()) {
     const NearestPoint near_swept(swept);
+    std::vector<char> in_swept(truth.samples.size(), 0);
+    internal::parallelFor(
+        truth.samples.size(), config.threads, [&](std::size_t begin, std::size_t end, unsigned) {
+          std::vector<Kernel::Point_3> scratch;
+          std::vector<double> angles;
+          for (std::size_t i = begin; i < end; ++i) {
+            const Eigen::Vector3d& g = truth.samples[i];
+            if (near_swept.distance(g) > config.swept_radius_m) continue;
+            in_swept[i] = !config.swept_local_hull ||
+                          insideLocalHull(near_swept, g, truth.normals[i], config.swept_radius_m,
+                                          &scratch, &angles);
+          }
+        });
     std::vector<double> d_gr_swept;
-    std::vector<Kernel::Point_3> scratch;
-    std::vector<double> angles;
-    for (std::size_t i = 0; i < truth.samples.size(); ++i) {
-      const Eigen::Vector3d& g = truth.samples[i];
-      if (near_swept.distance(g) > config.swept_radius_m) continue;
-      if (config.swept_local_hull && !insideLocalHull(near_swept, g, truth.normals[i],
-                                                      config.swept_radius_m, &scratch, &angles))
-        continue;
-      d_gr_swept.push_back(d_gr[i]);
-    }
+    for (std::size_t i = 0; i < truth.samples.size(); ++i)
+      if (in_swept[i]) d_gr_swept.push_back(d_gr[i]);
     // A region smaller than one disc of the swept radius is no region: a single scan line passes
     // the hull test only where a truth sample happens to lie on it, and scored on those few
     // samples its recall would be 1. Expected samples in such a disc, at this sampling density:
@@ -199,7 +234,7 @@ std::vector<std::string> splitComma(const std::string& line) {
   return out;
 }
 
-scene::TriangleMesh loadCsvPoints(const std::string& path) {
+scene::TriangleMesh loadCsvPoints(const std::string& path, bool true_hits_first) {
   std::ifstream in(path);
   std::string line;
   if (!in || !std::getline(in, line))
@@ -210,9 +245,10 @@ scene::TriangleMesh loadCsvPoints(const std::string& path) {
     return it == header.end() ? -1 : static_cast<int>(it - header.begin());
   };
   int cols[3] = {-1, -1, -1};
-  for (const auto& names :
-       {std::vector<std::string>{"xs_m", "ys_m", "zs_m"},
-        std::vector<std::string>{"x_m", "y_m", "z_m"}, std::vector<std::string>{"x", "y", "z"}}) {
+  std::vector<std::vector<std::string>> sets = {
+      {"xs_m", "ys_m", "zs_m"}, {"x_m", "y_m", "z_m"}, {"x", "y", "z"}};
+  if (true_hits_first) sets.insert(sets.begin(), {"true_xs_m", "true_ys_m", "true_zs_m"});
+  for (const auto& names : sets) {
     for (int k = 0; k < 3; ++k) cols[k] = find(names[k]);
     if (cols[0] >= 0 && cols[1] >= 0 && cols[2] >= 0) break;
   }
@@ -343,17 +379,10 @@ ReconstructionEvaluation evaluateReconstruction(const scene::TriangleMesh& recon
       sampleSurface(reconstruction, sampleCount(area_r, config), rng);
 
   const scene::Scene truth_scene(truth), recon_scene(reconstruction);
-  std::vector<double> d_rg, d_gr;
-  d_rg.reserve(r.size());
-  d_gr.reserve(g.samples.size());
-  for (const auto& p : r) d_rg.push_back(truth_scene.distance(p));
-  for (const auto& p : g.samples) d_gr.push_back(recon_scene.distance(p));
-  if (vertex_distance_m) {
-    vertex_distance_m->clear();
-    vertex_distance_m->reserve(reconstruction.vertices.size());
-    for (const auto& v : reconstruction.vertices)
-      vertex_distance_m->push_back(truth_scene.distance(v));
-  }
+  std::vector<double> d_rg = distances(truth_scene, r, config.threads);
+  const std::vector<double> d_gr = distances(recon_scene, g.samples, config.threads);
+  if (vertex_distance_m)
+    *vertex_distance_m = distances(truth_scene, reconstruction.vertices, config.threads);
   ReconstructionEvaluation e = finish(std::move(d_rg), g, d_gr, swept, config);
   e.reconstruction_area_m2 = area_r;
   return e;
@@ -370,17 +399,14 @@ ReconstructionEvaluation evaluateReconstruction(const std::vector<Eigen::Vector3
 
   const scene::Scene truth_scene(truth);
   const NearestPoint near_cloud(cloud);
-  std::vector<double> d_rg, d_gr;
-  d_rg.reserve(cloud.size());
-  d_gr.reserve(g.samples.size());
-  for (const auto& p : cloud) d_rg.push_back(truth_scene.distance(p));
-  for (const auto& p : g.samples) d_gr.push_back(near_cloud.distance(p));
+  std::vector<double> d_rg = distances(truth_scene, cloud, config.threads);
+  const std::vector<double> d_gr = distances(near_cloud, g.samples, config.threads);
   ReconstructionEvaluation e = finish(std::move(d_rg), g, d_gr, swept, config);
   e.reconstruction_is_cloud = true;
   return e;
 }
 
-scene::TriangleMesh loadMeshOrPoints(const std::string& path) {
+scene::TriangleMesh loadMeshOrPoints(const std::string& path, bool true_hits_first) {
   namespace fs = std::filesystem;
   std::error_code ec;
   if (!fs::exists(path, ec)) throw std::runtime_error("file '" + path + "' does not exist");
@@ -393,7 +419,7 @@ scene::TriangleMesh loadMeshOrPoints(const std::string& path) {
 
   scene::TriangleMesh out;
   if (ext == ".csv") {
-    out = loadCsvPoints(path);
+    out = loadCsvPoints(path, true_hits_first);
   } else {
     out = scene::loadPointsOrMesh(path);
   }

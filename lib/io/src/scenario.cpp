@@ -244,6 +244,7 @@ std::vector<Field> fields(ScenarioConfig& c) {
       millimetreList("evaluation.thresholds_mm", c.evaluation.thresholds_m),
       num("evaluation.swept_radius_m", c.evaluation.swept_radius_m),
       flag("evaluation.swept_local_hull", c.evaluation.swept_local_hull),
+      bindScalar("evaluation.threads", c.evaluation.threads, "a non-negative integer"),
       flag("noise.sensor", c.noise.sensor),
       flag("noise.slip", c.noise.slip),
       flag("noise.backlash", c.noise.backlash),
@@ -506,6 +507,9 @@ void validate(const ScenarioConfig& c) {
     throw std::runtime_error("evaluation.thresholds_mm: give at least one threshold");
   for (double tau : c.evaluation.thresholds_m) positive("evaluation.thresholds_mm", tau * 1000.0);
   positive("evaluation.swept_radius_m", c.evaluation.swept_radius_m);
+  if (c.evaluation.threads > 1024)
+    outOfRange("evaluation.threads", c.evaluation.threads,
+               "must be at most 1024 (0 uses one per hardware thread)");
   positive("rates.clock_hz", c.rates.clock_hz);
   positive("rates.fk_hz", c.rates.fk_hz);
   positive("rates.odometry_hz", c.rates.odometry_hz);

@@ -31,7 +31,8 @@ std::optional<std::string> cannotReconstruct(const mapping::SurfaceMap& map,
 }
 
 SurfaceProducts makeSurfaceProducts(const mapping::SurfaceMap& map, const io::ScenarioConfig& cfg,
-                                    const scene::TriangleMesh* truth_world) {
+                                    const scene::TriangleMesh* truth_world,
+                                    const std::vector<Eigen::Vector3d>* swept) {
   SurfaceProducts p;
   p.method = cfg.reconstruction.method;
   if (!cfg.reconstruction.enabled) return p;
@@ -64,8 +65,8 @@ SurfaceProducts makeSurfaceProducts(const mapping::SurfaceMap& map, const io::Sc
   const auto start = std::chrono::steady_clock::now();
   evaluation::ReconstructionMetricsConfig ec = cfg.evaluation;
   ec.seed = cfg.seed;
-  p.evaluation = evaluation::evaluateReconstruction(p.result.mesh, *truth_world, map.points(), ec,
-                                                    &p.vertex_error_m);
+  p.evaluation = evaluation::evaluateReconstruction(
+      p.result.mesh, *truth_world, swept ? *swept : map.points(), ec, &p.vertex_error_m);
   p.evaluation_seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return p;

@@ -32,6 +32,9 @@ ReplayResult replayLog(const io::CsvTable& log, const std::string& log_name,
                                " (replay reads t_s, D_m, sensor_x_m/y/z and beam_x/y/z)");
   }
   const int pass_col = log.columnIndex("pass");
+  const int true_col[3] = {log.columnIndex("true_xs_m"), log.columnIndex("true_ys_m"),
+                           log.columnIndex("true_zs_m")};
+  bool true_hits = true_col[0] >= 0 && true_col[1] >= 0 && true_col[2] >= 0;
 
   ReplayResult result;
   result.map = std::make_shared<mapping::SurfaceMap>(cfg.map);
@@ -86,8 +89,15 @@ ReplayResult replayLog(const io::CsvTable& log, const std::string& log_name,
     ++m.samples;
     passes.insert(pass);
     standoff.push_back(D - cfg.controller.D_g_m);
-    map.insert({origin + D * beam, origin, t, pass});
+    if (map.insert({origin + D * beam, origin, t, pass}) && true_hits) {
+      const Eigen::Vector3d hit(row[static_cast<size_t>(true_col[0])],
+                                row[static_cast<size_t>(true_col[1])],
+                                row[static_cast<size_t>(true_col[2])]);
+      true_hits = hit.allFinite();
+      result.swept_world.push_back(hit);
+    }
   }
+  if (!true_hits) result.swept_world.clear();
   map.integrate();
   if (m.samples == 0)
     throw std::runtime_error("'" + log_name + "' holds no range sample (every D_m is nan)");
@@ -165,7 +175,8 @@ std::string replay(const std::string& log_path, const io::ScenarioConfig& cfg,
   io::RunFolder folder(out_dir, overwrite);
   const scene::TriangleMesh* truth = truth_world ? &*truth_world : nullptr;
   const ReplayResult r = replayLog(log, log_path, cfg, truth);
-  const SurfaceProducts products = makeSurfaceProducts(*r.map, cfg, truth);
+  const SurfaceProducts products =
+      makeSurfaceProducts(*r.map, cfg, truth, r.swept_world.empty() ? nullptr : &r.swept_world);
   const ReplayMetrics& m = r.metrics;
   folder.write("metrics.json", replayJson(log_path, cfg, m, products));
   folder.write("config.yaml", io::toYaml(cfg));  // the settings the replay used

@@ -237,6 +237,9 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
   }
   checkWheelSpeeds(cfg, trajectory);
   mapping::SurfaceMap map = initialMap(cfg);
+  // The truth the beam scanned, for the reconstruction's swept region: where each sample the map
+  // took truly hit, and a continued map's points (their true hits are not saved with them).
+  std::vector<Eigen::Vector3d> swept = map.points();
   control::MapController map_ctl(mapControllerConfig(cfg));
   const bool map_mode = cfg.mode == "map";
   // decoupled (the paper's proposal, DESIGN §1): the distance loop runs in the arm frame on each
@@ -339,8 +342,10 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
             T_map_odom * (T_W_hand.translation() + cfg.sensor.length_m * T_W_hand.linear().col(0));
         point_W = *origin_W + D * beam_W;
         if (map_mode) cycle_points.push_back(*point_W);
-        if (map.insert({*point_W, *origin_W, t, plan.pass(t)}) && cfg.registration.enabled)
-          recent.emplace_back(t, *point_W);
+        if (map.insert({*point_W, *origin_W, t, plan.pass(t)})) {
+          swept.push_back(reading.true_hit->point_world);
+          if (cfg.registration.enabled) recent.emplace_back(t, *point_W);
+        }
         series.addSample(D - cfg.controller.D_g_m, reading.incidence_rad,
                          world.distance(*point_W, reading.true_hit->point_world),
                          reading.true_hit->point_world.z());
@@ -540,6 +545,7 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
     result.metrics.registration_rms_after_m = reg_after_sum / reg_updates;
   }
   result.map = std::make_shared<mapping::SurfaceMap>(std::move(map));
+  result.swept_world = std::move(swept);
   result.section_csv = sectionCsv(mesh, series.meanHitHeight());
   result.truth_world = mesh;
   return result;
@@ -568,7 +574,8 @@ std::string run(const io::ScenarioConfig& config, const std::string& out_dir, bo
   r.map->estimateNormals();
   if (config.reconstruction.enabled && r.map->size() > 0)
     say("reconstructing (" + config.reconstruction.method + ") and scoring against the truth");
-  const SurfaceProducts products = makeSurfaceProducts(*r.map, config, &r.truth_world);
+  const SurfaceProducts products =
+      makeSurfaceProducts(*r.map, config, &r.truth_world, &r.swept_world);
   say("writing the run folder and figures");
   folder.write("metrics.json",
                metricsJson(config, r.metrics, paper,

@@ -22,9 +22,10 @@ struct ReconstructionMetricsConfig {
   // The swept region, where the `swept` metrics look for the truth. With swept_local_hull (the
   // default), a truth sample g is swept when the swept points within swept_radius_m of g,
   // projected on the truth's tangent plane at g, surround it: no angular gap between them, seen
-  // from g, exceeds 180 deg (g lies inside their convex hull). That is the scanned area itself,
-  // and gaps narrower than about the radius (between passes, lines or samples) are inside it;
-  // a strip beyond the outermost pass is not, however close to it. The radius must exceed the
+  // from g, exceeds 180 deg (g lies inside their convex hull), and they spread across their main
+  // direction by a fifth of the radius or more (a line's own scatter is no area). That is the
+  // scanned area itself, and gaps narrower than about the radius (between passes, lines or
+  // samples) are inside it; a strip beyond the outermost pass is not, however close to it. The radius must exceed the
   // widest gap the scan leaves between its passes or lines; 5 mm holds the 3 mm pass step of
   // barrel_band.yaml. swept_local_hull = false: every truth sample within swept_radius_m of a
   // swept point is swept (a ball around each point), which adds a strip swept_radius_m wide
@@ -33,6 +34,9 @@ struct ReconstructionMetricsConfig {
   // as none.
   double swept_radius_m = 0.005;
   bool swept_local_hull = true;
+  // Threads for the distance queries, 0 for one per hardware thread. The figures do not depend
+  // on it: each query writes its own slot.
+  unsigned threads = 0;
 };
 
 struct ThresholdScore {
@@ -109,9 +113,11 @@ ReconstructionEvaluation evaluateReconstruction(
 
 // A mesh or a point file read for evaluation: assimp formats (a PLY without faces gives points
 // only) or a CSV with a header naming xs_m, ys_m, zs_m (log.csv) or x_m, y_m, z_m or x, y, z.
+// With true_hits_first, a CSV's true_xs_m, true_ys_m, true_zs_m are taken before those: a
+// simulated log's true hits, the swept region free of the drift its measured points carry.
 // Rows with a non-finite coordinate are skipped (log.csv has nan where the beam missed).
 // Throws std::runtime_error naming the file when it is missing, unreadable or holds no points.
-scene::TriangleMesh loadMeshOrPoints(const std::string& path);
+scene::TriangleMesh loadMeshOrPoints(const std::string& path, bool true_hits_first = false);
 
 // The evaluation as JSON (config values, both metric sets and the sample counts).
 std::string toJson(const ReconstructionEvaluation& evaluation,

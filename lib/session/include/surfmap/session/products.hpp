@@ -41,11 +41,13 @@ std::optional<std::string> cannotReconstruct(const mapping::SurfaceMap& map,
 
 // Reconstructs the map's points that have a normal (the map's normals must be estimated) with
 // the scenario's method and parameters, and scores the mesh against `truth_world` (may be null:
-// no scoring), restricted to the region the map's points swept. A failing method is reported in
-// the result (ok = false), not thrown: the session's other outputs stand without it.
+// no scoring), restricted to the region `swept` marks (RunResult::swept_world; null: the map's
+// own points, as a replayed log has no true hits). A failing method is reported in the result
+// (ok = false), not thrown: the session's other outputs stand without it.
 SurfaceProducts makeSurfaceProducts(const mapping::SurfaceMap& map,
                                     const io::ScenarioConfig& config,
-                                    const scene::TriangleMesh* truth_world);
+                                    const scene::TriangleMesh* truth_world,
+                                    const std::vector<Eigen::Vector3d>* swept = nullptr);
 
 // Writes mesh.<ext> for each of reconstruction.formats and, with a truth, mesh_error.ply into the
 // folder; returns the names written (none when there is no mesh).

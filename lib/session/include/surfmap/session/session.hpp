@@ -56,6 +56,9 @@ struct RunResult {
   std::shared_ptr<mapping::SurfaceMap> map;  // every valid sample of the run
   std::string section_csv;                   // the true section at the beam's height, for Fig. 7
   scene::TriangleMesh truth_world;           // the object's mesh as placed in the world
+  // Where the beam truly hit for each sample the map took (after a continued map's own points):
+  // the truth the run scanned, free of the odometry's drift that the map's points carry.
+  std::vector<Eigen::Vector3d> swept_world;
   Metrics metrics;
 };
 
