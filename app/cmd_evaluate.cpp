@@ -34,8 +34,10 @@ struct EvaluateOptions {
   std::uint64_t seed = 1;
   unsigned threads = 0;
   double swept_radius_mm = evaluation::ReconstructionMetricsConfig{}.swept_radius_m * 1e3;
+  double swept_min_spread_mm = evaluation::ReconstructionMetricsConfig{}.swept_min_spread_m * 1e3;
   bool swept_ball = false;
   bool swept_radius_given = false;
+  bool swept_min_spread_given = false;
   std::string json;
   std::string histogram;
   bool force = false;
@@ -172,8 +174,10 @@ void writeHistogram(const evaluation::ReconstructionEvaluation& e,
 void runEvaluate(const EvaluateOptions& opt) {
   // Checked before the work, so a typo costs no wait.
   if (opt.thresholds_mm.empty()) throw std::runtime_error("--thresholds: give at least one value");
-  if (opt.swept.empty() && (opt.swept_radius_given || opt.swept_ball))
-    throw std::runtime_error(std::string(opt.swept_ball ? "--swept-ball" : "--swept-radius") +
+  if (opt.swept.empty() && (opt.swept_radius_given || opt.swept_ball || opt.swept_min_spread_given))
+    throw std::runtime_error(std::string(opt.swept_ball           ? "--swept-ball"
+                                         : opt.swept_radius_given ? "--swept-radius"
+                                                                  : "--swept-min-spread") +
                              " needs --swept POINTS (the points the beam swept)");
   if (!opt.histogram.empty() && fs::path(opt.histogram).extension() != ".png")
     throw std::runtime_error("--histogram '" + opt.histogram + "': the file must end in .png");
@@ -204,6 +208,7 @@ void runEvaluate(const EvaluateOptions& opt) {
   config.threads = opt.threads;
   config.swept_radius_m = opt.swept_radius_mm * 1e-3;
   config.swept_local_hull = !opt.swept_ball;
+  config.swept_min_spread_m = opt.swept_min_spread_mm * 1e-3;
   config.thresholds_m.clear();
   for (double t : opt.thresholds_mm) config.thresholds_m.push_back(t * 1e-3);
 
@@ -253,6 +258,12 @@ void addEvaluateCommand(CLI::App& app) {
              "Truth inside the hull of the swept points within this distance is swept (mm)")
           ->capture_default_str()
           ->check(positiveNumber());
+  CLI::Option* swept_min_spread =
+      cmd->add_option("--swept-min-spread", opt->swept_min_spread_mm,
+                      "Swept points around a truth sample that spread less than this across "
+                      "their main direction are a line, not an area (mm)")
+          ->capture_default_str()
+          ->check(positiveNumber());
   cmd->add_flag("--swept-ball", opt->swept_ball,
                 "Count all truth within --swept-radius of a swept point as swept, also beyond "
                 "the scan's edges");
@@ -267,7 +278,7 @@ void addEvaluateCommand(CLI::App& app) {
       ->capture_default_str()
       ->check(wholeNumber(0, UINT64_MAX));
   cmd->add_option("--threads", opt->threads,
-                  "Threads for the distance queries (0: one per hardware thread); the figures "
+                  "Threads for the distance queries (0: one per processor it may use); the figures "
                   "do not depend on it")
       ->capture_default_str()
       ->check(wholeNumber(0, 1024));
@@ -275,8 +286,9 @@ void addEvaluateCommand(CLI::App& app) {
   cmd->add_option("--histogram", opt->histogram, "Plot the distance histogram (PNG, gnuplot)")
       ->check(nonEmpty());
   cmd->add_flag("--force", opt->force, "Replace an existing --json or --histogram file");
-  cmd->callback([opt, swept_radius] {
+  cmd->callback([opt, swept_radius, swept_min_spread] {
     opt->swept_radius_given = swept_radius->count() > 0;
+    opt->swept_min_spread_given = swept_min_spread->count() > 0;
     runEvaluate(*opt);
   });
 }

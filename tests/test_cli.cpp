@@ -489,7 +489,10 @@ TEST(Cli, ReconstructAndEvaluateOptionsAreCheckedBeforeTheWork) {
            {"reconstruct p.pcd --method poisson --max-edge-factor 5",
             "--max-edge-factor applies to --method afsr and scale-space"},
            {"evaluate r.ply --truth t.ply --swept-radius 3", "--swept-radius needs --swept"},
-           {"evaluate r.ply --truth t.ply --swept-ball", "--swept-ball needs --swept"}})
+           {"evaluate r.ply --truth t.ply --swept-ball", "--swept-ball needs --swept"},
+           {"evaluate r.ply --truth t.ply --swept-min-spread 0.5",
+            "--swept-min-spread needs --swept"},
+           {"evaluate r.ply --truth t.ply --threads 5000", "--threads"}})
     expectOneLineError(args, message);
 }
 

@@ -1,13 +1,16 @@
 // Time-series statistics used by the run metrics, and the reconstruction metrics.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <random>
 #include <stdexcept>
+#include <thread>
 
 #include "scratch.hpp"
+#include "surfmap/evaluation/parallel.hpp"
 #include "surfmap/evaluation/reconstruction_metrics.hpp"
 #include "surfmap/evaluation/series.hpp"
 
@@ -283,6 +286,13 @@ TEST(ReconstructionMetrics, AScatteredScanLineSweepsNoAreaButTwoPassesDo) {
   const auto one = evaluateReconstruction(truth, truth, pass(0.05), planeConfig());
   ASSERT_TRUE(one.swept.has_value());
   EXPECT_FALSE(one.swept->hasTruthSide());
+  // Asked for less spread than the line's 0.42 mm, its scatter band counts (8 cm x 1.2 mm).
+  ReconstructionMetricsConfig loose = planeConfig();
+  loose.swept_min_spread_m = 0.0003;
+  const auto band = evaluateReconstruction(truth, truth, pass(0.05), loose);
+  ASSERT_TRUE(band.swept->hasTruthSide());
+  EXPECT_NEAR(band.swept_truth_area_m2, 0.08 * 0.0012, 0.5 * 0.08 * 0.0012);
+  EXPECT_NE(toJson(band, loose).find("\"swept_min_spread_m\": 0.0003"), std::string::npos);
   // Two such passes 3 mm apart (barrel_band's step) sweep the strip between them and their own
   // scatter bands: 8 cm x 4.2 mm (377 samples were counted, 336 expected without the ends).
   std::vector<Eigen::Vector3d> two = pass(0.05);
@@ -314,6 +324,37 @@ TEST(ReconstructionMetrics, TheThreadCountDoesNotChangeAnyFigure) {
   EXPECT_FALSE(a.swept_truth_to_reconstruction_m.empty());
   EXPECT_EQ(va, vb);
   EXPECT_EQ(toJson(a, c), toJson(b, c));
+}
+
+TEST(Parallel, SplitsEveryIndexOnceAndRethrowsASlicesError) {
+  // Below kItemsPerThread items a thread is not worth starting; 0 asks for every processor.
+  EXPECT_EQ(threadCount(8, kItemsPerThread - 1), 1u);
+  EXPECT_EQ(threadCount(3, 100 * kItemsPerThread), 3u);
+  EXPECT_EQ(threadCount(0, 1000 * kItemsPerThread), std::min(1000u, availableProcessors()));
+  EXPECT_GE(availableProcessors(), 1u);
+  const std::size_t n = 5 * kItemsPerThread + 7;
+  std::vector<int> hits(n, 0);
+  std::vector<std::thread::id> who(n);
+  parallelFor(n, 5, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t i = begin; i < end; ++i) {
+      ++hits[i];
+      who[i] = std::this_thread::get_id();
+    }
+  });
+  EXPECT_EQ(std::count(hits.begin(), hits.end(), 1), static_cast<long>(n));
+  EXPECT_NE(who.front(), who.back());  // the slices ran on different threads
+  // The slice that throws is named by what it threw, after every slice has run.
+  std::vector<int> done(n, 0);
+  try {
+    parallelFor(n, 5, [&](std::size_t begin, std::size_t end) {
+      for (std::size_t i = begin; i < end; ++i) done[i] = 1;
+      if (begin > 0) throw std::runtime_error("slice from " + std::to_string(begin));
+    });
+    ADD_FAILURE() << "no exception";
+  } catch (const std::runtime_error& e) {
+    EXPECT_EQ(std::string(e.what()), "slice from " + std::to_string(n / 5));
+  }
+  EXPECT_EQ(std::count(done.begin(), done.end(), 1), static_cast<long>(n));
 }
 
 TEST(ReconstructionMetrics, SameSeedSameNumbers) {
@@ -364,6 +405,19 @@ TEST(ReconstructionMetrics, PointFiles) {
   ASSERT_EQ(hits.vertices.size(), 1u);
   EXPECT_EQ(hits.vertices[0], Eigen::Vector3d(1.5, 2, 3));
   EXPECT_EQ(loadMeshOrPoints((dir / "log.csv").string(), true).vertices.size(), 2u);
+  // The true hits of samples only: a row without a return (D_m nan) or holding an earlier
+  // reading (beam_x nan) is left out. Where no row has a true hit, the measured points stand.
+  std::ofstream(dir / "rows.csv") << "D_m,beam_x,xs_m,ys_m,zs_m,true_xs_m,true_ys_m,true_zs_m\n"
+                                  << "0.1,1,1,2,3,1.5,2,3\n"
+                                  << "nan,nan,nan,nan,nan,7,7,7\n"
+                                  << "0.1,nan,1,2,3,1.5,2,3\n";
+  const TriangleMesh sampled = loadMeshOrPoints((dir / "rows.csv").string(), true);
+  ASSERT_EQ(sampled.vertices.size(), 1u);
+  EXPECT_EQ(sampled.vertices[0], Eigen::Vector3d(1.5, 2, 3));
+  std::ofstream(dir / "none.csv") << "xs_m,ys_m,zs_m,true_xs_m,true_ys_m,true_zs_m\n"
+                                  << "1,2,3,nan,nan,nan\n";
+  EXPECT_EQ(loadMeshOrPoints((dir / "none.csv").string(), true).vertices.at(0),
+            Eigen::Vector3d(1, 2, 3));
   // A PLY with vertices only is a point cloud.
   std::ofstream(dir / "p.ply") << "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\n"
                                   "property float y\nproperty float z\nend_header\n"

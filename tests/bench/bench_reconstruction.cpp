@@ -82,7 +82,7 @@ const surfmap::scene::TriangleMesh& bandMesh() {
 }
 
 // Mesh vs truth at the default density (both meshes sampled), the band's points as the swept
-// region. The argument is evaluation.threads (0: one per hardware thread); wall time.
+// region. The argument is evaluation.threads (0: one per processor it may use); wall time.
 void BM_EvaluateMesh(benchmark::State& state) {
   const auto& truth = barrel();
   const auto& mesh = bandMesh();

@@ -17,7 +17,7 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "parallel.hpp"
+#include "surfmap/evaluation/parallel.hpp"
 #include "surfmap/scene/scene.hpp"
 
 namespace surfmap::evaluation {
@@ -58,7 +58,7 @@ template <typename Target>
 std::vector<double> distances(const Target& to, const std::vector<Eigen::Vector3d>& points,
                               unsigned threads) {
   std::vector<double> d(points.size());
-  internal::parallelFor(points.size(), threads, [&](std::size_t begin, std::size_t end, unsigned) {
+  parallelFor(points.size(), threads, [&](std::size_t begin, std::size_t end) {
     for (std::size_t i = begin; i < end; ++i) d[i] = to.distance(points[i]);
   });
   return d;
@@ -70,6 +70,8 @@ void checkConfig(const ReconstructionMetricsConfig& c) {
   if (c.min_samples == 0) throw std::invalid_argument("minimum sample count must be positive");
   if (!(c.swept_radius_m > 0.0) || !std::isfinite(c.swept_radius_m))
     throw std::invalid_argument("swept radius must be positive and finite");
+  if (!(c.swept_min_spread_m > 0.0) || !std::isfinite(c.swept_min_spread_m))
+    throw std::invalid_argument("swept minimum spread must be positive and finite");
   for (double t : c.thresholds_m)
     if (!(t > 0.0) || !std::isfinite(t))
       throw std::invalid_argument("thresholds must be positive and finite");
@@ -116,15 +118,15 @@ std::vector<Eigen::Vector3d> sampleFaces(const scene::TriangleMesh& mesh, std::s
                                          std::mt19937_64& rng, std::vector<std::size_t>* faces);
 
 // Whether g is inside the swept points' local hull: the points within `radius`, projected on
-// the tangent plane (unit normal n) at g, spread across their main direction by at least a fifth
-// of the radius (standard deviation), and leave no angular gap above 180 deg around g. The gap is
+// the tangent plane (unit normal n) at g, spread across their main direction by at least
+// `min_spread` (standard deviation), and leave no angular gap above 180 deg around g. The gap is
 // the angle criterion of boundary-point detection (as in PCL's BoundaryEstimation) applied to the
 // query point; written here because the query is a truth sample, not a cloud point. The spread
 // keeps a single scan line out: its hits scatter across it (0.6 mm in z on paper_barrel's drum),
 // so the truth samples within that scatter are surrounded, yet the scan is one curve. Two passes
 // 3 mm apart spread 1.5 mm, and a raster's crossing lines more.
 bool insideLocalHull(const NearestPoint& swept, const Eigen::Vector3d& g, const Eigen::Vector3d& n,
-                     double radius, std::vector<Kernel::Point_3>* scratch,
+                     double radius, double min_spread, std::vector<Kernel::Point_3>* scratch,
                      std::vector<double>* angles) {
   swept.within(g, radius, scratch);
   if (scratch->size() < 3) return false;
@@ -147,8 +149,7 @@ bool insideLocalHull(const NearestPoint& swept, const Eigen::Vector3d& g, const 
   const double count = static_cast<double>(scratch->size());
   const Eigen::Matrix2d cov = outer / count - (sum / count) * (sum / count).transpose();
   const double least = 0.5 * (cov.trace() - std::hypot(cov(0, 0) - cov(1, 1), 2.0 * cov(0, 1)));
-  constexpr double kMinSpread = 0.2;  // of the radius
-  if (!(least >= kMinSpread * kMinSpread * radius * radius)) return false;
+  if (!(least >= min_spread * min_spread)) return false;
   if (on_a_point) return true;
   std::sort(angles->begin(), angles->end());
   double gap = angles->front() + 2.0 * M_PI - angles->back();  // the wrap-around gap
@@ -185,18 +186,17 @@ ReconstructionEvaluation finish(std::vector<double> d_rg, const TruthSide& truth
   if (!swept.empty()) {
     const NearestPoint near_swept(swept);
     std::vector<char> in_swept(truth.samples.size(), 0);
-    internal::parallelFor(
-        truth.samples.size(), config.threads, [&](std::size_t begin, std::size_t end, unsigned) {
-          std::vector<Kernel::Point_3> scratch;
-          std::vector<double> angles;
-          for (std::size_t i = begin; i < end; ++i) {
-            const Eigen::Vector3d& g = truth.samples[i];
-            if (near_swept.distance(g) > config.swept_radius_m) continue;
-            in_swept[i] = !config.swept_local_hull ||
-                          insideLocalHull(near_swept, g, truth.normals[i], config.swept_radius_m,
-                                          &scratch, &angles);
-          }
-        });
+    parallelFor(truth.samples.size(), config.threads, [&](std::size_t begin, std::size_t end) {
+      std::vector<Kernel::Point_3> scratch;
+      std::vector<double> angles;
+      for (std::size_t i = begin; i < end; ++i) {
+        const Eigen::Vector3d& g = truth.samples[i];
+        if (near_swept.distance(g) > config.swept_radius_m) continue;
+        in_swept[i] = !config.swept_local_hull ||
+                      insideLocalHull(near_swept, g, truth.normals[i], config.swept_radius_m,
+                                      config.swept_min_spread_m, &scratch, &angles);
+      }
+    });
     std::vector<double> d_gr_swept;
     for (std::size_t i = 0; i < truth.samples.size(); ++i)
       if (in_swept[i]) d_gr_swept.push_back(d_gr[i]);
@@ -240,42 +240,63 @@ scene::TriangleMesh loadCsvPoints(const std::string& path, bool true_hits_first)
   if (!in || !std::getline(in, line))
     throw std::runtime_error("cannot read point file '" + path + "'");
   const std::vector<std::string> header = splitComma(line);
+  std::vector<std::vector<std::string>> rows;
+  while (std::getline(in, line)) {
+    rows.push_back(line.empty() || line == "\r" ? std::vector<std::string>{} : splitComma(line));
+  }
   const auto find = [&](const std::string& name) {
     const auto it = std::find(header.begin(), header.end(), name);
     return it == header.end() ? -1 : static_cast<int>(it - header.begin());
   };
-  int cols[3] = {-1, -1, -1};
-  std::vector<std::vector<std::string>> sets = {
-      {"xs_m", "ys_m", "zs_m"}, {"x_m", "y_m", "z_m"}, {"x", "y", "z"}};
-  if (true_hits_first) sets.insert(sets.begin(), {"true_xs_m", "true_ys_m", "true_zs_m"});
-  for (const auto& names : sets) {
+  const auto number = [&](const std::vector<std::string>& cells, int col, std::size_t row) {
+    const std::size_t c = static_cast<std::size_t>(col);
+    if (c >= cells.size())
+      throw std::runtime_error("point file '" + path + "' row " + std::to_string(row + 2) +
+                               " is short");
+    char* end = nullptr;
+    const double v = std::strtod(cells[c].c_str(), &end);
+    if (end == cells[c].c_str())
+      throw std::runtime_error("point file '" + path + "' row " + std::to_string(row + 2) + ": '" +
+                               cells[c] + "' is not a number");
+    return v;
+  };
+  // The rows' points in columns `names`; with `samples_only`, only the rows of a new sample
+  // with a return, as the map took them: a log writes the true hit also where the sensor gave
+  // none (too oblique, out of range: D_m nan), and a log faster than the sensor holds a reading
+  // over rows without its beam (beam_x nan).
+  const int d_col = find("D_m"), beam_col = find("beam_x");
+  const auto points = [&](const std::vector<std::string>& names, bool samples_only) {
+    int cols[3];
     for (int k = 0; k < 3; ++k) cols[k] = find(names[k]);
-    if (cols[0] >= 0 && cols[1] >= 0 && cols[2] >= 0) break;
-  }
-  if (cols[0] < 0 || cols[1] < 0 || cols[2] < 0)
-    throw std::runtime_error("point file '" + path +
-                             "' has no xs_m,ys_m,zs_m (or x_m,y_m,z_m or x,y,z) columns");
-  scene::TriangleMesh points;
-  int row = 1;
-  while (std::getline(in, line)) {
-    ++row;
-    if (line.empty() || line == "\r") continue;
-    const std::vector<std::string> cells = splitComma(line);
-    Eigen::Vector3d p;
-    for (int k = 0; k < 3; ++k) {
-      const std::size_t c = static_cast<std::size_t>(cols[k]);
-      if (c >= cells.size())
-        throw std::runtime_error("point file '" + path + "' row " + std::to_string(row) +
-                                 " is short");
-      char* end = nullptr;
-      p[k] = std::strtod(cells[c].c_str(), &end);
-      if (end == cells[c].c_str())
-        throw std::runtime_error("point file '" + path + "' row " + std::to_string(row) + ": '" +
-                                 cells[c] + "' is not a number");
+    scene::TriangleMesh out;
+    for (std::size_t r = 0; r < rows.size(); ++r) {
+      if (rows[r].empty()) continue;
+      if (samples_only && d_col >= 0) {
+        const double d = number(rows[r], d_col, r);
+        if (!std::isfinite(d) || !(d > 0.0)) continue;
+      }
+      if (samples_only && beam_col >= 0 && std::isnan(number(rows[r], beam_col, r))) continue;
+      const Eigen::Vector3d p(number(rows[r], cols[0], r), number(rows[r], cols[1], r),
+                              number(rows[r], cols[2], r));
+      if (p.allFinite()) out.vertices.push_back(p);
     }
-    if (p.allFinite()) points.vertices.push_back(p);
+    return out;
+  };
+  const auto has = [&](const std::vector<std::string>& names) {
+    return find(names[0]) >= 0 && find(names[1]) >= 0 && find(names[2]) >= 0;
+  };
+  // A simulated log's true hits first when asked, where it has any; else the measured points.
+  const std::vector<std::string> truth = {"true_xs_m", "true_ys_m", "true_zs_m"};
+  if (true_hits_first && has(truth)) {
+    scene::TriangleMesh hits = points(truth, true);
+    if (!hits.vertices.empty()) return hits;
   }
-  return points;
+  for (const auto& names :
+       {std::vector<std::string>{"xs_m", "ys_m", "zs_m"},
+        std::vector<std::string>{"x_m", "y_m", "z_m"}, std::vector<std::string>{"x", "y", "z"}})
+    if (has(names)) return points(names, false);
+  throw std::runtime_error("point file '" + path +
+                           "' has no xs_m,ys_m,zs_m (or x_m,y_m,z_m or x,y,z) columns");
 }
 
 }  // namespace
@@ -458,7 +479,8 @@ std::string toJson(const ReconstructionEvaluation& e, const ReconstructionMetric
                  {"thresholds_m", config.thresholds_m},
                  {"seed", config.seed},
                  {"swept_radius_m", config.swept_radius_m},
-                 {"swept_local_hull", config.swept_local_hull}};
+                 {"swept_local_hull", config.swept_local_hull},
+                 {"swept_min_spread_m", config.swept_min_spread_m}};
   j["reconstruction_is_cloud"] = e.reconstruction_is_cloud;
   j["reconstruction_area_m2"] = e.reconstruction_area_m2;
   j["truth_area_m2"] = e.truth_area_m2;

@@ -244,6 +244,7 @@ std::vector<Field> fields(ScenarioConfig& c) {
       millimetreList("evaluation.thresholds_mm", c.evaluation.thresholds_m),
       num("evaluation.swept_radius_m", c.evaluation.swept_radius_m),
       flag("evaluation.swept_local_hull", c.evaluation.swept_local_hull),
+      num("evaluation.swept_min_spread_m", c.evaluation.swept_min_spread_m),
       bindScalar("evaluation.threads", c.evaluation.threads, "a non-negative integer"),
       flag("noise.sensor", c.noise.sensor),
       flag("noise.slip", c.noise.slip),
@@ -507,9 +508,10 @@ void validate(const ScenarioConfig& c) {
     throw std::runtime_error("evaluation.thresholds_mm: give at least one threshold");
   for (double tau : c.evaluation.thresholds_m) positive("evaluation.thresholds_mm", tau * 1000.0);
   positive("evaluation.swept_radius_m", c.evaluation.swept_radius_m);
+  positive("evaluation.swept_min_spread_m", c.evaluation.swept_min_spread_m);
   if (c.evaluation.threads > 1024)
     outOfRange("evaluation.threads", c.evaluation.threads,
-               "must be at most 1024 (0 uses one per hardware thread)");
+               "must be at most 1024 (0 uses one per processor it may use)");
   positive("rates.clock_hz", c.rates.clock_hz);
   positive("rates.fk_hz", c.rates.fk_hz);
   positive("rates.odometry_hz", c.rates.odometry_hz);

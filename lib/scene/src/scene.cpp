@@ -1,7 +1,7 @@
-// Ground-truth queries on a CGAL AABB tree over the mesh's triangles. The tree and its
-// distance-query kd-tree are built in the constructor, so later const queries only read and may
-// run from several threads at once. A triangle soup, not a Surface_mesh: the queries need no
-// connectivity, and building the halfedge structure cost more than the tree itself.
+// Ground-truth queries on a CGAL AABB tree over the mesh's triangles. The tree is built in the
+// constructor and its distance-query kd-tree on the first unhinted query, under std::call_once,
+// so const queries may run from several threads at once. A triangle soup, not a Surface_mesh: the
+// queries need no connectivity, and building the halfedge structure cost more than the tree itself.
 #include "surfmap/scene/scene.hpp"
 
 #include <CGAL/AABB_traits.h>

@@ -65,6 +65,7 @@ SurfaceProducts makeSurfaceProducts(const mapping::SurfaceMap& map, const io::Sc
   const auto start = std::chrono::steady_clock::now();
   evaluation::ReconstructionMetricsConfig ec = cfg.evaluation;
   ec.seed = cfg.seed;
+  p.swept_by_true_hits = swept != nullptr;
   p.evaluation = evaluation::evaluateReconstruction(
       p.result.mesh, *truth_world, swept ? *swept : map.points(), ec, &p.vertex_error_m);
   p.evaluation_seconds =
@@ -117,6 +118,7 @@ std::string surfaceProductsJson(const SurfaceProducts& p, const io::ScenarioConf
   if (p.evaluation) {
     evaluation::ReconstructionMetricsConfig ec = cfg.evaluation;
     ec.seed = cfg.seed;
+    j["swept_by"] = p.swept_by_true_hits ? "true_hits" : "map_points";
     j["metrics"] = nlohmann::ordered_json::parse(evaluation::toJson(*p.evaluation, ec));
   }
   return j.dump(2);
@@ -143,8 +145,10 @@ std::string surfaceProductsSummary(const SurfaceProducts& p) {
   s += fmt::format(
       "  mesh vs truth ({}): accuracy {:.2f} mm, completeness {:.2f} mm, "
       "Chamfer-L1 {:.2f} mm, F-score",
-      p.evaluation->swept ? "swept region" : "whole truth", 1e3 * m.accuracy_m,
-      1e3 * m.completeness_m, 1e3 * m.chamfer_l1_m);
+      !p.evaluation->swept   ? "whole truth"
+      : p.swept_by_true_hits ? "swept region"
+                             : "swept region, marked by the map's points",
+      1e3 * m.accuracy_m, 1e3 * m.completeness_m, 1e3 * m.chamfer_l1_m);
   for (std::size_t i = 0; i < m.scores.size(); ++i)
     s += fmt::format("{} {:.3f} at {:g} mm", i == 0 ? "" : ",", m.scores[i].fscore,
                      1e3 * m.scores[i].tau_m);

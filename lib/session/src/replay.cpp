@@ -34,7 +34,7 @@ ReplayResult replayLog(const io::CsvTable& log, const std::string& log_name,
   const int pass_col = log.columnIndex("pass");
   const int true_col[3] = {log.columnIndex("true_xs_m"), log.columnIndex("true_ys_m"),
                            log.columnIndex("true_zs_m")};
-  bool true_hits = true_col[0] >= 0 && true_col[1] >= 0 && true_col[2] >= 0;
+  const bool true_hits = true_col[0] >= 0 && true_col[1] >= 0 && true_col[2] >= 0;
 
   ReplayResult result;
   result.map = std::make_shared<mapping::SurfaceMap>(cfg.map);
@@ -93,11 +93,9 @@ ReplayResult replayLog(const io::CsvTable& log, const std::string& log_name,
       const Eigen::Vector3d hit(row[static_cast<size_t>(true_col[0])],
                                 row[static_cast<size_t>(true_col[1])],
                                 row[static_cast<size_t>(true_col[2])]);
-      true_hits = hit.allFinite();
-      result.swept_world.push_back(hit);
+      if (hit.allFinite()) result.swept_world.push_back(hit);  // a row edited by hand may lack it
     }
   }
-  if (!true_hits) result.swept_world.clear();
   map.integrate();
   if (m.samples == 0)
     throw std::runtime_error("'" + log_name + "' holds no range sample (every D_m is nan)");

@@ -23,18 +23,21 @@ struct ReconstructionMetricsConfig {
   // default), a truth sample g is swept when the swept points within swept_radius_m of g,
   // projected on the truth's tangent plane at g, surround it: no angular gap between them, seen
   // from g, exceeds 180 deg (g lies inside their convex hull), and they spread across their main
-  // direction by a fifth of the radius or more (a line's own scatter is no area). That is the
-  // scanned area itself, and gaps narrower than about the radius (between passes, lines or
-  // samples) are inside it; a strip beyond the outermost pass is not, however close to it. The radius must exceed the
-  // widest gap the scan leaves between its passes or lines; 5 mm holds the 3 mm pass step of
-  // barrel_band.yaml. swept_local_hull = false: every truth sample within swept_radius_m of a
-  // swept point is swept (a ball around each point), which adds a strip swept_radius_m wide
-  // around the scan that no beam hit. A swept region of less than one disc of swept_radius_m
-  // (a single scan line, whose few truth samples on the line would score a recall of 1) counts
-  // as none.
+  // direction by swept_min_spread_m or more (standard deviation): a scan line's own scatter is no
+  // area. That is the scanned area itself, and gaps narrower than about the radius (between passes,
+  // lines or samples) are inside it; a strip beyond the outermost pass is not, however close to it.
+  // The radius must exceed the widest gap the scan leaves between its passes or lines; 5 mm holds
+  // the 3 mm pass step of barrel_band.yaml. swept_local_hull = false: every truth sample within
+  // swept_radius_m of a swept point is swept (a ball around each point), which adds a strip
+  // swept_radius_m wide around the scan that no beam hit. A swept region of less than one disc of
+  // swept_radius_m (a single scan line, whose few truth samples on the line would score a recall of
+  // 1) counts as none.
   double swept_radius_m = 0.005;
   bool swept_local_hull = true;
-  // Threads for the distance queries, 0 for one per hardware thread. The figures do not depend
+  // A single scan line's hits scatter about 0.6 mm across it (paper_barrel's drum, in z); two
+  // passes 3 mm apart spread 1.5 mm. Passes closer than about twice this count as one line.
+  double swept_min_spread_m = 0.001;
+  // Threads for the distance queries, 0 for one per processor it may use. The figures do not depend
   // on it: each query writes its own slot.
   unsigned threads = 0;
 };

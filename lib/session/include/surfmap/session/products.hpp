@@ -25,6 +25,7 @@ struct SurfaceProducts {
   // Against the truth, when one is given: per-vertex distance and the metrics (seed = run seed).
   std::vector<double> vertex_error_m;
   std::optional<evaluation::ReconstructionEvaluation> evaluation;
+  bool swept_by_true_hits = false;  // the swept region's marks: true hits, or the map's points
   double evaluation_seconds = 0.0;
 };
 
@@ -41,9 +42,10 @@ std::optional<std::string> cannotReconstruct(const mapping::SurfaceMap& map,
 
 // Reconstructs the map's points that have a normal (the map's normals must be estimated) with
 // the scenario's method and parameters, and scores the mesh against `truth_world` (may be null:
-// no scoring), restricted to the region `swept` marks (RunResult::swept_world; null: the map's
-// own points, as a replayed log has no true hits). A failing method is reported in the result
-// (ok = false), not thrown: the session's other outputs stand without it.
+// no scoring), restricted to the region `swept` marks: the beam's true hits (RunResult::
+// swept_world, ReplayResult::swept_world), or with null the map's own points (a real robot's
+// log has no true hits). A failing method is reported in the result (ok = false), not thrown:
+// the session's other outputs stand without it.
 SurfaceProducts makeSurfaceProducts(const mapping::SurfaceMap& map,
                                     const io::ScenarioConfig& config,
                                     const scene::TriangleMesh* truth_world,

@@ -38,8 +38,8 @@ struct ReplayResult {
   std::shared_ptr<mapping::SurfaceMap> map;  // normals estimated
   ReplayMetrics metrics;
   // A simulated log's true hits (true_xs_m, true_ys_m, true_zs_m) of the samples the map took,
-  // the swept region a live run scores on; empty for a log without them (a real robot's) or
-  // with any of them missing, which is scored on the map's points instead.
+  // the swept region a live run scores on (a sample whose true hit is nan is left out); empty for
+  // a log without them (a real robot's), which is scored on the map's points instead.
   std::vector<Eigen::Vector3d> swept_world;
 };
 
