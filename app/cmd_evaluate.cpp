@@ -63,7 +63,8 @@ void row(std::ostream& out, const std::string& label, const std::string& all,
 }
 
 void printTable(const evaluation::ReconstructionEvaluation& e,
-                const evaluation::ReconstructionMetricsConfig& c, const EvaluateOptions& opt) {
+                const evaluation::ReconstructionMetricsConfig& c, const EvaluateOptions& opt,
+                bool swept_true_hits) {
   const bool sw = e.swept.has_value();
   const evaluation::ReconstructionMetrics& a = e.unrestricted;
   const evaluation::ReconstructionMetrics& s = sw ? *e.swept : e.unrestricted;
@@ -80,9 +81,10 @@ void printTable(const evaluation::ReconstructionEvaluation& e,
   if (sw)
     out << "swept region: truth "
         << (c.swept_local_hull ? "inside the local hull (radius " : "within ")
-        << fixed(c.swept_radius_m * 1e3, 1) << " mm" << (c.swept_local_hull ? ")" : "")
-        << " of the " << e.swept_points << " points of " << opt.swept << ", "
-        << fixed(e.swept_truth_area_m2, 4) << " m²\n";
+        << fixed(c.swept_radius_m * 1e3, 1) << " mm"
+        << (c.swept_local_hull ? ", spread " + fixed(c.swept_min_spread_m * 1e3, 1) + " mm)" : "")
+        << " of the " << e.swept_points << (swept_true_hits ? " true hits in " : " points of ")
+        << opt.swept << ", " << fixed(e.swept_truth_area_m2, 4) << " m²\n";
   const auto mm = [](double m) { return fixed(m * 1e3, 3) + " mm"; };
   row(out, "", "unrestricted", "swept", sw);
   row(out, "reconstruction samples", std::to_string(a.reconstruction_samples),
@@ -179,6 +181,15 @@ void runEvaluate(const EvaluateOptions& opt) {
                                          : opt.swept_radius_given ? "--swept-radius"
                                                                   : "--swept-min-spread") +
                              " needs --swept POINTS (the points the beam swept)");
+  if (opt.swept_ball && opt.swept_min_spread_given)
+    throw std::runtime_error(
+        "--swept-min-spread applies to the local hull, not --swept-ball (which counts every "
+        "truth sample within the radius)");
+  if (!opt.swept_ball && !(opt.swept_min_spread_mm < 0.5 * opt.swept_radius_mm))
+    throw std::runtime_error("--swept-min-spread " + fixed(opt.swept_min_spread_mm, 2) +
+                             " mm must be below half --swept-radius (" +
+                             fixed(opt.swept_radius_mm, 2) +
+                             " mm): points filling the radius spread half of it");
   if (!opt.histogram.empty() && fs::path(opt.histogram).extension() != ".png")
     throw std::runtime_error("--histogram '" + opt.histogram + "': the file must end in .png");
   const std::vector<std::string> inputs{opt.input, opt.truth, opt.swept};
@@ -220,12 +231,14 @@ void runEvaluate(const EvaluateOptions& opt) {
   }
   const scene::TriangleMesh input = evaluation::loadMeshOrPoints(opt.input);
   std::vector<Eigen::Vector3d> swept;
-  if (!opt.swept.empty()) swept = evaluation::loadMeshOrPoints(opt.swept, true).vertices;
+  bool swept_true_hits = false;
+  if (!opt.swept.empty())
+    swept = evaluation::loadMeshOrPoints(opt.swept, true, &swept_true_hits).vertices;
 
   const evaluation::ReconstructionEvaluation e =
       input.faces.empty() ? evaluation::evaluateReconstruction(input.vertices, truth, swept, config)
                           : evaluation::evaluateReconstruction(input, truth, swept, config);
-  printTable(e, config, opt);
+  printTable(e, config, opt, swept_true_hits);
   if (!opt.json.empty()) {
     writeFile(opt.json, evaluation::toJson(e, config));
     std::cout << "wrote " << opt.json << "\n";

@@ -492,7 +492,12 @@ TEST(Cli, ReconstructAndEvaluateOptionsAreCheckedBeforeTheWork) {
            {"evaluate r.ply --truth t.ply --swept-ball", "--swept-ball needs --swept"},
            {"evaluate r.ply --truth t.ply --swept-min-spread 0.5",
             "--swept-min-spread needs --swept"},
-           {"evaluate r.ply --truth t.ply --threads 5000", "--threads"}})
+           {"evaluate r.ply --truth t.ply --threads 5000", "--threads"},
+           {"evaluate r.ply --truth t.ply --swept meshes/box.ply --swept-ball --swept-min-spread "
+            "0.5",
+            "--swept-min-spread applies to the local hull, not --swept-ball"},
+           {"evaluate r.ply --truth t.ply --swept meshes/box.ply --swept-radius 2",
+            "--swept-min-spread 1.00 mm must be below half --swept-radius (2.00 mm)"}})
     expectOneLineError(args, message);
 }
 
@@ -590,6 +595,14 @@ TEST(Cli, MeshRunMapsTheSphereAndContinues) {
                             " --set duration_s=5 --out '" + (d / "b").string() + "'");
   ASSERT_EQ(r2.code, 0) << r2.output;
   EXPECT_GT(fs::file_size(d / "b" / "points.pcd"), fs::file_size(d / "a" / "points.pcd"));
+  // The first run's swept region is its true hits; the second's starts with the loaded map's
+  // measured points (their true hits are not kept with the map), and says so.
+  EXPECT_NE(readText(d / "a" / "metrics.json").find("\"swept_by\": \"true_hits\""),
+            std::string::npos);
+  EXPECT_NE(readText(d / "b" / "metrics.json").find("\"swept_by\": \"true_hits_and_map_points\""),
+            std::string::npos);
+  EXPECT_NE(r2.output.find("partly marked by the continued map's points"), std::string::npos)
+      << r2.output;
   // Another object's map, or this one's placed elsewhere, is refused: its points would be scored
   // against the wrong truth.
   expectRunError(a, "its map is of");

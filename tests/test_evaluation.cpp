@@ -9,6 +9,10 @@
 #include <stdexcept>
 #include <thread>
 
+#ifdef __linux__
+#include <sched.h>
+#endif
+
 #include "scratch.hpp"
 #include "surfmap/evaluation/parallel.hpp"
 #include "surfmap/evaluation/reconstruction_metrics.hpp"
@@ -330,8 +334,22 @@ TEST(Parallel, SplitsEveryIndexOnceAndRethrowsASlicesError) {
   // Below kItemsPerThread items a thread is not worth starting; 0 asks for every processor.
   EXPECT_EQ(threadCount(8, kItemsPerThread - 1), 1u);
   EXPECT_EQ(threadCount(3, 100 * kItemsPerThread), 3u);
-  EXPECT_EQ(threadCount(0, 1000 * kItemsPerThread), std::min(1000u, availableProcessors()));
-  EXPECT_GE(availableProcessors(), 1u);
+#ifdef __linux__
+  // The default follows the process's CPU affinity (a container's cpuset), not the machine's.
+  cpu_set_t all, one;
+  ASSERT_EQ(sched_getaffinity(0, sizeof all, &all), 0);
+  CPU_ZERO(&one);
+  for (int c = 0; c < CPU_SETSIZE; ++c)
+    if (CPU_ISSET(c, &all)) {
+      CPU_SET(c, &one);
+      break;
+    }
+  ASSERT_EQ(sched_setaffinity(0, sizeof one, &one), 0);
+  EXPECT_EQ(availableProcessors(), 1u);
+  EXPECT_EQ(threadCount(0, 1000 * kItemsPerThread), 1u);
+  ASSERT_EQ(sched_setaffinity(0, sizeof all, &all), 0);
+  EXPECT_EQ(availableProcessors(), static_cast<unsigned>(CPU_COUNT(&all)));
+#endif
   const std::size_t n = 5 * kItemsPerThread + 7;
   std::vector<int> hits(n, 0);
   std::vector<std::thread::id> who(n);
@@ -414,6 +432,14 @@ TEST(ReconstructionMetrics, PointFiles) {
   const TriangleMesh sampled = loadMeshOrPoints((dir / "rows.csv").string(), true);
   ASSERT_EQ(sampled.vertices.size(), 1u);
   EXPECT_EQ(sampled.vertices[0], Eigen::Vector3d(1.5, 2, 3));
+  bool used = true;
+  loadMeshOrPoints((dir / "rows.csv").string(), true, &used);
+  EXPECT_TRUE(used);
+  // An empty or missing D_m cell reads as no return, as replay reads it.
+  std::ofstream(dir / "cells.csv") << "xs_m,ys_m,zs_m,true_xs_m,true_ys_m,true_zs_m,D_m\n"
+                                   << "1,2,3,4,5,6,\n1,2,3,4,5,6\n";
+  EXPECT_EQ(loadMeshOrPoints((dir / "cells.csv").string(), true, &used).vertices.size(), 2u);
+  EXPECT_FALSE(used);  // the measured points, every true hit being of no return
   std::ofstream(dir / "none.csv") << "xs_m,ys_m,zs_m,true_xs_m,true_ys_m,true_zs_m\n"
                                   << "1,2,3,nan,nan,nan\n";
   EXPECT_EQ(loadMeshOrPoints((dir / "none.csv").string(), true).vertices.at(0),
@@ -428,5 +454,18 @@ TEST(ReconstructionMetrics, PointFiles) {
   EXPECT_NEAR(ply.vertices[2].z(), 0.5, 1e-7);
   std::ofstream(dir / "bad.csv") << "a,b,c\n1,2,3\n";
   EXPECT_THROW(loadMeshOrPoints((dir / "bad.csv").string()), std::runtime_error);
+  // A bad row is named by its first bad cell, x before y before z, and a short one as short.
+  const auto error = [&](const std::string& text) {
+    std::ofstream(dir / "row.csv") << "x,y,z\n" << text;
+    try {
+      loadMeshOrPoints((dir / "row.csv").string());
+    } catch (const std::runtime_error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_NE(error("1,2,3\na,b,c\n").find("row 3: 'a' is not a number"), std::string::npos);
+  EXPECT_NE(error("a,2\n").find("row 2: 'a' is not a number"), std::string::npos);
+  EXPECT_NE(error("1,2\n").find("row 2 is short"), std::string::npos);
   std::filesystem::remove_all(dir);
 }

@@ -115,6 +115,7 @@ TEST(Scenario, ValuesOutOfRangeNameTheirKey) {
       {"evaluation.min_samples=0", "evaluation.min_samples"},
       {"evaluation.threads=2000", "evaluation.threads"},
       {"evaluation.swept_min_spread_m=0", "evaluation.swept_min_spread_m"},
+      {"evaluation.swept_min_spread_m=0.003", "evaluation.swept_min_spread_m"},
       {"evaluation.sample_density_per_m2=1e30", "evaluation.sample_density_per_m2"},
       {"reconstruction.merge_distance_m=1e-30", "reconstruction.merge_distance_m"},
       {"reconstruction.time_limit_s=1e12", "reconstruction.time_limit_s"},

@@ -346,6 +346,14 @@ TEST(MapMode, TheSweptRegionIsWhereTheBeamTrulyHit) {
   ASSERT_TRUE(p.evaluation && p.evaluation->swept && p.evaluation->swept->hasTruthSide());
   // The mesh lies as far from the scanned truth as the truth from it (measured 3.9 and 5.6 mm).
   EXPECT_GT(p.evaluation->swept->completeness_m, 0.5 * p.evaluation->swept->accuracy_m);
+  EXPECT_NE(session::surfaceProductsJson(p, c).find("\"swept_by\": \"true_hits\""),
+            std::string::npos);
+  // Marked by the map's own points instead, the summary says so.
+  const session::SurfaceProducts own = session::makeSurfaceProducts(*r.map, c, &r.truth_world);
+  EXPECT_NE(session::surfaceProductsSummary(own).find("marked by the map's points"),
+            std::string::npos);
+  EXPECT_NE(session::surfaceProductsJson(own, c).find("\"swept_by\": \"map_points\""),
+            std::string::npos);
 }
 
 TEST(MapMode, SphereWithNoiseOffStaysWithinTwoMillimetres) {
@@ -411,6 +419,22 @@ TEST(Replay, ASimulatedLogsTrueHitsMarkTheSweptRegionAsTheLiveRunDid) {
   for (std::size_t i = 0; i < live.swept_world.size(); ++i)
     worst = std::max(worst, (again.swept_world[i] - live.swept_world[i]).norm());
   EXPECT_LT(worst, 1e-8);  // the log's 10 significant digits
+  // A row whose true hit is nan (edited by hand) loses that sample's mark only.
+  io::CsvTable edited(live.log.columns());
+  const int col = live.log.columnIndex("true_xs_m");
+  bool done = false;
+  for (std::size_t i = 0; i < live.log.rows(); ++i) {
+    std::vector<double> row = live.log.row(i);
+    if (!done && i > live.log.rows() / 2 && std::isfinite(row[static_cast<std::size_t>(col)]) &&
+        std::isfinite(row[static_cast<std::size_t>(live.log.columnIndex("beam_x"))])) {
+      row[static_cast<std::size_t>(col)] = std::nan("");
+      done = true;
+    }
+    edited.addRow(row);
+  }
+  ASSERT_TRUE(done);
+  EXPECT_EQ(session::replayLog(edited, "log.csv", c, nullptr).swept_world.size(),
+            live.swept_world.size() - 1);
 }
 
 // Replay puts each logged sample at origin + D * beam and scores what it rebuilt.

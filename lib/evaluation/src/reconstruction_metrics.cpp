@@ -8,6 +8,7 @@
 #include <CGAL/Simple_cartesian.h>
 
 #include <algorithm>
+#include <array>
 #include <cctype>
 #include <cmath>
 #include <filesystem>
@@ -70,8 +71,11 @@ void checkConfig(const ReconstructionMetricsConfig& c) {
   if (c.min_samples == 0) throw std::invalid_argument("minimum sample count must be positive");
   if (!(c.swept_radius_m > 0.0) || !std::isfinite(c.swept_radius_m))
     throw std::invalid_argument("swept radius must be positive and finite");
-  if (!(c.swept_min_spread_m > 0.0) || !std::isfinite(c.swept_min_spread_m))
-    throw std::invalid_argument("swept minimum spread must be positive and finite");
+  if (!(c.swept_min_spread_m > 0.0) ||
+      (c.swept_local_hull && !(c.swept_min_spread_m < 0.5 * c.swept_radius_m)))
+    throw std::invalid_argument(
+        "the swept minimum spread must be positive and below half the swept radius (points "
+        "filling the radius spread half of it)");
   for (double t : c.thresholds_m)
     if (!(t > 0.0) || !std::isfinite(t))
       throw std::invalid_argument("thresholds must be positive and finite");
@@ -234,69 +238,83 @@ std::vector<std::string> splitComma(const std::string& line) {
   return out;
 }
 
-scene::TriangleMesh loadCsvPoints(const std::string& path, bool true_hits_first) {
+// The points of a CSV in one pass: the measured columns (xs_m.. or x_m.. or x..) of every row,
+// and with true_hits_first a simulated log's true hits (true_xs_m..) of the rows that are a new
+// sample with a return, as the map takes them: a log writes the true hit also where the sensor
+// gave none (D_m nan, 0 or negative: too oblique, out of range), and a log faster than the
+// sensor holds a reading over rows without its beam (beam_x nan). The true hits are returned
+// where there are any (*used_true_hits says so), else the measured points.
+scene::TriangleMesh loadCsvPoints(const std::string& path, bool true_hits_first,
+                                  bool* used_true_hits) {
   std::ifstream in(path);
   std::string line;
   if (!in || !std::getline(in, line))
     throw std::runtime_error("cannot read point file '" + path + "'");
   const std::vector<std::string> header = splitComma(line);
-  std::vector<std::vector<std::string>> rows;
-  while (std::getline(in, line)) {
-    rows.push_back(line.empty() || line == "\r" ? std::vector<std::string>{} : splitComma(line));
-  }
   const auto find = [&](const std::string& name) {
     const auto it = std::find(header.begin(), header.end(), name);
     return it == header.end() ? -1 : static_cast<int>(it - header.begin());
   };
-  const auto number = [&](const std::vector<std::string>& cells, int col, std::size_t row) {
-    const std::size_t c = static_cast<std::size_t>(col);
-    if (c >= cells.size())
-      throw std::runtime_error("point file '" + path + "' row " + std::to_string(row + 2) +
-                               " is short");
-    char* end = nullptr;
-    const double v = std::strtod(cells[c].c_str(), &end);
-    if (end == cells[c].c_str())
-      throw std::runtime_error("point file '" + path + "' row " + std::to_string(row + 2) + ": '" +
-                               cells[c] + "' is not a number");
-    return v;
+  const auto columns = [&](const char* x, const char* y, const char* z) {
+    return std::array<int, 3>{find(x), find(y), find(z)};
   };
-  // The rows' points in columns `names`; with `samples_only`, only the rows of a new sample
-  // with a return, as the map took them: a log writes the true hit also where the sensor gave
-  // none (too oblique, out of range: D_m nan), and a log faster than the sensor holds a reading
-  // over rows without its beam (beam_x nan).
+  const auto present = [](const std::array<int, 3>& c) {
+    return c[0] >= 0 && c[1] >= 0 && c[2] >= 0;
+  };
+  std::array<int, 3> measured = columns("xs_m", "ys_m", "zs_m");
+  if (!present(measured)) measured = columns("x_m", "y_m", "z_m");
+  if (!present(measured)) measured = columns("x", "y", "z");
+  const std::array<int, 3> truth = columns("true_xs_m", "true_ys_m", "true_zs_m");
+  const bool want_truth = true_hits_first && present(truth);
+  if (!present(measured) && !want_truth)
+    throw std::runtime_error("point file '" + path +
+                             "' has no xs_m,ys_m,zs_m (or x_m,y_m,z_m or x,y,z) columns");
   const int d_col = find("D_m"), beam_col = find("beam_x");
-  const auto points = [&](const std::vector<std::string>& names, bool samples_only) {
-    int cols[3];
-    for (int k = 0; k < 3; ++k) cols[k] = find(names[k]);
-    scene::TriangleMesh out;
-    for (std::size_t r = 0; r < rows.size(); ++r) {
-      if (rows[r].empty()) continue;
-      if (samples_only && d_col >= 0) {
-        const double d = number(rows[r], d_col, r);
-        if (!std::isfinite(d) || !(d > 0.0)) continue;
-      }
-      if (samples_only && beam_col >= 0 && std::isnan(number(rows[r], beam_col, r))) continue;
-      const Eigen::Vector3d p(number(rows[r], cols[0], r), number(rows[r], cols[1], r),
-                              number(rows[r], cols[2], r));
-      if (p.allFinite()) out.vertices.push_back(p);
+
+  scene::TriangleMesh points, hits;
+  int row = 1;
+  while (std::getline(in, line)) {
+    ++row;
+    if (line.empty() || line == "\r") continue;
+    const std::vector<std::string> cells = splitComma(line);
+    const auto number = [&](int col) {
+      const std::size_t c = static_cast<std::size_t>(col);
+      if (c >= cells.size())
+        throw std::runtime_error("point file '" + path + "' row " + std::to_string(row) +
+                                 " is short");
+      char* end = nullptr;
+      const double v = std::strtod(cells[c].c_str(), &end);
+      if (end == cells[c].c_str())
+        throw std::runtime_error("point file '" + path + "' row " + std::to_string(row) + ": '" +
+                                 cells[c] + "' is not a number");
+      return v;
+    };
+    // A cell that only qualifies a row: missing or empty reads as nan, as replay reads it.
+    const auto optional = [&](int col) {
+      const std::size_t c = static_cast<std::size_t>(col);
+      if (col < 0 || c >= cells.size() || cells[c].empty()) return std::nan("");
+      return number(col);
+    };
+    const auto point = [&](const std::array<int, 3>& c) {
+      Eigen::Vector3d p;
+      for (int k = 0; k < 3; ++k) p[k] = number(c[static_cast<std::size_t>(k)]);  // x, y, z
+      return p;
+    };
+    if (present(measured)) {
+      const Eigen::Vector3d p = point(measured);
+      if (p.allFinite()) points.vertices.push_back(p);
     }
-    return out;
-  };
-  const auto has = [&](const std::vector<std::string>& names) {
-    return find(names[0]) >= 0 && find(names[1]) >= 0 && find(names[2]) >= 0;
-  };
-  // A simulated log's true hits first when asked, where it has any; else the measured points.
-  const std::vector<std::string> truth = {"true_xs_m", "true_ys_m", "true_zs_m"};
-  if (true_hits_first && has(truth)) {
-    scene::TriangleMesh hits = points(truth, true);
-    if (!hits.vertices.empty()) return hits;
+    if (want_truth) {
+      const double d = d_col >= 0 ? optional(d_col) : 1.0;
+      const bool sample =
+          std::isfinite(d) && d > 0.0 && !(beam_col >= 0 && std::isnan(optional(beam_col)));
+      const Eigen::Vector3d p = point(truth);
+      if (sample && p.allFinite()) hits.vertices.push_back(p);
+    }
   }
-  for (const auto& names :
-       {std::vector<std::string>{"xs_m", "ys_m", "zs_m"},
-        std::vector<std::string>{"x_m", "y_m", "z_m"}, std::vector<std::string>{"x", "y", "z"}})
-    if (has(names)) return points(names, false);
-  throw std::runtime_error("point file '" + path +
-                           "' has no xs_m,ys_m,zs_m (or x_m,y_m,z_m or x,y,z) columns");
+  const bool use_truth = !hits.vertices.empty();
+  if (used_true_hits) *used_true_hits = use_truth;
+  return use_truth ? hits : points;
 }
 
 }  // namespace
@@ -427,7 +445,9 @@ ReconstructionEvaluation evaluateReconstruction(const std::vector<Eigen::Vector3
   return e;
 }
 
-scene::TriangleMesh loadMeshOrPoints(const std::string& path, bool true_hits_first) {
+scene::TriangleMesh loadMeshOrPoints(const std::string& path, bool true_hits_first,
+                                     bool* used_true_hits) {
+  if (used_true_hits) *used_true_hits = false;
   namespace fs = std::filesystem;
   std::error_code ec;
   if (!fs::exists(path, ec)) throw std::runtime_error("file '" + path + "' does not exist");
@@ -440,7 +460,7 @@ scene::TriangleMesh loadMeshOrPoints(const std::string& path, bool true_hits_fir
 
   scene::TriangleMesh out;
   if (ext == ".csv") {
-    out = loadCsvPoints(path, true_hits_first);
+    out = loadCsvPoints(path, true_hits_first, used_true_hits);
   } else {
     out = scene::loadPointsOrMesh(path);
   }

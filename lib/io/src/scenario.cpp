@@ -509,6 +509,11 @@ void validate(const ScenarioConfig& c) {
   for (double tau : c.evaluation.thresholds_m) positive("evaluation.thresholds_mm", tau * 1000.0);
   positive("evaluation.swept_radius_m", c.evaluation.swept_radius_m);
   positive("evaluation.swept_min_spread_m", c.evaluation.swept_min_spread_m);
+  if (c.evaluation.swept_local_hull &&
+      !(c.evaluation.swept_min_spread_m < 0.5 * c.evaluation.swept_radius_m))
+    outOfRange("evaluation.swept_min_spread_m", c.evaluation.swept_min_spread_m,
+               "must be below half evaluation.swept_radius_m (points filling the radius spread "
+               "half of it)");
   if (c.evaluation.threads > 1024)
     outOfRange("evaluation.threads", c.evaluation.threads,
                "must be at most 1024 (0 uses one per processor it may use)");

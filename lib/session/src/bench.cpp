@@ -367,7 +367,8 @@ BenchRun runConfigured(const BenchCase& c, const io::ScenarioConfig& cfg) {
 
   const auto start = std::chrono::steady_clock::now();
   r.map->estimateNormals();
-  const SurfaceProducts p = makeSurfaceProducts(*r.map, cfg, &r.truth_world, &r.swept_world);
+  const SurfaceProducts p =
+      makeSurfaceProducts(*r.map, cfg, &r.truth_world, &r.swept_world, r.swept_measured);
   run.wall.evaluation_s = p.evaluation_seconds;
   run.wall.reconstruction_s = std::max(0.0, seconds(start) - p.evaluation_seconds);
   run.reconstruction_method = p.method;

@@ -32,7 +32,8 @@ std::optional<std::string> cannotReconstruct(const mapping::SurfaceMap& map,
 
 SurfaceProducts makeSurfaceProducts(const mapping::SurfaceMap& map, const io::ScenarioConfig& cfg,
                                     const scene::TriangleMesh* truth_world,
-                                    const std::vector<Eigen::Vector3d>* swept) {
+                                    const std::vector<Eigen::Vector3d>* swept,
+                                    std::size_t swept_measured) {
   SurfaceProducts p;
   p.method = cfg.reconstruction.method;
   if (!cfg.reconstruction.enabled) return p;
@@ -65,7 +66,10 @@ SurfaceProducts makeSurfaceProducts(const mapping::SurfaceMap& map, const io::Sc
   const auto start = std::chrono::steady_clock::now();
   evaluation::ReconstructionMetricsConfig ec = cfg.evaluation;
   ec.seed = cfg.seed;
-  p.swept_by_true_hits = swept != nullptr;
+  p.swept_by = !swept                            ? "map_points"
+               : swept_measured == 0             ? "true_hits"
+               : swept_measured >= swept->size() ? "map_points"
+                                                 : "true_hits_and_map_points";
   p.evaluation = evaluation::evaluateReconstruction(
       p.result.mesh, *truth_world, swept ? *swept : map.points(), ec, &p.vertex_error_m);
   p.evaluation_seconds =
@@ -118,7 +122,7 @@ std::string surfaceProductsJson(const SurfaceProducts& p, const io::ScenarioConf
   if (p.evaluation) {
     evaluation::ReconstructionMetricsConfig ec = cfg.evaluation;
     ec.seed = cfg.seed;
-    j["swept_by"] = p.swept_by_true_hits ? "true_hits" : "map_points";
+    j["swept_by"] = p.swept_by;
     j["metrics"] = nlohmann::ordered_json::parse(evaluation::toJson(*p.evaluation, ec));
   }
   return j.dump(2);
@@ -145,9 +149,10 @@ std::string surfaceProductsSummary(const SurfaceProducts& p) {
   s += fmt::format(
       "  mesh vs truth ({}): accuracy {:.2f} mm, completeness {:.2f} mm, "
       "Chamfer-L1 {:.2f} mm, F-score",
-      !p.evaluation->swept   ? "whole truth"
-      : p.swept_by_true_hits ? "swept region"
-                             : "swept region, marked by the map's points",
+      !p.evaluation->swept         ? "whole truth"
+      : p.swept_by == "true_hits"  ? "swept region"
+      : p.swept_by == "map_points" ? "swept region, marked by the map's points"
+                                   : "swept region, partly marked by the continued map's points",
       1e3 * m.accuracy_m, 1e3 * m.completeness_m, 1e3 * m.chamfer_l1_m);
   for (std::size_t i = 0; i < m.scores.size(); ++i)
     s += fmt::format("{} {:.3f} at {:g} mm", i == 0 ? "" : ",", m.scores[i].fscore,

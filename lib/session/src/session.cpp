@@ -240,6 +240,7 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
   // The truth the beam scanned, for the reconstruction's swept region: where each sample the map
   // took truly hit, and a continued map's points (their true hits are not saved with them).
   std::vector<Eigen::Vector3d> swept = map.points();
+  const std::size_t initial_points = swept.size();
   control::MapController map_ctl(mapControllerConfig(cfg));
   const bool map_mode = cfg.mode == "map";
   // decoupled (the paper's proposal, DESIGN §1): the distance loop runs in the arm frame on each
@@ -546,6 +547,7 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
   }
   result.map = std::make_shared<mapping::SurfaceMap>(std::move(map));
   result.swept_world = std::move(swept);
+  result.swept_measured = initial_points;
   result.section_csv = sectionCsv(mesh, series.meanHitHeight());
   result.truth_world = mesh;
   return result;
@@ -575,7 +577,7 @@ std::string run(const io::ScenarioConfig& config, const std::string& out_dir, bo
   if (config.reconstruction.enabled && r.map->size() > 0)
     say("reconstructing (" + config.reconstruction.method + ") and scoring against the truth");
   const SurfaceProducts products =
-      makeSurfaceProducts(*r.map, config, &r.truth_world, &r.swept_world);
+      makeSurfaceProducts(*r.map, config, &r.truth_world, &r.swept_world, r.swept_measured);
   say("writing the run folder and figures");
   folder.write("metrics.json",
                metricsJson(config, r.metrics, paper,

@@ -7,7 +7,6 @@
 #include <algorithm>
 #include <cstddef>
 #include <exception>
-#include <system_error>
 #include <thread>
 #include <vector>
 
@@ -67,7 +66,7 @@ void parallelFor(std::size_t n, unsigned requested_threads, Body&& body) {
   for (; t < threads; ++t) {
     try {
       pool.emplace_back(slice, t);
-    } catch (const std::system_error&) {
+    } catch (...) {  // std::system_error (a process limit), std::bad_alloc
       break;
     }
   }

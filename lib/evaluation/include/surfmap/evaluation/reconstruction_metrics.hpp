@@ -35,7 +35,8 @@ struct ReconstructionMetricsConfig {
   double swept_radius_m = 0.005;
   bool swept_local_hull = true;
   // A single scan line's hits scatter about 0.6 mm across it (paper_barrel's drum, in z); two
-  // passes 3 mm apart spread 1.5 mm. Passes closer than about twice this count as one line.
+  // passes 3 mm apart spread 1.5 mm. Passes closer than about twice this count as one line. Below
+  // half swept_radius_m (points filling the radius spread half of it). Not used by the ball.
   double swept_min_spread_m = 0.001;
   // Threads for the distance queries, 0 for one per processor it may use. The figures do not depend
   // on it: each query writes its own slot.
@@ -116,11 +117,14 @@ ReconstructionEvaluation evaluateReconstruction(
 
 // A mesh or a point file read for evaluation: assimp formats (a PLY without faces gives points
 // only) or a CSV with a header naming xs_m, ys_m, zs_m (log.csv) or x_m, y_m, z_m or x, y, z.
-// With true_hits_first, a CSV's true_xs_m, true_ys_m, true_zs_m are taken before those: a
-// simulated log's true hits, the swept region free of the drift its measured points carry.
+// With true_hits_first, a CSV's true_xs_m, true_ys_m, true_zs_m are taken before those, on the
+// rows of a sample with a return (D_m a positive number, beam_x not nan), where there are any: a
+// simulated log's true hits, the swept region free of the drift its measured points carry
+// (*used_true_hits says whether they were taken).
 // Rows with a non-finite coordinate are skipped (log.csv has nan where the beam missed).
 // Throws std::runtime_error naming the file when it is missing, unreadable or holds no points.
-scene::TriangleMesh loadMeshOrPoints(const std::string& path, bool true_hits_first = false);
+scene::TriangleMesh loadMeshOrPoints(const std::string& path, bool true_hits_first = false,
+                                     bool* used_true_hits = nullptr);
 
 // The evaluation as JSON (config values, both metric sets and the sample counts).
 std::string toJson(const ReconstructionEvaluation& evaluation,

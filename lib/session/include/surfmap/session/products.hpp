@@ -25,7 +25,9 @@ struct SurfaceProducts {
   // Against the truth, when one is given: per-vertex distance and the metrics (seed = run seed).
   std::vector<double> vertex_error_m;
   std::optional<evaluation::ReconstructionEvaluation> evaluation;
-  bool swept_by_true_hits = false;  // the swept region's marks: true hits, or the map's points
+  // What marked the swept region: "true_hits", "map_points", or "true_hits_and_map_points" (a
+  // continued run: the earlier map's points, then this run's true hits).
+  std::string swept_by;
   double evaluation_seconds = 0.0;
 };
 
@@ -44,12 +46,14 @@ std::optional<std::string> cannotReconstruct(const mapping::SurfaceMap& map,
 // the scenario's method and parameters, and scores the mesh against `truth_world` (may be null:
 // no scoring), restricted to the region `swept` marks: the beam's true hits (RunResult::
 // swept_world, ReplayResult::swept_world), or with null the map's own points (a real robot's
-// log has no true hits). A failing method is reported in the result (ok = false), not thrown:
-// the session's other outputs stand without it.
+// log has no true hits); the first `swept_measured` of `swept` are measured points (a continued
+// map's). A failing method is reported in the result (ok = false), not thrown: the session's
+// other outputs stand without it.
 SurfaceProducts makeSurfaceProducts(const mapping::SurfaceMap& map,
                                     const io::ScenarioConfig& config,
                                     const scene::TriangleMesh* truth_world,
-                                    const std::vector<Eigen::Vector3d>* swept = nullptr);
+                                    const std::vector<Eigen::Vector3d>* swept = nullptr,
+                                    std::size_t swept_measured = 0);
 
 // Writes mesh.<ext> for each of reconstruction.formats and, with a truth, mesh_error.ply into the
 // folder; returns the names written (none when there is no mesh).

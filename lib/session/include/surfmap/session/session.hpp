@@ -59,6 +59,7 @@ struct RunResult {
   // Where the beam truly hit for each sample the map took (after a continued map's own points):
   // the truth the run scanned, free of the odometry's drift that the map's points carry.
   std::vector<Eigen::Vector3d> swept_world;
+  std::size_t swept_measured = 0;  // of which the first are a continued map's (measured) points
   Metrics metrics;
 };
 
