@@ -790,6 +790,19 @@ TEST(MeshIo, ATruncatedStlOrObjIsSaidToBeTruncated) {
   EXPECT_NE(errorOf(stl).find("ends at triangle 5 of the 12 its header declares"),
             std::string::npos)
       << errorOf(stl);
+  // Many binary STLs start their header with "solid", as ASCII ones do: such a file cut short
+  // got assimp's ASCII parser's complaint. Whole, it still loads (assimp tells it by its size).
+  const std::string solid = (dir.path / "solid.stl").string();
+  saveMesh(makeBox(1, 1, 1), solid);
+  {
+    std::fstream f(solid, std::ios::in | std::ios::out | std::ios::binary);
+    f.write("solid box exported as binary", 28);
+  }
+  EXPECT_EQ(loadMesh(solid).faces.size(), 12u);
+  fs::resize_file(solid, 84 + 50 * 7 + 3);
+  EXPECT_NE(errorOf(solid).find("ends at triangle 7 of the 12 its header declares"),
+            std::string::npos)
+      << errorOf(solid);
   const std::string obj = (dir.path / "cut.obj").string();
   std::ofstream(obj) << "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 3\nf 2 4\n";
   EXPECT_NE(errorOf(obj).find("(truncated or corrupt?)"), std::string::npos) << errorOf(obj);

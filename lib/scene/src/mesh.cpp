@@ -547,12 +547,25 @@ std::string stlTruncation(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   char head[84] = {};
   in.read(head, sizeof head);
-  // An ASCII STL starts "solid", after a byte order mark or spaces as assimp allows.
+  if (in.gcount() < 84 || !contentHint(path).empty()) return "";
+  // An ASCII STL starts "solid", after a byte order mark or spaces as assimp allows. Many binary
+  // STLs start their 80-byte header with "solid" too: their first 500 bytes hold bytes no text
+  // holds (NUL, other control bytes, or above 127 in the floats), where an ASCII STL's do not.
   std::string_view start(head, sizeof head);
   if (start.substr(0, 3) == "\xEF\xBB\xBF") start.remove_prefix(3);
   while (!start.empty() && std::isspace(static_cast<unsigned char>(start.front())))
     start.remove_prefix(1);
-  if (in.gcount() < 84 || start.substr(0, 5) == "solid" || !contentHint(path).empty()) return "";
+  if (start.substr(0, 5) == "solid") {
+    std::ifstream again(path, std::ios::binary);
+    char text[500] = {};
+    again.read(text, sizeof text);
+    const auto n = static_cast<std::size_t>(again.gcount());
+    const bool binary = std::any_of(text + 84, text + std::max<std::size_t>(n, 84), [](char c) {
+      const auto u = static_cast<unsigned char>(c);
+      return u > 127 || (u < 32 && u != '\t' && u != '\n' && u != '\r');
+    });
+    if (!binary) return "";
+  }
   std::uint32_t triangles = 0;
   std::memcpy(&triangles, head + 80, 4);  // little-endian, as the format and assimp read it
   std::error_code ec;
