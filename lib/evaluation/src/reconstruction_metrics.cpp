@@ -11,6 +11,8 @@
 #include <array>
 #include <cctype>
 #include <cmath>
+#include <cstdint>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -54,13 +56,53 @@ class NearestPoint {
   Search::Tree tree_;
 };
 
-// The distance of each point to `to` (a scene::Scene or a NearestPoint), in the points' order.
+// Spread bits of a 21-bit integer three apart (for a Morton code).
+std::uint64_t spreadBits(std::uint64_t v) {
+  v &= 0x1fffff;
+  v = (v | v << 32) & 0x1f00000000ffffull;
+  v = (v | v << 16) & 0x1f0000ff0000ffull;
+  v = (v | v << 8) & 0x100f00f00f00f00full;
+  v = (v | v << 4) & 0x10c30c30c30c30c3ull;
+  v = (v | v << 2) & 0x1249249249249249ull;
+  return v;
+}
+
+// The points' indices in Morton (Z-curve) order of their positions. The surface samples are drawn
+// in random order over the mesh; queried in this order, consecutive queries walk the same branches
+// of the AABB and kd-trees, which stay in cache: the sphere's evaluation at 10^6 samples/m² took
+// 4.6 s of CPU instead of 8.6 s. Each result is still written to its point's own slot.
+std::vector<std::size_t> spatialOrder(const std::vector<Eigen::Vector3d>& points) {
+  Eigen::AlignedBox3d box;
+  for (const auto& p : points) box.extend(p);
+  const Eigen::Vector3d scale =
+      (2097151.0 / box.diagonal().cwiseMax(Eigen::Vector3d::Constant(1e-12)).array()).matrix();
+  std::vector<std::pair<std::uint64_t, std::size_t>> keys(points.size());
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const Eigen::Vector3d q = (points[i] - box.min()).cwiseProduct(scale);
+    keys[i] = {spreadBits(static_cast<std::uint64_t>(q.x())) |
+                   spreadBits(static_cast<std::uint64_t>(q.y())) << 1 |
+                   spreadBits(static_cast<std::uint64_t>(q.z())) << 2,
+               i};
+  }
+  std::sort(keys.begin(), keys.end());
+  std::vector<std::size_t> order(points.size());
+  for (std::size_t i = 0; i < keys.size(); ++i) order[i] = keys[i].second;
+  return order;
+}
+
+// The distance of each point to `to` (a scene::Scene or a NearestPoint), in the points' order,
+// computed in `order` (spatialOrder of the points; made here when null).
 template <typename Target>
 std::vector<double> distances(const Target& to, const std::vector<Eigen::Vector3d>& points,
-                              unsigned threads) {
+                              unsigned threads, const std::vector<std::size_t>* order = nullptr) {
+  std::vector<std::size_t> own;
+  if (!order) order = &(own = spatialOrder(points));
   std::vector<double> d(points.size());
   parallelFor(points.size(), threads, [&](std::size_t begin, std::size_t end) {
-    for (std::size_t i = begin; i < end; ++i) d[i] = to.distance(points[i]);
+    for (std::size_t k = begin; k < end; ++k) {
+      const std::size_t i = (*order)[k];
+      d[i] = to.distance(points[i]);
+    }
   });
   return d;
 }
@@ -115,6 +157,7 @@ struct TruthSide {
   double area_m2 = 0.0;
   std::vector<Eigen::Vector3d> samples;
   std::vector<Eigen::Vector3d> normals;  // unit normal of the face each sample lies on
+  std::vector<std::size_t> order;        // spatialOrder(samples), the order they are queried in
 };
 
 // sampleSurface, also naming the face of each sample (the same draws from rng).
@@ -176,6 +219,7 @@ TruthSide sampleTruth(const scene::TriangleMesh& truth, const ReconstructionMetr
     t.normals.push_back(
         (truth.vertices[face[1]] - a).cross(truth.vertices[face[2]] - a).normalized());
   }
+  t.order = spatialOrder(t.samples);
   return t;
 }
 
@@ -193,7 +237,8 @@ ReconstructionEvaluation finish(std::vector<double> d_rg, const TruthSide& truth
     parallelFor(truth.samples.size(), config.threads, [&](std::size_t begin, std::size_t end) {
       std::vector<Kernel::Point_3> scratch;
       std::vector<double> angles;
-      for (std::size_t i = begin; i < end; ++i) {
+      for (std::size_t k = begin; k < end; ++k) {
+        const std::size_t i = truth.order[k];
         const Eigen::Vector3d& g = truth.samples[i];
         if (near_swept.distance(g) > config.swept_radius_m) continue;
         in_swept[i] = !config.swept_local_hull ||
@@ -419,7 +464,7 @@ ReconstructionEvaluation evaluateReconstruction(const scene::TriangleMesh& recon
 
   const scene::Scene truth_scene(truth), recon_scene(reconstruction);
   std::vector<double> d_rg = distances(truth_scene, r, config.threads);
-  const std::vector<double> d_gr = distances(recon_scene, g.samples, config.threads);
+  const std::vector<double> d_gr = distances(recon_scene, g.samples, config.threads, &g.order);
   if (vertex_distance_m)
     *vertex_distance_m = distances(truth_scene, reconstruction.vertices, config.threads);
   ReconstructionEvaluation e = finish(std::move(d_rg), g, d_gr, swept, config);
@@ -439,7 +484,7 @@ ReconstructionEvaluation evaluateReconstruction(const std::vector<Eigen::Vector3
   const scene::Scene truth_scene(truth);
   const NearestPoint near_cloud(cloud);
   std::vector<double> d_rg = distances(truth_scene, cloud, config.threads);
-  const std::vector<double> d_gr = distances(near_cloud, g.samples, config.threads);
+  const std::vector<double> d_gr = distances(near_cloud, g.samples, config.threads, &g.order);
   ReconstructionEvaluation e = finish(std::move(d_rg), g, d_gr, swept, config);
   e.reconstruction_is_cloud = true;
   return e;
