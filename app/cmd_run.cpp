@@ -137,6 +137,9 @@ void runCommand(const RunOptions& o) {
   if (!o.resume.empty()) {
     cfg.map_initial_points = fs::absolute(fs::path(o.resume) / "points.pcd").string();
     cfg.map_initial_octree = fs::absolute(fs::path(o.resume) / "map.bt").string();
+    // A folder from before swept.ply was written continues with its map's points as the marks.
+    const fs::path swept = fs::path(o.resume) / "swept.ply";
+    cfg.map_initial_swept = fs::exists(swept) ? fs::absolute(swept).string() : "";
   }
   io::applyOverrides(cfg, o.set);
   if (o.seed) cfg.seed = *o.seed;

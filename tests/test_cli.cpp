@@ -64,9 +64,10 @@ TEST(Cli, DefaultRunWritesTheRunFolder) {
   ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_NE(r.output.find("paper_barrel"), std::string::npos);
   EXPECT_NE(r.output.find("standoff"), std::string::npos);
-  for (const char* f : {"config.yaml", "log.csv", "metrics.json", "section.csv", "points.ply",
-                        "points.pcd", "map.bt", "fig3_theta_s.png", "fig5_distance.png",
-                        "fig6_yaw.png", "fig7_world_points.png", "mesh.ply", "mesh_error.ply"})
+  for (const char* f :
+       {"config.yaml", "log.csv", "metrics.json", "section.csv", "points.ply", "points.pcd",
+        "map.bt", "fig3_theta_s.png", "fig5_distance.png", "fig6_yaw.png", "fig7_world_points.png",
+        "mesh.ply", "mesh_error.ply", "swept.ply"})
     EXPECT_TRUE(fs::exists(out / f)) << f;
   EXPECT_NE(r.output.find("reconstruction (afsr)"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("mesh vs truth"), std::string::npos) << r.output;
@@ -595,14 +596,42 @@ TEST(Cli, MeshRunMapsTheSphereAndContinues) {
                             " --set duration_s=5 --out '" + (d / "b").string() + "'");
   ASSERT_EQ(r2.code, 0) << r2.output;
   EXPECT_GT(fs::file_size(d / "b" / "points.pcd"), fs::file_size(d / "a" / "points.pcd"));
-  // The first run's swept region is its true hits; the second's starts with the loaded map's
-  // measured points (their true hits are not kept with the map), and says so.
+  // The swept region is marked by true hits throughout: the first run's own, and the second's
+  // after the first's, from its swept.ply (one per map point).
   EXPECT_NE(readText(d / "a" / "metrics.json").find("\"swept_by\": \"true_hits\""),
             std::string::npos);
-  EXPECT_NE(readText(d / "b" / "metrics.json").find("\"swept_by\": \"true_hits_and_map_points\""),
+  EXPECT_NE(readText(d / "b" / "metrics.json").find("\"swept_by\": \"true_hits\""),
             std::string::npos);
-  EXPECT_NE(r2.output.find("partly marked by the continued map's points"), std::string::npos)
-      << r2.output;
+  const auto vertices = [](const fs::path& ply) {  // the count its header declares
+    std::ifstream in(ply, std::ios::binary);
+    for (std::string line; std::getline(in, line) && line != "end_header";)
+      if (line.rfind("element vertex ", 0) == 0) return std::stol(line.substr(15));
+    return -1L;
+  };
+  EXPECT_GT(vertices(d / "b" / "swept.ply"), 1000);
+  EXPECT_EQ(vertices(d / "b" / "swept.ply"), vertices(d / "b" / "points.ply"));
+  // A folder without swept.ply (from before it was written) lends its measured points as the
+  // marks of its part, and the run says so; it writes no swept.ply of its own then.
+  fs::create_directories(d / "old");
+  for (const char* f : {"points.pcd", "map.bt", "config.yaml"})
+    fs::copy_file(d / "a" / f, d / "old" / f);
+  const Result r3 = surfmap("run --mesh meshes/sphere.ply --continue '" + (d / "old").string() +
+                            "' --set duration_s=3 --out '" + (d / "c").string() + "'");
+  ASSERT_EQ(r3.code, 0) << r3.output;
+  EXPECT_NE(readText(d / "c" / "metrics.json").find("\"swept_by\": \"true_hits_and_map_points\""),
+            std::string::npos);
+  EXPECT_NE(r3.output.find("partly marked by the continued map's points"), std::string::npos)
+      << r3.output;
+  EXPECT_FALSE(fs::exists(d / "c" / "swept.ply"));
+  // Another run's swept.ply does not match this map's points: refused, naming it (after the
+  // plan's line), and no folder is left.
+  fs::copy_file(d / "b" / "swept.ply", d / "old" / "swept.ply");
+  const Result mixed = surfmap("run --mesh meshes/sphere.ply --continue '" + (d / "old").string() +
+                               "' --out '" + (d / "e").string() + "'");
+  EXPECT_EQ(mixed.code, 1) << mixed.output;
+  EXPECT_NE(mixed.output.find("error: map.initial_swept '"), std::string::npos) << mixed.output;
+  EXPECT_NE(mixed.output.find("they are not of one run"), std::string::npos) << mixed.output;
+  EXPECT_FALSE(fs::exists(d / "e"));
   // Another object's map, or this one's placed elsewhere, is refused: its points would be scored
   // against the wrong truth.
   expectRunError(a, "its map is of");

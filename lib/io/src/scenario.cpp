@@ -211,6 +211,7 @@ std::vector<Field> fields(ScenarioConfig& c) {
       num("map.range_gain", c.map_control.range_gain),
       text("map.initial_points", c.map_initial_points),
       text("map.initial_octree", c.map_initial_octree),
+      text("map.initial_swept", c.map_initial_swept),
       flag("map.register", c.registration.enabled),
       num("map.register_every_s", c.registration.every_s),
       num("map.register_window_s", c.registration.window_s),
@@ -367,7 +368,8 @@ void applyOverrides(ScenarioConfig& c, const std::vector<std::string>& assignmen
       {"object.mesh", &c.object.mesh},
       {"robot.urdf", &c.robot.urdf},
       {"map.initial_points", &c.map_initial_points},
-      {"map.initial_octree", &c.map_initial_octree}};
+      {"map.initial_octree", &c.map_initial_octree},
+      {"map.initial_swept", &c.map_initial_swept}};
   for (const auto& a : assignments) {
     const auto eq = a.find('=');
     if (eq == std::string::npos || eq == 0)
@@ -533,7 +535,7 @@ std::string toYaml(const ScenarioConfig& config) {
   ScenarioConfig c = config;
   c.object.mesh = fs::absolute(resolvePath(config, config.object.mesh)).lexically_normal().string();
   c.robot.urdf = fs::absolute(resolvePath(config, config.robot.urdf)).lexically_normal().string();
-  for (std::string* path : {&c.map_initial_points, &c.map_initial_octree})
+  for (std::string* path : {&c.map_initial_points, &c.map_initial_octree, &c.map_initial_swept})
     if (!path->empty())
       *path = fs::absolute(resolvePath(config, *path)).lexically_normal().string();
   YAML::Node root(YAML::NodeType::Map);

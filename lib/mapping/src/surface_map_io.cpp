@@ -254,6 +254,22 @@ void SurfaceMap::savePly(const std::string& path) const {
   });
 }
 
+void savePointsPly(const std::vector<Eigen::Vector3d>& points, const std::string& path) {
+  pcl::PointCloud<pcl::PointXYZ> cloud;
+  cloud.reserve(points.size());
+  for (const Eigen::Vector3d& p : points)
+    cloud.emplace_back(static_cast<float>(p.x()), static_cast<float>(p.y()),
+                       static_cast<float>(p.z()));
+  pcl::PCLPointCloud2 blob;
+  pcl::toPCLPointCloud2(cloud, blob);
+  writeAtomically(path, [&](const std::string& tmp) {
+    if (blob.data.empty()) return writeEmptyPly(tmp, blob);
+    pcl::PLYWriter writer;
+    return writer.write(tmp, blob, Eigen::Vector4f::Zero(), Eigen::Quaternionf::Identity(), true,
+                        false) == 0;
+  });
+}
+
 void SurfaceMap::saveOctree(const std::string& path) {
   integrate();
   // writeBinaryConst: writeBinary would first threshold the live map to maximum likelihood.

@@ -240,7 +240,24 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
   // The truth the beam scanned, for the reconstruction's swept region: where each sample the map
   // took truly hit, and a continued map's points (their true hits are not saved with them).
   std::vector<Eigen::Vector3d> swept = map.points();
-  const std::size_t initial_points = swept.size();
+  std::size_t initial_points = swept.size();
+  if (!cfg.map_initial_swept.empty()) {
+    const std::string path = io::resolvePath(cfg, cfg.map_initial_swept);
+    std::vector<Eigen::Vector3d> hits;
+    try {
+      hits = scene::loadPointsOrMesh(path).vertices;
+    } catch (const std::exception& e) {
+      throw std::runtime_error(std::string("map.initial_swept: ") + e.what());
+    }
+    if (hits.size() != swept.size()) {
+      std::ostringstream m;
+      m << "map.initial_swept '" << path << "' holds " << hits.size()
+        << " points and the continued map " << swept.size() << ": they are not of one run";
+      throw std::runtime_error(m.str());
+    }
+    swept = std::move(hits);
+    initial_points = 0;
+  }
   control::MapController map_ctl(mapControllerConfig(cfg));
   const bool map_mode = cfg.mode == "map";
   // decoupled (the paper's proposal, DESIGN §1): the distance loop runs in the arm frame on each
@@ -584,6 +601,10 @@ std::string run(const io::ScenarioConfig& config, const std::string& out_dir, bo
                            products.attempted ? surfaceProductsJson(products, config) : ""));
   r.map->savePly(folder.path("points.ply"));
   r.map->savePcd(folder.path("points.pcd"));
+  // The true hits, one per map point, for a run that continues this one; only where every mark
+  // is a true hit, so that a continuation of a continuation never takes measured points for them.
+  const bool swept_file = r.swept_measured == 0;
+  if (swept_file) mapping::savePointsPly(r.swept_world, folder.path("swept.ply"));
   const std::vector<std::string> meshes = writeSurfaceProducts(products, config, folder);
   r.map->saveOctree(folder.path("map.bt"));
   const io::PlotResult plots =
@@ -591,7 +612,8 @@ std::string run(const io::ScenarioConfig& config, const std::string& out_dir, bo
   std::string text = summary(config, r.metrics, paper) + surfaceProductsSummary(products);
   folder.commit();
   text += "wrote " + folder.shownPath() +
-          "/: config.yaml log.csv metrics.json points.ply points.pcd map.bt section.csv";
+          "/: config.yaml log.csv metrics.json points.ply points.pcd" +
+          (swept_file ? " swept.ply" : "") + " map.bt section.csv";
   for (const auto& f : meshes) text += " " + f;
   for (const auto& f : plots.written) text += " " + f;
   text += "\n";

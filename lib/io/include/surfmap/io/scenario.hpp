@@ -96,6 +96,9 @@ struct ScenarioConfig {
   control::MapControllerConfig map_control;
   std::string map_initial_points;  // continue a session: its points.pcd/.ply ...
   std::string map_initial_octree;  // ... and its map.bt
+  // ... and its swept.ply: the true hits of those points, so the continued run's swept region is
+  // marked by true hits throughout (empty: the continued map's measured points mark their part)
+  std::string map_initial_swept;
   RegistrationConfig registration;
   ReconstructionRunConfig reconstruction;
   // Scores the mesh against the truth; its seed is the run's seed.

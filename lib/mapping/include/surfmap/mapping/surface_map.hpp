@@ -163,4 +163,8 @@ class SurfaceMap {
   std::unique_ptr<Impl> impl_;
 };
 
+// Points alone (x y z, binary PLY), written as savePly writes: through `path`.tmp, renamed.
+// Throws std::runtime_error naming the file when it cannot be written.
+void savePointsPly(const std::vector<Eigen::Vector3d>& points, const std::string& path);
+
 }  // namespace surfmap::mapping
