@@ -225,6 +225,17 @@ bool writeEmptyPly(const std::string& path, const pcl::PCLPointCloud2& blob) {
   return static_cast<bool>(out.flush());
 }
 
+// A binary PLY of `blob`, atomically. No camera element: viewers choke on it (and a map's
+// per-point origins carry the viewpoints).
+void writePly(const std::string& path, const pcl::PCLPointCloud2& blob) {
+  writeAtomically(path, [&](const std::string& tmp) {
+    if (blob.data.empty()) return writeEmptyPly(tmp, blob);
+    pcl::PLYWriter writer;
+    return writer.write(tmp, blob, Eigen::Vector4f::Zero(), Eigen::Quaternionf::Identity(), true,
+                        false) == 0;
+  });
+}
+
 }  // namespace
 
 void SurfaceMap::savePcd(const std::string& path) const {
@@ -245,13 +256,7 @@ void SurfaceMap::savePcd(const std::string& path) const {
 void SurfaceMap::savePly(const std::string& path) const {
   pcl::PCLPointCloud2 blob;
   pcl::toPCLPointCloud2(toCloud(*impl_), blob);
-  writeAtomically(path, [&](const std::string& tmp) {
-    if (blob.data.empty()) return writeEmptyPly(tmp, blob);
-    pcl::PLYWriter writer;
-    // No camera element: viewers choke on it, and the per-point origins carry the viewpoints.
-    return writer.write(tmp, blob, Eigen::Vector4f::Zero(), Eigen::Quaternionf::Identity(), true,
-                        false) == 0;
-  });
+  writePly(path, blob);
 }
 
 void savePointsPly(const std::vector<Eigen::Vector3d>& points, const std::string& path) {
@@ -262,12 +267,7 @@ void savePointsPly(const std::vector<Eigen::Vector3d>& points, const std::string
                        static_cast<float>(p.z()));
   pcl::PCLPointCloud2 blob;
   pcl::toPCLPointCloud2(cloud, blob);
-  writeAtomically(path, [&](const std::string& tmp) {
-    if (blob.data.empty()) return writeEmptyPly(tmp, blob);
-    pcl::PLYWriter writer;
-    return writer.write(tmp, blob, Eigen::Vector4f::Zero(), Eigen::Quaternionf::Identity(), true,
-                        false) == 0;
-  });
+  writePly(path, blob);
 }
 
 void SurfaceMap::saveOctree(const std::string& path) {

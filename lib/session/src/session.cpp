@@ -238,10 +238,13 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
   checkWheelSpeeds(cfg, trajectory);
   mapping::SurfaceMap map = initialMap(cfg);
   // The truth the beam scanned, for the reconstruction's swept region: where each sample the map
-  // took truly hit, and a continued map's points (their true hits are not saved with them).
-  std::vector<Eigen::Vector3d> swept = map.points();
-  std::size_t initial_points = swept.size();
-  if (!cfg.map_initial_swept.empty()) {
+  // took truly hit, after a continued map's own marks (its swept.ply, else its measured points).
+  std::vector<Eigen::Vector3d> swept;
+  std::size_t initial_points = 0;  // measured points among the marks
+  if (cfg.map_initial_swept.empty()) {
+    swept = map.points();
+    initial_points = swept.size();
+  } else {
     const std::string path = io::resolvePath(cfg, cfg.map_initial_swept);
     std::vector<Eigen::Vector3d> hits;
     try {
@@ -249,14 +252,13 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
     } catch (const std::exception& e) {
       throw std::runtime_error(std::string("map.initial_swept: ") + e.what());
     }
-    if (hits.size() != swept.size()) {
+    if (static_cast<long>(hits.size()) != map.size()) {
       std::ostringstream m;
       m << "map.initial_swept '" << path << "' holds " << hits.size()
-        << " points and the continued map " << swept.size() << ": they are not of one run";
+        << " points and the continued map " << map.size() << ": they are not of one run";
       throw std::runtime_error(m.str());
     }
     swept = std::move(hits);
-    initial_points = 0;
   }
   control::MapController map_ctl(mapControllerConfig(cfg));
   const bool map_mode = cfg.mode == "map";
