@@ -228,6 +228,13 @@ TEST(MapController, SearchAimsBehindTheLastHitAndTheFiltersRestartFromIt) {
         MapController{bad};
       }(),
       std::invalid_argument);
+  EXPECT_THROW(
+      [] {
+        MapControllerConfig bad;
+        bad.max_age_s = -1.0;
+        MapController{bad};
+      }(),
+      std::invalid_argument);
 }
 
 // The stand-off trim: each cycle adds range_gain times the measured D - D_g, bounded, and the goal

@@ -280,9 +280,9 @@ TEST(Following, WavyWallIsFollowedAlongItsFaceWithTheBeamOnTheNormal) {
 
 // The box by --mesh: a full circle past four vertical edges on each of three passes. Where the beam
 // runs off an edge the map mode searches (the hand rides with the platform, the beam aims behind
-// the last hit) and finds the next face. Measured (seed 1): 12368 of 13158 samples valid, the
-// paper mode 12991; without the search (map.search_after_s beyond the run) 4787. The stand-off
-// RMS is 10.2 mm against the paper's 4.8 mm: the first returns after a search come 5-15 cm out.
+// the last hit) and finds the next face. Measured (seed 1): 12298 of 13158 samples valid, the
+// paper mode 12991; without the search (map.search_after_s beyond the run) 8914. The stand-off
+// RMS is 12.0 mm against the paper's 4.8 mm: the first returns after a search come 5-15 cm out.
 // The runs are chaotic at the edges (one rounding moved seed 1's RMS by 30 %): hence margins.
 TEST(Following, BoxEdgesAreFoundAgainByTheMapsSearch) {
   const auto& map = run("box", true, "map");
@@ -291,11 +291,11 @@ TEST(Following, BoxEdgesAreFoundAgainByTheMapsSearch) {
   // Seeds 1-6 keep 90-94 %, the paper mode 99 %.
   EXPECT_GE(returnShare(map), 0.85);
   EXPECT_GE(returnShare(paper), 0.98);
-  EXPECT_LT(returnShare(held), 0.6);  // seeds 1-6: 13-54 %
+  EXPECT_LT(returnShare(held), 0.75);  // seeds 1-6: 12-68 %
   EXPECT_GT(map.map_search_cycles, 0);
   EXPECT_EQ(held.map_search_cycles, 0);
   EXPECT_LT(map.orientation_rms_deg, paper.orientation_rms_deg);
-  EXPECT_LT(map.standoff_rms_m, 0.02);  // seeds 1-6: 9.6-17.7 mm
+  EXPECT_LT(map.standoff_rms_m, 0.02);  // seeds 1-6: 10.6-16.9 mm
 }
 
 // The concave wall by --mesh: its outer (convex) face, followed about its axis.

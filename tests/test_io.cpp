@@ -127,6 +127,7 @@ TEST(Scenario, ValuesOutOfRangeNameTheirKey) {
       {"map.register_gain=1.5", "map.register_gain"},
       {"map.search_after_s=0", "map.search_after_s"},
       {"map.search_depth_m=-0.01", "map.search_depth_m"},
+      {"map.max_age_s=-1", "map.max_age_s"},
       {"map.range_gain=-0.1", "map.range_gain"},
       {"map.range_gain=1.5", "map.range_gain"},
       {"map.register_min_improvement=1", "map.register_min_improvement"},

@@ -591,6 +591,45 @@ TEST_F(SurfaceMapFiles, PointsAddedAfterAnEstimateHaveNoNormalUntilTheNext) {
     EXPECT_LT(angleDeg(normals[i], Eigen::Vector3d::UnitZ()), 1.0) << i;
 }
 
+// The live controller asks for recent points only: each point sits off the surface by the
+// odometry's drift since it was measured. An older pass that drift tilted by 20 deg lies across a
+// newer level one; the bound leaves it out, and a loaded map's points are older than any bound.
+TEST_F(SurfaceMapFiles, ANewerThanBoundLeavesOlderPointsOut) {
+  const double tilt = std::tan(20.0 * kPi / 180.0);
+  std::vector<MapSample> old_pass, new_pass;
+  for (double y = -0.008; y <= 0.008 + 1e-9; y += 0.002)
+    for (double x = -0.008; x <= 0.008 + 1e-9; x += 0.002) {
+      const Eigen::Vector3d up(0.0, 0.0, 0.1);
+      const Eigen::Vector3d tilted(x, y, tilt * x), level(x + 0.001, y + 0.001, 0.0);
+      old_pass.push_back({tilted, tilted + up, 1.0, 0});
+      new_pass.push_back({level, level + up, 10.0, 1});
+    }
+  SurfaceMap map(SurfaceMapConfig{});
+  insertAll(map, old_pass);
+  insertAll(map, new_pass);
+  const Eigen::Vector3d p = Eigen::Vector3d::Zero(), view(0.0, 0.0, 0.1);
+  const LocalSurface all = map.query(p, view);
+  const LocalSurface recent = map.query(p, view, 5.0);
+  ASSERT_TRUE(recent.valid);
+  EXPECT_LT(angleDeg(recent.normal_world, Eigen::Vector3d::UnitZ()), 1e-3);
+  EXPECT_GT(all.support, recent.support);
+  // Both passes: the plane between them, or none.
+  EXPECT_TRUE(!all.valid || angleDeg(all.normal_world, Eigen::Vector3d::UnitZ()) > 5.0);
+  // A bound at a point's own time keeps it; NaN, like the default, keeps every point.
+  EXPECT_EQ(map.query(p, view, 10.0).support, recent.support);
+  EXPECT_EQ(map.query(p, view, 10.0 + 1e-9).support, 0);
+  EXPECT_EQ(map.query(p, view, std::numeric_limits<double>::quiet_NaN()).support, all.support);
+
+  // The old pass loaded from a file, the new one measured after: no bound reaches back to it.
+  SurfaceMap first(SurfaceMapConfig{});
+  insertAll(first, old_pass);
+  first.savePcd(path("old.pcd"));
+  SurfaceMap continued = SurfaceMap::load(path("old.pcd"), "", SurfaceMapConfig{});
+  insertAll(continued, new_pass);
+  EXPECT_EQ(continued.query(p, view).support, all.support);
+  EXPECT_EQ(continued.query(p, view, -1e300).support, recent.support);
+}
+
 TEST_F(SurfaceMapFiles, EmptyMapSavesAndLoads) {
   SurfaceMap map(SurfaceMapConfig{});
   map.savePcd(path("empty.pcd"));

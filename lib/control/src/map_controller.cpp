@@ -32,6 +32,7 @@ MapController::MapController(const MapControllerConfig& c) : config_(c) {
   if (!(c.max_z_shift_m >= 0.0)) bad("max_z_shift_m", c.max_z_shift_m, "must not be negative");
   if (!(c.search_after_s > 0.0)) bad("search_after_s", c.search_after_s, "must be positive");
   if (!(c.search_depth_m > 0.0)) bad("search_depth_m", c.search_depth_m, "must be positive");
+  if (!(c.max_age_s >= 0.0)) bad("max_age_s", c.max_age_s, "must not be negative (0: all points)");
   if (!(c.range_gain >= 0.0 && c.range_gain <= 1.0))
     bad("range_gain", c.range_gain, "must lie in [0, 1]");
   if (!(c.range_trim_max_m >= 0.0))

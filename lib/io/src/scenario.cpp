@@ -208,6 +208,7 @@ std::vector<Field> fields(ScenarioConfig& c) {
       num("map.max_z_shift_m", c.map_control.max_z_shift_m),
       num("map.search_after_s", c.map_control.search_after_s),
       num("map.search_depth_m", c.map_control.search_depth_m),
+      num("map.max_age_s", c.map_control.max_age_s),
       num("map.range_gain", c.map_control.range_gain),
       text("map.initial_points", c.map_initial_points),
       text("map.initial_octree", c.map_initial_octree),
@@ -464,6 +465,7 @@ void validate(const ScenarioConfig& c) {
   nonNegative("map.max_z_shift_m", c.map_control.max_z_shift_m);
   positive("map.search_after_s", c.map_control.search_after_s);
   positive("map.search_depth_m", c.map_control.search_depth_m);
+  nonNegative("map.max_age_s", c.map_control.max_age_s);
   if (!(c.map_control.range_gain >= 0.0 && c.map_control.range_gain <= 1.0))
     outOfRange("map.range_gain", c.map_control.range_gain, "must lie in [0, 1]");
   positive("map.register_every_s", c.registration.every_s);

@@ -67,9 +67,10 @@ SurfaceMap::Impl::Impl(const SurfaceMapConfig& c)
 }
 
 void SurfaceMap::Impl::addPoint(const pcl::PointXYZ& p, const Eigen::Vector3f& origin,
-                                const pcl::Normal& normal) {
+                                const pcl::Normal& normal, double t_s) {
   index.addPointToCloud(p, cloud);
   origins.push_back(origin);
+  times.push_back(t_s);
   const bool known = !std::isnan(normal.normal_x) || !std::isnan(normal.normal_y) ||
                      !std::isnan(normal.normal_z) || !std::isnan(normal.curvature);
   if (known) {
@@ -108,7 +109,7 @@ bool SurfaceMap::insert(const MapSample& sample) {
     return false;
   }
   m.addPoint(pcl::PointXYZ(end.x(), end.y(), end.z()), sample.origin_world.cast<float>(),
-             nanNormal());
+             nanNormal(), sample.t_s);
   m.batch.add(origin, end);
   ++m.stats.inserted;
   return true;
@@ -169,13 +170,21 @@ pcl::PointXYZ toPcl(const Eigen::Vector3d& p) {
 }  // namespace
 
 LocalSurface SurfaceMap::query(const Eigen::Vector3d& p_world,
-                               const Eigen::Vector3d& view_origin_world) const {
+                               const Eigen::Vector3d& view_origin_world,
+                               double newer_than_s) const {
   const Impl& m = *impl_;
   LocalSurface out;
   if (m.cloud->empty() || !p_world.allFinite() || !view_origin_world.allFinite()) return out;
   pcl::Indices neighbours;
   std::vector<float> sqr_distances;
   m.index.radiusSearch(toPcl(p_world), m.config.normal_radius_m, neighbours, sqr_distances);
+  // A NaN bound, like the default -inf, keeps every neighbour.
+  if (newer_than_s > -std::numeric_limits<double>::infinity())
+    neighbours.erase(std::remove_if(neighbours.begin(), neighbours.end(),
+                                    [&](pcl::index_t i) {
+                                      return m.times[static_cast<std::size_t>(i)] < newer_than_s;
+                                    }),
+                     neighbours.end());
   out.support = static_cast<int>(neighbours.size());
   if (out.support < m.config.min_support) return out;
   double width_m = 0.0, thickness_m = 0.0;

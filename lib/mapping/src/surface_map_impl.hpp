@@ -17,8 +17,9 @@ struct SurfaceMap::Impl {
   explicit Impl(const SurfaceMapConfig& c);
 
   // Appends one point that already passed insert()'s checks (also used by load()); a NaN normal
-  // (not yet estimated) is not stored.
-  void addPoint(const pcl::PointXYZ& p, const Eigen::Vector3f& origin, const pcl::Normal& normal);
+  // (not yet estimated) is not stored. t_s: when it was measured (-inf for a loaded point).
+  void addPoint(const pcl::PointXYZ& p, const Eigen::Vector3f& origin, const pcl::Normal& normal,
+                double t_s);
   // Point i's normal: NaN where it has none yet.
   pcl::Normal normalAt(std::size_t i) const;
 
@@ -29,6 +30,9 @@ struct SurfaceMap::Impl {
   // O(n log n) per 10 Hz query instead of O(log n) per point.
   pcl::octree::OctreePointCloudSearch<pcl::PointXYZ> index;
   std::vector<Eigen::Vector3f> origins;  // ray origin of cloud point i
+  // When cloud point i was measured (MapSample::t_s); a loaded map's points have -inf, older than
+  // anything this session measures. Only query()'s newer_than_s reads it.
+  std::vector<double> times;
   // The first normals->size() points' normals; every later point has none (NaN) until
   // estimateNormals(). Inserting a point stores no NaN normal for it: 32 bytes a point that a live
   // session never reads, and a ninth of a revisited map's insert time in their writing.

@@ -184,7 +184,7 @@ void loadPoints(const std::string& path, SurfaceMap::Impl& m) {
     // A file without normals (or curvature) loads as "not yet estimated".
     const pcl::Normal n(has_normals ? q.normal_x : nan, has_normals ? q.normal_y : nan,
                         has_normals ? q.normal_z : nan, has_curvature ? q.curvature : nan);
-    m.addPoint(pcl::PointXYZ(q.x, q.y, q.z), origin, n);
+    m.addPoint(pcl::PointXYZ(q.x, q.y, q.z), origin, n, -std::numeric_limits<double>::infinity());
   }
   m.stats.inserted += static_cast<long>(cloud.size());
 }

@@ -300,6 +300,9 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
   double yaw_map_odom = 0.0;  // the map frame's turn from the odometry frame
   double next_registration_t = cfg.registration.every_s;
   double reg_before_sum = 0.0, reg_after_sum = 0.0;
+  // When the map frame last moved (a registration step): the points before are in the frame
+  // before, off the later ones by the step, so the map controller's queries leave them out.
+  double frame_since_t = -std::numeric_limits<double>::infinity();
   int reg_updates = 0, reg_attempts = 0;
   mapping::LocalSurface local;
   double source = kSourceHold;
@@ -375,6 +378,7 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
     }
     if (control::Clock::due(n, div_ctrl)) {
       map.integrate();
+      Eigen::Isometry3d step = Eigen::Isometry3d::Identity();  // this cycle's registration step
       if (cfg.registration.enabled) {
         map_sizes.emplace_back(t, map.size());
         while (!map_sizes.empty() && map_sizes.front().first <= t - cfg.registration.min_age_s) {
@@ -400,12 +404,15 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
               map.alignPlanar(window, reference, cfg.registration.align);
           if (a.judged) ++reg_attempts;
           if (a.valid) {
+            step = a.correction;
             T_map_odom = a.correction * T_map_odom;
             for (auto& r : recent) r.second = a.correction * r.second;
             map_ctl.correctFrame(a.correction);
             // The latest sample stays as the map holds it (and as the log writes it); the
-            // correction places the next one.
+            // correction places the next one. This cycle's goal is made from it, so the
+            // controller gets it moved by `step` below.
             ++reg_updates;
+            frame_since_t = t;
             reg_before_sum += a.rms_before_m;
             reg_after_sum += a.rms_after_m;
           }
@@ -414,7 +421,24 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
       out = controller.update(odometry.pose());
       const double z_target = home_z_world + plan.zOffset(t);
       z_target_now = z_target;
-      local = point_W ? map.query(*point_W, *origin_W) : mapping::LocalSurface{};
+      // Recent points only, of the current frame: older ones carry the odometry's drift since
+      // (map.max_age_s). The point is the latest sample as the map holds it.
+      const double max_age = cfg.map_control.max_age_s;
+      const double newer_than = std::max(
+          frame_since_t, max_age > 0.0 ? t - max_age : -std::numeric_limits<double>::infinity());
+      local = point_W ? map.query(*point_W, *origin_W, newer_than) : mapping::LocalSurface{};
+      // The controller works in the frame the goal goes out in: a step taken this cycle moves
+      // the sample, this cycle's hits and the plane fitted around them (made in the frame before).
+      std::optional<Eigen::Vector3d> ctl_point = point_W;
+      if (ctl_point) {
+        *ctl_point = step * *ctl_point;
+        for (Eigen::Vector3d& q : cycle_points) q = step * q;
+        if (local.valid) {
+          local.normal_world = step.linear() * local.normal_world;
+          local.centroid_world = step * local.centroid_world;
+          local.plane << local.normal_world, -local.normal_world.dot(local.centroid_world);
+        }
+      }
       source = out.normal_updated ? kSourceLineFit : kSourceHold;
       // The arm seen from the map frame (the odometry frame when registration is off).
       const Eigen::Isometry3d T_arm_W =
@@ -443,13 +467,13 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
         controller.reset(wrapAngle(std::atan2(beam_odo.y(), beam_odo.x()) - odometry.pose().theta));
       } else if (map_mode && local.valid) {
         // The map knows the surface around the point: aim along its normal, in 3-D.
-        const control::MapGoal g = map_ctl.update(mapEstimate(local, *point_W), z_target);
+        const control::MapGoal g = map_ctl.update(mapEstimate(local, *ctl_point), z_target);
         T_goal = handGoalFrame(T_arm_W * g.hand_world, T_arm_W.linear() * g.beam_world);
         source = kSourceMap;
       } else if (map_mode && point_W && out.has_goal) {
         // The map cannot answer here yet: the paper's line fit steers the yaw (logged as such).
         const control::MapGoal g = map_ctl.fallBack(
-            *point_W, odometry.pose().theta + yaw_map_odom + out.theta_c, z_target, cycle_points);
+            *ctl_point, odometry.pose().theta + yaw_map_odom + out.theta_c, z_target, cycle_points);
         T_goal = handGoalFrame(T_arm_W * g.hand_world, T_arm_W.linear() * g.beam_world);
       } else if (out.has_goal) {
         // The paper's controller: eqs. (11)-(12) in the plane, the hand at the wanted height.

@@ -19,6 +19,11 @@ struct MapControllerConfig {
   // point search_depth_m behind the last hit, along its normal.
   double search_after_s = 0.5;
   double search_depth_m = 0.03;
+  // The map's answer is fitted to the points measured in the last max_age_s only (0: all). Each
+  // point sits off the surface by the odometry's drift since it was measured, so neighbours from
+  // a pass long ago tilt the plane: passes 3 mm apart whose drift differs by 1 mm tilt it 18 deg.
+  // The session asks the map (SurfaceMap::query's newer_than_s); the controller only holds it.
+  double max_age_s = 5.0;
   // Integral action on the measured stand-off: each cycle with returns adds this share of the
   // cycle's mean D - D_g to a trim that brings the goal's hand nearer (0 turns it off). The goal
   // places the hand from the hit's geometry alone, so what that geometry leaves out stays as a

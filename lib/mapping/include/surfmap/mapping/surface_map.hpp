@@ -4,6 +4,7 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -31,8 +32,8 @@ struct SurfaceMapConfig {
   double prob_miss = 0.4;  // OctoMap miss probability, in (0, 0.5)
 };
 
-// One measured surface point with the sensor position that saw it (both world frame). t_s and
-// pass are not stored: queries and normals use every pass.
+// One measured surface point with the sensor position that saw it (both world frame). pass is
+// not stored; t_s is, for query()'s newer_than_s only: normals use every pass.
 struct MapSample {
   Eigen::Vector3d point_world{0.0, 0.0, 0.0};
   Eigen::Vector3d origin_world{0.0, 0.0, 0.0};
@@ -107,10 +108,13 @@ class SurfaceMap {
   bool insert(const MapSample& sample);
   // Flushes the queued rays into the octree in one batch (once per 10 Hz cycle).
   void integrate();
-  // Plane fit to every point within normal_radius_m of p_world (all passes), its normal turned
-  // toward view_origin_world.
-  LocalSurface query(const Eigen::Vector3d& p_world,
-                     const Eigen::Vector3d& view_origin_world) const;
+  // Plane fit to every point within normal_radius_m of p_world (all passes) measured at or after
+  // newer_than_s, its normal turned toward view_origin_world; support counts those points. A
+  // loaded map's points (load()) are older than any bound. A platform's odometry drifts, so a
+  // point measured long ago sits off the surface by the drift since then: the live controller
+  // asks for recent points only (the scenario key map.max_age_s).
+  LocalSurface query(const Eigen::Vector3d& p_world, const Eigen::Vector3d& view_origin_world,
+                     double newer_than_s = -std::numeric_limits<double>::infinity()) const;
   // Whether the points are a surface somewhere rather than only curves (one scan line, whose
   // neighbours are a line): at one of up to `probes` evenly spread points, the neighbours within
   // max(normal_radius_m, 4 x the points' mean spacing) are wider than min_width_m across their
