@@ -72,9 +72,16 @@ void benchCommand(const BenchOptions& o) {
     // Refreshing a reference in place is what the option is for: an existing one is replaced.
     checkOutputFile(o.save_reference, "--save-reference", {o.suite}, true);
   }
+  // The suite, its reference and its cases' files must outlive a --force onto their folder.
+  std::vector<std::string> inputs = {o.suite, o.reference};
+  for (const session::BenchCase& c : suite.cases) {
+    inputs.push_back(c.scenario);
+    inputs.push_back(c.mesh);
+    inputs.push_back(c.base);
+  }
   io::RunFolder folder(
       o.out.empty() ? io::uniqueFolder("runs/bench-" + io::folderName(suite.name, "suite")) : o.out,
-      o.force);
+      o.force, inputs);
   const session::BenchResult result =
       session::runSuite(suite, [](int i, int total, const std::string& label) {
         std::cerr << "[" << i + 1 << "/" << total << "] " << label << "\n";

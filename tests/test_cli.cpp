@@ -239,6 +239,37 @@ TEST(Cli, TheSeedOptionTakesAnySixtyFourBitSeed) {
                      "--seed: must be a whole number from 0 to 18446744073709551615");
 }
 
+// --force onto a folder that holds the command's own input would delete it with the old run:
+// replay onto the run it replays, a run continued into its own folder, a mesh or a suite kept
+// in the output folder. Each is refused, and the folder stays as it was.
+TEST(Cli, ForceNeverReplacesAFolderHoldingTheCommandsInput) {
+  const fs::path d = scratch("own_input");
+  const std::string run = (d / "run").string();
+  const std::string quick = " --set duration_s=1 --set reconstruction.enabled=false";
+  ASSERT_EQ(surfmap("run" + quick + " --out '" + run + "'").code, 0);
+  const std::string before = readText(d / "run" / "log.csv");
+  expectOneLineError("replay '" + run + "/log.csv' --out '" + run + "' --force",
+                     "holds this command's input '" + run + "/log.csv'");
+  expectOneLineError("run --continue '" + run + "' --out '" + run + "' --force" + quick,
+                     "holds this command's input");
+  fs::copy_file(SURFMAP_SOURCE_DIR "/meshes/bowl.ply", d / "run" / "truth.ply");
+  // (The plan goes to stdout first: the error is the one line on stderr.)
+  const Result mesh =
+      surfmap("run --mesh '" + run + "/truth.ply' --out '" + run + "' --force" + quick);
+  EXPECT_NE(mesh.code, 0);
+  EXPECT_NE(mesh.output.find("truth.ply'; choose another --out"), std::string::npos) << mesh.output;
+  fs::remove(d / "run" / "truth.ply");
+  EXPECT_EQ(readText(d / "run" / "log.csv"), before);
+  fs::create_directories(d / "suite");
+  fs::copy_file(SURFMAP_SOURCE_DIR "/datasets/bench/short.yaml", d / "suite" / "short.yaml");
+  std::ofstream(d / "suite" / "bench.md") << "x";
+  std::ofstream(d / "suite" / "bench.json") << "{}";
+  expectOneLineError("bench '" + (d / "suite" / "short.yaml").string() + "' --out '" +
+                         (d / "suite").string() + "' --force",
+                     "short.yaml'; choose another --out");
+  EXPECT_TRUE(fs::exists(d / "suite" / "short.yaml"));
+}
+
 TEST(Cli, TheDefaultRunFolderIsVisibleWhateverTheName) {
   // Run from a folder of its own, so that the default runs/ is made there.
   const fs::path d = scratch("names");

@@ -249,6 +249,51 @@ TEST(RunFolder, NothingIsLeftUnlessCommitted) {
   EXPECT_EQ(io::uniqueFolder((d / "run").string()), (d / "run-2").string());
 }
 
+// --force replaces a folder only when all of it is surfmap's own, and never one that holds the
+// command's input: the replacement would delete it with the rest.
+TEST(RunFolder, ForceSparesForeignFilesAndTheCommandsInputs) {
+  const fs::path d = scratch("spare");
+  auto message = [](const std::string& path, bool force, const std::vector<std::string>& inputs) {
+    try {
+      io::RunFolder f(path, force, inputs);
+    } catch (const std::runtime_error& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  // A project folder with a config.yaml and a metrics.json of its own.
+  fs::create_directories(d / "proj");
+  for (const char* f : {"config.yaml", "metrics.json", "main.py"})
+    std::ofstream(d / "proj" / f) << "x";
+  EXPECT_NE(message((d / "proj").string(), true, {}).find("it holds 'main.py'"), std::string::npos);
+  EXPECT_TRUE(fs::exists(d / "proj" / "main.py"));
+  // A run folder with its figures' scripts and a replay inside is surfmap's ...
+  fs::create_directories(d / "run" / "plots");
+  fs::create_directories(d / "run" / "replay-2");
+  for (const char* f : {"config.yaml", "metrics.json", "log.csv", "fig5_distance.png", "mesh.obj",
+                        "mesh.mtl", "plots/fig5_distance.gp", "replay-2/config.yaml",
+                        "replay-2/metrics.json", "replay-2/map.bt"})
+    std::ofstream(d / "run" / f) << "x";
+  EXPECT_EQ(message((d / "run").string(), true, {}), "");
+  // ... unless something else is in there, even in the replay.
+  std::ofstream(d / "run" / "replay-2" / "notes.txt") << "x";
+  EXPECT_NE(message((d / "run").string(), true, {}).find("replay-2/: it holds 'notes.txt'"),
+            std::string::npos);
+  fs::remove(d / "run" / "replay-2" / "notes.txt");
+  // Its own log as the input: refused with or without --force, and nothing is touched.
+  const std::string log = (d / "run" / "log.csv").string();
+  for (const bool force : {true, false})
+    EXPECT_NE(message((d / "run").string(), force, {"", log}).find("holds this command's input"),
+              std::string::npos);
+  EXPECT_NE(message((d / "run" / "replay-2").string(), true,
+                    {(d / "run" / "replay-2" / "map.bt").string()})
+                .find("input"),
+            std::string::npos);
+  EXPECT_TRUE(fs::exists(log));
+  // An input beside the folder, or in a folder whose name merely starts the same, is no input.
+  EXPECT_EQ(message((d / "run").string(), true, {(d / "run-notes.txt").string()}), "");
+}
+
 TEST(RunFolder, FoldersItMadeAboveGoUnlessCommitted) {
   const fs::path d = scratch("parents");
   { io::RunFolder f((d / "new" / "deeper" / "run").string(), false); }

@@ -8,6 +8,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <regex>
 #include <stdexcept>
 #include <system_error>
 
@@ -26,12 +27,51 @@ fs::path normalised(const std::string& p) {
   return n;
 }
 
-// --force replaces only what surfmap wrote: an empty folder, a previous run folder or a previous
-// `surfmap bench` folder.
-bool isRunFolder(const fs::path& p) {
-  return fs::is_directory(p) &&
-         (fs::is_empty(p) || (fs::exists(p / "config.yaml") && fs::exists(p / "metrics.json")) ||
-          (fs::exists(p / "bench.json") && fs::exists(p / "bench.md")));
+// What a run, a replay or a bench writes in its folder (session::run, session::replay,
+// session::writeBench; the mesh in any reconstruction format with the .mtl or .bin beside it).
+bool writtenBySurfmap(const std::string& name) {
+  static const std::regex names(
+      R"((config\.yaml|log\.csv|metrics\.json|points\.(ply|pcd)|swept\.ply|map\.bt|section\.csv)"
+      R"(|mesh\.(ply|obj|mtl|stl|off|gltf|glb|bin)|mesh_error\.ply|fig[0-9]+_[a-z_]+\.(png|svg))"
+      R"(|bench\.(md|csv|json)))");
+  return std::regex_match(name, names);
+}
+
+// --force replaces only what surfmap wrote: an empty folder, or a run, replay or bench folder
+// that holds nothing but the files those write (and the figures' gnuplot scripts in plots/). Two
+// marker files alone are not enough: a project folder with a config.yaml and a metrics.json of
+// its own would go with everything else in it. Returns why `p` is not one ("" when it is).
+std::string notARunFolder(const fs::path& p) {
+  if (!fs::is_directory(p)) return "it is not a folder";
+  const auto foreign = [](const std::string& name) {
+    return "it holds '" + name + "', which surfmap does not write";
+  };
+  for (const fs::directory_entry& e : fs::directory_iterator(p)) {
+    const std::string name = e.path().filename().string();
+    if (e.is_symlink() || !(e.is_regular_file() || e.is_directory())) return foreign(name);
+    if (e.is_regular_file() && !writtenBySurfmap(name)) return foreign(name);
+    if (e.is_directory() && name == "plots") {
+      for (const fs::directory_entry& f : fs::directory_iterator(e.path()))
+        if (f.is_symlink() || !f.is_regular_file() ||
+            !(f.path().extension() == ".gp" || f.path().extension() == ".csv"))
+          return foreign("plots/" + f.path().filename().string());
+    } else if (e.is_directory()) {
+      // A replay's default folder is replay (replay-2, ...) inside the run it replays.
+      static const std::regex replay(R"(replay(-[0-9]+)?)");
+      if (!std::regex_match(name, replay)) return foreign(name + "/");
+      const std::string inner = notARunFolder(e.path());
+      if (!inner.empty()) return name + "/: " + inner;
+    }
+  }
+  const bool marked = (fs::exists(p / "config.yaml") && fs::exists(p / "metrics.json")) ||
+                      (fs::exists(p / "bench.json") && fs::exists(p / "bench.md"));
+  return marked ? "" : "it has neither config.yaml and metrics.json nor bench.json and bench.md";
+}
+
+// Whether `inside` is `folder` or lies under it (both absolute and normalised).
+bool within(const fs::path& inside, const fs::path& folder) {
+  return std::mismatch(folder.begin(), folder.end(), inside.begin(), inside.end()).first ==
+         folder.end();
 }
 
 // Writes `contents` to `file`, the flush at close included (where a full disk shows); on a failure
@@ -50,7 +90,8 @@ void writeOrThrow(const fs::path& file, const std::string& contents, const std::
 
 }  // namespace
 
-RunFolder::RunFolder(const std::string& final_path, bool overwrite)
+RunFolder::RunFolder(const std::string& final_path, bool overwrite,
+                     const std::vector<std::string>& inputs)
     : final_(normalised(final_path).string()), shown_(final_path), overwrite_(overwrite) {
   // "runs/x/" is shown as "runs/x"; nothing else is changed ("a/../r" after a link "a" is not
   // "r").
@@ -62,13 +103,19 @@ RunFolder::RunFolder(const std::string& final_path, bool overwrite)
       std::mismatch(target.begin(), target.end(), cwd.begin(), cwd.end()).first == target.end())
     throw std::runtime_error("output folder '" + final_path +
                              "' is the working folder or above it; choose a new folder for --out");
+  // Replaced at the end, the folder would take the command's own inputs with it.
+  for (const std::string& input : inputs)
+    if (!input.empty() && within(normalised(input), target))
+      throw std::runtime_error("output folder '" + shown_ + "' holds this command's input '" +
+                               input + "'; choose another --out");
   if (fs::exists(target) && !(fs::is_directory(target) && fs::is_empty(target))) {
     if (!overwrite)
       throw std::runtime_error("output folder '" + shown_ +
                                "' already exists; choose another --out or pass --force");
-    if (!isRunFolder(target))
-      throw std::runtime_error("output folder '" + shown_ +
-                               "' is not a surfmap run folder; --force replaces only those");
+    const std::string why = notARunFolder(target);
+    if (!why.empty())
+      throw std::runtime_error("output folder '" + shown_ + "' is not a surfmap run folder (" +
+                               why + "); --force replaces only those");
   }
   const fs::path parent = fs::absolute(final_).parent_path();
   // The folders above it that are not there yet are made here, and go again unless committed.

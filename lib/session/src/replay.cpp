@@ -170,7 +170,11 @@ std::string replay(const std::string& log_path, const io::ScenarioConfig& cfg,
                    const std::string& out_dir, bool overwrite) {
   io::validate(cfg);
   const io::CsvTable log = io::readCsv(log_path);
-  io::RunFolder folder(out_dir, overwrite);
+  // The log (and the scenario and mesh it is scored with) must outlive a --force onto its folder.
+  std::vector<std::string> inputs = {log_path, cfg.source_path};
+  if (truth_world && !cfg.object.mesh.empty())
+    inputs.push_back(io::resolvePath(cfg, cfg.object.mesh));
+  io::RunFolder folder(out_dir, overwrite, inputs);
   const scene::TriangleMesh* truth = truth_world ? &*truth_world : nullptr;
   const ReplayResult r = replayLog(log, log_path, cfg, truth);
   const SurfaceProducts products =

@@ -602,7 +602,12 @@ std::string run(const io::ScenarioConfig& config, const std::string& out_dir, bo
     if (stage) stage(what);
   };
   io::validate(config);
-  io::RunFolder folder(out_dir, overwrite);
+  // The files the run reads: a --force onto a folder holding one of them must not delete it.
+  std::vector<std::string> inputs = {config.source_path};
+  for (const std::string* p : {&config.object.mesh, &config.robot.urdf, &config.map_initial_points,
+                               &config.map_initial_octree, &config.map_initial_swept})
+    if (!p->empty()) inputs.push_back(io::resolvePath(config, *p));
+  io::RunFolder folder(out_dir, overwrite, inputs);
   const RunResult r = simulate(config, progress);
   // The map mode is judged against the paper's controller on the same scenario and seed.
   std::optional<Metrics> paper;

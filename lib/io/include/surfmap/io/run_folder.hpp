@@ -11,9 +11,12 @@ namespace surfmap::io {
 class RunFolder {
  public:
   // Refuses (std::runtime_error) a final path that exists and is not an empty folder, unless
-  // overwrite is set; creates the temporary folder beside it (and the folders above it). A folder
-  // that cannot be made is an error naming final_path.
-  RunFolder(const std::string& final_path, bool overwrite);
+  // overwrite is set and it holds only what a surfmap run, replay or bench writes; refuses one
+  // that holds any of `inputs` (the command's input files, which the replacement would delete).
+  // Creates the temporary folder beside it (and the folders above it). A folder that cannot be
+  // made is an error naming final_path.
+  RunFolder(const std::string& final_path, bool overwrite,
+            const std::vector<std::string>& inputs = {});
   // Removes the temporary folder, and the folders above it that the constructor made, unless
   // commit() succeeded.
   ~RunFolder();
