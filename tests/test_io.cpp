@@ -128,6 +128,8 @@ TEST(Scenario, ValuesOutOfRangeNameTheirKey) {
       {"map.search_after_s=0", "map.search_after_s"},
       {"map.search_depth_m=-0.01", "map.search_depth_m"},
       {"map.max_age_s=-1", "map.max_age_s"},
+      {"object.scale=1e300", "object.scale"},
+      {"object.position_m=[0, 1e300, 0]", "object.position_m"},
       {"map.range_gain=-0.1", "map.range_gain"},
       {"map.range_gain=1.5", "map.range_gain"},
       {"map.register_min_improvement=1", "map.register_min_improvement"},

@@ -630,6 +630,44 @@ TEST_F(SurfaceMapFiles, ANewerThanBoundLeavesOlderPointsOut) {
   EXPECT_EQ(continued.query(p, view, -1e300).support, recent.support);
 }
 
+// PCL's readers allocate for the header's point count before reading: a small file declaring
+// 4e8 points took gigabytes. The count must fit in the file's bytes; the files surfmap writes do.
+TEST_F(SurfaceMapFiles, AHeaderDeclaringMorePointsThanTheFileHoldsIsRefused) {
+  const std::string fields =
+      "FIELDS x y z origin_x origin_y origin_z\nSIZE 4 4 4 4 4 4\nTYPE F F F F F F\n"
+      "COUNT 1 1 1 1 1 1\n";
+  const std::string rows = "0 0 0 0 0 1\n1 0 0 1 0 1\n";
+  writeText(path("huge.pcd"), "VERSION 0.7\n" + fields +
+                                  "WIDTH 400000000\nHEIGHT 1\nPOINTS 400000000\nDATA ascii\n" +
+                                  rows);
+  writeText(path("huge.ply"),
+            "ply\nformat ascii 1.0\nelement vertex 400000000\nproperty float x\nproperty float "
+            "y\nproperty float z\nproperty float origin_x\nproperty float origin_y\nproperty "
+            "float origin_z\nend_header\n" +
+                rows);
+  for (const char* name : {"huge.pcd", "huge.ply"}) {
+    try {
+      SurfaceMap::load(path(name), "", SurfaceMapConfig{});
+      ADD_FAILURE() << name << " loaded";
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find("declares 400000000 points, more than its"),
+                std::string::npos)
+          << e.what();
+    }
+  }
+  // The same rows with their true count load, as text and as the binary files a map writes.
+  writeText(path("two.pcd"),
+            "VERSION 0.7\n" + fields + "WIDTH 2\nHEIGHT 1\nPOINTS 2\nDATA ascii\n" + rows);
+  EXPECT_EQ(SurfaceMap::load(path("two.pcd"), "", SurfaceMapConfig{}).size(), 2);
+  std::mt19937 rng(3);
+  SurfaceMap map(SurfaceMapConfig{});
+  insertAll(map, scanPlane(0.0, 0.1, true, rng, 0.01));
+  map.savePcd(path("map.pcd"));
+  map.savePly(path("map.ply"));
+  EXPECT_EQ(SurfaceMap::load(path("map.pcd"), "", SurfaceMapConfig{}).size(), map.size());
+  EXPECT_EQ(SurfaceMap::load(path("map.ply"), "", SurfaceMapConfig{}).size(), map.size());
+}
+
 TEST_F(SurfaceMapFiles, EmptyMapSavesAndLoads) {
   SurfaceMap map(SurfaceMapConfig{});
   map.savePcd(path("empty.pcd"));

@@ -681,6 +681,28 @@ TEST(MeshIo, AnOffFaceIndexingAMissingVertexIsRefused) {
   EXPECT_EQ(loadMesh(ok).vertices.size(), 4u);
 }
 
+// assimp's OFF reader allocates for the header's counts before reading them (3 GB for a 100-byte
+// file declaring 2e8 faces) and reads missing lines as zeros: a file that ends early is refused.
+TEST(MeshIo, AnOffEndingBeforeItsHeadersCountsIsRefused) {
+  const TempDir dir;
+  const std::string faces = (dir.path / "faces.off").string();
+  const std::string vertices = (dir.path / "vertices.off").string();
+  std::ofstream(faces) << "OFF\n3 200000000 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n";
+  std::ofstream(vertices) << "OFF\n2000000000 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n";
+  for (const auto load : {&loadMesh, &loadPointsOrMesh})
+    for (const auto& [path, what] :
+         {std::pair{faces, "declares 200000000 faces, the file ends after 1: truncated"},
+          {vertices, "declares 2000000000 vertices, the file ends after 4: truncated"}}) {
+      std::string message = "no error";
+      try {
+        load(path);
+      } catch (const std::runtime_error& e) {
+        message = e.what();
+      }
+      EXPECT_NE(message.find(what), std::string::npos) << message;
+    }
+}
+
 // assimp trusted a PLY header's counts: a file cut short aborted the process in its
 // triangulation, and a count beyond the file allocated gigabytes before reading a byte.
 TEST(MeshIo, APlyEndingBeforeItsHeadersCountsIsRefused) {

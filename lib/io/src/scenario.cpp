@@ -402,6 +402,14 @@ void validate(const ScenarioConfig& c) {
   if (c.rates.clock_hz > 100000.0)
     outOfRange("rates.clock_hz", c.rates.clock_hz, "must be at most 100000 Hz");
   positive("object.scale", c.object.scale);
+  // Far beyond any object, and beyond what the geometry's exact arithmetic takes: the squared
+  // distances of coordinates near 1e200 overflow, and CGAL's exact fall-back then aborts.
+  if (c.object.scale > 1e6)
+    outOfRange("object.scale", c.object.scale, "must be at most 1e6 (a mesh's units times it)");
+  for (int i = 0; i < 3; ++i)
+    if (!(std::abs(c.object.position_m[i]) <= 1e6))
+      outOfRange("object.position_m", c.object.position_m[i],
+                 "each coordinate must be finite and within 1e6 m of the origin");
   if (c.object.mesh.empty()) throw std::runtime_error("object.mesh: no mesh file given");
   positive("robot.arm_base_height_m", c.robot.arm_base_height_m);
   positive("platform.wheel_radius_m", c.platform.wheel_radius_m);

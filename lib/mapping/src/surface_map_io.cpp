@@ -16,6 +16,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <iomanip>
 #include <limits>
 #include <sstream>
 #include <stdexcept>
@@ -143,9 +144,95 @@ void requireExists(const std::string& path) {
   if (!std::filesystem::is_regular_file(path, ec)) fail(path, "no such file");
 }
 
+// PCL's readers trust the header's point count and allocate for it before reading a byte (a
+// 4-row PCD declaring 4e8 points took 4 GB and went on), so the header is read here first: the
+// data must have room for the declared points at their smallest (binary: the points' bytes; text:
+// two characters a value, a digit and a separator). "" when they fit or the header is not one
+// this reads (PCL then judges the file); else what is wrong. Compressed PCD data are not judged.
+std::string declaredBeyondFile(const std::string& path, const std::string& ext) {
+  std::ifstream in(path, std::ios::binary);
+  std::uintmax_t header_bytes = 0;
+  double needed = 0.0, declared = 0.0;
+  const auto typeSize = [](const std::string& t) -> int {
+    if (t == "char" || t == "uchar" || t == "int8" || t == "uint8") return 1;
+    if (t == "short" || t == "ushort" || t == "int16" || t == "uint16") return 2;
+    if (t == "int" || t == "uint" || t == "float" || t == "int32" || t == "uint32" ||
+        t == "float32")
+      return 4;
+    if (t == "double" || t == "float64") return 8;
+    return 0;
+  };
+  std::string line;
+  if (ext == ".ply") {
+    bool ascii = false, ended = false;
+    double count = 0.0, per_item = 0.0;
+    const auto close = [&] { needed += count * per_item; };
+    while (header_bytes < (1u << 16) && std::getline(in, line)) {
+      header_bytes += line.size() + 1;
+      std::istringstream words(line);
+      std::string word, a, b;
+      words >> word;
+      if (word == "format") {
+        words >> a;
+        ascii = a == "ascii";
+      } else if (word == "element") {
+        close();
+        words >> a >> count;
+        per_item = 0.0;
+        if (a == "vertex") declared = count;
+      } else if (word == "property") {
+        words >> a;
+        // A list: at least its count. A value: its bytes, or two characters as text.
+        const int size = typeSize(a == "list" ? (words >> b, b) : a);
+        per_item += ascii ? 2.0 : size;
+      } else if (word == "end_header") {
+        close();
+        ended = true;
+        break;
+      }
+    }
+    if (!ended) return "";
+  } else if (ext == ".pcd") {
+    std::vector<int> sizes, counts;
+    bool ended = false, ascii = false;
+    while (header_bytes < (1u << 16) && std::getline(in, line)) {
+      header_bytes += line.size() + 1;
+      std::istringstream words(line);
+      std::string word;
+      words >> word;
+      if (word == "SIZE" || word == "COUNT")
+        for (int v = 0; words >> v;) (word == "SIZE" ? sizes : counts).push_back(v);
+      else if (word == "POINTS")
+        words >> declared;
+      else if (word == "DATA") {
+        words >> word;
+        if (word == "binary_compressed") return "";
+        ascii = word == "ascii";
+        ended = true;
+        break;
+      }
+    }
+    if (!ended || !(declared >= 0.0)) return "";
+    double per_point = 0.0;
+    for (std::size_t i = 0; i < sizes.size(); ++i) {
+      const int c = i < counts.size() ? counts[i] : 1;
+      per_point += ascii ? 2.0 * c : static_cast<double>(sizes[i]) * c;
+    }
+    needed = declared * per_point;
+  }
+  std::error_code ec;
+  const std::uintmax_t size = std::filesystem::file_size(path, ec);
+  if (ec || !(needed > static_cast<double>(size - std::min(size, header_bytes)))) return "";
+  std::ostringstream m;
+  m << "its header declares " << std::fixed << std::setprecision(0) << declared
+    << " points, more than its " << size << " bytes can hold: truncated or corrupt";
+  return m.str();
+}
+
 void loadPoints(const std::string& path, SurfaceMap::Impl& m) {
   requireExists(path);
   const std::string ext = lowerExtension(path);
+  if (const std::string why = declaredBeyondFile(path, ext); !why.empty()) fail(path, why);
   pcl::PCLPointCloud2 blob;
   int rc = -1;
   try {

@@ -289,8 +289,17 @@ bool readAsOff(const aiScene* scene) {
 // the face lines are read again here, as assimp 5.2 reads them (the header and its counts, one
 // line per vertex, one per face), and the first bad index is described with its line; "" when
 // there is none.
-std::string offIndexError(const std::string& path) {
+std::string offIndexError(const std::string& path, bool require_magic = false) {
   std::ifstream in(path, std::ios::binary);
+  if (require_magic) {
+    // Only an OFF file is read whole: its magic comes within the first lines.
+    std::string head(4096, '\0');
+    in.read(head.data(), static_cast<std::streamsize>(head.size()));
+    head.resize(static_cast<std::size_t>(in.gcount()));
+    if (head.find("OFF") == std::string::npos) return "";
+    in.clear();
+    in.seekg(0);
+  }
   std::string text((std::istreambuf_iterator<char>(in)), {});
   // assimp drops a UTF-8 byte order mark too.
   if (text.rfind("\xEF\xBB\xBF", 0) == 0) text.erase(0, 3);
@@ -318,7 +327,10 @@ std::string offIndexError(const std::string& path) {
     if (*c == prefix) ++c;
   const bool dimension = *c == 'n';
   if (dimension) ++c;
-  if (std::strncmp(c, "OFF", 3) == 0) c += 3;
+  if (std::strncmp(c, "OFF", 3) == 0)
+    c += 3;
+  else if (require_magic)
+    return "";
   skipBlank();
   if (dimension) {
     number(c);
@@ -340,8 +352,17 @@ std::string offIndexError(const std::string& path) {
     while (*c != '\0' && lineEnd(*c)) ++c;
     return line;
   };
-  for (unsigned long long i = 0; i < vertices && *c != '\0'; ++i) nextLine();
-  for (unsigned long long i = 0; i < faces && *c != '\0'; ++i) {
+  // Lines the file does not have: assimp allocates for the counts first (3 GB for a 100-byte
+  // file declaring 2e8 faces) and reads the missing ones as zeros.
+  const auto cut = [&](unsigned long long found, unsigned long long declared, const char* what) {
+    return "OFF: the header declares " + std::to_string(declared) + " " + what +
+           ", the file ends after " + std::to_string(found) + ": truncated or corrupt";
+  };
+  unsigned long long read = 0;
+  for (; read < vertices && *c != '\0'; ++read) nextLine();
+  if (read < vertices) return cut(read, vertices, "vertices");
+  for (unsigned long long i = 0; i < faces; ++i) {
+    if (*c == '\0') return cut(i, faces, "faces");
     const auto [begin, end] = nextLine();
     const auto where = [&text, begin = begin] {
       return "OFF: line " + std::to_string(1 + std::count(text.c_str(), begin, '\n')) + ": ";
@@ -700,7 +721,8 @@ TriangleMesh loadMesh(const std::string& path) {
     throw std::runtime_error("mesh file " + quoted(path) + " is empty");
   if (fs::is_directory(path, ec))
     throw std::runtime_error("mesh file " + quoted(path) + " is a folder; give a mesh file");
-  if (const std::string cut = plyTruncation(path) + stlTruncation(path); !cut.empty())
+  if (const std::string cut = plyTruncation(path) + stlTruncation(path) + offIndexError(path, true);
+      !cut.empty())
     throw std::runtime_error("cannot read mesh " + quoted(path) + ": " + cut);
 
   Assimp::Importer importer;
@@ -742,7 +764,8 @@ TriangleMesh loadPointsOrMesh(const std::string& path) {
     throw std::runtime_error("file " + quoted(path) + " is empty");
   if (fs::is_directory(path, ec))
     throw std::runtime_error("file " + quoted(path) + " is a folder; give a mesh or cloud file");
-  if (const std::string cut = plyTruncation(path) + stlTruncation(path); !cut.empty())
+  if (const std::string cut = plyTruncation(path) + stlTruncation(path) + offIndexError(path, true);
+      !cut.empty())
     throw std::runtime_error("cannot read " + quoted(path) + ": " + cut);
   Assimp::Importer importer;
   // Validation rejects a mesh without faces, i.e. every point cloud, so it runs only where there
