@@ -51,8 +51,14 @@ void benchCommand(const BenchOptions& o) {
                   "suite)");
   const session::BenchSuite suite = session::loadSuite(o.suite.empty() ? defaultSuite() : o.suite);
   // Everything that can be refused is refused before the first simulation.
+  if (!o.reference.empty() && std::filesystem::is_directory(o.reference))
+    throw std::runtime_error("--reference '" + o.reference + "' is a folder; give its .json file");
   const std::string reference =
       o.reference.empty() ? std::string() : readFile(o.reference, "reference");
+  // An empty file is no reference: skipped, it would let a CI gate pass with nothing compared.
+  if (!o.reference.empty() && reference.empty())
+    throw std::runtime_error("--reference '" + o.reference +
+                             "' is empty: save one with --save-reference");
   // A reference that is not one (bad JSON, no runs or tolerances), or is another suite's, is
   // refused here, not after the runs.
   if (!reference.empty()) {

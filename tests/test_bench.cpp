@@ -451,6 +451,28 @@ TEST(BenchReference, CatchesARegressionButNotTheLastDigits) {
 
   EXPECT_THROW(session::compareToReference(ref, "{"), std::runtime_error);
   EXPECT_THROW(session::compareToReference(ref, "{\"runs\": []}"), std::runtime_error);
+
+  // Every value is checked by referenceSuite, which runs before the first simulation: a metric
+  // given as a string was found only after the last one.
+  const auto refused = [](const std::string& runs, const std::string& tolerances) {
+    try {
+      session::referenceSuite("{\"runs\": [" + runs + "], \"tolerances\": {" + tolerances + "}}");
+    } catch (const std::runtime_error& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  const std::string run =
+      R"({"case": "band", "mode": "map", "seed": 1, "reconstruction_ok": true, "metrics": )";
+  EXPECT_EQ(refused(run + R"({"standoff_rms_mm": 0.3, "accuracy_mm": null}})", ""), "accepted");
+  EXPECT_CONTAINS(refused(run + R"({"standoff_rms_mm": "0.3"}})", ""),
+                  "run 1 metric 'standoff_rms_mm' is neither a number nor null");
+  EXPECT_CONTAINS(refused(R"({"case": "band", "mode": "map", "seed": -1})", ""),
+                  "run 1 has no whole 'seed'");
+  EXPECT_CONTAINS(refused("", R"("standoff_rms_mm": {"abs": "0.1", "rel": 0})"),
+                  "tolerance 'standoff_rms_mm' has no numbers 'abs' and 'rel'");
+  EXPECT_CONTAINS(refused(run + R"({}, "tolerances": {"x": 1}})", ""),
+                  "run 1 tolerance 'x' has no numbers");
 }
 
 TEST(BenchReference, TolerancesCatchTheIssuesExamples) {
@@ -606,4 +628,14 @@ TEST(BenchCli, WritesTheTableAndRefusesBadInput) {
   EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << r.output;
   EXPECT_CONTAINS(r.output, "no 'runs' list");
   EXPECT_FALSE(fs::exists(none));
+  // Nor is an empty file or a folder, which were skipped, so a CI gate passed comparing nothing.
+  std::ofstream(dir / "empty.json") << "";
+  for (const auto& [ref, why] : {std::pair{dir / "empty.json", "is empty"}, {dir, "is a folder"}}) {
+    r = runSurfmap("bench '" + (dir / "tiny.yaml").string() + "' --reference '" + ref.string() +
+                   "' --out '" + none.string() + "'");
+    EXPECT_NE(r.code, 0);
+    EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << r.output;
+    EXPECT_CONTAINS(r.output, why);
+    EXPECT_FALSE(fs::exists(none));
+  }
 }

@@ -671,6 +671,36 @@ Json parseReference(const std::string& text) {
     throw std::runtime_error("the reference has no 'runs' list or no 'tolerances'");
   if (ref.contains("suite") && !ref["suite"].is_string())
     throw std::runtime_error("the reference's 'suite' is not a name");
+  // Every value compareWithReference reads, with its type, so that a reference that is not one is
+  // refused before the first run, not after the last.
+  const auto tolerances = [](const Json& t, const std::string& where) {
+    if (!t.is_object()) throw std::runtime_error("the reference's " + where + " is not a mapping");
+    for (const auto& [key, v] : t.items())
+      if (!v.is_object() || !v.contains("abs") || !v["abs"].is_number() || !v.contains("rel") ||
+          !v["rel"].is_number())
+        throw std::runtime_error("the reference's " + where + " '" + key +
+                                 "' has no numbers 'abs' and 'rel'");
+  };
+  tolerances(ref["tolerances"], "tolerance");
+  for (std::size_t i = 0; i < ref["runs"].size(); ++i) {
+    const Json& r = ref["runs"][i];
+    const std::string where = "run " + std::to_string(i + 1);
+    const auto bad = [&where](const char* what) {
+      return std::runtime_error("the reference's " + where + " " + what);
+    };
+    if (!r.is_object()) throw bad("is not a mapping");
+    if (!r.contains("case") || !r["case"].is_string() || !r.contains("mode") ||
+        !r["mode"].is_string())
+      throw bad("has no 'case' or 'mode' name");
+    if (!r.contains("seed") || !r["seed"].is_number_unsigned()) throw bad("has no whole 'seed'");
+    if (!r.contains("reconstruction_ok") || !r["reconstruction_ok"].is_boolean())
+      throw bad("has no true/false 'reconstruction_ok'");
+    if (!r.contains("metrics") || !r["metrics"].is_object()) throw bad("has no 'metrics'");
+    for (const auto& [key, v] : r["metrics"].items())
+      if (!v.is_number() && !v.is_null())
+        throw bad(("metric '" + key + "' is neither a number nor null").c_str());
+    if (r.contains("tolerances")) tolerances(r["tolerances"], where + " tolerance");
+  }
   return ref;
 }
 
