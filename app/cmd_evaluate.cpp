@@ -153,6 +153,7 @@ void writeHistogram(const evaluation::ReconstructionEvaluation& e,
   const std::vector<double> hg = shares(d_gr);
   io::CsvTable table({"distance_mm", "reconstruction_to_truth_pct", "truth_to_reconstruction_pct"});
   for (int i = 0; i < bins; ++i) table.addRow({(i + 0.5) * width * 1e3, hr[i], hg[i]});
+  const bool plots_existed = fs::exists(fs::path(folder) / "plots");
   fs::create_directories(fs::path(folder) / "plots");
   writeFile((fs::path(folder) / "plots" / (stem + ".csv")).string(), table.str());
 
@@ -165,17 +166,28 @@ void writeHistogram(const evaluation::ReconstructionEvaluation& e,
   for (double t : c.thresholds_m)
     gp << "set arrow from " << t * 1e3 << ", graph 0 to " << t * 1e3
        << ", graph 1 nohead dt 2 lc rgb 'gray30'\n";
-  gp << "plot 'plots/" << stem << ".csv' using 'distance_mm':'reconstruction_to_truth_pct' "
+  gp << "plot " << io::gnuplotQuoted("plots/" + stem + ".csv")
+     << " using 'distance_mm':'reconstruction_to_truth_pct' "
      << "with boxes title 'd(r, G)', \\\n     '' using 'distance_mm':'truth_to_reconstruction_pct' "
      << "with boxes title '" << (e.swept ? "d(g, R), swept truth" : "d(g, R)") << "'\n";
   const io::PlotResult r = io::renderFigures(folder, {io::Figure{stem, gp.str()}});
-  // Asked for by name, a histogram that was not drawn is an error, not a warning.
-  if (r.written.empty()) throw std::runtime_error("--histogram '" + path + "': " + r.warning);
+  // Asked for by name, a histogram that was not drawn is an error, not a warning, and its data
+  // and script go with it: nothing is left of a command that failed.
+  if (r.written.empty()) {
+    std::error_code ec;
+    fs::remove(fs::path(folder) / "plots" / (stem + ".csv"), ec);
+    fs::remove(fs::path(folder) / "plots" / (stem + ".gp"), ec);
+    if (!plots_existed) fs::remove(fs::path(folder) / "plots", ec);
+    throw std::runtime_error("--histogram '" + path + "': " + r.warning);
+  }
 }
 
 void runEvaluate(const EvaluateOptions& opt) {
   // Checked before the work, so a typo costs no wait.
   if (opt.thresholds_mm.empty()) throw std::runtime_error("--thresholds: give at least one value");
+  if (!opt.histogram.empty() && !io::gnuplotAvailable())
+    throw std::runtime_error("--histogram '" + opt.histogram +
+                             "': gnuplot is not installed (scripts/install-deps.sh installs it)");
   if (opt.swept.empty() && (opt.swept_radius_given || opt.swept_ball || opt.swept_min_spread_given))
     throw std::runtime_error(std::string(opt.swept_ball           ? "--swept-ball"
                                          : opt.swept_radius_given ? "--swept-radius"
@@ -239,14 +251,11 @@ void runEvaluate(const EvaluateOptions& opt) {
       input.faces.empty() ? evaluation::evaluateReconstruction(input.vertices, truth, swept, config)
                           : evaluation::evaluateReconstruction(input, truth, swept, config);
   printTable(e, config, opt, swept_true_hits);
-  if (!opt.json.empty()) {
-    writeFile(opt.json, evaluation::toJson(e, config));
-    std::cout << "wrote " << opt.json << "\n";
-  }
-  if (!opt.histogram.empty()) {
-    writeHistogram(e, config, opt.histogram);
-    std::cout << "wrote " << opt.histogram << "\n";
-  }
+  // The histogram first: gnuplot is what can still fail, and then the JSON is not written.
+  if (!opt.histogram.empty()) writeHistogram(e, config, opt.histogram);
+  if (!opt.json.empty()) writeFile(opt.json, evaluation::toJson(e, config));
+  if (!opt.json.empty()) std::cout << "wrote " << opt.json << "\n";
+  if (!opt.histogram.empty()) std::cout << "wrote " << opt.histogram << "\n";
 }
 
 }  // namespace

@@ -767,6 +767,13 @@ TEST(Cli, EvaluateIdenticalMeshesScoresOne) {
                      "--histogram's data '" + data + "' is also --json; give each its own file");
   expectOneLineError(again + "--json '" + k + "' --histogram '" + k + "'", "is also --json");
   EXPECT_FALSE(fs::exists(k));
+  // A quote in the name is part of the name: it ended gnuplot's string, and what followed ran.
+  const std::string odd = (d / "x'; system('touch pwned'); y='.png").string();
+  const Result quoted = surfmap(again + "--histogram \"" + odd + "\"");
+  EXPECT_EQ(quoted.code, 0) << quoted.output;
+  EXPECT_TRUE(fs::exists(odd));
+  EXPECT_FALSE(fs::exists(d / "pwned"));
+  EXPECT_FALSE(fs::exists("pwned"));
 
   // Bad input: one line, non-zero exit.
   for (const std::string& args :

@@ -19,8 +19,6 @@ const char* kPreamble =
     "set grid\n"
     "set key top right\n";
 
-bool haveGnuplot() { return std::system("command -v gnuplot >/dev/null 2>&1") == 0; }
-
 // Single-quoted for the shell, with any ' inside closed, escaped and reopened.
 std::string quoted(const std::string& s) {
   std::string q = "'";
@@ -39,6 +37,14 @@ bool isPng(const fs::path& p) {
 
 }  // namespace
 
+bool gnuplotAvailable() { return std::system("command -v gnuplot >/dev/null 2>&1") == 0; }
+
+std::string gnuplotQuoted(const std::string& text) {
+  std::string q = "'";
+  for (char c : text) q += c == '\'' ? std::string("''") : std::string(1, c);
+  return q + "'";
+}
+
 PlotResult renderFigures(const std::string& folder, const std::vector<Figure>& figures) {
   PlotResult result;
   fs::create_directories(fs::path(folder) / "plots");
@@ -46,12 +52,12 @@ PlotResult renderFigures(const std::string& folder, const std::vector<Figure>& f
     const fs::path script = fs::path(folder) / "plots" / (f.name + ".gp");
     std::ofstream gp(script);
     gp << "set terminal pngcairo size 1000,560 font 'sans,11'\n"
-       << "set output '" << f.name << ".png'\n"
+       << "set output " << gnuplotQuoted(f.name + ".png") << "\n"
        << kPreamble << f.script;
     gp.close();
     if (!gp) throw std::runtime_error("cannot write '" + script.string() + "'");
   }
-  if (!haveGnuplot()) {
+  if (!gnuplotAvailable()) {
     result.warning = "figures not rendered: gnuplot not found (scripts are in plots/)";
     return result;
   }
