@@ -22,6 +22,8 @@ find_package(CGAL REQUIRED)
 find_package(assimp REQUIRED)
 find_package(orocos_kdl REQUIRED)
 find_package(urdfdom REQUIRED)
+# urdfdom's parse errors come through console_bridge (a dependency of liburdfdom-dev).
+find_package(console_bridge REQUIRED)
 find_package(yaml-cpp REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)

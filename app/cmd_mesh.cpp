@@ -59,7 +59,7 @@ void runMesh(const MeshOptions& opt) {
                              " is more than 20 million vertices; choose fewer");
   const std::string out = opt.output.empty() ? "meshes/" + opt.shape + ".ply" : opt.output;
   checkMeshExtension(out);
-  checkOutputFile(out, opt.output.empty() ? "the shape's file" : "-o", {}, opt.force);
+  checkMeshOutput(out, opt.output.empty() ? "the shape's file" : "-o", {}, opt.force);
   const scene::TriangleMesh mesh = scene::makeShape(opt.shape, res);
   const std::filesystem::path parent = std::filesystem::path(out).parent_path();
   std::error_code ec;

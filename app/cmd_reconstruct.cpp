@@ -48,7 +48,7 @@ void runReconstruct(const ReconstructOptions& opt) {
   if (oriented.points.empty() && dropped > 0)
     throw std::runtime_error("'" + opt.points + "' has no point with a normal");
   // The input first (a missing one is the problem), then the output, before the long part.
-  checkOutputFile(out, opt.output.empty() ? "the mesh beside the points" : "-o", {opt.points},
+  checkMeshOutput(out, opt.output.empty() ? "the mesh beside the points" : "-o", {opt.points},
                   opt.force);
 
   const reconstruction::ReconstructionResult r =

@@ -67,5 +67,8 @@ void checkMeshExtension(const std::string& path);
 // file the user did not ask to replace.
 void checkOutputFile(const std::string& path, const std::string& what,
                      const std::vector<std::string>& inputs, bool force);
+// The same for a mesh file and what its writer puts beside it (an OBJ's .mtl, a glTF's .bin).
+void checkMeshOutput(const std::string& path, const std::string& what,
+                     const std::vector<std::string>& inputs, bool force);
 
 }  // namespace surfmap::app

@@ -2,6 +2,7 @@
 #include <stdlib.h>  // mkdtemp (POSIX)
 #include <unistd.h>  // access
 
+#include <algorithm>
 #include <cctype>
 #include <cerrno>
 #include <cstdio>
@@ -130,6 +131,20 @@ void checkOutputFile(const std::string& path, const std::string& what,
     throw std::runtime_error(named + " already exists; pass --force to replace it");
   if (fs::exists(file, ec) && ::access(file.c_str(), W_OK) != 0)
     throw std::runtime_error(named + " cannot be replaced: " + std::strerror(errno));
+}
+
+void checkMeshOutput(const std::string& path, const std::string& what,
+                     const std::vector<std::string>& inputs, bool force) {
+  checkOutputFile(path, what, inputs, force);
+  // assimp writes an OBJ's materials and a glTF's buffers beside it, under the same stem.
+  std::string ext = std::filesystem::path(path).extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return std::tolower(c); });
+  const char* companion = ext == ".obj" ? ".mtl" : ext == ".gltf" ? ".bin" : nullptr;
+  if (companion)
+    checkOutputFile(std::filesystem::path(path).replace_extension(companion).string(),
+                    what + "'s " + (ext == ".obj" ? "material file" : "buffer file"), inputs,
+                    force);
 }
 
 }  // namespace surfmap::app

@@ -113,6 +113,16 @@ TEST(Cli, RunReconstructionOptions) {
 
   expectRunError("--set 'reconstruction.formats=[ply, fbx]'", "fbx");
   expectRunError("--set reconstruction.method=marching", "reconstruction.method");
+
+  // urdfdom's own messages (three lines and more, on stderr) go into surfmap's one line.
+  std::ofstream(d / "empty.urdf") << "";
+  std::ofstream(d / "nan.urdf")
+      << "<robot name='x'><link name='a'/><joint name='j' type='revolute'><parent link='a'/>"
+         "<child link='b'/><limit lower='nan' upper='1' effort='1' velocity='1'/></joint></robot>";
+  expectRunError("--set 'robot.urdf=" + (d / "empty.urdf").string() + "'",
+                 "could not be parsed (Error document empty)");
+  expectRunError("--set 'robot.urdf=" + (d / "nan.urdf").string() + "'",
+                 "(lower value (nan) is not a valid float)");
 }
 
 std::string readText(const fs::path& p) {
@@ -549,6 +559,16 @@ TEST(Cli, MeshCommand) {
   const Result ok = surfmap("mesh sphere -o '" + (d / "s.obj").string() + "'");
   EXPECT_EQ(ok.code, 0) << ok.output;
   EXPECT_TRUE(fs::exists(d / "s.obj"));
+  // What the writer puts beside the mesh is a file it replaces too: an OBJ's .mtl, a glTF's .bin.
+  std::ofstream(d / "side.mtl") << "mine";
+  std::ofstream(d / "side.bin") << "mine";
+  expectOneLineError("mesh box -o '" + (d / "side.obj").string() + "'",
+                     "-o's material file '" + (d / "side.mtl").string() + "' already exists");
+  expectOneLineError("mesh box -o '" + (d / "side.gltf").string() + "'",
+                     "-o's buffer file '" + (d / "side.bin").string() + "' already exists");
+  EXPECT_EQ(readText(d / "side.mtl"), "mine");
+  EXPECT_EQ(readText(d / "side.bin"), "mine");
+  EXPECT_FALSE(fs::exists(d / "side.obj"));
   const Result bad = surfmap("mesh teapot");
   EXPECT_NE(bad.code, 0);
   EXPECT_NE(bad.output.find("teapot"), std::string::npos) << bad.output;

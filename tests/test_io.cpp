@@ -129,6 +129,8 @@ TEST(Scenario, ValuesOutOfRangeNameTheirKey) {
       {"map.search_depth_m=-0.01", "map.search_depth_m"},
       {"map.max_age_s=-1", "map.max_age_s"},
       {"object.scale=1e300", "object.scale"},
+      {"evaluation.min_samples=999999999999", "evaluation.min_samples"},
+      {"reconstruction.trim_distance_m=-1", "reconstruction.trim_distance_m"},
       {"object.position_m=[0, 1e300, 0]", "object.position_m"},
       {"map.range_gain=-0.1", "map.range_gain"},
       {"map.range_gain=1.5", "map.range_gain"},

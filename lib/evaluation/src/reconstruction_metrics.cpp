@@ -110,7 +110,8 @@ std::vector<double> distances(const Target& to, const std::vector<Eigen::Vector3
 void checkConfig(const ReconstructionMetricsConfig& c) {
   if (!(c.sample_density_per_m2 > 0.0) || !std::isfinite(c.sample_density_per_m2))
     throw std::invalid_argument("sample density must be positive and finite");
-  if (c.min_samples == 0) throw std::invalid_argument("minimum sample count must be positive");
+  if (c.min_samples == 0 || c.min_samples > 50000000)
+    throw std::invalid_argument("minimum sample count must be from 1 to 5e7");
   if (!(c.swept_radius_m > 0.0) || !std::isfinite(c.swept_radius_m))
     throw std::invalid_argument("swept radius must be positive and finite");
   if (!(c.swept_min_spread_m > 0.0) ||

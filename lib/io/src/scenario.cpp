@@ -513,9 +513,10 @@ void validate(const ScenarioConfig& c) {
   if (c.evaluation.sample_density_per_m2 > 1e8)
     outOfRange("evaluation.sample_density_per_m2", c.evaluation.sample_density_per_m2,
                "must be at most 1e8 per m² (0.1 mm between samples)");
-  if (c.evaluation.min_samples < 1)
+  // The cap the density has: 5e7 samples hold about 3 GB with their distances and trees.
+  if (c.evaluation.min_samples < 1 || c.evaluation.min_samples > 50000000)
     outOfRange("evaluation.min_samples", static_cast<double>(c.evaluation.min_samples),
-               "must be at least 1");
+               "must be from 1 to 5e7");
   if (c.evaluation.thresholds_m.empty())
     throw std::runtime_error("evaluation.thresholds_mm: give at least one threshold");
   for (double tau : c.evaluation.thresholds_m) positive("evaluation.thresholds_mm", tau * 1000.0);

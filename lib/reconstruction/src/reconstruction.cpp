@@ -71,7 +71,10 @@ void canonicalOrder(scene::TriangleMesh& mesh) {
 
 void checkConfig(const ReconstructionConfig& c) {
   auto bad = [](const std::string& field, double v, const std::string& why) {
-    throw std::invalid_argument("reconstruction." + field + " = " + fixed(v, 6) + ": " + why);
+    // As a user writes it (1e-12, not 0.000000; -1, not -1.000000).
+    std::ostringstream value;
+    value << v;
+    throw std::invalid_argument("reconstruction." + field + " = " + value.str() + ": " + why);
   };
   if (!(c.time_limit_s > 0.0 && c.time_limit_s <= 1e6))
     bad("time_limit_s", c.time_limit_s, "must lie in (0, 1e6] s");
@@ -87,8 +90,9 @@ void checkConfig(const ReconstructionConfig& c) {
     bad("poisson_radius_factor", c.poisson_radius_factor, "must be > 0");
   if (!(c.poisson_distance_factor > 0.0))
     bad("poisson_distance_factor", c.poisson_distance_factor, "must be > 0");
-  if (!std::isfinite(c.trim_distance_m))
-    bad("trim_distance_m", c.trim_distance_m, "must be finite");
+  if (!(std::isfinite(c.trim_distance_m) && c.trim_distance_m >= 0.0))
+    bad("trim_distance_m", c.trim_distance_m,
+        "must be finite and not negative (0: twice the average spacing)");
   if (c.scale_space_iterations < 0)
     bad("scale_space_iterations", c.scale_space_iterations, "must be >= 0");
   if (c.scale_space_neighbors < 3)

@@ -1,6 +1,7 @@
 // The 7-DOF arm: urdfdom -> KDL chain, FK/Jacobian, damped min-norm IK, joint drive model.
 #include "surfmap/robot/arm.hpp"
 
+#include <console_bridge/console.h>
 #include <urdf_model/model.h>
 #include <urdf_parser/urdf_parser.h>
 
@@ -186,12 +187,42 @@ struct ArmKinematics::Impl {
   }
 };
 
+namespace {
+
+// urdfdom says what is wrong through console_bridge, on stderr and over several lines (its own
+// source line included): held here instead, the first error goes into surfmap's one line.
+class UrdfMessages : public console_bridge::OutputHandler {
+ public:
+  UrdfMessages() { console_bridge::useOutputHandler(this); }
+  ~UrdfMessages() override { console_bridge::restorePreviousOutputHandler(); }
+  UrdfMessages(const UrdfMessages&) = delete;
+  UrdfMessages& operator=(const UrdfMessages&) = delete;
+  void log(const std::string& text, console_bridge::LogLevel level, const char*, int) override {
+    if (level >= console_bridge::CONSOLE_BRIDGE_LOG_ERROR && first_error.empty())
+      first_error = text;
+  }
+  std::string first_error;
+};
+
+}  // namespace
+
 ArmKinematics::ArmKinematics(const ArmModelConfig& config) {
   const std::string xml = readFile(config.urdf_path);
-  const urdf::ModelInterfaceSharedPtr model = urdf::parseURDF(xml);
+  urdf::ModelInterfaceSharedPtr model;
+  std::string why;
+  {
+    UrdfMessages messages;
+    model = urdf::parseURDF(xml);
+    why = messages.first_error;
+  }
   if (!model) {
-    throw std::runtime_error("arm URDF '" + config.urdf_path +
-                             "' could not be parsed: check that it is well-formed URDF XML");
+    // One line: the message's own line breaks and surrounding spaces go.
+    for (char& c : why)
+      if (c == '\n' || c == '\r') c = ' ';
+    while (!why.empty() && (why.back() == ' ' || why.back() == '.')) why.pop_back();
+    throw std::runtime_error("arm URDF '" + config.urdf_path + "' could not be parsed" +
+                             (why.empty() ? std::string() : " (" + why + ")") +
+                             ": check that it is well-formed URDF XML");
   }
   std::vector<std::string> names;
   std::vector<double> lo, hi, vel;
