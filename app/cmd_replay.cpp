@@ -91,6 +91,7 @@ void addReplayCommand(CLI::App& app) {
   cmd->add_option("--set", o->set,
                   "Override a config key, e.g. --set reconstruction.method=poisson")
       ->expected(1)
+      ->allow_extra_args(false)  // one value each: a scenario after it is not another --set
       ->take_all();
   cmd->add_option("--out", o->out, "Output folder (default: replay/ beside the log, made unique)")
       ->check(nonEmpty());

@@ -168,6 +168,7 @@ void addRunCommand(CLI::App& app) {
       ->check(nonEmpty());
   cmd->add_option("--set", o->set, "Override a scenario key, e.g. --set controller.mu=0.2")
       ->expected(1)
+      ->allow_extra_args(false)  // one value each: a scenario after it is not another --set
       ->take_all();
   cmd->add_option("--out", o->out, "Run folder (default: runs/<name>-seed<N>, made unique)")
       ->check(nonEmpty());

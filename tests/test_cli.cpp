@@ -232,6 +232,21 @@ TEST(Cli, AFailedRunLeavesNoFolderAboveItsOut) {
 
 // --seed takes every seed the scenario's `seed` does (it stopped at 2^63 - 1), and gives the same
 // run.
+// --set takes one key=value each time: the scenario or log after it is the positional argument,
+// not a --set that is no key=value.
+TEST(Cli, ASetTakesOneValueSoTheScenarioMayFollowIt) {
+  const fs::path d = scratch("set_then_scenario");
+  const Result r = surfmap(
+      "run --set duration_s=1 --set reconstruction.enabled=false "
+      "datasets/scenarios/box.yaml --out '" +
+      (d / "box").string() + "'");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("box (mode paper, seed 1)"), std::string::npos) << r.output;
+  const Result replay = surfmap("replay --set seed=5 '" + (d / "box" / "log.csv").string() +
+                                "' --out '" + (d / "again").string() + "'");
+  EXPECT_EQ(replay.code, 0) << replay.output;
+}
+
 TEST(Cli, TheSeedOptionTakesAnySixtyFourBitSeed) {
   const fs::path d = scratch("seed64");
   const std::string quick = "run --set duration_s=1 --set reconstruction.enabled=false ";
