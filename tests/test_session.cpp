@@ -505,6 +505,22 @@ TEST(Replay, PointsComeFromOriginBeamAndDistance) {
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("unit vector"), std::string::npos) << e.what();
   }
+  // Rows out of time order, and a pass that is not a whole number, are not one session's log.
+  std::vector<std::string> with_pass = session::replayColumns();
+  with_pass.push_back("pass");
+  io::CsvTable back(with_pass), half(with_pass);
+  back.addRow({0.1, 0.1, 0.0, 0.0, 0.5, 1.0, 0.0, 0.0, 0.0});
+  back.addRow({0.0, 0.1, 0.0, 0.0, 0.5, 1.0, 0.0, 0.0, 0.0});
+  half.addRow({0.0, 0.1, 0.0, 0.0, 0.5, 1.0, 0.0, 0.0, 1.5});
+  for (const auto& [table, why] :
+       {std::pair{&back, "row 2: t_s goes back in time"}, {&half, "row 1: pass must be a whole"}}) {
+    try {
+      session::replayLog(*table, "log.csv", cfg, nullptr);
+      ADD_FAILURE() << why;
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find(why), std::string::npos) << e.what();
+    }
+  }
 }
 
 // map.register on barrel_band: 8 passes of the same 120 deg arc, 11 cm of slip drift over 248 s.

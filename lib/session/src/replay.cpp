@@ -50,12 +50,18 @@ ReplayResult replayLog(const io::CsvTable& log, const std::string& log_name,
     const double t = row[static_cast<size_t>(col[0])];
     if (!std::isfinite(t))
       throw std::runtime_error("'" + log_name + "' row " + std::to_string(i + 1) + ": t_s is nan");
-    if (m.rows == 0) t_first = t;
-    t_last = t;
-    ++m.rows;
     if (std::abs(t) > 1e9)
       throw std::runtime_error("'" + log_name + "' row " + std::to_string(i + 1) +
                                ": t_s is out of range");
+    // The rows are a session in time order: the map's batches and the age of its points follow
+    // it, and a log out of order is not one session (two concatenated, or sorted by another
+    // column).
+    if (m.rows > 0 && t < t_last)
+      throw std::runtime_error("'" + log_name + "' row " + std::to_string(i + 1) +
+                               ": t_s goes back in time (logs are in time order)");
+    if (m.rows == 0) t_first = t;
+    t_last = t;
+    ++m.rows;
     // A new controller cycle: the rays gathered so far go into the octree, as in a live run,
     // where the sample taken on a controller tick joins the batch integrated on that tick: a
     // cycle is (k-1, k] controller periods.
@@ -82,9 +88,10 @@ ReplayResult replayLog(const io::CsvTable& log, const std::string& log_name,
       throw std::runtime_error("'" + log_name + "' row " + std::to_string(i + 1) +
                                ": beam_x/y/z is not a unit vector");
     const double pass_value = pass_col >= 0 ? row[static_cast<size_t>(pass_col)] : 0.0;
-    if (std::isfinite(pass_value) && (pass_value < 0.0 || pass_value > 1e6))
+    if (std::isfinite(pass_value) &&
+        (pass_value < 0.0 || pass_value > 1e6 || pass_value != std::floor(pass_value)))
       throw std::runtime_error("'" + log_name + "' row " + std::to_string(i + 1) +
-                               ": pass must lie in [0, 1e6]");
+                               ": pass must be a whole number in [0, 1e6]");
     const int pass = std::isfinite(pass_value) ? static_cast<int>(pass_value) : 0;
     ++m.samples;
     passes.insert(pass);

@@ -229,8 +229,9 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
   if (!(duration <= 36000.0)) {
     // duration_s itself is bounded in io::validate; a path's own length only shows here.
     std::ostringstream m;
-    m << "the path takes " << std::llround(plan.duration())
-      << " s (trajectory.sweep_deg = " << cfg.trajectory.sweep_deg << " at "
+    // Printed as a double: llround of a path beyond 9e18 s (a sweep of 1e300 deg) was negative.
+    m.precision(3);
+    m << "the path takes " << plan.duration() << " s (trajectory.sweep_deg = " << cfg.trajectory.sweep_deg << " at "
       << cfg.trajectory.speed_mps << " m/s, " << cfg.coverage.passes
       << " pass(es)), more than 36000 s: set a smaller sweep, or duration_s";
     throw std::runtime_error(m.str());
