@@ -656,9 +656,25 @@ TEST_F(SurfaceMapFiles, AHeaderDeclaringMorePointsThanTheFileHoldsIsRefused) {
     }
   }
   // The same rows with their true count load, as text and as the binary files a map writes.
-  writeText(path("two.pcd"),
-            "VERSION 0.7\n" + fields + "WIDTH 2\nHEIGHT 1\nPOINTS 2\nDATA ascii\n" + rows);
+  const std::string two = "VERSION 0.7\n" + fields + "WIDTH 2\nHEIGHT 1\nPOINTS 2\nDATA ascii\n";
+  writeText(path("two.pcd"), two + rows);
   EXPECT_EQ(SurfaceMap::load(path("two.pcd"), "", SurfaceMapConfig{}).size(), 2);
+  // PCL read a text cell that is not a number as 0, and a short row as what it had.
+  for (const auto& [data, why] :
+       {std::pair<std::string, std::string>{"0 0 0 0 0 1\nabc 0 0 1 0 1\n",
+                                            "row 2 of the data: 'abc' is not a number"},
+        {"0 0 0 0 0 1\n1 0 0\n",
+         "row 2 of the data holds 3 values where its header's fields "
+         "make 6"},
+        {"0 0 0 0 0 1\n", "declares 2 points and the data hold 1: truncated"}}) {
+    writeText(path("bad.pcd"), two + data);
+    try {
+      SurfaceMap::load(path("bad.pcd"), "", SurfaceMapConfig{});
+      ADD_FAILURE() << why;
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find(why), std::string::npos) << e.what();
+    }
+  }
   std::mt19937 rng(3);
   SurfaceMap map(SurfaceMapConfig{});
   insertAll(map, scanPlane(0.0, 0.1, true, rng, 0.01));

@@ -13,6 +13,7 @@
 #include <cctype>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -147,9 +148,10 @@ void requireExists(const std::string& path) {
 // PCL's readers trust the header's point count and allocate for it before reading a byte (a
 // 4-row PCD declaring 4e8 points took 4 GB and went on), so the header is read here first: the
 // data must have room for the declared points at their smallest (binary: the points' bytes; text:
-// two characters a value, a digit and a separator). "" when they fit or the header is not one
-// this reads (PCL then judges the file); else what is wrong. Compressed PCD data are not judged.
-std::string declaredBeyondFile(const std::string& path, const std::string& ext) {
+// two characters a value, a digit and a separator), and a text PCD's rows are checked (below).
+// "" when all is well or the header is not one this reads (PCL then judges the file); else what
+// is wrong. Compressed PCD data are not judged.
+std::string pointFileProblem(const std::string& path, const std::string& ext) {
   std::ifstream in(path, std::ios::binary);
   std::uintmax_t header_bytes = 0;
   double needed = 0.0, declared = 0.0;
@@ -214,11 +216,39 @@ std::string declaredBeyondFile(const std::string& path, const std::string& ext) 
     }
     if (!ended || !(declared >= 0.0)) return "";
     double per_point = 0.0;
+    int values = 0;
     for (std::size_t i = 0; i < sizes.size(); ++i) {
       const int c = i < counts.size() ? counts[i] : 1;
       per_point += ascii ? 2.0 * c : static_cast<double>(sizes[i]) * c;
+      values += c;
     }
     needed = declared * per_point;
+    if (ascii && needed <= 1e9) {
+      // PCL reads a cell that is not a number as 0 and a short row as what it has: a corrupt
+      // text file loaded as other points. Each row must hold its fields' values, as numbers
+      // (nan included: a point's normal may be unknown).
+      long row = 0;
+      while (std::getline(in, line)) {
+        std::istringstream cells(line);
+        int n = 0;
+        for (std::string cell; cells >> cell; ++n) {
+          char* end = nullptr;
+          std::strtod(cell.c_str(), &end);
+          if (end != cell.c_str() + cell.size())
+            return "row " + std::to_string(row + 1) + " of the data: '" + cell +
+                   "' is not a number";
+        }
+        if (n == 0) continue;
+        if (n != values)
+          return "row " + std::to_string(row + 1) + " of the data holds " + std::to_string(n) +
+                 " values where its header's fields make " + std::to_string(values);
+        ++row;
+      }
+      if (static_cast<double>(row) != declared)
+        return "its header declares " + std::to_string(static_cast<long long>(declared)) +
+               " points and the data hold " + std::to_string(row) + ": truncated or corrupt";
+      return "";
+    }
   }
   std::error_code ec;
   const std::uintmax_t size = std::filesystem::file_size(path, ec);
@@ -232,7 +262,7 @@ std::string declaredBeyondFile(const std::string& path, const std::string& ext) 
 void loadPoints(const std::string& path, SurfaceMap::Impl& m) {
   requireExists(path);
   const std::string ext = lowerExtension(path);
-  if (const std::string why = declaredBeyondFile(path, ext); !why.empty()) fail(path, why);
+  if (const std::string why = pointFileProblem(path, ext); !why.empty()) fail(path, why);
   pcl::PCLPointCloud2 blob;
   int rc = -1;
   try {
