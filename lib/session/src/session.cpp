@@ -379,7 +379,7 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
     }
     if (control::Clock::due(n, div_ctrl)) {
       map.integrate();
-      Eigen::Isometry3d step = Eigen::Isometry3d::Identity();  // this cycle's registration step
+      std::optional<Eigen::Isometry3d> step;  // this cycle's registration step, if one was taken
       if (cfg.registration.enabled) {
         map_sizes.emplace_back(t, map.size());
         while (!map_sizes.empty() && map_sizes.front().first <= t - cfg.registration.min_age_s) {
@@ -431,12 +431,12 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
       // The controller works in the frame the goal goes out in: a step taken this cycle moves
       // the sample, this cycle's hits and the plane fitted around them (made in the frame before).
       std::optional<Eigen::Vector3d> ctl_point = point_W;
-      if (ctl_point) {
-        *ctl_point = step * *ctl_point;
-        for (Eigen::Vector3d& q : cycle_points) q = step * q;
+      if (ctl_point && step) {
+        *ctl_point = *step * *ctl_point;
+        for (Eigen::Vector3d& q : cycle_points) q = *step * q;
         if (local.valid) {
-          local.normal_world = step.linear() * local.normal_world;
-          local.centroid_world = step * local.centroid_world;
+          local.normal_world = step->linear() * local.normal_world;
+          local.centroid_world = *step * local.centroid_world;
           local.plane << local.normal_world, -local.normal_world.dot(local.centroid_world);
         }
       }
