@@ -1,5 +1,5 @@
 # The short benchmark suite, for CI: a few sessions of 8 to 32 simulated seconds, a few seconds
-# wall each (about 10 s for the whole suite on two cores). tests/test_bench.cpp runs it and holds
+# wall each (about 4 s for the whole suite on two cores). tests/test_bench.cpp runs it and holds
 # every metric to short_reference.json within the tolerances stated there; refresh it with
 #   surfmap bench datasets/bench/short.yaml --save-reference datasets/bench/short_reference.json
 # Paths are relative to this file. The format is described in suite.yaml.
