@@ -775,6 +775,13 @@ TEST(MeshIo, AFileNamedForAnotherFormatIsToldWhatItLooksLike) {
   EXPECT_NE(errorOf(stl_as_obj).find("(its content looks like STL, not .obj: rename it part.stl)"),
             std::string::npos)
       << errorOf(stl_as_obj);
+  // A glTF that is neither: assimp answered with another reader's complaint.
+  const std::string glb = (dir.path / "bad.glb").string(), gltf = (dir.path / "bad.gltf").string();
+  std::ofstream(glb) << "\x01\x02 not a glb at all \xff";
+  std::ofstream(gltf) << "garbage, no JSON";
+  EXPECT_NE(errorOf(glb).find("a .glb starts with the bytes 'glTF'"), std::string::npos)
+      << errorOf(glb);
+  EXPECT_NE(errorOf(gltf).find("a .gltf is JSON text"), std::string::npos) << errorOf(gltf);
   // An ASCII STL after spaces is not taken for a binary one cut short; an OFF whose first line is
   // a comment is not taken for an OBJ.
   const std::string spaced = (dir.path / "spaced.stl").string();

@@ -654,6 +654,13 @@ std::string contentHint(const std::string& path) {
     ext_of_content = ".obj";
   }
   const std::string ext = extensionOf(path);
+  // assimp tries its other readers on a glTF it cannot read and answers with theirs ("OBJ:
+  // Invalid face index." for a garbage .glb): say what a glTF starts with instead.
+  if (looks.empty() && ext == ".glb")
+    return " (a .glb starts with the bytes 'glTF' and this one does not: corrupt, or not a glTF)";
+  if (looks.empty() && ext == ".gltf")
+    return " (a .gltf is JSON text, starting with '{', and this one is not: corrupt, or not a "
+           "glTF)";
   if (looks.empty() || ext == ext_of_content || (ext_of_content == ".gltf" && ext == ".glb"))
     return "";
   return " (its content looks like " + looks + ", not " + (ext.empty() ? "no extension" : ext) +
