@@ -1,4 +1,6 @@
 // `surfmap evaluate RECON --truth GT`: reconstruction metrics against a ground-truth mesh.
+#include <unistd.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -16,6 +18,7 @@
 #include "commands.hpp"
 #include "surfmap/evaluation/reconstruction_metrics.hpp"
 #include "surfmap/io/csv.hpp"
+#include "surfmap/io/interrupt.hpp"
 #include "surfmap/io/plot.hpp"
 #include "surfmap/io/run_folder.hpp"
 #include "surfmap/scene/mesh.hpp"
@@ -153,9 +156,27 @@ void writeHistogram(const evaluation::ReconstructionEvaluation& e,
   const std::vector<double> hg = shares(d_gr);
   io::CsvTable table({"distance_mm", "reconstruction_to_truth_pct", "truth_to_reconstruction_pct"});
   for (int i = 0; i < bins; ++i) table.addRow({(i + 0.5) * width * 1e3, hr[i], hg[i]});
-  const bool plots_existed = fs::exists(fs::path(folder) / "plots");
-  fs::create_directories(fs::path(folder) / "plots");
-  writeFile((fs::path(folder) / "plots" / (stem + ".csv")).string(), table.str());
+  // Drawn in a hidden folder beside the image and moved into place only when drawn: a gnuplot
+  // that fails leaves the files of an earlier --force run as they were, and no folder it made.
+  std::vector<fs::path> made;  // folders above the image that were not there, deepest first
+  for (fs::path f = fs::absolute(folder); !fs::exists(f); f = f.parent_path()) made.push_back(f);
+  const fs::path work =
+      fs::path(folder) / (".histogram-" + stem + ".tmp-" + std::to_string(::getpid()));
+  const int slot = io::removeOnInterrupt(work.string());
+  const auto discard = [&] {
+    std::error_code ec;
+    fs::remove_all(work, ec);
+    for (const fs::path& f : made)
+      if (!fs::remove(f, ec)) break;
+    if (slot >= 0) io::forgetOnInterrupt(slot);
+  };
+  try {
+    fs::create_directories(work / "plots");
+    writeFile((work / "plots" / (stem + ".csv")).string(), table.str());
+  } catch (...) {
+    discard();
+    throw;
+  }
 
   std::ostringstream gp;
   gp << "set title 'Distances: reconstruction to truth (accuracy) and truth to reconstruction "
@@ -170,16 +191,26 @@ void writeHistogram(const evaluation::ReconstructionEvaluation& e,
      << " using 'distance_mm':'reconstruction_to_truth_pct' "
      << "with boxes title 'd(r, G)', \\\n     '' using 'distance_mm':'truth_to_reconstruction_pct' "
      << "with boxes title '" << (e.swept ? "d(g, R), swept truth" : "d(g, R)") << "'\n";
-  const io::PlotResult r = io::renderFigures(folder, {io::Figure{stem, gp.str()}});
-  // Asked for by name, a histogram that was not drawn is an error, not a warning, and its data
-  // and script go with it: nothing is left of a command that failed.
+  io::PlotResult r;
+  try {
+    r = io::renderFigures(work.string(), {io::Figure{stem, gp.str()}});
+  } catch (...) {
+    discard();
+    throw;
+  }
+  // Asked for by name, a histogram that was not drawn is an error, not a warning.
   if (r.written.empty()) {
-    std::error_code ec;
-    fs::remove(fs::path(folder) / "plots" / (stem + ".csv"), ec);
-    fs::remove(fs::path(folder) / "plots" / (stem + ".gp"), ec);
-    if (!plots_existed) fs::remove(fs::path(folder) / "plots", ec);
+    discard();
     throw std::runtime_error("--histogram '" + path + "': " + r.warning);
   }
+  std::error_code ec;
+  fs::create_directories(fs::path(folder) / "plots", ec);
+  for (const std::string& name : {stem + ".png", "plots/" + stem + ".csv", "plots/" + stem + ".gp"})
+    if (!ec) fs::rename(work / name, fs::path(folder) / name, ec);
+  const std::string why = ec.message();
+  made.clear();  // drawn: the folders made hold it now
+  discard();
+  if (ec) throw std::runtime_error("--histogram '" + path + "': cannot move it into place: " + why);
 }
 
 void runEvaluate(const EvaluateOptions& opt) {

@@ -4,6 +4,7 @@
 #include <iostream>
 #include <memory>
 #include <optional>
+#include <set>
 #include <stdexcept>
 
 #include "commands.hpp"
@@ -43,8 +44,17 @@ void runReplay(const ReplayOptions& o) {
   // here; taken and written into the replay's config.yaml, it would say it had.
   for (const std::string& a : o.set) {
     const std::string key = a.substr(0, a.find('='));
+    // The map controller's keys (its smoothing, height moves, search, trim and horizon) changed
+    // what the log holds, not how its map is built.
+    static const std::set<std::string> controller_keys = {"map.mu",
+                                                          "map.delta_rad",
+                                                          "map.max_z_shift_m",
+                                                          "map.search_after_s",
+                                                          "map.search_depth_m",
+                                                          "map.max_age_s",
+                                                          "map.range_gain"};
     const bool used = (key.rfind("map.", 0) == 0 && key.rfind("map.initial_", 0) != 0 &&
-                       key.rfind("map.register", 0) != 0) ||
+                       key.rfind("map.register", 0) != 0 && controller_keys.count(key) == 0) ||
                       key.rfind("reconstruction.", 0) == 0 || key.rfind("evaluation.", 0) == 0 ||
                       key.rfind("object.", 0) == 0 || key == "controller.D_g_m" ||
                       key == "controller.rate_hz" || key == "seed";
@@ -52,7 +62,8 @@ void runReplay(const ReplayOptions& o) {
       throw std::runtime_error(
           "--set " + key +
           ": a replay rebuilds the map and its products from the log, and "
-          "uses only map.* (not map.register*, map.initial_*), reconstruction.*, "
+          "uses only the map's own map.* keys (not map.register*, map.initial_* or the map "
+          "controller's), reconstruction.*, "
           "evaluation.*, object.*, controller.D_g_m, controller.rate_hz and "
           "seed");
   }
@@ -67,7 +78,7 @@ void runReplay(const ReplayOptions& o) {
     truth = session::truthMesh(cfg);
   const std::string out =
       o.out.empty() ? io::uniqueFolder((fs::path(o.log).parent_path() / "replay").string()) : o.out;
-  std::cout << session::replay(o.log, cfg, truth, out, o.force);
+  std::cout << session::replay(o.log, cfg, truth, out, o.force, o.truth);
   if (!truth) std::cout << "note: no truth mesh (give --truth or --config): nothing was scored\n";
 }
 

@@ -9,6 +9,7 @@
 #include <cctype>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -201,13 +202,22 @@ TEST(Cli, ReplayRebuildsTheRunFromItsLog) {
            {"'" + (d / "run" / "log.csv").string() + "' --set controller.mu=0.5",
             "--set controller.mu: a replay rebuilds the map and its products from the log"},
            {"'" + (d / "run" / "log.csv").string() + "' --set map.register=true",
-            "--set map.register: a replay"}}) {
+            "--set map.register: a replay"},
+           {"'" + (d / "run" / "log.csv").string() + "' --set map.max_age_s=0",
+            "--set map.max_age_s: a replay"}}) {
     const Result bad = surfmap("replay " + args + " --out '" + (d / "bad").string() + "'");
     EXPECT_NE(bad.code, 0) << args;
     EXPECT_EQ(lines(bad.output), 1) << args << "\n" << bad.output;
     EXPECT_NE(bad.output.find(needle), std::string::npos) << args << "\n" << bad.output;
     EXPECT_FALSE(fs::exists(d / "bad")) << args;
   }
+  // The truth given is an input too: --force onto its folder would delete it.
+  const std::string truth = (d / "run" / "replay" / "mesh.ply").string();
+  ASSERT_TRUE(fs::exists(truth));
+  expectOneLineError("replay '" + (d / "run" / "log.csv").string() + "' --truth '" + truth +
+                         "' --force --out '" + (d / "run" / "replay").string() + "'",
+                     "holds this command's input '" + truth + "'");
+  EXPECT_TRUE(fs::exists(truth));
 }
 
 TEST(Cli, BadMeshFiles) {
@@ -802,6 +812,25 @@ TEST(Cli, EvaluateIdenticalMeshesScoresOne) {
                      "--histogram's data '" + data + "' is also --json; give each its own file");
   expectOneLineError(again + "--json '" + k + "' --histogram '" + k + "'", "is also --json");
   EXPECT_FALSE(fs::exists(k));
+  // A gnuplot that fails leaves an earlier --force run's histogram as it was.
+  {
+    const std::string h = (d / "h.png").string();
+    const std::string png = readText(h), csv = readText(d / "plots" / "h.csv");
+    const fs::path bin = d / "failing_gnuplot";
+    fs::create_directories(bin);
+    std::ofstream(bin / "gnuplot") << "#!/bin/sh\nexit 1\n";
+    fs::permissions(bin / "gnuplot", fs::perms::owner_all);
+    const std::string path = std::getenv("PATH") ? std::getenv("PATH") : "/usr/bin:/bin";
+    setenv("PATH", (bin.string() + ":" + path).c_str(), 1);
+    const Result failed = surfmap(again + "--force --histogram '" + h + "'");
+    setenv("PATH", path.c_str(), 1);
+    EXPECT_NE(failed.code, 0) << failed.output;
+    EXPECT_EQ(readText(h), png);
+    EXPECT_EQ(readText(d / "plots" / "h.csv"), csv);
+    for (const auto& entry : fs::directory_iterator(d))
+      EXPECT_EQ(entry.path().filename().string().rfind(".histogram", 0), std::string::npos)
+          << entry.path();
+  }
   // A quote in the name is part of the name: it ended gnuplot's string, and what followed ran.
   const std::string odd = (d / "x'; system('touch pwned'); y='.png").string();
   const Result quoted = surfmap(again + "--histogram \"" + odd + "\"");

@@ -274,9 +274,10 @@ TEST(RunFolder, ForceSparesForeignFilesAndTheCommandsInputs) {
   // A run folder with its figures' scripts and a replay inside is surfmap's ...
   fs::create_directories(d / "run" / "plots");
   fs::create_directories(d / "run" / "replay-2");
+  fs::create_directories(d / "run" / ".replay-3.tmp-4242");  // left by a killed replay
   for (const char* f : {"config.yaml", "metrics.json", "log.csv", "fig5_distance.png", "mesh.obj",
-                        "mesh.mtl", "plots/fig5_distance.gp", "replay-2/config.yaml",
-                        "replay-2/metrics.json", "replay-2/map.bt"})
+                        "mesh.mtl", "points_mesh.ply", "plots/fig5_distance.gp",
+                        "replay-2/config.yaml", "replay-2/metrics.json", "replay-2/map.bt"})
     std::ofstream(d / "run" / f) << "x";
   EXPECT_EQ(message((d / "run").string(), true, {}), "");
   // ... unless something else is in there, even in the replay.

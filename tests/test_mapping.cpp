@@ -659,6 +659,15 @@ TEST_F(SurfaceMapFiles, AHeaderDeclaringMorePointsThanTheFileHoldsIsRefused) {
   const std::string two = "VERSION 0.7\n" + fields + "WIDTH 2\nHEIGHT 1\nPOINTS 2\nDATA ascii\n";
   writeText(path("two.pcd"), two + rows);
   EXPECT_EQ(SurfaceMap::load(path("two.pcd"), "", SurfaceMapConfig{}).size(), 2);
+  // What follows the declared rows is not read (PCL stops there too); single-digit values with
+  // no line end after the last are the fewest bytes a text file can hold.
+  writeText(path("trailing.pcd"), two + rows + "# made by hand\n1 2 3\n");
+  EXPECT_EQ(SurfaceMap::load(path("trailing.pcd"), "", SurfaceMapConfig{}).size(), 2);
+  writeText(path("tight.ply"),
+            "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\n"
+            "property float z\nproperty float origin_x\nproperty float origin_y\nproperty float "
+            "origin_z\nend_header\n0 0 0 0 0 1\n1 0 0 1 0 1");
+  EXPECT_EQ(SurfaceMap::load(path("tight.ply"), "", SurfaceMapConfig{}).size(), 2);
   // PCL read a text cell that is not a number as 0, and a short row as what it had.
   for (const auto& [data, why] :
        {std::pair<std::string, std::string>{"0 0 0 0 0 1\nabc 0 0 1 0 1\n",

@@ -534,8 +534,8 @@ TEST(Registration, PassesLandOnTheMapInsteadOfBesideIt) {
   };
   const auto off = band({});
   const auto on = band({"map.register=true"});
-  // Measured, seed 1: world points 15.42 mm off the drum on average without, 12.27 mm with; 67
-  // corrections taken of 164 tried, the taken ones' point-to-plane RMS 2.40 -> 0.73 mm on
+  // Measured, seed 1: world points 15.42 mm off the drum on average without, 12.46 mm with; 71
+  // corrections taken of 160 tried, the taken ones' point-to-plane RMS 2.52 -> 0.77 mm on
   // average. Seeds 3, 4 and 6 gain, 2 and 5 barely move (README, Registration).
   EXPECT_EQ(off.registration_updates, 0);
   EXPECT_GT(on.registration_updates, 50);

@@ -28,11 +28,13 @@ fs::path normalised(const std::string& p) {
 }
 
 // What a run, a replay or a bench writes in its folder (session::run, session::replay,
-// session::writeBench; the mesh in any reconstruction format with the .mtl or .bin beside it).
+// session::writeBench; the mesh in any reconstruction format with the .mtl or .bin beside it),
+// and what `surfmap reconstruct` writes beside a run's points by default (points_mesh.*).
 bool writtenBySurfmap(const std::string& name) {
   static const std::regex names(
       R"((config\.yaml|log\.csv|metrics\.json|points\.(ply|pcd)|swept\.ply|map\.bt|section\.csv)"
-      R"(|mesh\.(ply|obj|mtl|stl|off|gltf|glb|bin)|mesh_error\.ply|fig[0-9]+_[a-z_]+\.(png|svg))"
+      R"(|(points_)?mesh\.(ply|obj|mtl|stl|off|gltf|glb|bin)|mesh_error\.ply)"
+      R"(|fig[0-9]+_[a-z_]+\.(png|svg))"
       R"(|bench\.(md|csv|json)))");
   return std::regex_match(name, names);
 }
@@ -56,8 +58,11 @@ std::string notARunFolder(const fs::path& p) {
             !(f.path().extension() == ".gp" || f.path().extension() == ".csv"))
           return foreign("plots/" + f.path().filename().string());
     } else if (e.is_directory()) {
-      // A replay's default folder is replay (replay-2, ...) inside the run it replays.
-      static const std::regex replay(R"(replay(-[0-9]+)?)");
+      // A replay's default folder is replay (replay-2, ...) inside the run it replays; a hidden
+      // .replay*.tmp-PID is one a killed replay left (a signal it could catch removes it).
+      static const std::regex replay(R"(replay(-[0-9]+)?)"),
+          left(R"(\.replay(-[0-9]+)?\.tmp-[0-9]+)");
+      if (std::regex_match(name, left)) continue;
       if (!std::regex_match(name, replay)) return foreign(name + "/");
       const std::string inner = notARunFolder(e.path());
       if (!inner.empty()) return name + "/: " + inner;

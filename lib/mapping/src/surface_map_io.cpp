@@ -165,6 +165,7 @@ std::string pointFileProblem(const std::string& path, const std::string& ext) {
     return 0;
   };
   std::string line;
+  bool text = false;  // the data are text
   if (ext == ".ply") {
     bool ascii = false, ended = false;
     double count = 0.0, per_item = 0.0;
@@ -194,6 +195,7 @@ std::string pointFileProblem(const std::string& path, const std::string& ext) {
       }
     }
     if (!ended) return "";
+    text = ascii;
   } else if (ext == ".pcd") {
     std::vector<int> sizes, counts;
     bool ended = false, ascii = false;
@@ -223,12 +225,14 @@ std::string pointFileProblem(const std::string& path, const std::string& ext) {
       values += c;
     }
     needed = declared * per_point;
+    text = ascii;
     if (ascii && needed <= 1e9) {
       // PCL reads a cell that is not a number as 0 and a short row as what it has: a corrupt
       // text file loaded as other points. Each row must hold its fields' values, as numbers
       // (nan included: a point's normal may be unknown).
       long row = 0;
-      while (std::getline(in, line)) {
+      // PCL reads the declared rows and no further: what follows them is not judged.
+      while (static_cast<double>(row) < declared && std::getline(in, line)) {
         std::istringstream cells(line);
         int n = 0;
         for (std::string cell; cells >> cell; ++n) {
@@ -250,6 +254,8 @@ std::string pointFileProblem(const std::string& path, const std::string& ext) {
       return "";
     }
   }
+  // As text the last value needs no separator after it.
+  if (text && needed > 0.0) needed -= 1.0;
   std::error_code ec;
   const std::uintmax_t size = std::filesystem::file_size(path, ec);
   if (ec || !(needed > static_cast<double>(size - std::min(size, header_bytes)))) return "";

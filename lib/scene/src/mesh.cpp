@@ -292,11 +292,21 @@ bool readAsOff(const aiScene* scene) {
 std::string offIndexError(const std::string& path, bool require_magic = false) {
   std::ifstream in(path, std::ios::binary);
   if (require_magic) {
-    // Only an OFF file is read whole: its magic comes within the first lines.
+    // Only an OFF file is read whole: its first word, after comment lines, is its magic.
     std::string head(4096, '\0');
     in.read(head.data(), static_cast<std::streamsize>(head.size()));
     head.resize(static_cast<std::size_t>(in.gcount()));
-    if (head.find("OFF") == std::string::npos) return "";
+    std::size_t at = head.rfind("\xEF\xBB\xBF", 0) == 0 ? 3 : 0;
+    while (true) {
+      at = head.find_first_not_of(" \t\r\n", at);
+      if (at == std::string::npos || head[at] != '#') break;
+      at = head.find('\n', at);
+    }
+    if (at == std::string::npos) return "";
+    if (head.compare(at, 2, "ST") == 0) at += 2;
+    for (const char prefix : {'C', 'N', '4', 'n'})
+      if (at < head.size() && head[at] == prefix) ++at;
+    if (head.compare(at, 3, "OFF") != 0) return "";
     in.clear();
     in.seekg(0);
   }

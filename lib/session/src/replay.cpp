@@ -174,12 +174,12 @@ std::string replayJson(const std::string& log_path, const io::ScenarioConfig& cf
 
 std::string replay(const std::string& log_path, const io::ScenarioConfig& cfg,
                    const std::optional<scene::TriangleMesh>& truth_world,
-                   const std::string& out_dir, bool overwrite) {
+                   const std::string& out_dir, bool overwrite, const std::string& truth_path) {
   io::validate(cfg);
   const io::CsvTable log = io::readCsv(log_path);
   // The log (and the scenario and mesh it is scored with) must outlive a --force onto its folder.
-  std::vector<std::string> inputs = {log_path, cfg.source_path};
-  if (truth_world && !cfg.object.mesh.empty())
+  std::vector<std::string> inputs = {log_path, cfg.source_path, truth_path};
+  if (truth_world && truth_path.empty() && !cfg.object.mesh.empty())
     inputs.push_back(io::resolvePath(cfg, cfg.object.mesh));
   io::RunFolder folder(out_dir, overwrite, inputs);
   const scene::TriangleMesh* truth = truth_world ? &*truth_world : nullptr;

@@ -230,8 +230,11 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
     // duration_s itself is bounded in io::validate; a path's own length only shows here.
     std::ostringstream m;
     // Printed as a double: llround of a path beyond 9e18 s (a sweep of 1e300 deg) was negative.
-    m.precision(3);
-    m << "the path takes " << plan.duration() << " s (trajectory.sweep_deg = " << cfg.trajectory.sweep_deg << " at "
+    std::ostringstream takes;
+    takes.precision(3);
+    takes << plan.duration();
+    m << "the path takes " << takes.str()
+      << " s (trajectory.sweep_deg = " << cfg.trajectory.sweep_deg << " at "
       << cfg.trajectory.speed_mps << " m/s, " << cfg.coverage.passes
       << " pass(es)), more than 36000 s: set a smaller sweep, or duration_s";
     throw std::runtime_error(m.str());
@@ -290,6 +293,10 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
   Eigen::Vector2d last_world_point(kNaN, kNaN);
   // The latest 3-D surface point and detector position, from measurements only.
   std::optional<Eigen::Vector3d> point_W, origin_W;
+  // The same in the map frame as it is now: point_W and origin_W stay as the map and the log hold
+  // them, these move with each registration step, so the controller never steers from a point
+  // in the frame before (after a step, until the next sample, or while returns have stopped).
+  std::optional<Eigen::Vector3d> ctl_point, ctl_origin;
   // Scan-to-map registration: the map frame is the odometry frame corrected by T_map_odom; the
   // recent samples (map frame) are aligned to the map's older points every registration.every_s.
   Eigen::Isometry3d T_map_odom = Eigen::Isometry3d::Identity();
@@ -301,9 +308,10 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
   double yaw_map_odom = 0.0;  // the map frame's turn from the odometry frame
   double next_registration_t = cfg.registration.every_s;
   double reg_before_sum = 0.0, reg_after_sum = 0.0;
-  // When the map frame last moved (a registration step): the points before are in the frame
-  // before, off the later ones by the step, so the map controller's queries leave them out.
-  double frame_since_t = -std::numeric_limits<double>::infinity();
+  // When the map frame last moved (a registration step): the points measured until then, the
+  // one on that tick included, are in the frame before, off the later ones by the step, so the
+  // map controller's queries leave them out.
+  double frame_moved_t = -std::numeric_limits<double>::infinity();
   int reg_updates = 0, reg_attempts = 0;
   mapping::LocalSurface local;
   double source = kSourceHold;
@@ -365,6 +373,8 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
         origin_W =
             T_map_odom * (T_W_hand.translation() + cfg.sensor.length_m * T_W_hand.linear().col(0));
         point_W = *origin_W + D * beam_W;
+        ctl_point = point_W;
+        ctl_origin = origin_W;
         if (map_mode) cycle_points.push_back(*point_W);
         if (map.insert({*point_W, *origin_W, t, plan.pass(t)})) {
           swept.push_back(reading.true_hit->point_world);
@@ -410,10 +420,9 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
             for (auto& r : recent) r.second = a.correction * r.second;
             map_ctl.correctFrame(a.correction);
             // The latest sample stays as the map holds it (and as the log writes it); the
-            // correction places the next one. This cycle's goal is made from it, so the
-            // controller gets it moved by `step` below.
+            // correction places the next one. The controller's copies move by `step` below,
+            // after this cycle's query, which is made in the frame before.
             ++reg_updates;
-            frame_since_t = t;
             reg_before_sum += a.rms_before_m;
             reg_after_sum += a.rms_after_m;
           }
@@ -423,16 +432,20 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
       const double z_target = home_z_world + plan.zOffset(t);
       z_target_now = z_target;
       // Recent points only, of the current frame: older ones carry the odometry's drift since
-      // (map.max_age_s). The point is the latest sample as the map holds it.
+      // (map.max_age_s), and those measured up to the last step are in the frame before it.
       const double max_age = cfg.map_control.max_age_s;
-      const double newer_than = std::max(
-          frame_since_t, max_age > 0.0 ? t - max_age : -std::numeric_limits<double>::infinity());
-      local = point_W ? map.query(*point_W, *origin_W, newer_than) : mapping::LocalSurface{};
-      // The controller works in the frame the goal goes out in: a step taken this cycle moves
-      // the sample, this cycle's hits and the plane fitted around them (made in the frame before).
-      std::optional<Eigen::Vector3d> ctl_point = point_W;
-      if (ctl_point && step) {
-        *ctl_point = *step * *ctl_point;
+      const double inf = std::numeric_limits<double>::infinity();
+      const double newer_than =
+          std::max(std::isinf(frame_moved_t) ? -inf : std::nextafter(frame_moved_t, inf),
+                   max_age > 0.0 ? t - max_age : -inf);
+      local = ctl_point ? map.query(*ctl_point, *ctl_origin, newer_than) : mapping::LocalSurface{};
+      // A step taken this cycle: the query above was made in the frame before, among the points
+      // of that frame; the controller works in the frame the goal goes out in, so the point, this
+      // cycle's hits and the plane move by the step, and the frame's points start after now.
+      if (step) {
+        frame_moved_t = t;
+        if (ctl_point) *ctl_point = *step * *ctl_point;
+        if (ctl_origin) *ctl_origin = *step * *ctl_origin;
         for (Eigen::Vector3d& q : cycle_points) q = *step * q;
         if (local.valid) {
           local.normal_world = step->linear() * local.normal_world;
