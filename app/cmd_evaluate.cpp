@@ -216,6 +216,11 @@ void writeHistogram(const evaluation::ReconstructionEvaluation& e,
 void runEvaluate(const EvaluateOptions& opt) {
   // Checked before the work, so a typo costs no wait.
   if (opt.thresholds_mm.empty()) throw std::runtime_error("--thresholds: give at least one value");
+  for (std::size_t i = 0; i < opt.thresholds_mm.size(); ++i)
+    for (std::size_t j = 0; j < i; ++j)
+      if (opt.thresholds_mm[i] == opt.thresholds_mm[j])
+        throw std::runtime_error("--thresholds: " + fixed(opt.thresholds_mm[i], 2) +
+                                 " mm is listed twice; give each once");
   if (!opt.histogram.empty() && !io::gnuplotAvailable())
     throw std::runtime_error("--histogram '" + opt.histogram +
                              "': gnuplot is not installed (scripts/install-deps.sh installs it)");

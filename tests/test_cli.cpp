@@ -845,6 +845,7 @@ TEST(Cli, EvaluateIdenticalMeshesScoresOne) {
         std::string("evaluate /nonexistent/r.ply --truth meshes/barrel.ply"),
         std::string("evaluate meshes/barrel.ply --truth meshes/barrel.ply --density -1"),
         std::string("evaluate meshes/barrel.ply --truth meshes/barrel.ply --thresholds 1,x"),
+        std::string("evaluate meshes/barrel.ply --truth meshes/barrel.ply --thresholds 2,1,2"),
         std::string("evaluate meshes/barrel.ply --truth meshes/barrel.ply --seed -3"),
         std::string("evaluate meshes/barrel.ply --truth meshes/barrel.ply --histogram h.jpg"),
         std::string("evaluate meshes/barrel.ply")}) {

@@ -129,6 +129,7 @@ TEST(Scenario, ValuesOutOfRangeNameTheirKey) {
       {"map.search_depth_m=-0.01", "map.search_depth_m"},
       {"map.max_age_s=-1", "map.max_age_s"},
       {"object.scale=1e300", "object.scale"},
+      {"evaluation.thresholds_mm=[2, 1, 2]", "evaluation.thresholds_mm"},
       {"evaluation.min_samples=999999999999", "evaluation.min_samples"},
       {"reconstruction.trim_distance_m=-1", "reconstruction.trim_distance_m"},
       {"object.position_m=[0, 1e300, 0]", "object.position_m"},
@@ -201,9 +202,34 @@ TEST(Scenario, AnglesAndNumbersReadBackBitForBit) {
   io::ScenarioConfig c;
   EXPECT_NE(errorOf([&] { io::applyOverrides(c, {"object.scale=.inf"}); }).find("finite"),
             std::string::npos);
+  // A whole number beyond an int is out of range, not "not an integer".
+  EXPECT_NE(errorOf([&] {
+              io::applyOverrides(c, {"controller.M=2147483648"});
+            }).find("expected an integer from -2147483648 to 2147483647, got '2147483648'"),
+            std::string::npos);
+  EXPECT_NE(errorOf([&] {
+              io::applyOverrides(c, {"controller.M=2.5"});
+            }).find("expected an integer, got '2.5'"),
+            std::string::npos);
   EXPECT_NE(errorOf([&] {
               io::applyOverrides(c, {"object.position_m=[0, .nan, 0]"});
             }).find("object.position_m"),
+            std::string::npos);
+}
+
+// What a spreadsheet or a hand writes: a byte order mark, spaces around the names. A name given
+// twice is refused: the later column would be read under the earlier one's name.
+TEST(Csv, ReadsASpreadsheetsHeaderAndRefusesANameTwice) {
+  const fs::path d = scratch("csv");
+  std::ofstream(d / "bom.csv") << "\xEF\xBB\xBFt_s, D_m\n0,0.1\n";
+  const io::CsvTable t = io::readCsv((d / "bom.csv").string());
+  EXPECT_EQ(t.columnIndex("t_s"), 0);
+  EXPECT_EQ(t.columnIndex("D_m"), 1);
+  EXPECT_DOUBLE_EQ(t.row(0)[1], 0.1);
+  std::ofstream(d / "twice.csv") << "t_s,beam_x,beam_x\n0,1,0\n";
+  EXPECT_NE(errorOf([&] {
+              io::readCsv((d / "twice.csv").string());
+            }).find("names column 'beam_x' twice (columns 2 and 3)"),
             std::string::npos);
 }
 

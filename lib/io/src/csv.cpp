@@ -47,7 +47,23 @@ CsvTable readCsv(const std::string& path) {
   if (!std::getline(in, line) || splitFields(line).empty() ||
       line.find_first_not_of(" \r") == std::string::npos)
     throw std::runtime_error("'" + path + "' is empty: a CSV needs a header row");
-  CsvTable table(splitFields(line));
+  // A spreadsheet's UTF-8 export starts with a byte order mark, which would be the first
+  // column's name ("\xEF\xBB\xBFt_s", shown as "has no column t_s").
+  if (line.rfind("\xEF\xBB\xBF", 0) == 0) line.erase(0, 3);
+  std::vector<std::string> names = splitFields(line);
+  // Names as the columns are looked up by: without the spaces a hand-made header puts around them.
+  for (std::string& name : names) {
+    const auto first = name.find_first_not_of(" \t");
+    const auto last = name.find_last_not_of(" \t");
+    name = first == std::string::npos ? std::string() : name.substr(first, last - first + 1);
+  }
+  for (size_t i = 0; i < names.size(); ++i)
+    for (size_t j = 0; j < i; ++j)
+      if (!names[i].empty() && names[i] == names[j])
+        throw std::runtime_error("'" + path + "': the header names column '" + names[i] +
+                                 "' twice (columns " + std::to_string(j + 1) + " and " +
+                                 std::to_string(i + 1) + "): keep one");
+  CsvTable table(std::move(names));
   const size_t n = table.columns().size();
   std::vector<double> row(n);
   for (int number = 2; std::getline(in, line); ++number) {

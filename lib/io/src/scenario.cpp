@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <limits>
 #include <map>
 #include <set>
 #include <sstream>
@@ -64,7 +65,21 @@ Field num(std::string key, double& f) {
   return {std::move(key), [&f](const YAML::Node& n) { f = finiteNumber(n); },
           [&f] { return number(f); }};
 }
-Field integer(std::string key, int& f) { return bindScalar(std::move(key), f, "an integer"); }
+// A whole number that an int holds: beyond it yaml-cpp's "not an integer" would be the wrong
+// reason, so the range is named.
+Field integer(std::string key, int& f) {
+  return {std::move(key),
+          [&f](const YAML::Node& n) {
+            const long long v = scalar<long long>(n, "an integer");
+            if (v < std::numeric_limits<int>::min() || v > std::numeric_limits<int>::max())
+              throw std::runtime_error("expected an integer from " +
+                                       std::to_string(std::numeric_limits<int>::min()) + " to " +
+                                       std::to_string(std::numeric_limits<int>::max()) + ", got '" +
+                                       n.Scalar() + "'");
+            f = static_cast<int>(v);
+          },
+          [&f] { return YAML::Node(f); }};
+}
 Field flag(std::string key, bool& f) { return bindScalar(std::move(key), f, "true or false"); }
 Field text(std::string key, std::string& f) { return bindScalar(std::move(key), f, "a string"); }
 
@@ -520,6 +535,11 @@ void validate(const ScenarioConfig& c) {
   if (c.evaluation.thresholds_m.empty())
     throw std::runtime_error("evaluation.thresholds_mm: give at least one threshold");
   for (double tau : c.evaluation.thresholds_m) positive("evaluation.thresholds_mm", tau * 1000.0);
+  for (std::size_t i = 0; i < c.evaluation.thresholds_m.size(); ++i)
+    for (std::size_t j = 0; j < i; ++j)
+      if (c.evaluation.thresholds_m[i] == c.evaluation.thresholds_m[j])
+        outOfRange("evaluation.thresholds_mm", c.evaluation.thresholds_m[i] * 1000.0,
+                   "is listed twice; give each once");
   positive("evaluation.swept_radius_m", c.evaluation.swept_radius_m);
   positive("evaluation.swept_min_spread_m", c.evaluation.swept_min_spread_m);
   if (c.evaluation.swept_local_hull &&
