@@ -467,5 +467,9 @@ TEST(ReconstructionMetrics, PointFiles) {
   EXPECT_NE(error("1,2,3\na,b,c\n").find("row 3: 'a' is not a number"), std::string::npos);
   EXPECT_NE(error("a,2\n").find("row 2: 'a' is not a number"), std::string::npos);
   EXPECT_NE(error("1,2\n").find("row 2 is short"), std::string::npos);
+  // nan is a row without a point (a dropout); inf was dropped with it, silently.
+  EXPECT_NE(error("1,2,3\n1,inf,3\n").find("row 3 holds an infinite coordinate"),
+            std::string::npos);
+  EXPECT_EQ(error("1,2,3\nnan,nan,nan\n"), "no error");
   std::filesystem::remove_all(dir);
 }

@@ -341,9 +341,13 @@ scene::TriangleMesh loadCsvPoints(const std::string& path, bool true_hits_first,
       if (col < 0 || c >= cells.size() || cells[c].empty()) return std::nan("");
       return number(col);
     };
+    // nan is a row without a point (a log's dropout); an infinite coordinate is no point at all.
     const auto point = [&](const std::array<int, 3>& c) {
       Eigen::Vector3d p;
       for (int k = 0; k < 3; ++k) p[k] = number(c[static_cast<std::size_t>(k)]);  // x, y, z
+      if (p.array().isInf().any())
+        throw std::runtime_error("point file '" + path + "' row " + std::to_string(row) +
+                                 " holds an infinite coordinate");
       return p;
     };
     if (present(measured)) {
