@@ -1,6 +1,7 @@
 // surfmap: simulated sensor-based surface following, mapping and reconstruction.
 #include <algorithm>
 #include <cctype>
+#include <cstdio>
 #include <exception>
 #include <iostream>
 #include <string>
@@ -32,6 +33,28 @@ std::pair<std::string, std::string> unknownOption(const CLI::App& command, int a
     return {word, surfmap::io::nearestNames(word, names, 2)};
   }
   return {};
+}
+
+// The error as one line whatever it quotes: a line end or another control character inside a
+// file name or a YAML value would split it or drive the terminal, so they are written escaped.
+std::string oneLine(const std::string& text) {
+  std::string out;
+  for (const char c : text) {
+    const auto u = static_cast<unsigned char>(c);
+    if (c == '\n')
+      out += "\\n";
+    else if (c == '\r')
+      out += "\\r";
+    else if (c == '\t')
+      out += ' ';
+    else if (u < 0x20 || u == 0x7f) {
+      char hex[8];
+      std::snprintf(hex, sizeof hex, "\\x%02x", u);
+      out += hex;
+    } else
+      out += c;
+  }
+  return out;
 }
 
 }  // namespace
@@ -96,15 +119,15 @@ int main(int argc, char** argv) {
         hint = " ('" + word + "' is not an option of " + first +
                (guess.empty() ? std::string(")") : "; " + guess + ")");
     }
-    std::cerr << "surfmap: error: " << e.what() << hint << "\n";
+    std::cerr << "surfmap: error: " << oneLine(e.what() + hint) << "\n";
     // CLI11's own statuses (105, 106, 109, ...) differ by kind of parse error; one for all.
     return surfmap::app::kExitUsage;
   } catch (const surfmap::app::CommandFailure& e) {
-    std::cerr << "surfmap: error: " << e.what() << "\n";
+    std::cerr << "surfmap: error: " << oneLine(e.what()) << "\n";
     return e.status();
   } catch (const std::exception& e) {
     // Every user error (file, config key, value, option) ends here as one line.
-    std::cerr << "surfmap: error: " << e.what() << "\n";
+    std::cerr << "surfmap: error: " << oneLine(e.what()) << "\n";
     return surfmap::app::kExitError;
   }
   return surfmap::app::kExitOk;

@@ -257,6 +257,15 @@ TEST(Cli, ASetTakesOneValueSoTheScenarioMayFollowIt) {
   EXPECT_EQ(replay.code, 0) << replay.output;
 }
 
+// A line end in what an error quotes (a YAML value, a file name) is written escaped: the error
+// stays one line.
+TEST(Cli, AnErrorQuotingALineEndStaysOneLine) {
+  const fs::path d = scratch("line_end");
+  std::ofstream(d / "nl.yaml") << "seed: \"x\\ny\"\n";
+  expectOneLineError("run '" + (d / "nl.yaml").string() + "' --out '" + (d / "o").string() + "'",
+                     "got 'x\\ny'");
+}
+
 TEST(Cli, TheSeedOptionTakesAnySixtyFourBitSeed) {
   const fs::path d = scratch("seed64");
   const std::string quick = "run --set duration_s=1 --set reconstruction.enabled=false ";

@@ -66,6 +66,22 @@ TEST(Scenario, AKeyGivenTwiceIsAnError) {
       std::string::npos);
 }
 
+// A section given a value is not a misspelt key; a second YAML document would be ignored.
+TEST(Scenario, ASectionGivenAValueOrASecondDocumentIsNamed) {
+  const fs::path d = scratch("sections");
+  const std::string section = writeFile(d / "section.yaml", "controller: 5\n");
+  EXPECT_NE(errorOf([&] {
+              io::loadScenario(section);
+            }).find("section.yaml: controller is a section, not a value: give its keys"),
+            std::string::npos);
+  const std::string two = writeFile(d / "two.yaml", "seed: 2\n---\nseed: 3\n");
+  EXPECT_NE(errorOf([&] {
+              io::loadScenario(two);
+            }).find("two.yaml: holds 2 YAML documents (separated by ---); a scenario is one"),
+            std::string::npos);
+  EXPECT_EQ(io::loadScenario(writeFile(d / "one.yaml", "seed: 2\n---\n")).seed, 2u);
+}
+
 TEST(Scenario, WrongTypeAndBadYaml) {
   const fs::path d = scratch("types");
   const std::string f1 = writeFile(d / "a.yaml", "controller:\n  M: ten\n");

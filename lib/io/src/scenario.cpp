@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -297,12 +298,38 @@ void setKey(ScenarioConfig& c, const std::string& where, const std::string& key,
     }
     return;
   }
+  // A section given a value (`controller: 5`) is not a misspelt key.
+  std::vector<std::string> inside;
+  for (const std::string& k : scenarioKeys())
+    if (k.rfind(key + ".", 0) == 0) inside.push_back(k);
+  if (!inside.empty())
+    throw std::runtime_error(where + ": " + key + " is a section, not a value: give its keys (" +
+                             inside.front() + (inside.size() > 1 ? ", ..." : "") +
+                             "; see `surfmap run --list-keys`)");
   // A typo gets the nearest keys: a quarter of the key's letters, at least 2, may differ.
   const std::string near =
       nearestNames(key, scenarioKeys(), std::max<std::size_t>(2, key.size() / 4));
   throw std::runtime_error(where + ": unknown key '" + key + "' (" +
                            (near.empty() ? "" : "did you mean " + near + "? ") +
                            "see `surfmap run --list-keys`)");
+}
+
+// A scenario file's one YAML document: a second one after `---` would be ignored.
+YAML::Node loadOneDocument(const std::string& path) {
+  std::vector<YAML::Node> documents;
+  try {
+    documents = YAML::LoadAllFromFile(path);
+  } catch (const YAML::Exception& e) {
+    throw std::runtime_error(path + ": not valid YAML: " + e.what());
+  }
+  // An empty one (a trailing ---) holds nothing to ignore.
+  documents.erase(std::remove_if(documents.begin(), documents.end(),
+                                 [](const YAML::Node& d) { return d.IsNull(); }),
+                  documents.end());
+  if (documents.size() > 1)
+    throw std::runtime_error(path + ": holds " + std::to_string(documents.size()) +
+                             " YAML documents (separated by ---); a scenario is one");
+  return documents.empty() ? YAML::Node() : documents.front();
 }
 
 [[noreturn]] void outOfRange(const std::string& key, double v, const std::string& rule) {
@@ -337,12 +364,7 @@ ScenarioConfig::ScenarioConfig() {
 ScenarioConfig loadScenario(const std::string& path) {
   if (!fs::exists(path)) throw std::runtime_error("scenario file '" + path + "' does not exist");
   if (!fs::is_regular_file(path)) throw std::runtime_error("scenario '" + path + "' is not a file");
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(path);
-  } catch (const YAML::Exception& e) {
-    throw std::runtime_error(path + ": not valid YAML: " + e.what());
-  }
+  const YAML::Node root = loadOneDocument(path);
   ScenarioConfig c;
   c.source_path = fs::absolute(path).lexically_normal().string();
   if (root.IsNull()) return c;
@@ -361,12 +383,7 @@ ScenarioConfig loadScenario(const std::string& path) {
 ScenarioConfig loadObjectOnly(const std::string& path) {
   ScenarioConfig c;
   c.source_path = fs::absolute(path).lexically_normal().string();
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(path);
-  } catch (const YAML::Exception& e) {
-    throw std::runtime_error(path + ": not valid YAML: " + e.what());
-  }
+  const YAML::Node root = loadOneDocument(path);
   if (!root.IsMap()) throw std::runtime_error(path + ": not a YAML mapping");
   std::vector<std::pair<std::string, YAML::Node>> leaves;
   flatten(root, "", leaves);
