@@ -10,6 +10,7 @@
 
 #include "commands.hpp"
 #include "surfmap/io/run_folder.hpp"
+#include "surfmap/io/scenario.hpp"
 #include "surfmap/session/bench.hpp"
 
 namespace surfmap::app {
@@ -84,6 +85,17 @@ void benchCommand(const BenchOptions& o) {
     inputs.push_back(c.scenario);
     inputs.push_back(c.mesh);
     inputs.push_back(c.base);
+    // And what the case's scenario names in turn: its mesh, robot and starting map. A scenario
+    // that does not load is the suite's error, said by the run that reads it.
+    const std::string& named = c.scenario.empty() ? c.base : c.scenario;
+    if (named.empty()) continue;
+    try {
+      const io::ScenarioConfig sc = io::loadScenario(named);
+      for (const std::string* p : {&sc.object.mesh, &sc.robot.urdf, &sc.map_initial_points,
+                                   &sc.map_initial_octree, &sc.map_initial_swept})
+        if (!p->empty()) inputs.push_back(io::resolvePath(sc, *p));
+    } catch (const std::exception&) {
+    }
   }
   io::RunFolder folder(
       o.out.empty() ? io::uniqueFolder("runs/bench-" + io::folderName(suite.name, "suite")) : o.out,

@@ -312,6 +312,18 @@ TEST(Cli, ForceNeverReplacesAFolderHoldingTheCommandsInput) {
                          (d / "suite").string() + "' --force",
                      "short.yaml'; choose another --out");
   EXPECT_TRUE(fs::exists(d / "suite" / "short.yaml"));
+  // Nor a file that a case's scenario names: here a mesh named as surfmap names its own.
+  fs::create_directories(d / "old_bench");
+  std::ofstream(d / "old_bench" / "bench.md") << "x";
+  std::ofstream(d / "old_bench" / "bench.json") << "{}";
+  fs::copy_file(SURFMAP_SOURCE_DIR "/meshes/barrel.ply", d / "old_bench" / "mesh.ply");
+  std::ofstream(d / "scenario.yaml") << "object:\n  mesh: old_bench/mesh.ply\n";
+  std::ofstream(d / "suite.yaml") << "name: one\ncases:\n  - {name: a, scenario: scenario.yaml, "
+                                     "set: [duration_s=1]}\n";
+  expectOneLineError("bench '" + (d / "suite.yaml").string() + "' --out '" +
+                         (d / "old_bench").string() + "' --force",
+                     "mesh.ply'; choose another --out");
+  EXPECT_TRUE(fs::exists(d / "old_bench" / "mesh.ply"));
 }
 
 TEST(Cli, TheDefaultRunFolderIsVisibleWhateverTheName) {
