@@ -240,8 +240,6 @@ TEST(Cli, AFailedRunLeavesNoFolderAboveItsOut) {
   expectOneLineError("run --out /proc/run1", "cannot create the run folder '/proc/run1'");
 }
 
-// --seed takes every seed the scenario's `seed` does (it stopped at 2^63 - 1), and gives the same
-// run.
 // --set takes one key=value each time: the scenario or log after it is the positional argument,
 // not a --set that is no key=value.
 TEST(Cli, ASetTakesOneValueSoTheScenarioMayFollowIt) {
@@ -266,6 +264,8 @@ TEST(Cli, AnErrorQuotingALineEndStaysOneLine) {
                      "got 'x\\ny'");
 }
 
+// --seed takes every seed the scenario's `seed` does (it stopped at 2^63 - 1), and gives the same
+// run.
 TEST(Cli, TheSeedOptionTakesAnySixtyFourBitSeed) {
   const fs::path d = scratch("seed64");
   const std::string quick = "run --set duration_s=1 --set reconstruction.enabled=false ";

@@ -374,6 +374,18 @@ TEST(MapMode, MapNormalIsQuieterThanTheLineFitOnTheBarrel) {
   EXPECT_LE(m.map_normal_highfreq_std_deg, m.theta_s_highfreq_std_deg / 2.0);
 }
 
+namespace {
+
+// barrel_band.yaml with the overrides: 8 stacked passes of the paper's arc, 248 s simulated.
+session::Metrics band(const std::vector<std::string>& overrides) {
+  auto c = io::loadScenario(SURFMAP_SOURCE_DIR "/datasets/scenarios/barrel_band.yaml");
+  io::applyOverrides(c, overrides);
+  io::validate(c);
+  return session::simulate(c).metrics;
+}
+
+}  // namespace
+
 // barrel_band: 8 stacked passes 3 mm apart over 248 s, with 11 cm of slip drift. Each pass lies
 // off the earlier ones by the drift in between, and a plane fitted across them tilts. Measured,
 // seed 1, fitted to every point (map.max_age_s = 0): the map's normal 43.3 deg off the drum's,
@@ -381,12 +393,6 @@ TEST(MapMode, MapNormalIsQuieterThanTheLineFitOnTheBarrel) {
 // last 5 s (the default): 4.1 deg, 8.5 deg and 0.32 mm; the map answers where the recent track is
 // a patch (the turns) and the fall-back steers the rest.
 TEST(MapMode, RecentPointsOnlyKeepTheDriftFromTiltingTheBandsNormal) {
-  auto band = [](const std::vector<std::string>& overrides) {
-    auto c = io::loadScenario(SURFMAP_SOURCE_DIR "/datasets/scenarios/barrel_band.yaml");
-    io::applyOverrides(c, overrides);
-    io::validate(c);
-    return session::simulate(c).metrics;
-  };
   const auto recent = band({});
   const auto all = band({"map.max_age_s=0"});
   const auto paper = band({"mode=paper"});
@@ -526,12 +532,6 @@ TEST(Replay, PointsComeFromOriginBeamAndDistance) {
 // map.register on barrel_band: 8 passes of the same 120 deg arc, 11 cm of slip drift over 248 s.
 // Each pass is aligned to the ones before it, so it lands on them instead of beside them.
 TEST(Registration, PassesLandOnTheMapInsteadOfBesideIt) {
-  auto band = [](const std::vector<std::string>& overrides) {
-    auto c = io::loadScenario(SURFMAP_SOURCE_DIR "/datasets/scenarios/barrel_band.yaml");
-    io::applyOverrides(c, overrides);
-    io::validate(c);
-    return session::simulate(c).metrics;
-  };
   const auto off = band({});
   const auto on = band({"map.register=true"});
   // Measured, seed 1: world points 15.42 mm off the drum on average without, 12.46 mm with; 71

@@ -104,8 +104,7 @@ RunFolder::RunFolder(const std::string& final_path, bool overwrite,
   const fs::path cwd = fs::current_path();
   const fs::path target(final_);
   // The working folder, one above it, or the root is never a run folder to write or replace.
-  if (target == target.root_path() || cwd == target ||
-      std::mismatch(target.begin(), target.end(), cwd.begin(), cwd.end()).first == target.end())
+  if (target == target.root_path() || within(cwd, target))
     throw std::runtime_error("output folder '" + final_path +
                              "' is the working folder or above it; choose a new folder for --out");
   // Replaced at the end, the folder would take the command's own inputs with it.
