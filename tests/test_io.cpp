@@ -152,7 +152,17 @@ TEST(Scenario, ValuesOutOfRangeNameTheirKey) {
       {"map.range_gain=-0.1", "map.range_gain"},
       {"map.range_gain=1.5", "map.range_gain"},
       {"map.register_min_improvement=1", "map.register_min_improvement"},
-      {"map.register_min_improvement=-0.1", "map.register_min_improvement"}};
+      {"map.register_min_improvement=-0.1", "map.register_min_improvement"},
+      // Upper bounds: an exponent's slip is refused instead of run (or overflowing later).
+      {"platform.wheel_radius_m=1e300", "platform.wheel_radius_m = 1e+300: must be at most 10 m"},
+      {"platform.contact_wander_m=0.5", "platform.contact_wander_m"},
+      {"robot.arm_base_height_m=1e300", "robot.arm_base_height_m"},
+      {"arm.servo_delay_s=1e300", "arm.servo_delay_s"},
+      {"sensor.max_range_m=1e300", "sensor.max_range_m"},
+      {"coverage.z_step_m=-1e300", "coverage.z_step_m"},
+      {"map.resolution_m=1e300", "map.resolution_m"},
+      {"map.max_age_s=1e9", "map.max_age_s"},
+      {"map.delta_rad=4", "map.delta_rad"}};
   for (const auto& [set, key] : cases) {
     io::ScenarioConfig c;
     io::applyOverrides(c, {set});

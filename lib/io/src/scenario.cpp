@@ -344,6 +344,17 @@ void positive(const std::string& key, double v) {
 void nonNegative(const std::string& key, double v) {
   if (!(v >= 0.0)) outOfRange(key, v, "must not be negative");
 }
+// Upper bounds far beyond any robot, sensor or map this simulates: a slip of the exponent (1e3
+// for 1e-3) is then an error instead of a run of nonsense, and nothing later overflows (a delay
+// line of 1e300 s, a voxel key of 1e300 m).
+void atMost(const std::string& key, double v, double max, const char* unit) {
+  if (v > max) {
+    std::ostringstream rule;
+    rule << "must be at most " << max << " " << unit;
+    outOfRange(key, v, rule.str());
+  }
+}
+constexpr double kLongest_s = 36000.0;  // the longest a run may take (duration_s)
 
 }  // namespace
 
@@ -444,12 +455,22 @@ void validate(const ScenarioConfig& c) {
                  "each coordinate must be finite and within 1e6 m of the origin");
   if (c.object.mesh.empty()) throw std::runtime_error("object.mesh: no mesh file given");
   positive("robot.arm_base_height_m", c.robot.arm_base_height_m);
+  atMost("robot.arm_base_height_m", c.robot.arm_base_height_m, 10.0, "m");
   positive("platform.wheel_radius_m", c.platform.wheel_radius_m);
+  atMost("platform.wheel_radius_m", c.platform.wheel_radius_m, 10.0, "m");
   positive("platform.wheel_width_m", c.platform.wheel_width_m);
+  atMost("platform.wheel_width_m", c.platform.wheel_width_m, 10.0, "m");
   positive("platform.max_wheel_speed_mps", c.platform.max_wheel_speed_mps);
+  atMost("platform.max_wheel_speed_mps", c.platform.max_wheel_speed_mps, 100.0, "m/s");
   nonNegative("platform.contact_wander_m", c.platform.contact_wander_m);
+  if (c.platform.contact_wander_m > c.platform.wheel_width_m)
+    outOfRange("platform.contact_wander_m", c.platform.contact_wander_m,
+               "must be at most platform.wheel_width_m (the contact wanders across the tyre)");
   nonNegative("platform.rolling_radius_noise", c.platform.rolling_radius_noise);
+  atMost("platform.rolling_radius_noise", c.platform.rolling_radius_noise, 0.5,
+         "(a share of the wheel radius)");
   positive("platform.slip_correlation_s", c.platform.slip_correlation_s);
+  atMost("platform.slip_correlation_s", c.platform.slip_correlation_s, kLongest_s, "s");
   if ((c.platform.wheel_positions_m[0] - c.platform.wheel_positions_m[1]).norm() < 1e-3)
     throw std::runtime_error("platform.wheel_left_m and wheel_right_m must be apart");
   positive("platform_control.rate_hz", c.platform_control.rate_hz);
@@ -460,24 +481,36 @@ void validate(const ScenarioConfig& c) {
     outOfRange("ik.gain", c.ik.gain, "must lie in (0, 1]");
   nonNegative("ik.damping", c.ik.damping);
   positive("ik.max_joint_speed_rad_s", c.ik.max_joint_speed_rad_s);
+  atMost("ik.max_joint_speed_rad_s", c.ik.max_joint_speed_rad_s, 1000.0, "rad/s");
   positive("arm.servo_time_constant_s", c.arm.servo_time_constant_s);
+  atMost("arm.servo_time_constant_s", c.arm.servo_time_constant_s, 10.0, "s");
   nonNegative("arm.servo_delay_s", c.arm.servo_delay_s);
+  atMost("arm.servo_delay_s", c.arm.servo_delay_s, 10.0, "s");
   nonNegative("arm.wrist_backlash_rad", c.arm.wrist_backlash_rad);
+  atMost("arm.wrist_backlash_rad", c.arm.wrist_backlash_rad, 0.5, "rad");
   nonNegative("arm.cable_compliance_rad", c.arm.cable_compliance_rad);
+  atMost("arm.cable_compliance_rad", c.arm.cable_compliance_rad, 0.5, "rad");
   positive("arm.compliance_bandwidth_hz", c.arm.compliance_bandwidth_hz);
+  atMost("arm.compliance_bandwidth_hz", c.arm.compliance_bandwidth_hz, 100000.0, "Hz");
   positive("sensor.rate_hz", c.sensor.rate_hz);
   nonNegative("sensor.noise_sigma_m", c.sensor.noise_sigma_m);
+  atMost("sensor.noise_sigma_m", c.sensor.noise_sigma_m, 1.0, "m");
   nonNegative("sensor.min_range_m", c.sensor.min_range_m);
   positive("sensor.max_range_m", c.sensor.max_range_m);
+  atMost("sensor.max_range_m", c.sensor.max_range_m, 1000.0, "m");
   if (c.sensor.max_range_m <= c.sensor.min_range_m)
     outOfRange("sensor.max_range_m", c.sensor.max_range_m, "must exceed sensor.min_range_m");
   if (!(c.sensor.max_incidence_deg > 0.0 && c.sensor.max_incidence_deg <= 90.0))
     outOfRange("sensor.max_incidence_deg", c.sensor.max_incidence_deg, "must lie in (0, 90]");
   nonNegative("sensor.length_m", c.sensor.length_m);
+  atMost("sensor.length_m", c.sensor.length_m, 10.0, "m");
   positive("trajectory.speed_mps", c.trajectory.speed_mps);
   positive("trajectory.accel_mps2", c.trajectory.accel_mps2);
+  atMost("trajectory.accel_mps2", c.trajectory.accel_mps2, 1000.0, "m/s²");
   nonNegative("trajectory.start_delay_s", c.trajectory.start_delay_s);
+  atMost("trajectory.start_delay_s", c.trajectory.start_delay_s, kLongest_s, "s");
   nonNegative("trajectory.end_dwell_s", c.trajectory.end_dwell_s);
+  atMost("trajectory.end_dwell_s", c.trajectory.end_dwell_s, kLongest_s, "s");
   if (c.controller.D_g_m <= c.sensor.min_range_m || c.controller.D_g_m >= c.sensor.max_range_m)
     outOfRange("controller.D_g_m", c.controller.D_g_m, "must lie inside the sensor's range window");
   control::PaperControllerConfig pc = c.controller;
@@ -488,13 +521,22 @@ void validate(const ScenarioConfig& c) {
     throw std::runtime_error(e.what());
   }
   if (c.coverage.passes < 1) outOfRange("coverage.passes", c.coverage.passes, "must be at least 1");
+  if (!(std::abs(c.coverage.z_step_m) <= 100.0))
+    outOfRange("coverage.z_step_m", c.coverage.z_step_m, "must lie within +-100 m");
   nonNegative("coverage.raster_amplitude_m", c.coverage.raster_amplitude_m);
+  atMost("coverage.raster_amplitude_m", c.coverage.raster_amplitude_m, 100.0, "m");
   positive("coverage.raster_period_s", c.coverage.raster_period_s);
+  atMost("coverage.raster_period_s", c.coverage.raster_period_s, kLongest_s, "s");
   positive("map.resolution_m", c.map.resolution_m);
+  atMost("map.resolution_m", c.map.resolution_m, 1.0, "m");
   positive("map.max_range_m", c.map.max_range_m);
+  atMost("map.max_range_m", c.map.max_range_m, 1000.0, "m");
   positive("map.normal_radius_m", c.map.normal_radius_m);
+  atMost("map.normal_radius_m", c.map.normal_radius_m, 10.0, "m");
   nonNegative("map.min_width_m", c.map.min_width_m);
+  atMost("map.min_width_m", c.map.min_width_m, 10.0, "m");
   positive("map.max_thickness_m", c.map.max_thickness_m);
+  atMost("map.max_thickness_m", c.map.max_thickness_m, 10.0, "m");
   if (!(c.map.max_view_angle_deg > 0.0 && c.map.max_view_angle_deg <= 90.0))
     outOfRange("map.max_view_angle_deg", c.map.max_view_angle_deg, "must lie in (0, 90]");
   if (c.map.min_support < 3)
@@ -502,15 +544,24 @@ void validate(const ScenarioConfig& c) {
   if (!(c.map_control.mu > 0.0 && c.map_control.mu <= 1.0))
     outOfRange("map.mu", c.map_control.mu, "must lie in (0, 1]");
   positive("map.delta_rad", c.map_control.delta_rad);
+  atMost("map.delta_rad", c.map_control.delta_rad, surfmap::kPi, "rad (a half turn per cycle)");
   nonNegative("map.max_z_shift_m", c.map_control.max_z_shift_m);
+  atMost("map.max_z_shift_m", c.map_control.max_z_shift_m, 10.0, "m");
   positive("map.search_after_s", c.map_control.search_after_s);
+  atMost("map.search_after_s", c.map_control.search_after_s, kLongest_s, "s");
   positive("map.search_depth_m", c.map_control.search_depth_m);
+  atMost("map.search_depth_m", c.map_control.search_depth_m, 10.0, "m");
   nonNegative("map.max_age_s", c.map_control.max_age_s);
+  atMost("map.max_age_s", c.map_control.max_age_s, kLongest_s, "s (0 takes every point)");
   if (!(c.map_control.range_gain >= 0.0 && c.map_control.range_gain <= 1.0))
     outOfRange("map.range_gain", c.map_control.range_gain, "must lie in [0, 1]");
   positive("map.register_every_s", c.registration.every_s);
+  atMost("map.register_every_s", c.registration.every_s, kLongest_s, "s");
   positive("map.register_window_s", c.registration.window_s);
+  atMost("map.register_window_s", c.registration.window_s, kLongest_s, "s");
+  atMost("map.register_min_age_s", c.registration.min_age_s, kLongest_s, "s");
   positive("map.register_max_residual_m", c.registration.align.max_residual_m);
+  atMost("map.register_max_residual_m", c.registration.align.max_residual_m, 10.0, "m");
   if (!(c.registration.align.gain > 0.0 && c.registration.align.gain <= 1.0))
     outOfRange("map.register_gain", c.registration.align.gain, "must lie in (0, 1]");
   if (!(c.registration.align.min_improvement >= 0.0 && c.registration.align.min_improvement < 1.0))
