@@ -14,17 +14,10 @@
 #include <system_error>
 
 #include "commands.hpp"
+#include "surfmap/geometry/number.hpp"
 
 namespace surfmap::app {
 namespace {
-
-// The whole text as a number (strtod: also nan, inf and 1e3); false for a word or nothing.
-bool parseNumber(const std::string& s, double& v) {
-  if (s.empty()) return false;
-  char* end = nullptr;
-  v = std::strtod(s.c_str(), &end);
-  return *end == '\0';
-}
 
 std::string shortest(double v) {
   char buf[32];
@@ -42,7 +35,7 @@ CLI::Validator wholeNumber(std::uint64_t min, std::uint64_t max) {
   return CLI::Validator(
       [=](std::string& s) -> std::string {
         double ignored = 0.0;
-        if (!parseNumber(s, ignored)) return "'" + s + "' is not a number";
+        if (!parseDecimal(s, ignored)) return "'" + s + "' is not a number";
         const std::string want = "must be a whole number " + rule + ", got " + s;
         if (s.find_first_not_of("0123456789") != std::string::npos) return want;
         errno = 0;
@@ -61,7 +54,7 @@ CLI::Validator positiveNumber(double max) {
   return CLI::Validator(
       [=](std::string& s) -> std::string {
         double v = 0.0;
-        if (!parseNumber(s, v)) return "'" + s + "' is not a number";
+        if (!parseDecimal(s, v)) return "'" + s + "' is not a number";
         if (!std::isfinite(v) || !(v > 0.0)) return "must be a number > 0, got " + s;
         if (v > max) return "must be at most " + shortest(max) + ", got " + s;
         return {};
@@ -73,7 +66,7 @@ CLI::Validator finiteNumber() {
   return CLI::Validator(
       [](std::string& s) -> std::string {
         double v = 0.0;
-        if (!parseNumber(s, v)) return "'" + s + "' is not a number";
+        if (!parseDecimal(s, v)) return "'" + s + "' is not a number";
         if (!std::isfinite(v)) return "must be a finite number, got " + s;
         return {};
       },

@@ -555,7 +555,9 @@ TEST(Cli, NumericOptionsSayTheRuleInOneShortLine) {
            {"evaluate r.ply --truth t.ply --density nan", "--density: must be a number > 0"},
            {"evaluate r.ply --truth t.ply --thresholds 1,x", "--thresholds: 'x' is not a number"},
            {"mesh sphere --segments 2", "--segments: must be a whole number from 3 to 1048576"},
-           {"mesh sphere --rings abc", "--rings: 'abc' is not a number"}}) {
+           {"mesh sphere --rings abc", "--rings: 'abc' is not a number"},
+           {"reconstruct p.pcd --time-limit 0x10", "--time-limit: '0x10' is not a number"},
+           {"reconstruct p.pcd --time-limit ' 5'", "--time-limit: ' 5' is not a number"}}) {
     const Result r = expectOneLineError(args, message);
     EXPECT_LT(r.output.size(), 120u) << args << "\n" << r.output;
   }

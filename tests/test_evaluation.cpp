@@ -466,6 +466,9 @@ TEST(ReconstructionMetrics, PointFiles) {
   };
   EXPECT_NE(error("1,2,3\na,b,c\n").find("row 3: 'a' is not a number"), std::string::npos);
   EXPECT_NE(error("a,2\n").find("row 2: 'a' is not a number"), std::string::npos);
+  // Read whole, as decimals: strtod took "0x10" for 16 and the 2 of "2mm".
+  EXPECT_NE(error("0x10,2,3\n").find("row 2: '0x10' is not a number"), std::string::npos);
+  EXPECT_NE(error("1,2mm,3\n").find("row 2: '2mm' is not a number"), std::string::npos);
   EXPECT_NE(error("1,2\n").find("row 2 is short"), std::string::npos);
   // nan is a row without a point (a dropout); inf was dropped with it, silently.
   EXPECT_NE(error("1,2,3\n1,inf,3\n").find("row 3 holds an infinite coordinate"),

@@ -259,6 +259,23 @@ TEST(Csv, ReadsASpreadsheetsHeaderAndRefusesANameTwice) {
             std::string::npos);
 }
 
+// A cell is a decimal number, blanks around it allowed: strtod read "0x10" as 16 and "1.5e" as 1.5.
+TEST(Csv, ACellIsADecimalNumberOrRefused) {
+  const fs::path d = scratch("csv_cells");
+  std::ofstream(d / "blanks.csv") << "t_s,D_m,x\n0, 0.1 ,+2\n";
+  const io::CsvTable t = io::readCsv((d / "blanks.csv").string());
+  EXPECT_DOUBLE_EQ(t.row(0)[1], 0.1);
+  EXPECT_DOUBLE_EQ(t.row(0)[2], 2.0);
+  for (const std::string cell : {"0x10", "1.5m", "1e", "--1", "1e999"}) {
+    std::ofstream(d / "bad.csv") << "t_s,D_m\n0," << cell << "\n";
+    EXPECT_NE(errorOf([&] {
+                io::readCsv((d / "bad.csv").string());
+              }).find("line 2: column D_m: '" + cell + "' is not a number"),
+              std::string::npos)
+        << cell;
+  }
+}
+
 TEST(Csv, FixedFormat) {
   io::CsvTable t({"a", "b"});
   t.addRow({0.1, std::nan("")});

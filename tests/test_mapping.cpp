@@ -672,6 +672,7 @@ TEST_F(SurfaceMapFiles, AHeaderDeclaringMorePointsThanTheFileHoldsIsRefused) {
   for (const auto& [data, why] :
        {std::pair<std::string, std::string>{"0 0 0 0 0 1\nabc 0 0 1 0 1\n",
                                             "row 2 of the data: 'abc' is not a number"},
+        {"0 0 0 0 0 1\n0x10 0 0 1 0 1\n", "row 2 of the data: '0x10' is not a number"},
         {"0 0 0 0 0 1\n1 0 0\n",
          "row 2 of the data holds 3 values where its header's fields "
          "make 6"},

@@ -21,6 +21,7 @@
 #include <stdexcept>
 
 #include "surfmap/evaluation/parallel.hpp"
+#include "surfmap/geometry/number.hpp"
 #include "surfmap/scene/scene.hpp"
 
 namespace surfmap::evaluation {
@@ -328,9 +329,8 @@ scene::TriangleMesh loadCsvPoints(const std::string& path, bool true_hits_first,
       if (c >= cells.size())
         throw std::runtime_error("point file '" + path + "' row " + std::to_string(row) +
                                  " is short");
-      char* end = nullptr;
-      const double v = std::strtod(cells[c].c_str(), &end);
-      if (end == cells[c].c_str())
+      double v = 0.0;
+      if (!parseDecimal(cells[c], v))
         throw std::runtime_error("point file '" + path + "' row " + std::to_string(row) + ": '" +
                                  cells[c] + "' is not a number");
       return v;

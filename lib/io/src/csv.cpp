@@ -3,12 +3,13 @@
 #include <fmt/format.h>
 
 #include <cassert>
-#include <cerrno>
 #include <cmath>
-#include <cstdlib>
 #include <fstream>
 #include <limits>
 #include <stdexcept>
+#include <string_view>
+
+#include "surfmap/geometry/number.hpp"
 
 namespace surfmap::io {
 
@@ -74,17 +75,17 @@ CsvTable readCsv(const std::string& path) {
       throw std::runtime_error(where() + ": " + std::to_string(fields.size()) +
                                " fields, the header has " + std::to_string(n));
     for (size_t i = 0; i < n; ++i) {
-      const std::string& f = fields[i];
+      // Blanks around a cell ("1, 2, 3") are a writer's layout, not part of the number.
+      std::string_view f = fields[i];
+      while (!f.empty() && (f.front() == ' ' || f.front() == '\t')) f.remove_prefix(1);
+      while (!f.empty() && (f.back() == ' ' || f.back() == '\t')) f.remove_suffix(1);
       if (f.empty() || f == "nan" || f == "NaN") {
         row[i] = std::numeric_limits<double>::quiet_NaN();
         continue;
       }
-      char* end = nullptr;
-      errno = 0;
-      row[i] = std::strtod(f.c_str(), &end);
-      if (end == f.c_str() || *end != '\0')
-        throw std::runtime_error(where() + ": column " + table.columns()[i] + ": '" + f +
-                                 "' is not a number");
+      if (!parseDecimal(f, row[i]))
+        throw std::runtime_error(where() + ": column " + table.columns()[i] + ": '" +
+                                 std::string(f) + "' is not a number");
     }
     table.addRow(row);
   }

@@ -24,6 +24,7 @@
 #include <string>
 
 #include "surface_map_impl.hpp"
+#include "surfmap/geometry/number.hpp"
 
 namespace surfmap::mapping {
 namespace {
@@ -236,9 +237,8 @@ std::string pointFileProblem(const std::string& path, const std::string& ext) {
         std::istringstream cells(line);
         int n = 0;
         for (std::string cell; cells >> cell; ++n) {
-          char* end = nullptr;
-          std::strtod(cell.c_str(), &end);
-          if (end != cell.c_str() + cell.size())
+          double v = 0.0;
+          if (!parseDecimal(cell, v))
             return "row " + std::to_string(row + 1) + " of the data: '" + cell +
                    "' is not a number";
         }
