@@ -108,6 +108,18 @@ void benchCommand(const BenchOptions& o) {
   folder.commit();
   std::cout << session::benchMarkdown(result) << "\nwrote " << folder.shownPath()
             << "/: bench.md bench.csv bench.json\n";
+  // The runs that went are written; a reference is not, as it would hold no values for the
+  // failed ones, and the command fails.
+  if (result.runs_failed > 0) {
+    const session::BenchRun* first = nullptr;
+    for (const session::BenchRun& r : result.runs)
+      if (!r.error.empty() && first == nullptr) first = &r;
+    throw std::runtime_error(
+        std::to_string(result.runs_failed) + " of " + std::to_string(result.runs.size()) +
+        " runs failed (the first, " + first->case_name + " " + first->mode + " seed " +
+        std::to_string(first->seed) + ": " + first->error + "); the others are in " +
+        folder.shownPath() + "/" + (o.save_reference.empty() ? "" : "; no reference written"));
+  }
   if (!o.save_reference.empty()) {
     io::writeFileAtomic(o.save_reference, session::referenceJson(result));
     std::cout << "wrote the reference " << o.save_reference << "\n";

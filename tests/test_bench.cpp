@@ -639,3 +639,67 @@ TEST(BenchCli, WritesTheTableAndRefusesBadInput) {
     EXPECT_FALSE(fs::exists(none));
   }
 }
+
+// A run that cannot go once started (here an object out of the arm's reach, found when the run
+// starts) is a failed row: the runs after it still run and are written, the targets of the
+// failed one are missed, a reference comparison names it, and the command exits 1 without
+// writing a reference.
+TEST(BenchSuite, AFailedRunKeepsTheOthers) {
+  const session::BenchSuite s = session::parseSuite(
+      "name: two\ncases:\n"
+      "  - {name: far, scenario: ../scenarios/paper_barrel.yaml, "
+      "set: ['object.position_m=[5, 0, 0.4]'], targets: [{metric: standoff_rms_mm, at_most: 9}]}\n"
+      "  - {name: short, scenario: ../scenarios/paper_barrel.yaml, "
+      "set: [duration_s=2, reconstruction.enabled=false]}\n",
+      kSuiteName);
+  int started = 0;
+  const BenchResult res = session::runSuite(s, [&](int, int, const std::string&) { ++started; });
+  EXPECT_EQ(started, 2);
+  ASSERT_EQ(res.runs.size(), 2u);
+  EXPECT_EQ(res.runs_failed, 1);
+  EXPECT_CONTAINS(res.runs[0].error, "out of the arm's reach");
+  EXPECT_FALSE(res.runs[0].metric("standoff_rms_mm").has_value());
+  ASSERT_EQ(res.runs[0].targets.size(), 1u);
+  EXPECT_FALSE(res.runs[0].targets[0].met);
+  EXPECT_EQ(res.targets_missed, 1);
+  EXPECT_TRUE(res.runs[1].error.empty());
+  EXPECT_TRUE(res.runs[1].metric("standoff_rms_mm").has_value());
+  const std::string md = session::benchMarkdown(res);
+  EXPECT_CONTAINS(md, "## Failed runs\n\n- far paper seed 1: the object is out of the arm's reach");
+  EXPECT_CONTAINS(md, "2 runs (1 failed)");
+  // Not also a reconstruction that "gave no mesh".
+  EXPECT_EQ(md.find("## Reconstruction"), std::string::npos) << md;
+  const nlohmann::json j = nlohmann::json::parse(session::benchJson(res, false));
+  EXPECT_EQ(j["totals"]["runs_failed"], 1);
+  EXPECT_CONTAINS(j["runs"][0]["error"].get<std::string>(), "out of the arm's reach");
+  EXPECT_FALSE(j["runs"][1].contains("error"));
+  EXPECT_CONTAINS(session::benchCsv(res), ",\"the object is out of the arm's reach");
+
+  // Against a reference in which the run went: named as failed, not as 20 missing values.
+  BenchResult went = res;
+  went.runs[0] = handMadeRun("far", {{"standoff_rms_mm", 0.3}});
+  went.runs[0].mode = "paper";
+  const session::ReferenceComparison cmp =
+      session::compareWithReference(res, session::referenceJson(went));
+  EXPECT_EQ(cmp.failed, 1);
+  EXPECT_EQ(cmp.outside + cmp.one_sided, 0) << cmp.summary();
+  EXPECT_CONTAINS(cmp.summary(), "1 run(s) failed");
+
+  const fs::path dir = scratch("cli");
+  {
+    std::ofstream f(dir / "two.yaml");
+    f << "name: two\ncases:\n  - {name: far, scenario: "
+      << (kSource / "datasets/scenarios/paper_barrel.yaml").string()
+      << ", set: ['object.position_m=[5, 0, 0.4]']}\n  - {name: short, scenario: "
+      << (kSource / "datasets/scenarios/paper_barrel.yaml").string()
+      << ", set: [duration_s=2, reconstruction.enabled=false]}\n";
+  }
+  const Result r =
+      runSurfmap("bench '" + (dir / "two.yaml").string() + "' --out '" + (dir / "out").string() +
+                 "' --save-reference '" + (dir / "ref.json").string() + "'");
+  EXPECT_EQ(r.code, 1) << r.output;
+  EXPECT_CONTAINS(r.output, "surfmap: error: 1 of 2 runs failed (the first, far paper seed 1: ");
+  EXPECT_CONTAINS(r.output, "no reference written");
+  EXPECT_CONTAINS(readFile(dir / "out" / "bench.md"), "| short | paper | 1 | 2.0 |");
+  EXPECT_FALSE(fs::exists(dir / "ref.json"));
+}

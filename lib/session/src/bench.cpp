@@ -353,13 +353,7 @@ BenchRun runConfigured(const BenchCase& c, const io::ScenarioConfig& cfg) {
   run.mode = cfg.mode;
   run.seed = cfg.seed;
   run.scenario_name = cfg.name;
-  RunResult r;
-  try {
-    r = simulate(cfg);
-  } catch (const std::exception& e) {
-    throw std::runtime_error("case '" + c.name + "' (" + cfg.mode + ", seed " +
-                             std::to_string(cfg.seed) + "): " + e.what());
-  }
+  RunResult r = simulate(cfg);
   const Metrics& m = r.metrics;
   run.simulated_s = m.simulated_s;
   run.wall.simulation_s = m.wall_s;
@@ -418,10 +412,33 @@ BenchRun runConfigured(const BenchCase& c, const io::ScenarioConfig& cfg) {
   return run;
 }
 
+// The row of a run that could not go: named, every value missing, every target missed.
+BenchRun failedRun(const BenchCase& c, const io::ScenarioConfig& cfg, const std::string& why) {
+  BenchRun run;
+  run.case_name = c.name;
+  run.mode = cfg.mode;
+  run.seed = cfg.seed;
+  run.scenario_name = cfg.name;
+  run.error = why;
+  run.reconstruction_method = cfg.reconstruction.method;
+  run.reconstruction_enabled = cfg.reconstruction.enabled;
+  run.reconstruction_message = "not attempted: the run failed";
+  for (const std::string& k : benchMetricKeys()) run.metrics.emplace_back(k, std::nullopt);
+  for (const BenchTarget& t : c.targets) run.targets.push_back(checkTarget(t, std::nullopt));
+  run.tolerances = c.tolerances;
+  return run;
+}
+
 }  // namespace
 
 BenchRun runCase(const BenchCase& c, const std::string& mode, std::optional<std::uint64_t> seed) {
-  return runConfigured(c, caseConfig(c, mode, seed));
+  const io::ScenarioConfig cfg = caseConfig(c, mode, seed);
+  try {
+    return runConfigured(c, cfg);
+  } catch (const std::exception& e) {
+    throw std::runtime_error("case '" + c.name + "' (" + cfg.mode + ", seed " +
+                             std::to_string(cfg.seed) + "): " + e.what());
+  }
 }
 
 BenchResult runSuite(const BenchSuite& suite, const BenchProgress& progress) {
@@ -443,7 +460,12 @@ BenchResult runSuite(const BenchSuite& suite, const BenchProgress& progress) {
   for (int i = 0; i < total; ++i) {
     const auto& [c, cfg] = planned[static_cast<std::size_t>(i)];
     if (progress) progress(i, total, fmt::format("{} {} seed {}", c->name, cfg.mode, cfg.seed));
-    result.runs.push_back(runConfigured(*c, cfg));
+    try {
+      result.runs.push_back(runConfigured(*c, cfg));
+    } catch (const std::exception& e) {
+      result.runs.push_back(failedRun(*c, cfg, e.what()));
+      ++result.runs_failed;
+    }
     for (const TargetResult& t : result.runs.back().targets)
       (t.met ? result.targets_met : result.targets_missed)++;
   }
@@ -491,7 +513,7 @@ std::string benchMarkdown(const BenchResult& res) {
   // A run with the reconstruction off has no mesh on purpose: only a failure is a note.
   std::string notes;
   for (const BenchRun& r : res.runs)
-    if (r.reconstruction_enabled && !r.reconstruction_ok)
+    if (r.error.empty() && r.reconstruction_enabled && !r.reconstruction_ok)
       notes += fmt::format("- {}: reconstruction ({}) gave no mesh: {}\n", runLabel(r),
                            r.reconstruction_method, r.reconstruction_message);
   s += fmt::format(
@@ -502,15 +524,21 @@ std::string benchMarkdown(const BenchResult& res) {
       "deterministic; everything else is a function of the suite and its seeds.\n",
       notes.empty() ? "" : ", or failed: see Reconstruction below");
   if (!notes.empty()) s += "\n## Reconstruction\n\n" + notes;
+  std::string failed;
+  for (const BenchRun& r : res.runs)
+    if (!r.error.empty()) failed += fmt::format("- {}: {}\n", runLabel(r), r.error);
+  if (!failed.empty()) s += "\n## Failed runs\n\n" + failed;
   std::string targets;
   for (const BenchRun& r : res.runs)
     for (const TargetResult& t : r.targets)
       targets += fmt::format("- {}: {}{}\n", runLabel(r), t.text,
                              t.target.note.empty() ? "" : " (" + t.target.note + ")");
   if (!targets.empty()) s += "\n## Targets\n\n" + targets;
-  s +=
-      fmt::format("\n## Totals\n\n{} cases, {} runs in {:.1f} s wall; targets: {} met, {} missed\n",
-                  res.cases, res.runs.size(), res.wall_s, res.targets_met, res.targets_missed);
+  s += fmt::format(
+      "\n## Totals\n\n{} cases, {} runs{} in {:.1f} s wall; targets: {} met, {} missed\n",
+      res.cases, res.runs.size(),
+      res.runs_failed > 0 ? fmt::format(" ({} failed)", res.runs_failed) : "", res.wall_s,
+      res.targets_met, res.targets_missed);
   return s;
 }
 
@@ -527,8 +555,8 @@ std::string csvText(const std::string& v) {
 std::string benchCsv(const BenchResult& res) {
   std::string s = "case,mode,seed,scenario,simulated_s,reconstruction_method,reconstruction_ok";
   for (const std::string& k : benchMetricKeys()) s += "," + k;
-  s += ",targets_met,targets_missed,simulation_wall_s,reconstruction_wall_s,evaluation_wall_s,"
-       "real_time_factor\n";
+  s += ",targets_met,targets_missed,error,simulation_wall_s,reconstruction_wall_s,"
+       "evaluation_wall_s,real_time_factor\n";
   for (const BenchRun& r : res.runs) {
     s += fmt::format("{},{},{},{},{},{},{}", csvText(r.case_name), csvText(r.mode), r.seed,
                      csvText(r.scenario_name), r.simulated_s, csvText(r.reconstruction_method),
@@ -536,9 +564,9 @@ std::string benchCsv(const BenchResult& res) {
     for (const auto& [k, v] : r.metrics) s += "," + (v ? fmt::format("{}", *v) : std::string());
     int met = 0;
     for (const TargetResult& t : r.targets) met += t.met ? 1 : 0;
-    s += fmt::format(",{},{},{},{},{},{}\n", met, static_cast<int>(r.targets.size()) - met,
-                     r.wall.simulation_s, r.wall.reconstruction_s, r.wall.evaluation_s,
-                     r.wall.real_time_factor);
+    s += fmt::format(",{},{},{},{},{},{},{}\n", met, static_cast<int>(r.targets.size()) - met,
+                     csvText(r.error), r.wall.simulation_s, r.wall.reconstruction_s,
+                     r.wall.evaluation_s, r.wall.real_time_factor);
   }
   return s;
 }
@@ -576,6 +604,7 @@ std::string benchJson(const BenchResult& res, bool with_wall) {
                          {"text", t.text},
                          {"note", t.target.note}});
     run["targets"] = targets;
+    if (!r.error.empty()) run["error"] = r.error;
     if (with_wall)
       run["wall"] = {{"simulation_s", r.wall.simulation_s},
                      {"reconstruction_s", r.wall.reconstruction_s},
@@ -587,7 +616,8 @@ std::string benchJson(const BenchResult& res, bool with_wall) {
   Json totals = {{"cases", res.cases},
                  {"runs", res.runs.size()},
                  {"targets_met", res.targets_met},
-                 {"targets_missed", res.targets_missed}};
+                 {"targets_missed", res.targets_missed},
+                 {"runs_failed", res.runs_failed}};
   if (with_wall) totals["wall_s"] = res.wall_s;
   j["totals"] = totals;
   return j.dump(2) + "\n";
@@ -721,6 +751,7 @@ std::string ReferenceComparison::summary() const {
   add(missing, "run(s) missing from the reference");
   add(no_tolerance, "value(s) without a tolerance in the reference");
   add(not_run, "run(s) of the reference not run");
+  add(failed, "run(s) failed");
   return fmt::format("{}", fmt::join(parts, ", "));
 }
 
@@ -745,6 +776,11 @@ ReferenceComparison compareWithReference(const BenchResult& res, const std::stri
       if (run == nullptr) {
         out.push_back(label + ": in the reference but not run");
         ++cmp.not_run;
+        continue;
+      }
+      if (!run->error.empty()) {
+        out.push_back(label + ": failed: " + run->error);
+        ++cmp.failed;
         continue;
       }
       if (rr.at("reconstruction_ok").get<bool>() != run->reconstruction_ok) {

@@ -100,6 +100,9 @@ struct BenchRun {
   std::vector<TargetResult> targets;
   std::vector<std::pair<std::string, Tolerance>> tolerances;  // the case's, for referenceJson
   BenchWall wall;
+  // Why the run could not go (runSuite: a surface the sensor never sees, an object out of reach);
+  // empty for a run that went. A failed run has no metric values and misses its targets.
+  std::string error;
 
   std::optional<double> metric(const std::string& key) const;
 };
@@ -109,6 +112,7 @@ struct BenchResult {
   int cases = 0;
   std::vector<BenchRun> runs;
   int targets_met = 0, targets_missed = 0;
+  int runs_failed = 0;  // runs with an error (BenchRun::error)
   double wall_s = 0.0;  // the whole suite
 };
 
@@ -119,8 +123,10 @@ using BenchProgress = std::function<void(int index, int total, const std::string
 BenchRun runCase(const BenchCase& c, const std::string& mode, std::optional<std::uint64_t> seed);
 
 // Runs every case x mode x seed. Every run's configuration is built and validated before the
-// first simulation, so a bad case fails before any time is spent. Throws std::runtime_error
-// naming the case for a run that cannot go (e.g. a surface the sensor never sees).
+// first simulation, so a bad case fails before any time is spent (std::runtime_error naming
+// it). A run that cannot go once started (e.g. a surface the sensor never sees) is kept as a
+// failed run (BenchRun::error, counted in runs_failed) and the others still run: an hour's suite
+// is not lost to its last case.
 BenchResult runSuite(const BenchSuite& suite, const BenchProgress& progress = {});
 
 // The outputs. Everything but the wall times is a function of the suite and its seeds only:
@@ -154,6 +160,7 @@ struct ReferenceComparison {
   int missing = 0;       // a run the reference does not hold (a new case, mode or seed)
   int no_tolerance = 0;  // a value the reference states no tolerance for
   int not_run = 0;       // a run of the reference that this result lacks
+  int failed = 0;        // a run of the reference that failed this time (BenchRun::error)
   // The counts that are not zero, e.g. "2 value(s) outside the tolerance, 60 run(s) missing from
   // the reference"; empty when there are none.
   std::string summary() const;
