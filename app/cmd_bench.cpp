@@ -69,16 +69,6 @@ void benchCommand(const BenchOptions& o) {
           "--reference '" + o.reference + "' is a reference of the suite '" + of + "', not of '" +
           suite.name + "': run that suite, or save one for this suite with --save-reference");
   }
-  if (!o.save_reference.empty() && fs::is_directory(o.save_reference))
-    throw std::runtime_error("--save-reference '" + o.save_reference + "' is a folder");
-  if (!o.save_reference.empty()) {
-    const fs::path parent = fs::absolute(o.save_reference).parent_path();
-    if (!fs::is_directory(parent))
-      throw std::runtime_error("--save-reference '" + o.save_reference + "': folder '" +
-                               parent.string() + "' does not exist");
-    // Refreshing a reference in place is what the option is for: an existing one is replaced.
-    checkOutputFile(o.save_reference, "--save-reference", {o.suite}, true);
-  }
   // The suite, its reference and its cases' files must outlive a --force onto their folder.
   std::vector<std::string> inputs = {o.suite, o.reference};
   for (const session::BenchCase& c : suite.cases) {
@@ -100,6 +90,23 @@ void benchCommand(const BenchOptions& o) {
   io::RunFolder folder(
       o.out.empty() ? io::uniqueFolder("runs/bench-" + io::folderName(suite.name, "suite")) : o.out,
       o.force, inputs);
+  // Inside the folder, the reference would go with it at the next --force (it is no file bench
+  // writes there, so that --force would refuse the folder instead), and a --reference to it
+  // would make the folder this command's input.
+  if (folder.holds(o.save_reference))
+    throw std::runtime_error("--save-reference '" + o.save_reference + "' lies inside the --out " +
+                             "folder '" + folder.shownPath() +
+                             "', which bench replaces whole: write the reference elsewhere");
+  if (!o.save_reference.empty() && fs::is_directory(o.save_reference))
+    throw std::runtime_error("--save-reference '" + o.save_reference + "' is a folder");
+  if (!o.save_reference.empty()) {
+    const fs::path parent = fs::absolute(o.save_reference).parent_path();
+    if (!fs::is_directory(parent))
+      throw std::runtime_error("--save-reference '" + o.save_reference + "': folder '" +
+                               parent.string() + "' does not exist");
+    // Refreshing a reference in place is what the option is for: an existing one is replaced.
+    checkOutputFile(o.save_reference, "--save-reference", {o.suite}, true);
+  }
   const session::BenchResult result =
       session::runSuite(suite, [](int i, int total, const std::string& label) {
         std::cerr << "[" << i + 1 << "/" << total << "] " << label << "\n";

@@ -324,6 +324,13 @@ TEST(Cli, ForceNeverReplacesAFolderHoldingTheCommandsInput) {
                          (d / "old_bench").string() + "' --force",
                      "mesh.ply'; choose another --out");
   EXPECT_TRUE(fs::exists(d / "old_bench" / "mesh.ply"));
+  // A reference saved into the folder would go with it at the next --force: refused before the
+  // runs, and no folder made.
+  expectOneLineError("bench '" + (d / "suite.yaml").string() + "' --out '" +
+                         (d / "new_bench").string() + "' --save-reference '" +
+                         (d / "new_bench" / "ref.json").string() + "'",
+                     "ref.json' lies inside the --out folder");
+  EXPECT_FALSE(fs::exists(d / "new_bench"));
 }
 
 TEST(Cli, TheDefaultRunFolderIsVisibleWhateverTheName) {

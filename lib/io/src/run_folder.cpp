@@ -95,6 +95,10 @@ void writeOrThrow(const fs::path& file, const std::string& contents, const std::
 
 }  // namespace
 
+bool RunFolder::holds(const std::string& path) const {
+  return !path.empty() && within(normalised(path), fs::path(final_));
+}
+
 RunFolder::RunFolder(const std::string& final_path, bool overwrite,
                      const std::vector<std::string>& inputs)
     : final_(normalised(final_path).string()), shown_(final_path), overwrite_(overwrite) {

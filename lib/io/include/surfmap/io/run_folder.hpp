@@ -30,6 +30,8 @@ class RunFolder {
   // Renames the temporary folder to the final path.
   void commit();
   const std::string& finalPath() const { return final_; }
+  // Whether `path` is the final folder or lies inside it.
+  bool holds(const std::string& path) const;
   // The final path as the user gave it (relative stays relative), for messages.
   const std::string& shownPath() const { return shown_; }
 
