@@ -14,7 +14,7 @@
 #include <system_error>
 
 #include "commands.hpp"
-#include "surfmap/geometry/number.hpp"
+#include "surfmap/geometry/text_formats.hpp"
 
 namespace surfmap::app {
 namespace {

@@ -21,7 +21,7 @@
 #include <stdexcept>
 
 #include "surfmap/evaluation/parallel.hpp"
-#include "surfmap/geometry/number.hpp"
+#include "surfmap/geometry/text_formats.hpp"
 #include "surfmap/scene/scene.hpp"
 
 namespace surfmap::evaluation {

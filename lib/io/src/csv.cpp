@@ -9,7 +9,7 @@
 #include <stdexcept>
 #include <string_view>
 
-#include "surfmap/geometry/number.hpp"
+#include "surfmap/geometry/text_formats.hpp"
 
 namespace surfmap::io {
 

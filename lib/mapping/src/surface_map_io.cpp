@@ -24,7 +24,7 @@
 #include <string>
 
 #include "surface_map_impl.hpp"
-#include "surfmap/geometry/number.hpp"
+#include "surfmap/geometry/text_formats.hpp"
 
 namespace surfmap::mapping {
 namespace {
@@ -156,15 +156,6 @@ std::string pointFileProblem(const std::string& path, const std::string& ext) {
   std::ifstream in(path, std::ios::binary);
   std::uintmax_t header_bytes = 0;
   double needed = 0.0, declared = 0.0;
-  const auto typeSize = [](const std::string& t) -> int {
-    if (t == "char" || t == "uchar" || t == "int8" || t == "uint8") return 1;
-    if (t == "short" || t == "ushort" || t == "int16" || t == "uint16") return 2;
-    if (t == "int" || t == "uint" || t == "float" || t == "int32" || t == "uint32" ||
-        t == "float32")
-      return 4;
-    if (t == "double" || t == "float64") return 8;
-    return 0;
-  };
   std::string line;
   bool text = false;  // the data are text
   if (ext == ".ply") {
@@ -187,7 +178,7 @@ std::string pointFileProblem(const std::string& path, const std::string& ext) {
       } else if (word == "property") {
         words >> a;
         // A list: at least its count. A value: its bytes, or two characters as text.
-        const int size = typeSize(a == "list" ? (words >> b, b) : a);
+        const int size = plyTypeSize(a == "list" ? (words >> b, b) : a);
         per_item += ascii ? 2.0 : size;
       } else if (word == "end_header") {
         close();

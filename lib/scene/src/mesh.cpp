@@ -26,6 +26,8 @@
 #include <string_view>
 #include <vector>
 
+#include "surfmap/geometry/text_formats.hpp"
+
 namespace surfmap::scene {
 namespace {
 
@@ -436,15 +438,6 @@ std::string plyTruncation(const std::string& path) {
     unsigned long long count = 0;
     std::vector<Property> properties;
   };
-  const auto bytes = [](const std::string& type) {
-    if (type == "char" || type == "uchar" || type == "int8" || type == "uint8") return 1;
-    if (type == "short" || type == "ushort" || type == "int16" || type == "uint16") return 2;
-    if (type == "int" || type == "uint" || type == "int32" || type == "uint32" || type == "float" ||
-        type == "float32")
-      return 4;
-    if (type == "double" || type == "float64") return 8;
-    return 0;
-  };
   std::vector<Element> elements;
   std::string format;
   std::istringstream header(text.substr(0, end_header));
@@ -468,11 +461,11 @@ std::string plyTruncation(const std::string& path) {
       if (type == "list") {
         std::string count_type, item_type;
         words >> count_type >> item_type;
-        prop.count_size = bytes(count_type);
-        prop.size = bytes(item_type);
+        prop.count_size = plyTypeSize(count_type);
+        prop.size = plyTypeSize(item_type);
         if (prop.count_size == 0) return "";
       } else {
-        prop.size = bytes(type);
+        prop.size = plyTypeSize(type);
       }
       if (prop.size == 0) return "";
       elements.back().properties.push_back(prop);

@@ -1,4 +1,6 @@
-// Reading a decimal number from a text cell: one rule for every file and option surfmap reads.
+// What every reader of a text or PLY file shares: one rule for a number in a text cell (files and
+// options alike), and the sizes of PLY's scalar types (the mesh and the point readers both check a
+// PLY's declared counts against its bytes).
 #pragma once
 
 #include <charconv>
@@ -21,6 +23,17 @@ inline bool parseDecimal(std::string_view s, double& v) {
   if (s.empty()) return false;
   const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
   return ec == std::errc() && end == s.data() + s.size();
+}
+
+// Bytes of a PLY scalar type, by either of its names ("uchar" or "uint8"); 0 for an unknown one.
+inline int plyTypeSize(std::string_view type) {
+  if (type == "char" || type == "uchar" || type == "int8" || type == "uint8") return 1;
+  if (type == "short" || type == "ushort" || type == "int16" || type == "uint16") return 2;
+  if (type == "int" || type == "uint" || type == "int32" || type == "uint32" || type == "float" ||
+      type == "float32")
+    return 4;
+  if (type == "double" || type == "float64") return 8;
+  return 0;
 }
 
 }  // namespace surfmap
