@@ -94,7 +94,7 @@ void benchCommand(const BenchOptions& o) {
   // writes there, so that --force would refuse the folder instead), and a --reference to it
   // would make the folder this command's input.
   if (folder.holds(o.save_reference))
-    throw std::runtime_error("--save-reference '" + o.save_reference + "' lies inside the --out " +
+    throw std::runtime_error("--save-reference '" + o.save_reference + "' lies inside the output " +
                              "folder '" + folder.shownPath() +
                              "', which bench replaces whole: write the reference elsewhere");
   if (!o.save_reference.empty() && fs::is_directory(o.save_reference))
@@ -115,29 +115,37 @@ void benchCommand(const BenchOptions& o) {
   folder.commit();
   std::cout << session::benchMarkdown(result) << "\nwrote " << folder.shownPath()
             << "/: bench.md bench.csv bench.json\n";
-  // The runs that went are written; a reference is not, as it would hold no values for the
-  // failed ones, and the command fails.
+  // The runs that went are written, and compared with the reference; a reference is not saved,
+  // as it would hold no values for the failed ones. A failed run is an error: exit 1, not 3.
+  if (result.runs_failed == 0 && !o.save_reference.empty()) {
+    io::writeFileAtomic(o.save_reference, session::referenceJson(result));
+    std::cout << "wrote the reference " << o.save_reference << "\n";
+  }
+  std::string compared;
+  if (!reference.empty()) {
+    const session::ReferenceComparison cmp = session::compareWithReference(result, reference);
+    for (const std::string& line : cmp.lines) std::cerr << "reference: " << line << "\n";
+    if (result.runs_failed > 0) {
+      compared = "; against the reference " + o.reference + ": " +
+                 (cmp.lines.empty() ? std::string("within the tolerances") : cmp.summary());
+    } else if (!cmp.lines.empty()) {
+      throw CommandFailure(kExitDiffers,
+                           "against the reference " + o.reference + ": " + cmp.summary());
+    } else {
+      std::cout << "within the tolerances of the reference " << o.reference << "\n";
+    }
+  }
   if (result.runs_failed > 0) {
     const session::BenchRun* first = nullptr;
     for (const session::BenchRun& r : result.runs)
       if (!r.error.empty() && first == nullptr) first = &r;
+    const bool all = result.runs_failed == static_cast<int>(result.runs.size());
     throw std::runtime_error(
         std::to_string(result.runs_failed) + " of " + std::to_string(result.runs.size()) +
         " runs failed (the first, " + first->case_name + " " + first->mode + " seed " +
-        std::to_string(first->seed) + ": " + first->error + "); the others are in " +
-        folder.shownPath() + "/" + (o.save_reference.empty() ? "" : "; no reference written"));
-  }
-  if (!o.save_reference.empty()) {
-    io::writeFileAtomic(o.save_reference, session::referenceJson(result));
-    std::cout << "wrote the reference " << o.save_reference << "\n";
-  }
-  if (!reference.empty()) {
-    const session::ReferenceComparison cmp = session::compareWithReference(result, reference);
-    for (const std::string& line : cmp.lines) std::cerr << "reference: " << line << "\n";
-    if (!cmp.lines.empty())
-      throw CommandFailure(kExitDiffers,
-                           "against the reference " + o.reference + ": " + cmp.summary());
-    std::cout << "within the tolerances of the reference " << o.reference << "\n";
+        std::to_string(first->seed) + ": " + first->error + "); " +
+        (all ? "the table is in " : "the others are in ") + folder.shownPath() + "/" + compared +
+        (o.save_reference.empty() ? "" : "; no reference written"));
   }
 }
 

@@ -55,8 +55,9 @@ CLI::Validator positiveNumber(double max) {
       [=](std::string& s) -> std::string {
         double v = 0.0;
         if (!parseDecimal(s, v)) return "'" + s + "' is not a number";
-        if (!std::isfinite(v) || !(v > 0.0)) return "must be a number > 0, got " + s;
+        if (!(v > 0.0)) return "must be a number > 0, got " + s;  // nan too
         if (v > max) return "must be at most " + shortest(max) + ", got " + s;
+        if (!std::isfinite(v)) return "must be a finite number > 0, got " + s;
         return {};
       },
       std::isfinite(max) ? "IN (0, " + shortest(max) + "]" : "POSITIVE");

@@ -667,12 +667,17 @@ TEST(BenchSuite, AFailedRunKeepsTheOthers) {
   const std::string md = session::benchMarkdown(res);
   EXPECT_CONTAINS(md, "## Failed runs\n\n- far paper seed 1: the object is out of the arm's reach");
   EXPECT_CONTAINS(md, "2 runs (1 failed)");
+  // It measured nothing, its times included.
+  EXPECT_CONTAINS(md, "| far | paper | 1 | - | - |");
+  EXPECT_CONTAINS(md, "| - | - | - | - |\n| short |");
   // Not also a reconstruction that "gave no mesh".
   EXPECT_EQ(md.find("## Reconstruction"), std::string::npos) << md;
   const nlohmann::json j = nlohmann::json::parse(session::benchJson(res, false));
   EXPECT_EQ(j["totals"]["runs_failed"], 1);
   EXPECT_CONTAINS(j["runs"][0]["error"].get<std::string>(), "out of the arm's reach");
   EXPECT_FALSE(j["runs"][1].contains("error"));
+  EXPECT_TRUE(j["runs"][0]["simulated_s"].is_null());
+  EXPECT_TRUE(nlohmann::json::parse(session::benchJson(res, true))["runs"][0]["wall"].is_null());
   EXPECT_CONTAINS(session::benchCsv(res), ",\"the object is out of the arm's reach");
 
   // Against a reference in which the run went: named as failed, not as 20 missing values.
@@ -686,14 +691,16 @@ TEST(BenchSuite, AFailedRunKeepsTheOthers) {
   EXPECT_CONTAINS(cmp.summary(), "1 run(s) failed");
 
   const fs::path dir = scratch("cli");
-  {
-    std::ofstream f(dir / "two.yaml");
+  const auto suite = [&](const std::string& file, const std::string& far_set) {
+    std::ofstream f(dir / file);
     f << "name: two\ncases:\n  - {name: far, scenario: "
-      << (kSource / "datasets/scenarios/paper_barrel.yaml").string()
-      << ", set: ['object.position_m=[5, 0, 0.4]']}\n  - {name: short, scenario: "
+      << (kSource / "datasets/scenarios/paper_barrel.yaml").string() << ", set: [" << far_set
+      << "]}\n  - {name: short, scenario: "
       << (kSource / "datasets/scenarios/paper_barrel.yaml").string()
       << ", set: [duration_s=2, reconstruction.enabled=false]}\n";
-  }
+  };
+  suite("two.yaml", "'object.position_m=[5, 0, 0.4]'");
+  suite("two_ok.yaml", "duration_s=2, reconstruction.enabled=false");
   const Result r =
       runSurfmap("bench '" + (dir / "two.yaml").string() + "' --out '" + (dir / "out").string() +
                  "' --save-reference '" + (dir / "ref.json").string() + "'");
@@ -702,4 +709,18 @@ TEST(BenchSuite, AFailedRunKeepsTheOthers) {
   EXPECT_CONTAINS(r.output, "no reference written");
   EXPECT_CONTAINS(readFile(dir / "out" / "bench.md"), "| short | paper | 1 | 2.0 |");
   EXPECT_FALSE(fs::exists(dir / "ref.json"));
+
+  // With a reference: the runs that went are still compared, and the failure is the exit (1).
+  ASSERT_EQ(
+      runSurfmap("bench '" + (dir / "two_ok.yaml").string() + "' --out '" + (dir / "ok").string() +
+                 "' --save-reference '" + (dir / "ok.json").string() + "'")
+          .code,
+      0);
+  const Result c =
+      runSurfmap("bench '" + (dir / "two.yaml").string() + "' --out '" + (dir / "out2").string() +
+                 "' --reference '" + (dir / "ok.json").string() + "'");
+  EXPECT_EQ(c.code, 1) << c.output;
+  EXPECT_CONTAINS(c.output, "reference: far paper seed 1: failed: the object is out of");
+  EXPECT_CONTAINS(c.output,
+                  "; against the reference " + (dir / "ok.json").string() + ": 1 run(s) failed\n");
 }

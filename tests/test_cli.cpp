@@ -329,7 +329,7 @@ TEST(Cli, ForceNeverReplacesAFolderHoldingTheCommandsInput) {
   expectOneLineError("bench '" + (d / "suite.yaml").string() + "' --out '" +
                          (d / "new_bench").string() + "' --save-reference '" +
                          (d / "new_bench" / "ref.json").string() + "'",
-                     "ref.json' lies inside the --out folder");
+                     "ref.json' lies inside the output folder");
   EXPECT_FALSE(fs::exists(d / "new_bench"));
 }
 
@@ -564,6 +564,8 @@ TEST(Cli, NumericOptionsSayTheRuleInOneShortLine) {
            {"mesh sphere --segments 2", "--segments: must be a whole number from 3 to 1048576"},
            {"mesh sphere --rings abc", "--rings: 'abc' is not a number"},
            {"reconstruct p.pcd --time-limit 0x10", "--time-limit: '0x10' is not a number"},
+           {"reconstruct p.pcd --time-limit 1e999",
+            "--time-limit: must be at most 1e+06, got 1e999"},
            {"reconstruct p.pcd --time-limit ' 5'", "--time-limit: ' 5' is not a number"}}) {
     const Result r = expectOneLineError(args, message);
     EXPECT_LT(r.output.size(), 120u) << args << "\n" << r.output;

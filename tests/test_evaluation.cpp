@@ -469,6 +469,7 @@ TEST(ReconstructionMetrics, PointFiles) {
   // Read whole, as decimals: strtod took "0x10" for 16 and the 2 of "2mm".
   EXPECT_NE(error("0x10,2,3\n").find("row 2: '0x10' is not a number"), std::string::npos);
   EXPECT_NE(error("1,2mm,3\n").find("row 2: '2mm' is not a number"), std::string::npos);
+  EXPECT_EQ(error("1,\t2 ,3\n"), "no error");  // blanks and tabs around a cell are layout
   EXPECT_NE(error("1,2\n").find("row 2 is short"), std::string::npos);
   // nan is a row without a point (a dropout); inf was dropped with it, silently.
   EXPECT_NE(error("1,2,3\n1,inf,3\n").find("row 3 holds an infinite coordinate"),

@@ -162,7 +162,18 @@ TEST(Scenario, ValuesOutOfRangeNameTheirKey) {
       {"coverage.z_step_m=-1e300", "coverage.z_step_m"},
       {"map.resolution_m=1e300", "map.resolution_m"},
       {"map.max_age_s=1e9", "map.max_age_s"},
-      {"map.delta_rad=4", "map.delta_rad"}};
+      {"map.delta_rad=4", "map.delta_rad"},
+      {"controller.delta_rad=4", "controller.delta_rad"},
+      {"controller.min_spread_m=1e300", "controller.min_spread_m"},
+      {"ik.damping=1e300", "ik.damping"},
+      {"platform_control.gain_position_per_s=1e300", "platform_control.gain_position_per_s"},
+      {"evaluation.swept_radius_m=1e300", "evaluation.swept_radius_m"},
+      {"reconstruction.trim_distance_m=1e300", "reconstruction.trim_distance_m"},
+      {"reconstruction.poisson_spacing_factor=1e300", "reconstruction.poisson_spacing_factor"},
+      {"reconstruction.afsr_max_edge_factor=1e300", "reconstruction.afsr_max_edge_factor"},
+      // The value as given, not rounded to 6 digits beside its bound.
+      {"sensor.max_range_m=1000.0000001", "sensor.max_range_m = 1000.0000001: must be at most"},
+      {"platform.contact_wander_m=0.5", "wheel_width_m = 0.08"}};
   for (const auto& [set, key] : cases) {
     io::ScenarioConfig c;
     io::applyOverrides(c, {set});
@@ -266,7 +277,12 @@ TEST(Csv, ACellIsADecimalNumberOrRefused) {
   const io::CsvTable t = io::readCsv((d / "blanks.csv").string());
   EXPECT_DOUBLE_EQ(t.row(0)[1], 0.1);
   EXPECT_DOUBLE_EQ(t.row(0)[2], 2.0);
-  for (const std::string cell : {"0x10", "1.5m", "1e", "--1", "1e999"}) {
+  // Beyond a double's range is still a number, rounded as strtod rounds it.
+  std::ofstream(d / "huge.csv") << "t_s,D_m\n0,1e999\n1,1e-400\n";
+  const io::CsvTable huge = io::readCsv((d / "huge.csv").string());
+  EXPECT_TRUE(std::isinf(huge.row(0)[1]));
+  EXPECT_EQ(huge.row(1)[1], 0.0);
+  for (const std::string cell : {"0x10", "1.5m", "1e", "--1", "+-1"}) {
     std::ofstream(d / "bad.csv") << "t_s,D_m\n0," << cell << "\n";
     EXPECT_NE(errorOf([&] {
                 io::readCsv((d / "bad.csv").string());

@@ -22,6 +22,7 @@ void validate(const PaperControllerConfig& c) {
   if (c.M < 2) bad("M", c.M, "the line fit needs M >= 2 points");
   if (!(c.mu > 0.0 && c.mu <= 1.0)) bad("mu", c.mu, "must lie in (0, 1]");
   if (!(c.delta_rad > 0.0)) bad("delta_rad", c.delta_rad, "must be positive");
+  if (c.delta_rad > kPi) bad("delta_rad", c.delta_rad, "must be at most pi (a half turn a cycle)");
   if (!(c.min_spread_m >= 0.0)) bad("min_spread_m", c.min_spread_m, "must not be negative");
   if (!(c.D_g_m > 0.0)) bad("D_g_m", c.D_g_m, "must be positive");
   if (!(c.L_m >= 0.0)) bad("L_m", c.L_m, "must not be negative");

@@ -333,9 +333,9 @@ YAML::Node loadOneDocument(const std::string& path) {
 }
 
 [[noreturn]] void outOfRange(const std::string& key, double v, const std::string& rule) {
-  std::ostringstream m;
-  m << key << " = " << v << ": " << rule;
-  throw std::runtime_error(m.str());
+  // The value as given, in full ({} is the shortest text that reads back the same): 6 digits
+  // wrote 1000.0000001 as "1000" beside "must be at most 1000".
+  throw std::runtime_error(fmt::format("{} = {}: {}", key, v, rule));
 }
 
 void positive(const std::string& key, double v) {
@@ -465,7 +465,9 @@ void validate(const ScenarioConfig& c) {
   nonNegative("platform.contact_wander_m", c.platform.contact_wander_m);
   if (c.platform.contact_wander_m > c.platform.wheel_width_m)
     outOfRange("platform.contact_wander_m", c.platform.contact_wander_m,
-               "must be at most platform.wheel_width_m (the contact wanders across the tyre)");
+               fmt::format("must be at most platform.wheel_width_m = {} (the contact wanders "
+                           "across the tyre)",
+                           c.platform.wheel_width_m));
   nonNegative("platform.rolling_radius_noise", c.platform.rolling_radius_noise);
   atMost("platform.rolling_radius_noise", c.platform.rolling_radius_noise, 0.5,
          "(a share of the wheel radius)");
@@ -475,11 +477,16 @@ void validate(const ScenarioConfig& c) {
     throw std::runtime_error("platform.wheel_left_m and wheel_right_m must be apart");
   positive("platform_control.rate_hz", c.platform_control.rate_hz);
   nonNegative("platform_control.gain_position_per_s", c.platform_control.gain_position_per_s);
+  atMost("platform_control.gain_position_per_s", c.platform_control.gain_position_per_s, 1000.0,
+         "per s");
   nonNegative("platform_control.gain_heading_per_s", c.platform_control.gain_heading_per_s);
+  atMost("platform_control.gain_heading_per_s", c.platform_control.gain_heading_per_s, 1000.0,
+         "per s");
   positive("ik.rate_hz", c.ik.rate_hz);
   if (!(c.ik.gain > 0.0 && c.ik.gain <= 1.0))
     outOfRange("ik.gain", c.ik.gain, "must lie in (0, 1]");
   nonNegative("ik.damping", c.ik.damping);
+  atMost("ik.damping", c.ik.damping, 10.0, "(the damped least squares' lambda)");
   positive("ik.max_joint_speed_rad_s", c.ik.max_joint_speed_rad_s);
   atMost("ik.max_joint_speed_rad_s", c.ik.max_joint_speed_rad_s, 1000.0, "rad/s");
   positive("arm.servo_time_constant_s", c.arm.servo_time_constant_s);
@@ -513,6 +520,7 @@ void validate(const ScenarioConfig& c) {
   atMost("trajectory.end_dwell_s", c.trajectory.end_dwell_s, kLongest_s, "s");
   if (c.controller.D_g_m <= c.sensor.min_range_m || c.controller.D_g_m >= c.sensor.max_range_m)
     outOfRange("controller.D_g_m", c.controller.D_g_m, "must lie inside the sensor's range window");
+  atMost("controller.min_spread_m", c.controller.min_spread_m, 10.0, "m");
   control::PaperControllerConfig pc = c.controller;
   pc.L_m = c.sensor.length_m;
   try {
@@ -587,6 +595,9 @@ void validate(const ScenarioConfig& c) {
         throw std::runtime_error("reconstruction.formats: '" + f + "' is listed twice");
   }
   positive("reconstruction.error_scale_m", c.reconstruction.error_scale_m);
+  atMost("reconstruction.error_scale_m", c.reconstruction.error_scale_m, 10.0, "m");
+  atMost("reconstruction.trim_distance_m", c.reconstruction.params.trim_distance_m, 10.0,
+         "m (0: twice the point spacing)");
   try {
     reconstruction::validate(c.reconstruction.params);
   } catch (const std::invalid_argument& e) {
@@ -609,6 +620,7 @@ void validate(const ScenarioConfig& c) {
         outOfRange("evaluation.thresholds_mm", c.evaluation.thresholds_m[i] * 1000.0,
                    "is listed twice; give each once");
   positive("evaluation.swept_radius_m", c.evaluation.swept_radius_m);
+  atMost("evaluation.swept_radius_m", c.evaluation.swept_radius_m, 10.0, "m");
   positive("evaluation.swept_min_spread_m", c.evaluation.swept_min_spread_m);
   if (c.evaluation.swept_local_hull &&
       !(c.evaluation.swept_min_spread_m < 0.5 * c.evaluation.swept_radius_m))

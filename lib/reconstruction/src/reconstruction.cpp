@@ -78,18 +78,21 @@ void checkConfig(const ReconstructionConfig& c) {
   };
   if (!(c.time_limit_s > 0.0 && c.time_limit_s <= 1e6))
     bad("time_limit_s", c.time_limit_s, "must lie in (0, 1e6] s");
-  if (!(c.afsr_radius_ratio_bound > 0.0))
-    bad("afsr_radius_ratio_bound", c.afsr_radius_ratio_bound, "must be > 0");
+  // The factors scale the points' spacing or a ratio of radii: beyond 1000 a slipped exponent,
+  // not a setting (and a product with the spacing that may overflow).
+  constexpr double kMaxFactor = 1000.0;
+  if (!(c.afsr_radius_ratio_bound > 0.0 && c.afsr_radius_ratio_bound <= kMaxFactor))
+    bad("afsr_radius_ratio_bound", c.afsr_radius_ratio_bound, "must lie in (0, 1000]");
   if (!(c.afsr_beta_rad > 0.0 && c.afsr_beta_rad < M_PI))
     bad("afsr_beta_rad", c.afsr_beta_rad, "must be in (0, pi)");
-  if (!(c.poisson_spacing_factor > 0.0))
-    bad("poisson_spacing_factor", c.poisson_spacing_factor, "must be > 0");
+  if (!(c.poisson_spacing_factor > 0.0 && c.poisson_spacing_factor <= kMaxFactor))
+    bad("poisson_spacing_factor", c.poisson_spacing_factor, "must lie in (0, 1000]");
   if (!(c.poisson_angle_deg > 0.0 && c.poisson_angle_deg <= 30.0))
     bad("poisson_angle_deg", c.poisson_angle_deg, "must be in (0, 30] for the mesher to end");
-  if (!(c.poisson_radius_factor > 0.0))
-    bad("poisson_radius_factor", c.poisson_radius_factor, "must be > 0");
-  if (!(c.poisson_distance_factor > 0.0))
-    bad("poisson_distance_factor", c.poisson_distance_factor, "must be > 0");
+  if (!(c.poisson_radius_factor > 0.0 && c.poisson_radius_factor <= kMaxFactor))
+    bad("poisson_radius_factor", c.poisson_radius_factor, "must lie in (0, 1000]");
+  if (!(c.poisson_distance_factor > 0.0 && c.poisson_distance_factor <= kMaxFactor))
+    bad("poisson_distance_factor", c.poisson_distance_factor, "must lie in (0, 1000]");
   if (!(std::isfinite(c.trim_distance_m) && c.trim_distance_m >= 0.0))
     bad("trim_distance_m", c.trim_distance_m,
         "must be finite and not negative (0: twice the average spacing)");
@@ -102,8 +105,8 @@ void checkConfig(const ReconstructionConfig& c) {
     bad("merge_distance_m", c.merge_distance_m, "must be 0 (off) or in [1e-9, 1] m");
   if (!std::isfinite(c.afsr_jitter_factor) || c.afsr_jitter_factor > 0.1)
     bad("afsr_jitter_factor", c.afsr_jitter_factor, "must be at most 0.1");
-  if (!std::isfinite(c.afsr_max_edge_factor))
-    bad("afsr_max_edge_factor", c.afsr_max_edge_factor, "must be finite");
+  if (!std::isfinite(c.afsr_max_edge_factor) || c.afsr_max_edge_factor > kMaxFactor)
+    bad("afsr_max_edge_factor", c.afsr_max_edge_factor, "must be at most 1000 (0 or less: off)");
 }
 
 // Which points to keep when points closer than `distance` are merged: in input order, a point

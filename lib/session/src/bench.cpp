@@ -419,7 +419,7 @@ BenchRun failedRun(const BenchCase& c, const io::ScenarioConfig& cfg, const std:
   run.mode = cfg.mode;
   run.seed = cfg.seed;
   run.scenario_name = cfg.name;
-  run.error = why;
+  run.error = why.empty() ? "failed without a reason given" : why;
   run.reconstruction_method = cfg.reconstruction.method;
   run.reconstruction_enabled = cfg.reconstruction.enabled;
   run.reconstruction_message = "not attempted: the run failed";
@@ -497,7 +497,9 @@ std::string benchMarkdown(const BenchResult& res) {
     // A '|' in a case's name would end its table cell: escaped, as Markdown tables want it.
     std::string name;
     for (const char ch : r.case_name) name += ch == '|' ? std::string("\\|") : std::string(1, ch);
-    s += fmt::format("| {} | {} | {} | {:.1f} ", name, r.mode, r.seed, r.simulated_s);
+    const bool went = r.error.empty();  // a failed run measured nothing, its times included
+    s += fmt::format("| {} | {} | {} | {} ", name, r.mode, r.seed,
+                     went ? fmt::format("{:.1f}", r.simulated_s) : "-");
     for (const char* k : {"standoff_rms_mm", "orientation_rms_deg", "map_normal_rms_deg",
                           "world_error_mean_mm", "drift_final_mm"})
       s += "| " + cell(r.metric(k), "{:.2f}") + " ";
@@ -507,8 +509,11 @@ std::string benchMarkdown(const BenchResult& res) {
     for (const char* k : {"fscore_1mm", "fscore_2mm", "fscore_5mm"})
       s += "| " + cell(r.metric(k), "{:.3f}") + " ";
     for (const char* k : {"vertices", "faces"}) s += "| " + cell(r.metric(k), "{:.0f}") + " ";
-    s += fmt::format("| {:.2f} | {:.2f} | {:.2f} | {:.0f} |\n", r.wall.simulation_s,
-                     r.wall.reconstruction_s, r.wall.evaluation_s, r.wall.real_time_factor);
+    if (went)
+      s += fmt::format("| {:.2f} | {:.2f} | {:.2f} | {:.0f} |\n", r.wall.simulation_s,
+                       r.wall.reconstruction_s, r.wall.evaluation_s, r.wall.real_time_factor);
+    else
+      s += "| - | - | - | - |\n";
   }
   // A run with the reconstruction off has no mesh on purpose: only a failure is a note.
   std::string notes;
@@ -558,15 +563,19 @@ std::string benchCsv(const BenchResult& res) {
   s += ",targets_met,targets_missed,error,simulation_wall_s,reconstruction_wall_s,"
        "evaluation_wall_s,real_time_factor\n";
   for (const BenchRun& r : res.runs) {
+    // A failed run measured nothing, its times included: empty cells.
+    const bool went = r.error.empty();
+    const auto measured = [went](double v) { return went ? fmt::format("{}", v) : std::string(); };
     s += fmt::format("{},{},{},{},{},{},{}", csvText(r.case_name), csvText(r.mode), r.seed,
-                     csvText(r.scenario_name), r.simulated_s, csvText(r.reconstruction_method),
-                     r.reconstruction_ok ? 1 : 0);
+                     csvText(r.scenario_name), measured(r.simulated_s),
+                     csvText(r.reconstruction_method), r.reconstruction_ok ? 1 : 0);
     for (const auto& [k, v] : r.metrics) s += "," + (v ? fmt::format("{}", *v) : std::string());
     int met = 0;
     for (const TargetResult& t : r.targets) met += t.met ? 1 : 0;
     s += fmt::format(",{},{},{},{},{},{},{}\n", met, static_cast<int>(r.targets.size()) - met,
-                     csvText(r.error), r.wall.simulation_s, r.wall.reconstruction_s,
-                     r.wall.evaluation_s, r.wall.real_time_factor);
+                     csvText(r.error), measured(r.wall.simulation_s),
+                     measured(r.wall.reconstruction_s), measured(r.wall.evaluation_s),
+                     measured(r.wall.real_time_factor));
   }
   return s;
 }
@@ -585,7 +594,8 @@ std::string benchJson(const BenchResult& res, bool with_wall) {
     run["mode"] = r.mode;
     run["seed"] = r.seed;
     run["scenario"] = r.scenario_name;
-    run["simulated_s"] = r.simulated_s;
+    const bool went = r.error.empty();  // a failed run measured nothing: null
+    run["simulated_s"] = went ? Json(r.simulated_s) : Json();
     run["reconstruction"] = {{"method", r.reconstruction_method},
                              {"enabled", r.reconstruction_enabled},
                              {"ok", r.reconstruction_ok},
@@ -605,7 +615,8 @@ std::string benchJson(const BenchResult& res, bool with_wall) {
                          {"note", t.target.note}});
     run["targets"] = targets;
     if (!r.error.empty()) run["error"] = r.error;
-    if (with_wall)
+    if (with_wall && !went) run["wall"] = Json();
+    if (with_wall && went)
       run["wall"] = {{"simulation_s", r.wall.simulation_s},
                      {"reconstruction_s", r.wall.reconstruction_s},
                      {"evaluation_s", r.wall.evaluation_s},
