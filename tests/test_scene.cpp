@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 #include <sys/resource.h>
 
+#include <array>
 #include <assimp/Importer.hpp>
 #include <cerrno>
 #include <cmath>
@@ -491,6 +492,50 @@ TEST(MeshIo, BinaryPlyStartingWithANewlineByte) {
   EXPECT_EQ(back.faces.size(), m.faces.size());
   EXPECT_TRUE(bounds(back).isApprox(bounds(m), 1e-6));
   EXPECT_NEAR(signedVolume(back) / signedVolume(m), 1.0, 1e-5);
+}
+
+// assimp 5.2 skips a binary PLY's first data byte when it is a line feed and reads the rest one
+// byte off (a mesh: a validation error or an abort in its triangulation; a cloud: other points,
+// silently). Such files, from any writer, are read with CGAL: the same vertices and faces.
+TEST(MeshIo, AnyBinaryPlyStartingWithANewlineByteReadsRight) {
+  const TempDir dir;
+  const auto write = [&](const std::string& name, bool faces) {
+    std::string header =
+        "ply\nformat binary_little_endian 1.0\nelement vertex 4\n"
+        "property float x\nproperty float y\nproperty float z\n";
+    if (faces) header += "element face 2\nproperty list uchar int vertex_indices\n";
+    header += "end_header\n";
+    std::ofstream f(dir.path / name, std::ios::binary);
+    f << header;
+    const unsigned char x_bytes[4] = {0x0A, 0x00, 0x80, 0x3F};  // 1.0000006f, low byte '\n'
+    float x = 0.0f;
+    std::memcpy(&x, x_bytes, 4);
+    const float v[4][3] = {{x, 0, 0}, {0, 1, 0}, {0, 0, 1}, {1, 1, 1}};
+    f.write(reinterpret_cast<const char*>(v), sizeof v);
+    if (faces)
+      for (const std::array<std::int32_t, 3>& t :
+           {std::array<std::int32_t, 3>{0, 1, 2}, {1, 2, 3}}) {
+        f.put(3);
+        f.write(reinterpret_cast<const char*>(t.data()), 12);
+      }
+    return std::make_pair((dir.path / name).string(), x);
+  };
+  const auto [mesh_path, x] = write("mesh.ply", true);
+  const TriangleMesh m = loadMesh(mesh_path);
+  ASSERT_EQ(m.vertices.size(), 4u);
+  ASSERT_EQ(m.faces.size(), 2u);
+  EXPECT_EQ(m.vertices[0], Eigen::Vector3d(x, 0, 0));
+  EXPECT_EQ(m.vertices[3], Eigen::Vector3d(1, 1, 1));
+  EXPECT_EQ(m.faces[1], Eigen::Vector3i(1, 2, 3));
+  const TriangleMesh cloud = loadPointsOrMesh(write("cloud.ply", false).first);
+  ASSERT_EQ(cloud.vertices.size(), 4u);
+  EXPECT_TRUE(cloud.faces.empty());
+  EXPECT_EQ(cloud.vertices[0], Eigen::Vector3d(x, 0, 0));
+  EXPECT_EQ(cloud.vertices[2], Eigen::Vector3d(0, 0, 1));
+  // A mesh whose every vertex has such an x, which the writer cannot renumber away: 1 cm box.
+  const std::string box = (dir.path / "box.ply").string();
+  saveMesh(makeBox(0.01, 0.01, 0.01), box);
+  EXPECT_EQ(loadMesh(box).faces.size(), 12u);
 }
 
 TEST(MeshIo, TransformedAndBounds) {

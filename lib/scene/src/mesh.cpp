@@ -1,6 +1,8 @@
 // Mesh import/export through assimp. OFF is written here: assimp 5.2 reads OFF but has no exporter.
 #include "surfmap/scene/mesh.hpp"
 
+#include <CGAL/IO/PLY.h>
+#include <CGAL/Simple_cartesian.h>
 #include <assimp/SceneCombiner.h>
 #include <assimp/config.h>
 #include <assimp/postprocess.h>
@@ -164,7 +166,9 @@ void writeOff(const TriangleMesh& mesh, const fs::path& file) {
 
 // assimp 5.2 drops a '\n' right after a binary PLY header (assimp issue #5341), misreading the
 // whole file. The first data byte is the lowest byte of vertex 0's x as a float, so when that is
-// '\n' another vertex takes its place: the same mesh, only two vertices renumbered.
+// '\n' another vertex takes its place: the same mesh, only two vertices renumbered. surfmap reads
+// such a file right either way (assimpMisreadsPly); this keeps its files readable by other tools
+// built on assimp 5.2, where some vertex's x allows it (a 1 cm box's are all +-0.005 m: none).
 bool plyMisread(const TriangleMesh& mesh, std::size_t v) {
   const float x = static_cast<float>(mesh.vertices[v].x());
   unsigned char first = 0;
@@ -697,6 +701,62 @@ std::string nonFiniteVertex(const aiScene* scene) {
   return "";
 }
 
+// assimp 5.2 (Debian 12's) takes a binary PLY's first data byte for the header's line end when
+// it is a line feed, skips it and reads everything after it one byte off (assimp issue #5341): a
+// mesh then fails validation or aborts the process in assimp's triangulation, and a cloud loads
+// silently as other points. That byte is the low byte of the first vertex's x, so about one binary
+// PLY in 256 starts so, surfmap's own exports included (a 1 cm box's -0.005 m). Such a file is
+// read with CGAL's PLY reader instead; a header ending in CR LF is read right by assimp.
+bool assimpMisreadsPly(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::string head(1 << 16, '\0');
+  in.read(head.data(), static_cast<std::streamsize>(head.size()));
+  head.resize(static_cast<std::size_t>(in.gcount()));
+  if (head.size() < 3 || std::tolower(head[0]) != 'p' || std::tolower(head[1]) != 'l' ||
+      std::tolower(head[2]) != 'y')
+    return false;
+  bool binary = false;
+  for (std::size_t line = 0; line < head.size();) {
+    const std::size_t next = head.find('\n', line);
+    if (next == std::string::npos) return false;
+    const std::string_view words(head.data() + line, next - line);
+    binary = binary || words.rfind("format binary", 0) == 0;
+    // "end_header" and a bare "\n": a header ending in "\r\n" is not misread.
+    if (words == "end_header") return binary && next + 1 < head.size() && head[next + 1] == '\n';
+    line = next + 1;
+  }
+  return false;
+}
+
+// A PLY through CGAL (see assimpMisreadsPly): its vertices, and its polygons as fans of triangles.
+TriangleMesh readPlyWithCgal(const std::string& path) {
+  using Point = CGAL::Simple_cartesian<double>::Point_3;
+  std::vector<Point> points;
+  std::vector<std::vector<std::size_t>> polygons;
+  if (!CGAL::IO::read_PLY(path, points, polygons, CGAL::parameters::verbose(false)))
+    throw std::runtime_error("cannot read " + quoted(path) + ": not a PLY file CGAL can read");
+  TriangleMesh mesh;
+  mesh.vertices.reserve(points.size());
+  for (const Point& q : points) {
+    if (!std::isfinite(q.x()) || !std::isfinite(q.y()) || !std::isfinite(q.z()))
+      throw std::runtime_error((std::ostringstream()
+                                << "cannot read " << quoted(path) << ": a vertex at (" << q.x()
+                                << ", " << q.y() << ", " << q.z() << ") is not a finite point")
+                                   .str());
+    mesh.vertices.emplace_back(q.x(), q.y(), q.z());
+  }
+  for (const std::vector<std::size_t>& poly : polygons) {
+    for (const std::size_t i : poly)
+      if (i >= points.size())
+        throw std::runtime_error("cannot read " + quoted(path) + ": a face names vertex " +
+                                 std::to_string(i) + " of " + std::to_string(points.size()));
+    for (std::size_t k = 2; k < poly.size(); ++k)
+      mesh.faces.emplace_back(static_cast<int>(poly[0]), static_cast<int>(poly[k - 1]),
+                              static_cast<int>(poly[k]));
+  }
+  return mesh;
+}
+
 // Every mesh of the scene in one TriangleMesh, a glTF's turned to +z up (isGltf); points and
 // lines (which survive triangulation) keep their vertices but give no faces.
 TriangleMesh merged(const aiScene* scene, const std::string& path) {
@@ -734,6 +794,11 @@ TriangleMesh loadMesh(const std::string& path) {
   if (const std::string cut = plyTruncation(path) + stlTruncation(path) + offIndexError(path, true);
       !cut.empty())
     throw std::runtime_error("cannot read mesh " + quoted(path) + ": " + cut);
+  if (assimpMisreadsPly(path)) {
+    TriangleMesh mesh = readPlyWithCgal(path);
+    if (mesh.faces.empty()) throw std::runtime_error("mesh " + quoted(path) + " has no triangles");
+    return mesh;
+  }
 
   Assimp::Importer importer;
   // Validation runs first and turns a misparsed file into an error rather than a crash in the
@@ -777,6 +842,7 @@ TriangleMesh loadPointsOrMesh(const std::string& path) {
   if (const std::string cut = plyTruncation(path) + stlTruncation(path) + offIndexError(path, true);
       !cut.empty())
     throw std::runtime_error("cannot read " + quoted(path) + ": " + cut);
+  if (assimpMisreadsPly(path)) return readPlyWithCgal(path);
   Assimp::Importer importer;
   // Validation rejects a mesh without faces, i.e. every point cloud, so it runs only where there
   // are faces. No JoinIdenticalVertices: in a cloud every point is a sample of its own.
