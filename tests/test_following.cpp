@@ -232,6 +232,17 @@ TEST(Planner, OpenWallsGetAnArcAlongTheirFaceAndClosedObjectsAFullCircle) {
   EXPECT_DOUBLE_EQ(tank.trajectory.sweep_deg, 360.0);
   EXPECT_NEAR(tank.trajectory.speed_mps, 0.132, 0.005) << session::describePlan(tank);
 
+  // An object no taller than one raster gets one pass, not three at one height: a 1 cm cube at
+  // the sensor's height (three passes 0 mm apart before).
+  scene::saveMesh(scene::makeBox(0.01, 0.01, 0.01), dir + "/cube.ply");
+  io::ScenarioConfig at_home = byMesh("barrel", {});
+  at_home.object.position_m.z() = at_home.robot.arm_base_height_m + at_home.robot.home_z_m - 0.005;
+  const auto cube = session::planForMesh(dir + "/cube.ply", at_home);
+  EXPECT_EQ(cube.coverage.passes, 1) << session::describePlan(cube);
+  EXPECT_EQ(cube.coverage.z_step_m, 0.0);
+  EXPECT_NE(session::describePlan(cube).find("1 pass at z"), std::string::npos);
+  EXPECT_EQ(tank.coverage.passes, 3);  // a tall one keeps three
+
   // A level square (a floor tile, raised or not) has no side for the level beam: said so.
   for (const double z : {0.0, 0.3}) {
     const std::string tile = dir + "/tile.obj";

@@ -417,8 +417,12 @@ io::ScenarioConfig planForMesh(const std::string& mesh_path, const io::ScenarioC
   if (path.normal_turn * c.trajectory.speed_mps / r_origin > turn_limit)
     c.trajectory.speed_mps =
         std::min(c.trajectory.speed_mps, std::max(0.02, turn_limit * r_origin / path.normal_turn));
-  c.coverage.passes = 3;
-  c.coverage.z_step_m = std::clamp(room / 2.0, -0.08, 0.08);
+  // Two more passes widen the band by `room`, at three times the time: planned only when that is
+  // at least half of what one pass's raster covers (2 x amplitude). An object a centimetre or two
+  // tall gets one pass, not three at (nearly) one height.
+  const bool one_band = std::abs(room) < amplitude - 1e-9;
+  c.coverage.passes = one_band ? 1 : 3;
+  c.coverage.z_step_m = one_band ? 0.0 : std::clamp(room / 2.0, -0.08, 0.08);
   c.coverage.raster_amplitude_m = amplitude;
   c.coverage.raster_period_s = 0.6;
   c.map.normal_radius_m = 0.02;
