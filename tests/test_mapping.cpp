@@ -685,6 +685,22 @@ TEST_F(SurfaceMapFiles, AHeaderDeclaringMorePointsThanTheFileHoldsIsRefused) {
       EXPECT_NE(std::string(e.what()).find(why), std::string::npos) << e.what();
     }
   }
+  // A point 1e8 m out aborted the process in PCL's neighbour index (its depth overflowed); past
+  // 10 km the cloud's floats are a millimetre apart: refused. 1 km out still loads.
+  for (const auto& [x, loads] :
+       {std::pair<std::string, bool>{"1e8", false}, {"20000", false}, {"1000", true}}) {
+    writeText(path("far.pcd"), two + "0 0 0 0 0 1\n" + x + " 0 0 " + x + " 0 1\n");
+    try {
+      EXPECT_EQ(SurfaceMap::load(path("far.pcd"), "", SurfaceMapConfig{}).size(), 2) << x;
+      EXPECT_TRUE(loads) << x;
+    } catch (const std::runtime_error& e) {
+      EXPECT_FALSE(loads) << x << ": " << e.what();
+      EXPECT_NE(std::string(e.what()).find("point 1 at (" + (x == "1e8" ? "1e+08" : x) +
+                                           ", 0, 0) or its origin lies more than 10 km"),
+                std::string::npos)
+          << e.what();
+    }
+  }
   std::mt19937 rng(3);
   SurfaceMap map(SurfaceMapConfig{});
   insertAll(map, scanPlane(0.0, 0.1, true, rng, 0.01));

@@ -295,6 +295,18 @@ void loadPoints(const std::string& path, SurfaceMap::Impl& m) {
     const Eigen::Vector3f origin(q.origin_x, q.origin_y, q.origin_z);
     if (!q.getVector3fMap().allFinite() || !origin.allFinite())
       fail(path, "point " + std::to_string(i) + " or its origin is not finite");
+    // The cloud keeps 32-bit floats, a millimetre apart 8 km out: beyond 10 km a point is not
+    // what was measured, and far enough out (1e8 m) it overflows the neighbour index's depth
+    // (PCL asserts: the process aborts). insert() keeps a map within +-2^15 voxels of the origin.
+    constexpr float kFarthest = 1e4f;
+    if (!(q.getVector3fMap().cwiseAbs().maxCoeff() <= kFarthest &&
+          origin.cwiseAbs().maxCoeff() <= kFarthest)) {
+      std::ostringstream why;
+      why << "point " << i << " at (" << q.x << ", " << q.y << ", " << q.z
+          << ") or its origin lies more than 10 km from the origin, where the cloud's 32-bit "
+             "floats are a millimetre apart or more: move the cloud nearer the origin";
+      fail(path, why.str());
+    }
     // A file without normals (or curvature) loads as "not yet estimated".
     const pcl::Normal n(has_normals ? q.normal_x : nan, has_normals ? q.normal_y : nan,
                         has_normals ? q.normal_z : nan, has_curvature ? q.curvature : nan);
