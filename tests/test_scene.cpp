@@ -726,6 +726,43 @@ TEST(MeshIo, AnOffFaceIndexingAMissingVertexIsRefused) {
   EXPECT_EQ(loadMesh(ok).vertices.size(), 4u);
 }
 
+// OFF files are read with CGAL: assimp 5.2 took a comment line among the data for a face (the last
+// face was lost) and skipped faces of 10 or more vertices, silently.
+TEST(MeshIo, AnOffsCommentsAndLargeFacesAreRead) {
+  const TempDir dir;
+  const std::string path = (dir.path / "disc.off").string();
+  {
+    // A regular 12-gon in z = 0 (radius 1) and a triangle beside it, a comment between them.
+    std::ofstream f(path);
+    f.precision(17);
+    f << "OFF\n15 2 0\n";
+    for (int k = 0; k < 12; ++k)
+      f << std::cos(k * kPi / 6) << ' ' << std::sin(k * kPi / 6) << " 0\n";
+    f << "# the triangle's vertices\n3 0 0\n4 0 0\n3 1 0\n12";
+    for (int k = 0; k < 12; ++k) f << ' ' << k;
+    f << "\n# and the triangle\n3 12 13 14\n";
+  }
+  const TriangleMesh m = loadMesh(path);
+  EXPECT_EQ(m.vertices.size(), 15u);
+  EXPECT_EQ(m.faces.size(), 11u);  // the 12-gon as 10 triangles, and the triangle
+  double area = 0.0;
+  for (const Eigen::Vector3i& f : m.faces)
+    area += 0.5 *
+            (m.vertices[f[1]] - m.vertices[f[0]]).cross(m.vertices[f[2]] - m.vertices[f[0]]).norm();
+  EXPECT_NEAR(area, 3.0 + 0.5, 1e-9);  // 12-gon: 3 r^2; triangle: 0.5
+  // A negative index is named as such (not as an index that is missing).
+  const std::string negative = (dir.path / "negative.off").string();
+  std::ofstream(negative) << "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 -1 2\n";
+  try {
+    loadMesh(negative);
+    ADD_FAILURE() << "loaded";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("line 6: a face lists a negative vertex index"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
 // assimp's OFF reader allocates for the header's counts before reading them (3 GB for a 100-byte
 // file declaring 2e8 faces) and reads missing lines as zeros: a file that ends early is refused.
 TEST(MeshIo, AnOffEndingBeforeItsHeadersCountsIsRefused) {

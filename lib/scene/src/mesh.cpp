@@ -1,6 +1,7 @@
 // Mesh import/export through assimp. OFF is written here: assimp 5.2 reads OFF but has no exporter.
 #include "surfmap/scene/mesh.hpp"
 
+#include <CGAL/IO/OFF.h>
 #include <CGAL/IO/PLY.h>
 #include <CGAL/Simple_cartesian.h>
 #include <assimp/SceneCombiner.h>
@@ -288,34 +289,36 @@ bool readAsOff(const aiScene* scene) {
   return scene->mRootNode && std::strcmp(scene->mRootNode->mName.C_Str(), "<OFFRoot>") == 0;
 }
 
-// assimp's OFF reader replaces a face's vertex index past the last vertex by the last vertex and
-// reads a missing or non-numeric one as 0, so a corrupt file loads as a different mesh (its OBJ
-// reader refuses the same fault). Nothing in the scene shows it; only a message to assimp's
-// logger does, which is one for the whole process and names neither the index nor the line. So
-// the face lines are read again here, as assimp 5.2 reads them (the header and its counts, one
-// line per vertex, one per face), and the first bad index is described with its line; "" when
-// there is none.
+// An OFF file is read with CGAL (readWithCgal): assimp 5.2's OFF reader took a comment line in
+// the data for a face (dropping the last one), skipped faces of 10 or more vertices, replaced an
+// index past the last vertex by the last vertex and read a missing one as 0, all silently. CGAL
+// reserves for the header's counts before reading, so a file declaring 2e8 faces in 100 bytes
+// would take gigabytes, and it names neither a bad index nor its line. So the data are walked here
+// first (the header and its counts, one line per vertex, one per face, comment and empty lines
+// skipped), and a file cut short or the first bad index is described with its line; "" when there
+// is none.
+// Whether the file is an OFF: its first word, after comment lines, is "[ST][C][N][4][n]OFF".
+bool offMagic(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::string head(4096, '\0');
+  in.read(head.data(), static_cast<std::streamsize>(head.size()));
+  head.resize(static_cast<std::size_t>(in.gcount()));
+  std::size_t at = head.rfind("\xEF\xBB\xBF", 0) == 0 ? 3 : 0;
+  while (true) {
+    at = head.find_first_not_of(" \t\r\n", at);
+    if (at == std::string::npos || head[at] != '#') break;
+    at = head.find('\n', at);
+  }
+  if (at == std::string::npos) return false;
+  if (head.compare(at, 2, "ST") == 0) at += 2;
+  for (const char prefix : {'C', 'N', '4', 'n'})
+    if (at < head.size() && head[at] == prefix) ++at;
+  return head.compare(at, 3, "OFF") == 0;
+}
+
 std::string offIndexError(const std::string& path, bool require_magic = false) {
   std::ifstream in(path, std::ios::binary);
-  if (require_magic) {
-    // Only an OFF file is read whole: its first word, after comment lines, is its magic.
-    std::string head(4096, '\0');
-    in.read(head.data(), static_cast<std::streamsize>(head.size()));
-    head.resize(static_cast<std::size_t>(in.gcount()));
-    std::size_t at = head.rfind("\xEF\xBB\xBF", 0) == 0 ? 3 : 0;
-    while (true) {
-      at = head.find_first_not_of(" \t\r\n", at);
-      if (at == std::string::npos || head[at] != '#') break;
-      at = head.find('\n', at);
-    }
-    if (at == std::string::npos) return "";
-    if (head.compare(at, 2, "ST") == 0) at += 2;
-    for (const char prefix : {'C', 'N', '4', 'n'})
-      if (at < head.size() && head[at] == prefix) ++at;
-    if (head.compare(at, 3, "OFF") != 0) return "";
-    in.clear();
-    in.seekg(0);
-  }
+  if (require_magic && !offMagic(path)) return "";
   std::string text((std::istreambuf_iterator<char>(in)), {});
   // assimp drops a UTF-8 byte order mark too.
   if (text.rfind("\xEF\xBB\xBF", 0) == 0) text.erase(0, 3);
@@ -359,17 +362,20 @@ std::string offIndexError(const std::string& path, bool require_magic = false) {
   number(c);
   skipBlank();
 
-  // Then one line per vertex and one per face. A line is at most 4096 characters (assimp's
-  // buffer), the rest is read as the next one; empty lines are skipped.
-  const auto nextLine = [&c, &lineEnd] {
+  // Then one line per vertex and one per face; empty lines and comment lines are skipped.
+  const auto nextLine = [&c, &lineEnd, &space] {
     const char* begin = c;
-    while (!lineEnd(*c) && c - begin < 4096) ++c;
+    while (!lineEnd(*c)) ++c;
     const std::pair<const char*, const char*> line{begin, c};
-    while (*c != '\0' && lineEnd(*c)) ++c;
+    while (true) {
+      while (*c != '\0' && (lineEnd(*c) || space(*c))) ++c;
+      if (*c != '#') break;
+      while (!lineEnd(*c)) ++c;
+    }
     return line;
   };
-  // Lines the file does not have: assimp allocates for the counts first (3 GB for a 100-byte
-  // file declaring 2e8 faces) and reads the missing ones as zeros.
+  // Lines the file does not have: the reader allocates for the counts first (3 GB for a 100-byte
+  // file declaring 2e8 faces).
   const auto cut = [&](unsigned long long found, unsigned long long declared, const char* what) {
     return "OFF: the header declares " + std::to_string(declared) + " " + what +
            ", the file ends after " + std::to_string(found) + ": truncated or corrupt";
@@ -386,9 +392,10 @@ std::string offIndexError(const std::string& path, bool require_magic = false) {
     const char* p = begin;
     while (space(*p)) ++p;
     const unsigned long long count = number(p);
-    if (count < 1 || count > 9) continue;  // assimp skips such a face
     for (unsigned long long k = 0; k < count; ++k) {
       while (p < end && space(*p)) ++p;
+      if (p < end && *p == '-')
+        return where() + "a face lists a negative vertex index (OFF counts them from 0)";
       const char* digits = p;
       const unsigned long long index = number(p);
       if (p == digits || p > end)
@@ -728,13 +735,20 @@ bool assimpMisreadsPly(const std::string& path) {
   return false;
 }
 
-// A PLY through CGAL (see assimpMisreadsPly): its vertices, and its polygons as fans of triangles.
-TriangleMesh readPlyWithCgal(const std::string& path) {
+// A PLY (see assimpMisreadsPly) or an OFF (see offIndexError) through CGAL: its vertices, and its
+// polygons as fans of triangles.
+TriangleMesh readWithCgal(const std::string& path, bool off) {
   using Point = CGAL::Simple_cartesian<double>::Point_3;
   std::vector<Point> points;
   std::vector<std::vector<std::size_t>> polygons;
-  if (!CGAL::IO::read_PLY(path, points, polygons, CGAL::parameters::verbose(false)))
-    throw std::runtime_error("cannot read " + quoted(path) + ": not a PLY file CGAL can read");
+  const bool read =
+      off ? CGAL::IO::read_OFF(path, points, polygons, CGAL::parameters::verbose(false))
+          : CGAL::IO::read_PLY(path, points, polygons, CGAL::parameters::verbose(false));
+  if (!read)
+    throw std::runtime_error("cannot read " + quoted(path) + ": " +
+                             (off ? "its OFF data do not parse (a vertex or face line that is not "
+                                    "numbers, or a negative index)"
+                                  : "not a PLY file CGAL can read"));
   TriangleMesh mesh;
   mesh.vertices.reserve(points.size());
   for (const Point& q : points) {
@@ -794,8 +808,8 @@ TriangleMesh loadMesh(const std::string& path) {
   if (const std::string cut = plyTruncation(path) + stlTruncation(path) + offIndexError(path, true);
       !cut.empty())
     throw std::runtime_error("cannot read mesh " + quoted(path) + ": " + cut);
-  if (assimpMisreadsPly(path)) {
-    TriangleMesh mesh = readPlyWithCgal(path);
+  if (offMagic(path) || assimpMisreadsPly(path)) {
+    TriangleMesh mesh = readWithCgal(path, offMagic(path));
     if (mesh.faces.empty()) throw std::runtime_error("mesh " + quoted(path) + " has no triangles");
     return mesh;
   }
@@ -842,7 +856,8 @@ TriangleMesh loadPointsOrMesh(const std::string& path) {
   if (const std::string cut = plyTruncation(path) + stlTruncation(path) + offIndexError(path, true);
       !cut.empty())
     throw std::runtime_error("cannot read " + quoted(path) + ": " + cut);
-  if (assimpMisreadsPly(path)) return readPlyWithCgal(path);
+  if (offMagic(path)) return readWithCgal(path, true);
+  if (assimpMisreadsPly(path)) return readWithCgal(path, false);
   Assimp::Importer importer;
   // Validation rejects a mesh without faces, i.e. every point cloud, so it runs only where there
   // are faces. No JoinIdenticalVertices: in a cloud every point is a sample of its own.
