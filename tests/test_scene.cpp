@@ -763,6 +763,43 @@ TEST(MeshIo, AnOffsCommentsAndLargeFacesAreRead) {
   }
 }
 
+// assimp's glTF reader drops a face whose index is past the last vertex, and says so only to its
+// logger: the rest loaded as if it were the mesh.
+TEST(MeshIo, AGltfFaceIndexingAMissingVertexIsRefused) {
+  const TempDir dir;
+  const float positions[4][3] = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {1, 1, 0}};
+  const auto write = [&](const std::string& name, std::uint16_t last) {
+    const std::uint16_t indices[6] = {0, 1, 2, 1, 3, last};
+    {
+      std::ofstream bin(dir.path / (name + ".bin"), std::ios::binary);
+      bin.write(reinterpret_cast<const char*>(positions), sizeof positions);
+      bin.write(reinterpret_cast<const char*>(indices), sizeof indices);
+    }
+    std::ofstream(dir.path / (name + ".gltf"))
+        << R"({"asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0]}],
+  "nodes": [{"mesh": 0}],
+  "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1}]}],
+  "buffers": [{"uri": ")"
+        << name << R"(.bin", "byteLength": 60}],
+  "bufferViews": [{"buffer": 0, "byteOffset": 0, "byteLength": 48},
+                  {"buffer": 0, "byteOffset": 48, "byteLength": 12}],
+  "accessors": [{"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3",
+                 "min": [0, 0, 0], "max": [1, 1, 0]},
+                {"bufferView": 1, "componentType": 5123, "count": 6, "type": "SCALAR"}]})";
+    return (dir.path / (name + ".gltf")).string();
+  };
+  EXPECT_EQ(loadMesh(write("good", 2)).faces.size(), 2u);
+  const std::string bad = write("bad", 9);
+  for (const auto load : {&loadMesh, &loadPointsOrMesh}) {
+    try {
+      load(bad);
+      ADD_FAILURE() << "loaded";
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find("out-of-range indices"), std::string::npos) << e.what();
+    }
+  }
+}
+
 // assimp's OFF reader allocates for the header's counts before reading them (3 GB for a 100-byte
 // file declaring 2e8 faces) and reads missing lines as zeros: a file that ends early is refused.
 TEST(MeshIo, AnOffEndingBeforeItsHeadersCountsIsRefused) {

@@ -11,8 +11,10 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <assimp/DefaultLogger.hpp>
 #include <assimp/Exporter.hpp>
 #include <assimp/Importer.hpp>
+#include <assimp/LogStream.hpp>
 #include <cctype>
 #include <cerrno>
 #include <cmath>
@@ -735,6 +737,42 @@ bool assimpMisreadsPly(const std::string& path) {
   return false;
 }
 
+// assimp's glTF reader reports some faults of a file only to its logger and loads the rest: a
+// face with an index past the last vertex is dropped ("Some faces had out-of-range indices"), and
+// so are the vertices of an index count that is not a multiple of three. While one of these lives,
+// the warnings of the import are collected (assimp's logger is the process's one; surfmap reads
+// one mesh at a time).
+class AssimpWarnings {
+ public:
+  AssimpWarnings() {
+    Assimp::DefaultLogger::create("", Assimp::Logger::NORMAL, 0);
+    Assimp::DefaultLogger::get()->attachStream(new Collect(&messages_), Assimp::Logger::Warn);
+  }
+  ~AssimpWarnings() { Assimp::DefaultLogger::kill(); }
+  AssimpWarnings(const AssimpWarnings&) = delete;
+  AssimpWarnings& operator=(const AssimpWarnings&) = delete;
+  // The first warning that says something of the file was dropped; "" when none did.
+  std::string dropped() const {
+    for (const std::string& m : messages_)
+      if (m.find("dropped") != std::string::npos) return m;
+    return "";
+  }
+
+ private:
+  struct Collect : Assimp::LogStream {
+    explicit Collect(std::vector<std::string>* out) : out(out) {}
+    void write(const char* message) override {
+      // "Warn,  T0: <message>\n": the message alone.
+      std::string m(message);
+      if (const std::size_t colon = m.find(": "); colon != std::string::npos) m.erase(0, colon + 2);
+      while (!m.empty() && (m.back() == '\n' || m.back() == '\r')) m.pop_back();
+      out->push_back(m);
+    }
+    std::vector<std::string>* out;
+  };
+  std::vector<std::string> messages_;
+};
+
 // A PLY (see assimpMisreadsPly) or an OFF (see offIndexError) through CGAL: its vertices, and its
 // polygons as fans of triangles.
 TriangleMesh readWithCgal(const std::string& path, bool off) {
@@ -829,9 +867,13 @@ TriangleMesh loadMesh(const std::string& path) {
                               oneLine(importer.GetErrorString()) +
                               errorHint(path, importer.GetErrorString()));
   };
+  const AssimpWarnings warnings;
   const aiScene* scene =
       importer.ReadFile(path, aiProcess_ValidateDataStructure | aiProcess_RemoveComponent);
   if (!scene) throw fail();
+  if (const std::string lost = isGltf(path) ? warnings.dropped() : ""; !lost.empty())
+    throw std::runtime_error("cannot read mesh " + quoted(path) + ": " + lost +
+                             " (the file is corrupt)");
   if (const std::string bad = readAsOff(scene) ? offIndexError(path) : ""; !bad.empty())
     throw std::runtime_error("cannot read mesh " + quoted(path) + ": " + bad);
   if (const std::string bad = nonFiniteVertex(scene); !bad.empty())
@@ -861,6 +903,7 @@ TriangleMesh loadPointsOrMesh(const std::string& path) {
   Assimp::Importer importer;
   // Validation rejects a mesh without faces, i.e. every point cloud, so it runs only where there
   // are faces. No JoinIdenticalVertices: in a cloud every point is a sample of its own.
+  const AssimpWarnings warnings;
   const aiScene* scene = importer.ReadFile(path, 0);
   const auto fail = [&] {
     return std::runtime_error("cannot read " + quoted(path) + ": " +
@@ -868,6 +911,9 @@ TriangleMesh loadPointsOrMesh(const std::string& path) {
                               errorHint(path, importer.GetErrorString()));
   };
   if (!scene) throw fail();
+  if (const std::string lost = isGltf(path) ? warnings.dropped() : ""; !lost.empty())
+    throw std::runtime_error("cannot read " + quoted(path) + ": " + lost +
+                             " (the file is corrupt)");
   if (const std::string bad = readAsOff(scene) ? offIndexError(path) : ""; !bad.empty())
     throw std::runtime_error("cannot read " + quoted(path) + ": " + bad);
   if (const std::string bad = nonFiniteVertex(scene); !bad.empty())
