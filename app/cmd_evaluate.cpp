@@ -283,6 +283,25 @@ void runEvaluate(const EvaluateOptions& opt) {
   if (!opt.swept.empty())
     swept = evaluation::loadMeshOrPoints(opt.swept, true, &swept_true_hits).vertices;
 
+  // Far from the origin 32-bit floats (what assimp keeps, and what most PLY, STL and glTF files
+  // hold) are coarse: 0.12 mm apart past 1 km, 62 mm past 500 km (a mesh in UTM coordinates).
+  // The distances then carry that error, which is said rather than left in the figures.
+  const double finest = *std::min_element(opt.thresholds_mm.begin(), opt.thresholds_mm.end());
+  using Named = std::pair<std::string, const std::vector<Eigen::Vector3d>*>;
+  for (const auto& [name, points] :
+       {Named{opt.truth, &truth.vertices}, Named{opt.input, &input.vertices}}) {
+    double farthest = 0.0;
+    for (const Eigen::Vector3d& v : *points) farthest = std::max(farthest, v.cwiseAbs().maxCoeff());
+    const double spacing_mm =
+        farthest > 0.0 ? 1e3 * std::ldexp(1.0, std::ilogb(farthest) - 23) : 0.0;
+    if (spacing_mm > 0.1 * finest)
+      std::cerr << "surfmap: warning: '" << name << "' reaches " << farthest
+                << " m from the origin, where 32-bit coordinates are " << spacing_mm
+                << " mm apart (more than a tenth of the " << finest
+                << " mm threshold): the distances carry that error; move both files nearer the "
+                   "origin\n";
+  }
+
   const evaluation::ReconstructionEvaluation e =
       input.faces.empty() ? evaluation::evaluateReconstruction(input.vertices, truth, swept, config)
                           : evaluation::evaluateReconstruction(input, truth, swept, config);

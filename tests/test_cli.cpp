@@ -812,6 +812,20 @@ TEST(Cli, MeshRunPlansForTheObjectAsPlaced) {
   EXPECT_NE(config.find("position_m: [0, 0, 0.35]"), std::string::npos) << config;
 }
 
+// A mesh 2 km from the origin, read as 32-bit floats, is 0.12 mm coarse: said, not left in the
+// figures silently (a mesh in UTM coordinates, 5e5 m out, scored 14.7 mm off itself).
+TEST(Cli, EvaluateWarnsOfCoordinatesTooFarForTheirFloats) {
+  const fs::path d = scratch("far");
+  std::ofstream(d / "far.obj") << "v 2000 0 0\nv 2001 0 0\nv 2000 1 0\nf 1 2 3\n";
+  const std::string far = (d / "far.obj").string();
+  const Result r = surfmap("evaluate '" + far + "' --truth '" + far + "' --density 1e4");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("surfmap: warning: '" + far +
+                          "' reaches 2001 m from the origin, where 32-bit coordinates are 0.122"),
+            std::string::npos)
+      << r.output;
+}
+
 TEST(Cli, EvaluateIdenticalMeshesScoresOne) {
   const fs::path d = scratch("evaluate");
   const std::string json = (d / "m.json").string();
@@ -820,6 +834,7 @@ TEST(Cli, EvaluateIdenticalMeshesScoresOne) {
       "--json '" +
       json + "' --histogram '" + (d / "h.png").string() + "'");
   ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_EQ(r.output.find("warning"), std::string::npos) << r.output;
   // Both F-score rows at 1 and 5 mm read 1.0000; the options are printed with the result.
   EXPECT_NE(r.output.find("F-score @ 1.00 mm"), std::string::npos) << r.output;
   const auto f1 = r.output.find("F-score @ 1.00 mm");
