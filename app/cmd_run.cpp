@@ -135,6 +135,10 @@ void runCommand(const RunOptions& o) {
     cfg = session::planForMesh(o.mesh, cfg, &plan_notes);
   }
   if (!o.resume.empty()) {
+    if (!fs::is_directory(o.resume))
+      throw std::runtime_error(
+          "--continue " + o.resume +
+          (fs::exists(o.resume) ? ": not a folder; give the run folder" : ": no such run folder"));
     cfg.map_initial_points = fs::absolute(fs::path(o.resume) / "points.pcd").string();
     cfg.map_initial_octree = fs::absolute(fs::path(o.resume) / "map.bt").string();
     // A folder from before swept.ply was written continues with its map's points as the marks.

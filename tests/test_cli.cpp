@@ -746,7 +746,8 @@ TEST(Cli, MeshRunMapsTheSphereAndContinues) {
   expectRunError("--mesh meshes/sphere.ply" + a + " --set 'object.position_m=[0.1, 0, 0]'",
                  "placed differently");
   // A map that does not exist, or is corrupt, is an error naming it, and leaves no folder.
-  expectRunError("--continue /nonexistent/run", "/nonexistent/run");
+  expectRunError("--continue /nonexistent/run", "--continue /nonexistent/run: no such run folder");
+  expectRunError("--continue " SURFMAP_SOURCE_DIR "/README.md", "README.md: not a folder");
   std::ofstream(d / "a" / "points.pcd") << "garbage";
   const std::string sphere = "--set object.mesh=" SURFMAP_SOURCE_DIR "/meshes/sphere.ply";
   expectRunError(sphere + a, "points.pcd");

@@ -726,6 +726,29 @@ TEST(MeshIo, AnOffFaceIndexingAMissingVertexIsRefused) {
   EXPECT_EQ(loadMesh(ok).vertices.size(), 4u);
 }
 
+// Files that load without a usable surface are named: only degenerate faces (a scene with nothing
+// to hit), and PLY triangle strips, which assimp read as one triangle.
+TEST(MeshIo, AMeshWithoutAreaOrOfStripsIsRefused) {
+  const TempDir dir;
+  const std::string flat = (dir.path / "flat.obj").string();
+  std::ofstream(flat) << "v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n";
+  const std::string strips = (dir.path / "strips.ply").string();
+  std::ofstream(strips) << "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\n"
+                           "property float y\nproperty float z\nelement tristrips 1\n"
+                           "property list int int vertex_indices\nend_header\n0 0 0\n1 0 0\n"
+                           "0 1 0\n1 1 0\n4 0 1 2 3\n";
+  for (const auto& [path, why] :
+       {std::pair{flat, "has no triangle of non-zero area"}, {strips, "element tristrips"}}) {
+    try {
+      loadMesh(path);
+      ADD_FAILURE() << path;
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find("'" + path + "'"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find(why), std::string::npos) << e.what();
+    }
+  }
+}
+
 // OFF files are read with CGAL: assimp 5.2 took a comment line among the data for a face (the last
 // face was lost) and skipped faces of 10 or more vertices, silently.
 TEST(MeshIo, AnOffsCommentsAndLargeFacesAreRead) {

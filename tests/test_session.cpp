@@ -514,12 +514,18 @@ TEST(Replay, PointsComeFromOriginBeamAndDistance) {
   // Rows out of time order, and a pass that is not a whole number, are not one session's log.
   std::vector<std::string> with_pass = session::replayColumns();
   with_pass.push_back("pass");
-  io::CsvTable back(with_pass), half(with_pass);
+  io::CsvTable back(with_pass), half(with_pass), none(with_pass), endless(with_pass);
   back.addRow({0.1, 0.1, 0.0, 0.0, 0.5, 1.0, 0.0, 0.0, 0.0});
   back.addRow({0.0, 0.1, 0.0, 0.0, 0.5, 1.0, 0.0, 0.0, 0.0});
   half.addRow({0.0, 0.1, 0.0, 0.0, 0.5, 1.0, 0.0, 0.0, 1.5});
+  // A robot's "no return" as -1, and a time that is not one, are named as what they are.
+  none.addRow({0.0, -1.0, 0.0, 0.0, 0.5, 1.0, 0.0, 0.0, 0.0});
+  endless.addRow({std::numeric_limits<double>::infinity(), 0.1, 0.0, 0.0, 0.5, 1.0, 0.0, 0.0, 0.0});
   for (const auto& [table, why] :
-       {std::pair{&back, "row 2: t_s goes back in time"}, {&half, "row 1: pass must be a whole"}}) {
+       {std::pair{&back, "row 2: t_s goes back in time"},
+        {&half, "row 1: pass must be a whole"},
+        {&none, "holds no range sample (every D_m is nan, zero or negative"},
+        {&endless, "row 1: t_s is infinite"}}) {
     try {
       session::replayLog(*table, "log.csv", cfg, nullptr);
       ADD_FAILURE() << why;

@@ -47,11 +47,15 @@ constexpr Format kFormats[] = {{".ply", "plyb"}, {".obj", "obj"},    {".stl", "s
 
 std::string quoted(const std::string& path) { return "'" + path + "'"; }
 
-// assimp error strings may span lines; the app reports every error on one line.
+// assimp error strings may span lines; the app reports every error on one line. Some quote the
+// file from the fault on (its ASCII STL reader, 1283 characters of it): kept to what reads as a
+// message.
 std::string oneLine(std::string s) {
   std::replace(s.begin(), s.end(), '\n', ' ');
   std::replace(s.begin(), s.end(), '\r', ' ');
   while (!s.empty() && s.back() == ' ') s.pop_back();
+  constexpr std::size_t kLongest = 200;
+  if (s.size() > kLongest) s = s.substr(0, kLongest) + "...";
   return s;
 }
 
@@ -464,6 +468,10 @@ std::string plyTruncation(const std::string& path) {
       Element e;
       long long count = 0;
       if (!(words >> e.name >> count) || count < 0) return "";
+      // assimp reads a strip as one triangle (20 triangles of a 22-vertex strip: one), silently.
+      if (e.name == "tristrips" && count > 0)
+        return "its triangles are strips (element tristrips), which are not read: write them as "
+               "element face";
       e.count = static_cast<unsigned long long>(count);
       elements.push_back(e);
     } else if (keyword == "property") {
@@ -773,6 +781,21 @@ class AssimpWarnings {
   std::vector<std::string> messages_;
 };
 
+// A mesh to follow and score against needs a triangle with an area: one of only degenerate faces
+// (three vertices on a line) has no surface to hit or sample.
+void requireTriangles(const TriangleMesh& mesh, const std::string& path) {
+  if (mesh.faces.empty()) throw std::runtime_error("mesh " + quoted(path) + " has no triangles");
+  for (const Eigen::Vector3i& f : mesh.faces) {
+    const Eigen::Vector3d& a = mesh.vertices[static_cast<std::size_t>(f[0])];
+    if ((mesh.vertices[static_cast<std::size_t>(f[1])] - a)
+            .cross(mesh.vertices[static_cast<std::size_t>(f[2])] - a)
+            .norm() > 0.0)
+      return;
+  }
+  throw std::runtime_error("mesh " + quoted(path) +
+                           " has no triangle of non-zero area (every face is degenerate)");
+}
+
 // A PLY (see assimpMisreadsPly) or an OFF (see offIndexError) through CGAL: its vertices, and its
 // polygons as fans of triangles.
 TriangleMesh readWithCgal(const std::string& path, bool off) {
@@ -800,8 +823,15 @@ TriangleMesh readWithCgal(const std::string& path, bool off) {
   for (const std::vector<std::size_t>& poly : polygons) {
     for (const std::size_t i : poly)
       if (i >= points.size())
-        throw std::runtime_error("cannot read " + quoted(path) + ": a face names vertex " +
-                                 std::to_string(i) + " of " + std::to_string(points.size()));
+        throw std::runtime_error(
+            "cannot read " + quoted(path) + ": a face names vertex " +
+            // A negative index in the file, read into an unsigned one.
+            (i > static_cast<std::size_t>(std::numeric_limits<long long>::max())
+                 ? std::to_string(static_cast<long long>(i))
+                 : std::to_string(i)) +
+            (points.empty() ? std::string(", and the file has none")
+                            : " of " + std::to_string(points.size()) + " (0 to " +
+                                  std::to_string(points.size() - 1) + ")"));
     for (std::size_t k = 2; k < poly.size(); ++k)
       mesh.faces.emplace_back(static_cast<int>(poly[0]), static_cast<int>(poly[k - 1]),
                               static_cast<int>(poly[k]));
@@ -848,7 +878,7 @@ TriangleMesh loadMesh(const std::string& path) {
     throw std::runtime_error("cannot read mesh " + quoted(path) + ": " + cut);
   if (offMagic(path) || assimpMisreadsPly(path)) {
     TriangleMesh mesh = readWithCgal(path, offMagic(path));
-    if (mesh.faces.empty()) throw std::runtime_error("mesh " + quoted(path) + " has no triangles");
+    requireTriangles(mesh, path);
     return mesh;
   }
 
@@ -884,7 +914,7 @@ TriangleMesh loadMesh(const std::string& path) {
   if (!scene) throw fail();
 
   TriangleMesh mesh = merged(scene, path);
-  if (mesh.faces.empty()) throw std::runtime_error("mesh " + quoted(path) + " has no triangles");
+  requireTriangles(mesh, path);
   return mesh;
 }
 

@@ -70,7 +70,9 @@ Scene::Scene(const TriangleMesh& mesh_world) : impl_(std::make_unique<Impl>()) {
     s.triangles.emplace_back(toPoint(a), toPoint(b), toPoint(c));
     s.input_face.push_back(static_cast<int>(i));
   }
-  if (s.input_face.empty()) throw std::invalid_argument("scene mesh has no triangles");
+  if (s.input_face.empty())
+    throw std::invalid_argument(
+        "the mesh has no triangle of non-zero area (every face is degenerate)");
   s.tree.insert(s.triangles.cbegin(), s.triangles.cend());
   s.tree.build();
   s.tree.do_not_accelerate_distance_queries();

@@ -49,7 +49,8 @@ ReplayResult replayLog(const io::CsvTable& log, const std::string& log_name,
     const std::vector<double>& row = log.row(i);
     const double t = row[static_cast<size_t>(col[0])];
     if (!std::isfinite(t))
-      throw std::runtime_error("'" + log_name + "' row " + std::to_string(i + 1) + ": t_s is nan");
+      throw std::runtime_error("'" + log_name + "' row " + std::to_string(i + 1) + ": t_s is " +
+                               (std::isnan(t) ? "nan (empty)" : "infinite"));
     if (std::abs(t) > 1e9)
       throw std::runtime_error("'" + log_name + "' row " + std::to_string(i + 1) +
                                ": t_s is out of range");
@@ -105,7 +106,9 @@ ReplayResult replayLog(const io::CsvTable& log, const std::string& log_name,
   }
   map.integrate();
   if (m.samples == 0)
-    throw std::runtime_error("'" + log_name + "' holds no range sample (every D_m is nan)");
+    throw std::runtime_error("'" + log_name +
+                             "' holds no range sample (every D_m is nan, zero or negative: no "
+                             "return)");
   m.passes = static_cast<int>(passes.size());
   m.duration_s = t_last - t_first;
   const evaluation::ErrorStats s = evaluation::summarize(standoff);
