@@ -300,6 +300,13 @@ TEST(Reconstruction, BadInput) {
       plane.normals.push_back(up);
     }
   expectError(plane, rec::Method::Poisson, "lie in one plane");
+  // One point 1000 km out makes a patch of the scan look like a line: the verdict names how far
+  // it lies.
+  rec::OrientedPoints outlier = barrelScan();
+  outlier.points.resize(100);
+  outlier.normals.resize(100);
+  outlier.points[0] = Eigen::Vector3d(1e6, 0, 0);
+  expectError(outlier, rec::Method::AdvancingFront, "the farthest of them 989999.7");
 
   rec::OrientedPoints mismatch = barrelScan();
   mismatch.normals.pop_back();

@@ -220,15 +220,22 @@ OrientedPoints prepared(const OrientedPoints& in, Method method, const Reconstru
           .cwiseMax(0.0)
           .cwiseSqrt();  // ascending
   constexpr double kFlat = 1e-6;
+  // Relative to the largest spread: one point far from the rest (an outlier 100 km out) makes
+  // any cloud read as a line or a plane, so the farthest point is named with the verdict.
+  double farthest = 0.0;
+  for (const auto& p : out.points) farthest = std::max(farthest, (p - mean).norm());
+  const std::string far_note = " (the farthest of them " + fixed(farthest, 3) +
+                               " m from their middle: a single outlier that far looks so too)";
   if (ev[1] <= kFlat * ev[2])
     throw std::runtime_error("all " + std::to_string(out.points.size()) +
-                             " points lie on one line: no surface passes through them");
+                             " points lie on one line: no surface passes through them" + far_note);
   if (ev[0] <= kFlat * ev[2]) {
     // Every method triangulates in 3-D: with all points in one plane the Delaunay tetrahedra it
     // starts from do not exist (and Poisson's implicit function has no inside to solve for).
     throw std::runtime_error("all " + std::to_string(out.points.size()) +
                              " points lie in one plane: " + methodName(method) +
-                             " needs a 3-D Delaunay triangulation, which a plane does not have");
+                             " needs a 3-D Delaunay triangulation, which a plane does not have" +
+                             far_note);
   }
   return out;
 }

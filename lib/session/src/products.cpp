@@ -47,7 +47,8 @@ SurfaceProducts makeSurfaceProducts(const mapping::SurfaceMap& map, const io::Sc
   }
   const reconstruction::Method method = reconstruction::parseMethod(cfg.reconstruction.method);
   if (const auto why = cannotReconstruct(map, method)) {
-    p.message = *why + "; reconstruction.method=afsr meshes its ribbon";
+    // The advancing front meshes a ribbon of 4 or more distinct points; fewer, it refuses too.
+    p.message = *why + (map.size() >= 4 ? "; reconstruction.method=afsr meshes its ribbon" : "");
     return p;
   }
   reconstruction::ReconstructionConfig params = cfg.reconstruction.params;

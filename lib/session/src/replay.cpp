@@ -165,7 +165,8 @@ std::string replayJson(const std::string& log_path, const io::ScenarioConfig& cf
                          {"max_error_m", m.world_error_max_m}};
     // The saved (PCL) normals of every point, against the truth's at the closest point: not the
     // live query normals a run's map.normal_rms_error_deg scores.
-    j["map"]["point_normal_rms_error_deg"] = m.map_normal_rms_deg;
+    j["map"]["point_normal_rms_error_deg"] =
+        m.map_normals > 0 ? nlohmann::ordered_json(m.map_normal_rms_deg) : nlohmann::ordered_json();
     j["map"]["point_normals"] = m.map_normals;
   }
   if (products.attempted)
@@ -205,9 +206,10 @@ std::string replay(const std::string& log_path, const io::ScenarioConfig& cfg,
       1e3 * m.standoff_rms_m, 1e3 * m.standoff_max_abs_m, 100 * m.standoff_within_20pct);
   text += fmt::format("  map: {} points ({} refused)", m.map_points, m.map_refused);
   if (m.scored)
-    text +=
-        fmt::format("; off the truth: mean {:.2f} mm, max {:.2f} mm; point normals {:.2f} deg RMS",
-                    1e3 * m.world_error_mean_m, 1e3 * m.world_error_max_m, m.map_normal_rms_deg);
+    text += fmt::format("; off the truth: mean {:.2f} mm, max {:.2f} mm; ",
+                        1e3 * m.world_error_mean_m, 1e3 * m.world_error_max_m) +
+            (m.map_normals > 0 ? fmt::format("point normals {:.2f} deg RMS", m.map_normal_rms_deg)
+                               : std::string("no point normal (too few neighbours everywhere)"));
   text += "\n" + surfaceProductsSummary(products);
   folder.commit();
   text +=
