@@ -499,11 +499,13 @@ TEST(MeshIo, BinaryPlyStartingWithANewlineByte) {
 // silently). Such files, from any writer, are read with CGAL: the same vertices and faces.
 TEST(MeshIo, AnyBinaryPlyStartingWithANewlineByteReadsRight) {
   const TempDir dir;
-  const auto write = [&](const std::string& name, bool faces) {
+  const auto write = [&](const std::string& name, int faces) {
     std::string header =
         "ply\nformat binary_little_endian 1.0\nelement vertex 4\n"
         "property float x\nproperty float y\nproperty float z\n";
-    if (faces) header += "element face 2\nproperty list uchar int vertex_indices\n";
+    if (faces > 0)
+      header +=
+          "element face " + std::to_string(faces) + "\nproperty list uchar int vertex_indices\n";
     header += "end_header\n";
     std::ofstream f(dir.path / name, std::ios::binary);
     f << header;
@@ -512,22 +514,25 @@ TEST(MeshIo, AnyBinaryPlyStartingWithANewlineByteReadsRight) {
     std::memcpy(&x, x_bytes, 4);
     const float v[4][3] = {{x, 0, 0}, {0, 1, 0}, {0, 0, 1}, {1, 1, 1}};
     f.write(reinterpret_cast<const char*>(v), sizeof v);
-    if (faces)
-      for (const std::array<std::int32_t, 3>& t :
-           {std::array<std::int32_t, 3>{0, 1, 2}, {1, 2, 3}}) {
-        f.put(3);
-        f.write(reinterpret_cast<const char*>(t.data()), 12);
-      }
+    const std::array<std::int32_t, 3> triangles[2] = {{0, 1, 2}, {1, 2, 3}};
+    for (int k = 0; k < faces; ++k) {
+      f.put(3);
+      f.write(reinterpret_cast<const char*>(triangles[k].data()), 12);
+    }
     return std::make_pair((dir.path / name).string(), x);
   };
-  const auto [mesh_path, x] = write("mesh.ply", true);
+  const auto [mesh_path, x] = write("mesh.ply", 2);
   const TriangleMesh m = loadMesh(mesh_path);
   ASSERT_EQ(m.vertices.size(), 4u);
   ASSERT_EQ(m.faces.size(), 2u);
   EXPECT_EQ(m.vertices[0], Eigen::Vector3d(x, 0, 0));
   EXPECT_EQ(m.vertices[3], Eigen::Vector3d(1, 1, 1));
   EXPECT_EQ(m.faces[1], Eigen::Vector3i(1, 2, 3));
-  const TriangleMesh cloud = loadPointsOrMesh(write("cloud.ply", false).first);
+  // As assimp gives a mesh: only the vertices its faces use (vertex 3 here), renumbered.
+  const TriangleMesh one = loadMesh(write("one.ply", 1).first);
+  EXPECT_EQ(one.vertices.size(), 3u);
+  EXPECT_EQ(one.faces.size(), 1u);
+  const TriangleMesh cloud = loadPointsOrMesh(write("cloud.ply", 0).first);
   ASSERT_EQ(cloud.vertices.size(), 4u);
   EXPECT_TRUE(cloud.faces.empty());
   EXPECT_EQ(cloud.vertices[0], Eigen::Vector3d(x, 0, 0));
@@ -749,30 +754,33 @@ TEST(MeshIo, AMeshWithoutAreaOrOfStripsIsRefused) {
   }
 }
 
-// OFF files are read with CGAL: assimp 5.2 took a comment line among the data for a face (the last
-// face was lost) and skipped faces of 10 or more vertices, silently.
-TEST(MeshIo, AnOffsCommentsAndLargeFacesAreRead) {
+// assimp 5.2 takes a comment line among an OFF's data for a face (the last face was lost) and skips
+// faces of 10 or more vertices, silently: refused, naming the line. A negative index is named.
+TEST(MeshIo, AnOffsCommentsAmongTheDataAndLargeFacesAreRefused) {
   const TempDir dir;
-  const std::string path = (dir.path / "disc.off").string();
-  {
-    // A regular 12-gon in z = 0 (radius 1) and a triangle beside it, a comment between them.
-    std::ofstream f(path);
-    f.precision(17);
-    f << "OFF\n15 2 0\n";
-    for (int k = 0; k < 12; ++k)
-      f << std::cos(k * kPi / 6) << ' ' << std::sin(k * kPi / 6) << " 0\n";
-    f << "# the triangle's vertices\n3 0 0\n4 0 0\n3 1 0\n12";
-    for (int k = 0; k < 12; ++k) f << ' ' << k;
-    f << "\n# and the triangle\n3 12 13 14\n";
+  const std::string vertices = "OFF\n4 2 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n";
+  for (const auto& [text, why] :
+       {std::pair<std::string, std::string>{
+            vertices + "3 0 1 2\n# the second\n3 0 2 3\n",
+            "line 8: a comment among the faces, which the reader would take for one"},
+        {"OFF\n4 2 0\n0 0 0\n# next\n1 0 0\n1 1 0\n0 1 0\n3 0 1 2\n3 0 2 3\n",
+         "line 4: a comment among the vertices"},
+        {vertices + "3 0 1 2\n10 0 1 2 3 0 1 2 3 0 1\n",
+         "line 8: a face of 10 vertices, more than the 9 the reader takes"}}) {
+    const std::string path = (dir.path / "bad.off").string();
+    std::ofstream(path) << text;
+    try {
+      loadMesh(path);
+      ADD_FAILURE() << why;
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find(why), std::string::npos) << e.what();
+    }
   }
-  const TriangleMesh m = loadMesh(path);
-  EXPECT_EQ(m.vertices.size(), 15u);
-  EXPECT_EQ(m.faces.size(), 11u);  // the 12-gon as 10 triangles, and the triangle
-  double area = 0.0;
-  for (const Eigen::Vector3i& f : m.faces)
-    area += 0.5 *
-            (m.vertices[f[1]] - m.vertices[f[0]]).cross(m.vertices[f[2]] - m.vertices[f[0]]).norm();
-  EXPECT_NEAR(area, 3.0 + 0.5, 1e-9);  // 12-gon: 3 r^2; triangle: 0.5
+  // Comments before the data, and on a line after its numbers, are read as before.
+  const std::string ok = (dir.path / "ok.off").string();
+  std::ofstream(ok) << "# made by hand\nOFF\n# counts\n4 2 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n"
+                       "3 0 1 2 # first\n3 0 2 3\n";
+  EXPECT_EQ(loadMesh(ok).faces.size(), 2u);
   // A negative index is named as such (not as an index that is missing).
   const std::string negative = (dir.path / "negative.off").string();
   std::ofstream(negative) << "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 -1 2\n";

@@ -1,7 +1,6 @@
 // Mesh import/export through assimp. OFF is written here: assimp 5.2 reads OFF but has no exporter.
 #include "surfmap/scene/mesh.hpp"
 
-#include <CGAL/IO/OFF.h>
 #include <CGAL/IO/PLY.h>
 #include <CGAL/Simple_cartesian.h>
 #include <assimp/SceneCombiner.h>
@@ -295,14 +294,6 @@ bool readAsOff(const aiScene* scene) {
   return scene->mRootNode && std::strcmp(scene->mRootNode->mName.C_Str(), "<OFFRoot>") == 0;
 }
 
-// An OFF file is read with CGAL (readWithCgal): assimp 5.2's OFF reader took a comment line in
-// the data for a face (dropping the last one), skipped faces of 10 or more vertices, replaced an
-// index past the last vertex by the last vertex and read a missing one as 0, all silently. CGAL
-// reserves for the header's counts before reading, so a file declaring 2e8 faces in 100 bytes
-// would take gigabytes, and it names neither a bad index nor its line. So the data are walked here
-// first (the header and its counts, one line per vertex, one per face, comment and empty lines
-// skipped), and a file cut short or the first bad index is described with its line; "" when there
-// is none.
 // Whether the file is an OFF: its first word, after comment lines, is "[ST][C][N][4][n]OFF".
 bool offMagic(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
@@ -322,6 +313,15 @@ bool offMagic(const std::string& path) {
   return head.compare(at, 3, "OFF") == 0;
 }
 
+// assimp's OFF reader replaces a face's vertex index past the last vertex by the last vertex and
+// reads a missing or non-numeric one as 0; it takes a comment line among the data for a vertex or
+// a face (so the last face is lost) and skips a face of more than 9 vertices. All silently: a
+// corrupt or merely commented file loads as a different mesh (its OBJ reader refuses the same
+// faults), and only a message to assimp's logger, one for the whole process naming neither the
+// index nor the line, says anything. So the data are read again here, as assimp 5.2 reads them
+// (the header and its counts, one line per vertex, one per face), and the first such line is
+// described; "" when there is none. (CGAL's OFF reader, tried instead, misread other valid files:
+// a header without its edge count, concave faces split as fans, a byte order mark.)
 std::string offIndexError(const std::string& path, bool require_magic = false) {
   std::ifstream in(path, std::ios::binary);
   if (require_magic && !offMagic(path)) return "";
@@ -368,36 +368,48 @@ std::string offIndexError(const std::string& path, bool require_magic = false) {
   number(c);
   skipBlank();
 
-  // Then one line per vertex and one per face; empty lines and comment lines are skipped.
-  const auto nextLine = [&c, &lineEnd, &space] {
+  // Then one line per vertex and one per face. A line is at most 4096 characters (assimp's
+  // buffer), the rest is read as the next one; empty lines are skipped.
+  const auto nextLine = [&c, &lineEnd] {
     const char* begin = c;
-    while (!lineEnd(*c)) ++c;
+    while (!lineEnd(*c) && c - begin < 4096) ++c;
     const std::pair<const char*, const char*> line{begin, c};
-    while (true) {
-      while (*c != '\0' && (lineEnd(*c) || space(*c))) ++c;
-      if (*c != '#') break;
-      while (!lineEnd(*c)) ++c;
-    }
+    while (*c != '\0' && lineEnd(*c)) ++c;
     return line;
   };
-  // Lines the file does not have: the reader allocates for the counts first (3 GB for a 100-byte
-  // file declaring 2e8 faces).
+  const auto lineOf = [&text](const char* at) {
+    return "OFF: line " + std::to_string(1 + std::count(text.c_str(), at, '\n')) + ": ";
+  };
+  const auto comment = [&space](const char* p) {
+    while (space(*p)) ++p;
+    return *p == '#';
+  };
+  // Lines the file does not have: assimp allocates for the counts first (3 GB for a 100-byte
+  // file declaring 2e8 faces) and reads the missing ones as zeros.
   const auto cut = [&](unsigned long long found, unsigned long long declared, const char* what) {
     return "OFF: the header declares " + std::to_string(declared) + " " + what +
            ", the file ends after " + std::to_string(found) + ": truncated or corrupt";
   };
   unsigned long long read = 0;
-  for (; read < vertices && *c != '\0'; ++read) nextLine();
+  for (; read < vertices && *c != '\0'; ++read)
+    if (const char* line = nextLine().first; comment(line))
+      return lineOf(line) +
+             "a comment among the vertices, which the reader would take for one: remove it";
   if (read < vertices) return cut(read, vertices, "vertices");
   for (unsigned long long i = 0; i < faces; ++i) {
     if (*c == '\0') return cut(i, faces, "faces");
     const auto [begin, end] = nextLine();
-    const auto where = [&text, begin = begin] {
-      return "OFF: line " + std::to_string(1 + std::count(text.c_str(), begin, '\n')) + ": ";
-    };
+    const auto where = [&lineOf, begin = begin] { return lineOf(begin); };
+    if (comment(begin))
+      return where() + "a comment among the faces, which the reader would take for one: remove it";
     const char* p = begin;
     while (space(*p)) ++p;
     const unsigned long long count = number(p);
+    if (count > 9)
+      return where() + "a face of " + std::to_string(count) +
+             " vertices, more than the 9 the reader takes: split it, or convert the file to PLY "
+             "or OBJ";
+    if (count < 1) continue;  // assimp skips such a face
     for (unsigned long long k = 0; k < count; ++k) {
       while (p < end && space(*p)) ++p;
       if (p < end && *p == '-')
@@ -759,10 +771,13 @@ class AssimpWarnings {
   ~AssimpWarnings() { Assimp::DefaultLogger::kill(); }
   AssimpWarnings(const AssimpWarnings&) = delete;
   AssimpWarnings& operator=(const AssimpWarnings&) = delete;
-  // The first warning that says something of the file was dropped; "" when none did.
+  // The first warning that says triangles were dropped; "" when none did. (A LINES primitive's
+  // odd vertex is dropped with a warning too, but lines are no surface.)
   std::string dropped() const {
     for (const std::string& m : messages_)
-      if (m.find("dropped") != std::string::npos) return m;
+      if (m.find("out-of-range indices") != std::string::npos ||
+          m.find("compatible with the TRIANGLES mode") != std::string::npos)
+        return m;
     return "";
   }
 
@@ -796,32 +811,27 @@ void requireTriangles(const TriangleMesh& mesh, const std::string& path) {
                            " has no triangle of non-zero area (every face is degenerate)");
 }
 
-// A PLY (see assimpMisreadsPly) or an OFF (see offIndexError) through CGAL: its vertices, and its
-// polygons as fans of triangles.
-TriangleMesh readWithCgal(const std::string& path, bool off) {
+// A PLY that assimp misreads (see assimpMisreadsPly) through CGAL. As assimp gives it: with faces,
+// the vertices the faces use (a vertex no face names would move the mesh's bounds, and so the
+// plan), each polygon as a fan of triangles (assimp splits a concave one correctly; such faces in
+// a PLY that starts with a line feed are the cost of reading it at all); without faces, every
+// vertex, as a cloud.
+TriangleMesh readWithCgal(const std::string& path) {
   using Point = CGAL::Simple_cartesian<double>::Point_3;
   std::vector<Point> points;
   std::vector<std::vector<std::size_t>> polygons;
-  const bool read =
-      off ? CGAL::IO::read_OFF(path, points, polygons, CGAL::parameters::verbose(false))
-          : CGAL::IO::read_PLY(path, points, polygons, CGAL::parameters::verbose(false));
-  if (!read)
-    throw std::runtime_error("cannot read " + quoted(path) + ": " +
-                             (off ? "its OFF data do not parse (a vertex or face line that is not "
-                                    "numbers, or a negative index)"
-                                  : "not a PLY file CGAL can read"));
-  TriangleMesh mesh;
-  mesh.vertices.reserve(points.size());
-  for (const Point& q : points) {
+  if (!CGAL::IO::read_PLY(path, points, polygons, CGAL::parameters::verbose(false)))
+    throw std::runtime_error("cannot read " + quoted(path) + ": not a PLY file CGAL can read");
+  for (const Point& q : points)
     if (!std::isfinite(q.x()) || !std::isfinite(q.y()) || !std::isfinite(q.z()))
       throw std::runtime_error((std::ostringstream()
                                 << "cannot read " << quoted(path) << ": a vertex at (" << q.x()
                                 << ", " << q.y() << ", " << q.z() << ") is not a finite point")
                                    .str());
-    mesh.vertices.emplace_back(q.x(), q.y(), q.z());
-  }
-  for (const std::vector<std::size_t>& poly : polygons) {
-    for (const std::size_t i : poly)
+  // Each used vertex's new number (-1: unused); every vertex is used by a cloud.
+  std::vector<int> number(points.size(), polygons.empty() ? 0 : -1);
+  for (const std::vector<std::size_t>& poly : polygons)
+    for (const std::size_t i : poly) {
       if (i >= points.size())
         throw std::runtime_error(
             "cannot read " + quoted(path) + ": a face names vertex " +
@@ -832,10 +842,17 @@ TriangleMesh readWithCgal(const std::string& path, bool off) {
             (points.empty() ? std::string(", and the file has none")
                             : " of " + std::to_string(points.size()) + " (0 to " +
                                   std::to_string(points.size() - 1) + ")"));
+      if (poly.size() >= 3) number[i] = 0;
+    }
+  TriangleMesh mesh;
+  for (std::size_t i = 0; i < points.size(); ++i)
+    if (number[i] == 0) {
+      number[i] = static_cast<int>(mesh.vertices.size());
+      mesh.vertices.emplace_back(points[i].x(), points[i].y(), points[i].z());
+    }
+  for (const std::vector<std::size_t>& poly : polygons)
     for (std::size_t k = 2; k < poly.size(); ++k)
-      mesh.faces.emplace_back(static_cast<int>(poly[0]), static_cast<int>(poly[k - 1]),
-                              static_cast<int>(poly[k]));
-  }
+      mesh.faces.emplace_back(number[poly[0]], number[poly[k - 1]], number[poly[k]]);
   return mesh;
 }
 
@@ -876,8 +893,8 @@ TriangleMesh loadMesh(const std::string& path) {
   if (const std::string cut = plyTruncation(path) + stlTruncation(path) + offIndexError(path, true);
       !cut.empty())
     throw std::runtime_error("cannot read mesh " + quoted(path) + ": " + cut);
-  if (offMagic(path) || assimpMisreadsPly(path)) {
-    TriangleMesh mesh = readWithCgal(path, offMagic(path));
+  if (assimpMisreadsPly(path)) {
+    TriangleMesh mesh = readWithCgal(path);
     requireTriangles(mesh, path);
     return mesh;
   }
@@ -928,8 +945,7 @@ TriangleMesh loadPointsOrMesh(const std::string& path) {
   if (const std::string cut = plyTruncation(path) + stlTruncation(path) + offIndexError(path, true);
       !cut.empty())
     throw std::runtime_error("cannot read " + quoted(path) + ": " + cut);
-  if (offMagic(path)) return readWithCgal(path, true);
-  if (assimpMisreadsPly(path)) return readWithCgal(path, false);
+  if (assimpMisreadsPly(path)) return readWithCgal(path);
   Assimp::Importer importer;
   // Validation rejects a mesh without faces, i.e. every point cloud, so it runs only where there
   // are faces. No JoinIdenticalVertices: in a cloud every point is a sample of its own.

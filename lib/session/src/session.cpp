@@ -205,8 +205,9 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
       throw std::runtime_error(m.str());
     }
     // The map's octree spans 2^15 voxels either side of the world origin: beyond it every sample
-    // would be refused. A mesh in millimetres read as metres puts the robot there.
-    const double extent = cfg.map.resolution_m * 32768.0;
+    // would be refused. A mesh in millimetres read as metres puts the robot there. And its cloud
+    // keeps 32-bit floats, which a map reloaded (--continue, reconstruct) refuses past 10 km.
+    const double extent = std::min(cfg.map.resolution_m * 32768.0, 1e4);
     const double farthest =
         base_world.cwiseAbs().maxCoeff() + reach + cfg.sensor.length_m + cfg.sensor.max_range_m;
     if (farthest >= extent) {
