@@ -982,6 +982,20 @@ TEST(MeshIo, ATruncatedStlOrObjIsSaidToBeTruncated) {
   EXPECT_NE(errorOf(solid).find("ends at triangle 7 of the 12 its header declares"),
             std::string::npos)
       << errorOf(solid);
+  // Bytes after a binary STL's data, and an ASCII one cut inside a facet, got assimp's account of
+  // its reader ("Failed to determine STL storage representation"): the file's fault is named.
+  const std::string extra = (dir.path / "extra.stl").string();
+  saveMesh(makeBox(1, 1, 1), extra);
+  std::ofstream(extra, std::ios::app | std::ios::binary) << "xyz";
+  EXPECT_NE(errorOf(extra).find("bytes after its data"), std::string::npos) << errorOf(extra);
+  const std::string ascii = (dir.path / "cut_ascii.stl").string();
+  std::ofstream(ascii) << "solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\n"
+                          "vertex 0 1 0\nendloop\nendfacet\nfacet normal 0 0 1\nouter loop\n";
+  EXPECT_NE(errorOf(ascii).find("ends inside a facet"), std::string::npos) << errorOf(ascii);
+  std::ofstream(ascii, std::ios::app) << "vertex 0 0 0\n";
+  EXPECT_NE(errorOf(ascii).find("facet of other than 3 vertices, or one cut short"),
+            std::string::npos)
+      << errorOf(ascii);
   const std::string obj = (dir.path / "cut.obj").string();
   std::ofstream(obj) << "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 3\nf 2 4\n";
   EXPECT_NE(errorOf(obj).find("(truncated or corrupt?)"), std::string::npos) << errorOf(obj);

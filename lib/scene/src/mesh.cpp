@@ -710,6 +710,15 @@ std::string errorHint(const std::string& path, const std::string& assimp_error) 
   const std::string hint = contentHint(path);
   if (!hint.empty()) return hint;
   if (assimp_error.rfind("Validation failed", 0) == 0) return " (truncated or corrupt?)";
+  // assimp's STL messages say what its reader found, not what is wrong with the file.
+  if (assimp_error.find("Failed to determine STL storage representation") != std::string::npos)
+    return " (a binary STL whose size is not the 84 + 50 bytes a triangle its header counts: cut "
+           "short, or bytes after its data)";
+  if (assimp_error.find("Normal buffer size does not match position buffer size") !=
+      std::string::npos)
+    return " (an ASCII STL that ends inside a facet: truncated?)";
+  if (assimp_error.find("STL: Invalid number of vertices") != std::string::npos)
+    return " (an ASCII STL facet of other than 3 vertices, or one cut short)";
   return "";
 }
 
