@@ -2,7 +2,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <random>
 #include <stdexcept>
 #include <string>
@@ -192,6 +194,31 @@ TEST(ArmKinematics, ErrorsNameTheFileOrLink) {
     ArmKinematics(ArmModelConfig{kUrdf, "platform", "left_wheel"});
   });
   EXPECT_NE(e4.find("left_steer"), std::string::npos) << e4;  // continuous joints rejected
+
+  // urdfdom takes a loop (joint1 hanging the arm from its own link7): walked up from the hand,
+  // the chain grew without bound (a gigabyte in 5 s). And a mimic joint was run as a free one.
+  std::ifstream in(kUrdf);
+  const std::string urdf((std::istreambuf_iterator<char>(in)), {});
+  const auto edited = [&](const std::string& name, const std::string& from, const std::string& to) {
+    std::string text = urdf;
+    const std::size_t at = text.find(from);
+    EXPECT_NE(at, std::string::npos) << from;
+    text.replace(at, from.size(), to);
+    return writeTemp(name, text);
+  };
+  const std::string loop =
+      edited("loop.urdf", "<parent link=\"arm_base\"/>\n    <child link=\"link1\"/>",
+             "<parent link=\"link7\"/>\n    <child link=\"link1\"/>");
+  EXPECT_NE(errorOf([&] { ArmKinematics(ArmModelConfig{loop}); }).find("its joints form a loop"),
+            std::string::npos);
+  const std::string mimic = edited("mimic.urdf", "<parent link=\"link2\"/>",
+                                   "<parent link=\"link2\"/><mimic joint=\"joint2\"/>");
+  EXPECT_NE(
+      errorOf([&] { ArmKinematics(ArmModelConfig{mimic}); }).find("joint 'joint3' mimics another"),
+      std::string::npos);
+  const std::string folder = std::filesystem::path(loop).parent_path().string();
+  EXPECT_NE(errorOf([&] { ArmKinematics(ArmModelConfig{folder}); }).find("is a folder"),
+            std::string::npos);
 }
 
 TEST(ArmIk, SolvesGoalsAroundHome) {

@@ -168,6 +168,28 @@ TEST(SurfaceMapPlane, EstimatedNormalsWithinOneDegree) {
   EXPECT_LT(worst_deg, 1.0);
 }
 
+// A robot parked on one spot scans it over and over: every point is a neighbour of every other.
+// The fit takes at most 1000 of them (the time had grown with the square of the points); the
+// normals stay as good.
+TEST(SurfaceMapPlane, ASpotScannedOverAndOverStillHasItsNormals) {
+  std::mt19937 rng(4);
+  std::vector<MapSample> samples;
+  for (int k = 0; k < 6; ++k)  // 6 x 121 points within 1 cm: 726 neighbours each
+    for (const MapSample& s : scanPlane(0.0, 0.1, true, rng, 0.01)) samples.push_back(s);
+  for (int k = 0; k < 4; ++k)  // and as many again: past the cap
+    for (const MapSample& s : scanPlane(0.0, 0.1, true, rng, 0.01)) samples.push_back(s);
+  SurfaceMap map(SurfaceMapConfig{});
+  insertAll(map, samples);
+  map.estimateNormals();
+  double worst_deg = 0.0;
+  for (const Eigen::Vector3d& n : map.normals()) {
+    ASSERT_TRUE(n.allFinite());
+    worst_deg = std::max(worst_deg, angleDeg(n, Eigen::Vector3d::UnitZ()));
+  }
+  EXPECT_EQ(map.size(), static_cast<long>(samples.size()));
+  EXPECT_LT(worst_deg, 1.0);
+}
+
 // ---- (b) cylinder ----
 
 TEST(SurfaceMapCylinder, NormalsWithinOneDegreeOfRadial) {

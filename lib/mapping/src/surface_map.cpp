@@ -243,6 +243,11 @@ void SurfaceMap::estimateNormals() {
   // direction, towards the ray's origin.
   pcl::search::KdTree<pcl::PointXYZ> tree(false);
   tree.setInputCloud(m.cloud);
+  // A plane is fitted to at most this many of a point's neighbours (those the search finds
+  // first): a robot parked at the end of its path scans one spot, where every point is a
+  // neighbour of every other, and the fit grew with the square of the time parked (480 s: 27 s
+  // of normals). A sweep's neighbourhoods hold far fewer.
+  constexpr int kMaxNormalNeighbours = 1000;
   const std::size_t n = m.cloud->size();
   m.normals->resize(n);
   pcl::Indices neighbours;
@@ -251,7 +256,9 @@ void SurfaceMap::estimateNormals() {
     pcl::Normal& normal = (*m.normals)[i];
     normal = nanNormal();
     const pcl::PointXYZ& p = (*m.cloud)[i];
-    if (tree.radiusSearch(p, m.config.normal_radius_m, neighbours, sqr_distances) < 3) continue;
+    if (tree.radiusSearch(p, m.config.normal_radius_m, neighbours, sqr_distances,
+                          kMaxNormalNeighbours) < 3)
+      continue;
     EIGEN_ALIGN16 Eigen::Matrix3f covariance;
     Eigen::Vector4f centroid;
     if (pcl::computeMeanAndCovarianceMatrix(*m.cloud, neighbours, covariance, centroid) == 0)

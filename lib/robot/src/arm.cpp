@@ -8,6 +8,7 @@
 #include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <kdl/chain.hpp>
 #include <kdl/chainfksolverpos_recursive.hpp>
@@ -17,6 +18,7 @@
 #include <kdl/jntarray.hpp>
 #include <kdl/joint.hpp>
 #include <kdl/segment.hpp>
+#include <set>
 #include <sstream>
 #include <stdexcept>
 
@@ -33,6 +35,10 @@ KDL::Frame toKdl(const urdf::Pose& p) {
 }
 
 std::string readFile(const std::string& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec))
+    throw std::runtime_error("arm URDF '" + path +
+                             "' is a folder; give the .urdf file (robot.urdf)");
   std::ifstream in(path);
   if (!in) {
     throw std::runtime_error("arm URDF '" + path +
@@ -52,23 +58,35 @@ KDL::Chain buildChain(const urdf::ModelInterface& model, const ArmModelConfig& c
                       std::vector<std::string>& joint_names, std::vector<double>& lower,
                       std::vector<double>& upper, std::vector<double>& velocity) {
   const std::string& file = cfg.urdf_path;
-  if (!model.getLink(cfg.root_link)) {
-    throw std::runtime_error("arm URDF '" + file + "' has no link '" + cfg.root_link +
-                             "' (ArmModelConfig.root_link)");
-  }
+  // The names are surfmap's, not a key: the arm runs from its base link to the hand.
+  const auto missing = [&](const std::string& name, const char* what) {
+    return std::runtime_error("arm URDF '" + file + "' has no link '" + name + "' (" + what +
+                              "; surfmap's arm runs from a link '" + cfg.root_link +
+                              "' to a link '" + cfg.tip_link + "')");
+  };
+  if (!model.getLink(cfg.root_link)) throw missing(cfg.root_link, "the arm's base");
   urdf::LinkConstSharedPtr link = model.getLink(cfg.tip_link);
-  if (!link) {
-    throw std::runtime_error("arm URDF '" + file + "' has no link '" + cfg.tip_link +
-                             "' (ArmModelConfig.tip_link)");
-  }
+  if (!link) throw missing(cfg.tip_link, "the hand");
   std::vector<urdf::JointConstSharedPtr> joints;  // tip -> root
+  std::set<std::string> visited;
   while (link->name != cfg.root_link) {
     if (!link->parent_joint) {
       throw std::runtime_error("arm URDF '" + file + "': link '" + cfg.root_link +
                                "' is not an ancestor of link '" + cfg.tip_link + "'");
     }
+    // urdfdom takes joints that close a loop (a link its own ancestor): walked up, the chain
+    // would never reach the base, growing without bound.
+    if (!visited.insert(link->name).second)
+      throw std::runtime_error("arm URDF '" + file + "': its joints form a loop through link '" +
+                               link->name + "'; a URDF is a tree");
+    if (link->parent_joint->mimic)
+      throw std::runtime_error("arm URDF '" + file + "': joint '" + link->parent_joint->name +
+                               "' mimics another; surfmap's arm has no coupled joints");
     joints.push_back(link->parent_joint);
     link = model.getLink(link->parent_joint->parent_link_name);
+    if (!link)
+      throw std::runtime_error("arm URDF '" + file + "': joint '" + joints.back()->name +
+                               "' names a parent link that does not exist");
   }
   std::reverse(joints.begin(), joints.end());
 

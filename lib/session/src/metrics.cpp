@@ -150,8 +150,11 @@ double armReach(const robot::ArmKinematics& kin) {
   double reach = 0.0;
   Eigen::VectorXd q(kin.numJoints());
   for (int k = 0; k < 500; ++k) {
+    // A revolute joint repeats every turn: limits wider than +-2 pi (a URDF's +-1e308 for "none")
+    // are sampled as one turn either way, where uniform_real_distribution would overflow.
     for (int j = 0; j < q.size(); ++j)
-      q[j] = std::uniform_real_distribution<double>(lo[j], hi[j])(rng);
+      q[j] = std::uniform_real_distribution<double>(std::max(lo[j], -2.0 * kPi),
+                                                    std::min(hi[j], 2.0 * kPi))(rng);
     reach = std::max(reach, kin.fk(q).translation().norm());
   }
   return reach;

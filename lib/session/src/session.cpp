@@ -1,5 +1,7 @@
 #include "surfmap/session/session.hpp"
 
+#include <fmt/format.h>
+
 #include <chrono>
 #include <cmath>
 #include <deque>
@@ -172,8 +174,10 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
       robot::ArmKinematics::handFrame(cfg.robot.home_arm, cfg.robot.home_z_m);
   const robot::IkResult home = ik.solve(robot::ArmKinematics::homeJoints(), T_home);
   if (!home.converged)
-    throw std::runtime_error("robot.home is out of the arm's reach (IK error " +
-                             std::to_string(home.position_error_m) + " m)");
+    throw std::runtime_error(
+        fmt::format("robot.home is out of the arm's reach (IK error {:.3g} m): check robot.home, "
+                    "or robot.urdf '{}' if its arm was changed (link lengths, joint limits)",
+                    home.position_error_m, io::resolvePath(cfg, cfg.robot.urdf)));
   drive.reset(home.q);
   robot::Platform platform(cfg.platform);
   platform.reset(cfg.robot.start_world);
