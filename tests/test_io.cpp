@@ -252,6 +252,19 @@ TEST(Scenario, AnglesAndNumbersReadBackBitForBit) {
               io::applyOverrides(c, {"object.position_m=[0, .nan, 0]"});
             }).find("object.position_m"),
             std::string::npos);
+  // yaml-cpp read an integer's 010 as octal 8.
+  EXPECT_NE(errorOf([&] {
+              io::applyOverrides(c, {"controller.M=010"});
+            }).find("got '010' (a leading 0 reads as octal"),
+            std::string::npos);
+  io::applyOverrides(c, {"controller.M=0"});  // a lone 0 is zero
+  // A key that is a list names nothing ("bad conversion" from yaml-cpp, without the file).
+  const fs::path keys = scratch("keys");
+  std::ofstream(keys / "list_key.yaml") << "? [a, b]\n: 1\n";
+  EXPECT_NE(errorOf([&] {
+              io::loadScenario((keys / "list_key.yaml").string());
+            }).find("list_key.yaml: a key at the top is a list or a mapping, not a name"),
+            std::string::npos);
 }
 
 // What a spreadsheet or a hand writes: a byte order mark, spaces around the names. A name given
@@ -297,6 +310,20 @@ TEST(Csv, FixedFormat) {
   t.addRow({0.1, std::nan("")});
   t.addRow({1234567.123456789, -2e-7});
   EXPECT_EQ(t.str(), "a,b\n0.1,nan\n1234567.123,-2e-07\n");
+}
+
+// A name a file system takes is taken: a 250-character folder got a temporary name past 255 bytes,
+// and a 10,000-character scenario name a folder name no file system takes.
+TEST(RunFolder, LongNamesStayWithinAFileName) {
+  const fs::path d = scratch("long");
+  const std::string name(250, 'x');
+  {
+    io::RunFolder folder((d / name).string(), false);
+    folder.write("a.txt", "a");
+    folder.commit();
+  }
+  EXPECT_TRUE(fs::exists(d / name / "a.txt"));
+  EXPECT_EQ(io::folderName(std::string(10000, 'n'), "run"), std::string(100, 'n'));
 }
 
 TEST(RunFolder, NothingIsLeftUnlessCommitted) {

@@ -129,9 +129,12 @@ RunFolder::RunFolder(const std::string& final_path, bool overwrite,
   // The folders above it that are not there yet are made here, and go again unless committed.
   for (fs::path p = parent; !p.empty() && !fs::exists(p) && p != p.root_path(); p = p.parent_path())
     created_.push_back(p.string());
-  temp_ =
-      (parent / ("." + fs::path(final_).filename().string() + ".tmp-" + std::to_string(::getpid())))
-          .string();
+  // ".<name>.tmp-<pid>", the name cut so the whole stays within a file name's 255 bytes: a legal
+  // 250-character folder name was refused with "File name too long" for its temporary one.
+  const std::string suffix = ".tmp-" + std::to_string(::getpid());
+  std::string stem = fs::path(final_).filename().string();
+  if (1 + stem.size() + suffix.size() > 255) stem.resize(255 - 1 - suffix.size());
+  temp_ = (parent / ("." + stem + suffix)).string();
   // Registered before anything is made, so that a signal from here on finds all of it (the
   // handler passes over what is not there yet).
   interrupt_slots_.push_back(removeOnInterrupt(temp_));
@@ -203,6 +206,10 @@ std::string folderName(const std::string& name, const std::string& fallback) {
     if (!std::isalnum(static_cast<unsigned char>(ch)) && ch != '-' && ch != '_' && ch != '.')
       ch = '_';
   stem.erase(0, stem.find_first_not_of("._-"));
+  // A folder name, not a file's worth of text: a 10,000-character scenario name made the run
+  // folder's name longer than a file system takes.
+  constexpr std::size_t kLongest = 100;
+  if (stem.size() > kLongest) stem.resize(kLongest);
   return stem.empty() ? fallback : stem;
 }
 

@@ -13,6 +13,7 @@
 #include <set>
 #include <sstream>
 #include <stdexcept>
+#include <type_traits>
 
 #include "surfmap/io/nearest.hpp"
 
@@ -37,6 +38,14 @@ T scalar(const YAML::Node& n, const char* expected) {
                                 ? "no value (quote text that YAML reads as empty, such as ...)"
                                 : "no value";
     throw std::runtime_error(std::string("expected ") + expected + ", got " + got);
+  }
+  // yaml-cpp reads an integer's "010" as octal 8 and "0x10" as 16, where a scenario means ten.
+  if constexpr (std::is_integral_v<T> && !std::is_same_v<T, bool>) {
+    const std::string& t = n.Scalar();
+    const std::size_t digits = t.find_first_not_of("+-");
+    if (digits != std::string::npos && t.size() > digits + 1 && t[digits] == '0')
+      throw std::runtime_error(std::string("expected ") + expected + ", got '" + t +
+                               "' (a leading 0 reads as octal or hexadecimal: write it without)");
   }
   try {
     return n.as<T>();
@@ -279,6 +288,12 @@ std::vector<Field> fields(ScenarioConfig& c) {
 void flatten(const YAML::Node& node, const std::string& prefix,
              std::vector<std::pair<std::string, YAML::Node>>& out) {
   for (const auto& kv : node) {
+    // A key is a name: YAML allows a list or a mapping as one ("? [a, b]"), which names nothing.
+    if (!kv.first.IsScalar())
+      throw std::runtime_error("a key " +
+                               (prefix.empty() ? std::string("at the top")
+                                               : "in " + prefix.substr(0, prefix.size() - 1)) +
+                               " is a list or a mapping, not a name");
     const std::string key = prefix + kv.first.as<std::string>();
     if (kv.second.IsMap())
       flatten(kv.second, key + ".", out);
@@ -381,7 +396,11 @@ ScenarioConfig loadScenario(const std::string& path) {
   if (root.IsNull()) return c;
   if (!root.IsMap()) throw std::runtime_error(path + ": a scenario must be a YAML mapping");
   std::vector<std::pair<std::string, YAML::Node>> leaves;
-  flatten(root, "", leaves);
+  try {
+    flatten(root, "", leaves);
+  } catch (const std::runtime_error& e) {
+    throw std::runtime_error(path + ": " + e.what());
+  }
   // yaml-cpp keeps both of a key given twice, and the second would silently win.
   std::set<std::string> seen;
   for (const auto& [key, value] : leaves)

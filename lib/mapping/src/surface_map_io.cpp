@@ -143,6 +143,7 @@ pcl::PointCloud<MapPoint> toCloud(const SurfaceMap::Impl& m) {
 
 void requireExists(const std::string& path) {
   std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) fail(path, "is a folder, not a point file");
   if (!std::filesystem::is_regular_file(path, ec)) fail(path, "no such file");
 }
 
