@@ -203,6 +203,17 @@ TEST(BenchSuite, MalformedCasesAreErrorsNamingTheCase) {
   EXPECT_CONTAINS(suiteError("cases:\n  - {name: a, scenario: s.yaml, targets: [{metric: faces, "
                              "at_least: lots}]}\n"),
                   "expected a number, got 'lots'");
+  // A key given twice inside a target or a tolerance: the last silently won (and two at_least
+  // were "exactly one of at_least and at_most").
+  EXPECT_CONTAINS(suiteError("cases:\n  - {name: a, scenario: s.yaml, targets: [{metric: faces, "
+                             "at_least: 1, at_least: 2}]}\n"),
+                  "'at_least' is given twice");
+  EXPECT_CONTAINS(suiteError("cases:\n  - {name: a, scenario: s.yaml, tolerances: {faces: {abs: "
+                             "1, abs: 7}}}\n"),
+                  "tolerances: faces: 'abs' is given twice");
+  EXPECT_CONTAINS(suiteError("cases:\n  - {name: a, scenario: s.yaml, tolerances: {faces: {abs: "
+                             "1}, faces: {rel: 0.1}}}\n"),
+                  "'faces' is given twice");
 }
 
 TEST(BenchSuite, MissingFileIsAnError) {

@@ -87,8 +87,10 @@ BenchTarget parseTarget(const YAML::Node& n, const std::string& where) {
   if (!n.IsMap()) fail(where, "a target is a mapping {metric, at_least | at_most, note}");
   BenchTarget t;
   int bounds = 0;
+  std::set<std::string> seen;  // yaml-cpp keeps a key given twice, and the last would win
   for (const auto& kv : n) {
     const std::string key = kv.first.as<std::string>();
+    if (!seen.insert(key).second) fail(where, "'" + key + "' is given twice; keep one");
     if (key == "metric") {
       t.metric = scalar(kv.second, where + ": metric");
     } else if (key == "at_least" || key == "at_most") {
@@ -172,15 +174,19 @@ BenchCase parseCase(const YAML::Node& n, const std::string& where, const fs::pat
     } else if (key == "tolerances") {
       if (!kv.second.IsMap()) fail(at, "expected a mapping {metric: {abs: A, rel: R}}");
       const std::vector<std::string> keys = benchMetricKeys();
+      std::set<std::string> metrics;
       for (const auto& m : kv.second) {
         const std::string metric = m.first.as<std::string>();
         const std::string tat = at + ": " + metric;
+        if (!metrics.insert(metric).second) fail(at, "'" + metric + "' is given twice; keep one");
         if (std::find(keys.begin(), keys.end(), metric) == keys.end())
           fail(tat, unknownMetric(metric, keys));
         if (!m.second.IsMap()) fail(tat, "expected {abs: A, rel: R}");
         Tolerance t;
+        std::set<std::string> given;
         for (const auto& e : m.second) {
           const std::string k = e.first.as<std::string>();
+          if (!given.insert(k).second) fail(tat, "'" + k + "' is given twice; keep one");
           if (k != "abs" && k != "rel")
             fail(tat, "unknown key '" + k + "' (a tolerance has abs and rel)");
           const double v = number(e.second, tat + ": " + k);
