@@ -610,9 +610,10 @@ TEST(Cli, ObjectOutOfReachAndSurfaceNeverSeen) {
   expectRunError("--set 'object.position_m=[100, 0, 0]' --set robot.start.x_m=98.096",
                  "beyond the map's +-65.54 m");
   // Coarser voxels reach farther, but not past the 10 km a map's cloud may be reloaded from.
-  expectRunError("--set map.resolution_m=0.5 --set 'object.position_m=[12000, 0, 0]' "
-                 "--set robot.start.x_m=11998.096",
-                 "beyond the map's +-1e+04 m");
+  expectRunError(
+      "--set map.resolution_m=0.5 --set 'object.position_m=[12000, 0, 0]' "
+      "--set robot.start.x_m=11998.096",
+      "beyond the map's +-1e+04 m");
 }
 
 TEST(Cli, MeshCommand) {

@@ -744,13 +744,9 @@ TEST(MeshIo, AMeshWithoutAreaOrOfStripsIsRefused) {
                            "0 1 0\n1 1 0\n4 0 1 2 3\n";
   for (const auto& [path, why] :
        {std::pair{flat, "has no triangle of non-zero area"}, {strips, "element tristrips"}}) {
-    try {
-      loadMesh(path);
-      ADD_FAILURE() << path;
-    } catch (const std::runtime_error& e) {
-      EXPECT_NE(std::string(e.what()).find("'" + path + "'"), std::string::npos) << e.what();
-      EXPECT_NE(std::string(e.what()).find(why), std::string::npos) << e.what();
-    }
+    const std::string e = errorOf(path);
+    EXPECT_NE(e.find("'" + path + "'"), std::string::npos) << e;
+    EXPECT_NE(e.find(why), std::string::npos) << e;
   }
 }
 
@@ -769,12 +765,7 @@ TEST(MeshIo, AnOffsCommentsAmongTheDataAndLargeFacesAreRefused) {
          "line 8: a face of 10 vertices, more than the 9 the reader takes"}}) {
     const std::string path = (dir.path / "bad.off").string();
     std::ofstream(path) << text;
-    try {
-      loadMesh(path);
-      ADD_FAILURE() << why;
-    } catch (const std::runtime_error& e) {
-      EXPECT_NE(std::string(e.what()).find(why), std::string::npos) << e.what();
-    }
+    EXPECT_NE(errorOf(path).find(why), std::string::npos) << errorOf(path);
   }
   // Comments before the data, and on a line after its numbers, are read as before.
   const std::string ok = (dir.path / "ok.off").string();
@@ -784,14 +775,9 @@ TEST(MeshIo, AnOffsCommentsAmongTheDataAndLargeFacesAreRefused) {
   // A negative index is named as such (not as an index that is missing).
   const std::string negative = (dir.path / "negative.off").string();
   std::ofstream(negative) << "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 -1 2\n";
-  try {
-    loadMesh(negative);
-    ADD_FAILURE() << "loaded";
-  } catch (const std::runtime_error& e) {
-    EXPECT_NE(std::string(e.what()).find("line 6: a face lists a negative vertex index"),
-              std::string::npos)
-        << e.what();
-  }
+  EXPECT_NE(errorOf(negative).find("line 6: a face lists a negative vertex index"),
+            std::string::npos)
+      << errorOf(negative);
 }
 
 // assimp's glTF reader drops a face whose index is past the last vertex, and says so only to its
@@ -821,14 +807,9 @@ TEST(MeshIo, AGltfFaceIndexingAMissingVertexIsRefused) {
   };
   EXPECT_EQ(loadMesh(write("good", 2)).faces.size(), 2u);
   const std::string bad = write("bad", 9);
-  for (const auto load : {&loadMesh, &loadPointsOrMesh}) {
-    try {
-      load(bad);
-      ADD_FAILURE() << "loaded";
-    } catch (const std::runtime_error& e) {
-      EXPECT_NE(std::string(e.what()).find("out-of-range indices"), std::string::npos) << e.what();
-    }
-  }
+  for (const auto load : {&loadMesh, &loadPointsOrMesh})
+    EXPECT_NE(errorOf(bad, load).find("out-of-range indices"), std::string::npos)
+        << errorOf(bad, load);
 }
 
 // assimp's OFF reader allocates for the header's counts before reading them (3 GB for a 100-byte
