@@ -613,6 +613,36 @@ double area(const TriangleMesh& m) {
 
 }  // namespace
 
+// The CGAL path for such files (above) triangulates a polygon as assimp does: an L-shaped
+// hexagon starting at a convex corner, which a fan from that corner folds over itself (4 m^2,
+// one triangle facing down), is 3 m^2 of upward triangles.
+TEST(MeshIo, AConcavePolygonInANewlineStartingPlyIsTriangulatedInside) {
+  const TempDir dir;
+  const std::string path = (dir.path / "ell.ply").string();
+  {
+    std::ofstream f(path, std::ios::binary);
+    f << "ply\nformat binary_little_endian 1.0\nelement vertex 6\n"
+         "property float x\nproperty float y\nproperty float z\nelement face 1\n"
+         "property list uchar int vertex_indices\nend_header\n";
+    const unsigned char x_bytes[4] = {0x0A, 0x00, 0x00, 0x40};  // 2.0000024f, low byte '\n'
+    float x = 0.0f;
+    std::memcpy(&x, x_bytes, 4);
+    // Counter-clockwise seen from +z: (2, 1), (1, 1), (1, 2), (0, 2), (0, 0), (2, 0).
+    const float v[6][3] = {{x, 1, 0}, {1, 1, 0}, {1, 2, 0}, {0, 2, 0}, {0, 0, 0}, {2, 0, 0}};
+    f.write(reinterpret_cast<const char*>(v), sizeof v);
+    const std::int32_t face[6] = {0, 1, 2, 3, 4, 5};
+    f.put(6);
+    f.write(reinterpret_cast<const char*>(face), sizeof face);
+  }
+  const TriangleMesh m = loadMesh(path);
+  EXPECT_EQ(m.vertices.size(), 6u);
+  ASSERT_EQ(m.faces.size(), 4u);
+  EXPECT_NEAR(area(m), 3.0, 1e-5);
+  for (const Eigen::Vector3i& t : m.faces)
+    EXPECT_GT((m.vertices[t[1]] - m.vertices[t[0]]).cross(m.vertices[t[2]] - m.vertices[t[0]]).z(),
+              0.0);
+}
+
 TEST(MeshIo, ACloudsNodeTransformIsApplied) {
   // The square's corners as points (glTF mode 0), 2 mm up: placed as a mesh is (assimp gives
   // each point a face of one index, so the mesh path places them).

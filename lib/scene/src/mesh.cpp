@@ -2,6 +2,7 @@
 #include "surfmap/scene/mesh.hpp"
 
 #include <CGAL/IO/PLY.h>
+#include <CGAL/Polygon_mesh_processing/triangulate_hole.h>
 #include <CGAL/Simple_cartesian.h>
 #include <assimp/SceneCombiner.h>
 #include <assimp/config.h>
@@ -859,9 +860,42 @@ TriangleMesh readWithCgal(const std::string& path) {
       number[i] = static_cast<int>(mesh.vertices.size());
       mesh.vertices.emplace_back(points[i].x(), points[i].y(), points[i].z());
     }
-  for (const std::vector<std::size_t>& poly : polygons)
-    for (std::size_t k = 2; k < poly.size(); ++k)
-      mesh.faces.emplace_back(number[poly[0]], number[poly[k - 1]], number[poly[k]]);
+  const auto at = [&](std::size_t i) {
+    return Eigen::Vector3d(points[i].x(), points[i].y(), points[i].z());
+  };
+  for (const std::vector<std::size_t>& poly : polygons) {
+    const std::size_t n = poly.size();
+    if (n < 3) continue;
+    // A polygon as assimp's triangulation gives it: a concave one too, which a fan folds over
+    // itself (an L-shaped hexagon: 4 m^2 instead of 3). A convex outline (every corner turning
+    // with the Newell normal), as most are, is a fan; CGAL triangulates the rest (a 2-D
+    // constrained Delaunay triangulation where the outline is planar), and its triangles are
+    // turned to face as the outline does.
+    Eigen::Vector3d newell = Eigen::Vector3d::Zero();
+    for (std::size_t k = 0; k < n; ++k) newell += at(poly[k]).cross(at(poly[(k + 1) % n]));
+    bool convex = true;
+    for (std::size_t k = 0; k < n && convex; ++k) {
+      const Eigen::Vector3d b = at(poly[(k + 1) % n]);
+      convex = (b - at(poly[k])).cross(at(poly[(k + 2) % n]) - b).dot(newell) >= 0.0;
+    }
+    std::vector<CGAL::Triple<int, int, int>> triangles;
+    if (!convex) {
+      std::vector<Point> outline;
+      for (const std::size_t i : poly) outline.push_back(points[i]);
+      CGAL::Polygon_mesh_processing::triangulate_hole_polyline(outline,
+                                                               std::back_inserter(triangles));
+    }
+    if (triangles.empty()) {  // convex, or an outline CGAL cannot triangulate: the fan
+      for (std::size_t k = 2; k < n; ++k)
+        mesh.faces.emplace_back(number[poly[0]], number[poly[k - 1]], number[poly[k]]);
+      continue;
+    }
+    for (const auto& t : triangles) {
+      std::size_t i = poly[t.first], j = poly[t.second], k = poly[t.third];
+      if ((at(j) - at(i)).cross(at(k) - at(i)).dot(newell) < 0.0) std::swap(j, k);
+      mesh.faces.emplace_back(number[i], number[j], number[k]);
+    }
+  }
   return mesh;
 }
 
