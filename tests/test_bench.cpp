@@ -162,6 +162,15 @@ TEST(BenchSuite, MalformedCasesAreErrorsNamingTheCase) {
                   "non-negative integer, got 'one'");
   EXPECT_CONTAINS(suiteError("cases:\n  - {name: a, scenario: s.yaml, set: [seed=2]}\n"),
                   "give the case's seed with its own key");
+  // A set entry without '=' is named where it is, not as a `--set` of the command line.
+  EXPECT_CONTAINS(suiteError("cases:\n  - {name: a, scenario: s.yaml, set: [duration_s]}\n"),
+                  "cases[0]: set: 'duration_s': expected key=value");
+  // A seed is read as `run --seed` reads it: every 64-bit value, decimal digits only.
+  EXPECT_CONTAINS(
+      suiteError("cases:\n  - {name: a, scenario: s.yaml, seeds: [18446744073709551616]}\n"),
+      "a seed below 2^64, got '18446744073709551616'");
+  EXPECT_CONTAINS(suiteError("cases:\n  - {name: a, scenario: s.yaml, seeds: [010]}\n"),
+                  "got '010' (a leading 0");
   EXPECT_CONTAINS(suiteError("cases:\n  - {name: a, scenario: s.yaml}\n"
                              "  - {name: a, scenario: t.yaml}\n"),
                   "cases[1]: duplicate case name 'a'");
@@ -225,6 +234,15 @@ TEST(BenchSuite, MissingFileIsAnError) {
   }
 }
 
+TEST(BenchSuite, TakesEverySeedThatRunTakes) {
+  const session::BenchSuite s = session::parseSuite(
+      "cases:\n  - {name: a, scenario: ../scenarios/paper_barrel.yaml, seeds: [0, "
+      "18446744073709551615]}\n",
+      kSuiteName);
+  ASSERT_EQ(s.cases.size(), 1u);
+  EXPECT_EQ(s.cases[0].seeds, (std::vector<std::uint64_t>{0, 18446744073709551615ull}));
+}
+
 TEST(BenchSuite, ABadCaseFailsBeforeAnySimulation) {
   // The first case is valid and long; the second sets an unknown key. Nothing may run.
   const session::BenchSuite s = session::parseSuite(
@@ -233,8 +251,7 @@ TEST(BenchSuite, ABadCaseFailsBeforeAnySimulation) {
       "  - {name: typo, scenario: ../scenarios/box.yaml, set: [controler.mu=0.2]}\n",
       kSuiteName);
   const std::string e = errorBeforeAnyRun(s);
-  EXPECT_CONTAINS(e, "case 'typo'");
-  EXPECT_CONTAINS(e, "unknown key 'controler.mu'");
+  EXPECT_CONTAINS(e, "case 'typo': set: unknown key 'controler.mu'");
 }
 
 // A path in a case's `set` is relative to the suite, as its scenario is; and a mesh it names that

@@ -423,7 +423,7 @@ ScenarioConfig loadObjectOnly(const std::string& path) {
 }
 
 void applyOverrides(ScenarioConfig& c, const std::vector<std::string>& assignments,
-                    const std::string& relative_to) {
+                    const std::string& relative_to, const std::string& origin) {
   // A path given here is the user's, relative to where they are (or to the suite that lists it),
   // not to the scenario file's folder as the scenario's own paths are.
   const fs::path dir = relative_to.empty() ? fs::current_path() : fs::path(relative_to);
@@ -436,15 +436,15 @@ void applyOverrides(ScenarioConfig& c, const std::vector<std::string>& assignmen
   for (const auto& a : assignments) {
     const auto eq = a.find('=');
     if (eq == std::string::npos || eq == 0)
-      throw std::runtime_error("--set '" + a + "': expected key=value");
+      throw std::runtime_error(origin + " '" + a + "': expected key=value");
     YAML::Node value;
     try {
       value = YAML::Load(a.substr(eq + 1));
     } catch (const YAML::Exception& e) {
-      throw std::runtime_error("--set '" + a + "': value is not valid YAML");
+      throw std::runtime_error(origin + " '" + a + "': value is not valid YAML");
     }
     const std::string key = a.substr(0, eq);
-    setKey(c, "--set", key, value);
+    setKey(c, origin, key, value);
     for (const auto& [name, path] : paths)
       if (key == name && !path->empty() && fs::path(*path).is_relative())
         *path = (dir / *path).lexically_normal().string();

@@ -4,6 +4,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
+#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -144,22 +145,28 @@ BenchCase parseCase(const YAML::Node& n, const std::string& where, const fs::pat
       }
     } else if (key == "seed" || key == "seeds") {
       for (const auto& s : oneOrMany(kv.second, at)) {
-        long long v = -1;
-        try {
-          v = s.as<long long>();
-        } catch (const YAML::Exception&) {
-          fail(at, "expected a non-negative integer, got '" + s.as<std::string>() + "'");
-        }
-        if (v < 0) fail(at, "expected a non-negative integer, got " + std::to_string(v));
-        if (std::find(c.seeds.begin(), c.seeds.end(), static_cast<std::uint64_t>(v)) !=
-            c.seeds.end())
+        // Every seed `run --seed` takes, up to 2^64 - 1; read as decimal digits only, since
+        // yaml-cpp would read "010" as octal 8.
+        const std::string text = s.Scalar();
+        std::uint64_t v = 0;
+        const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+        if (ec == std::errc::result_out_of_range)
+          fail(at, "expected a seed below 2^64, got '" + text + "'");
+        if (text.empty() || ec != std::errc() || end != text.data() + text.size())
+          fail(at, "expected a non-negative integer, got '" + text + "'");
+        if (text.size() > 1 && text[0] == '0')
+          fail(at, "expected a non-negative integer, got '" + text +
+                       "' (a leading 0 reads as octal elsewhere in YAML: write it without)");
+        if (std::find(c.seeds.begin(), c.seeds.end(), v) != c.seeds.end())
           fail(at,
                "seed " + std::to_string(v) + " is listed twice (its runs would repeat each other)");
-        c.seeds.push_back(static_cast<std::uint64_t>(v));
+        c.seeds.push_back(v);
       }
     } else if (key == "set") {
       for (const auto& s : oneOrMany(kv.second, at)) {
         const std::string a = s.as<std::string>();
+        if (a.find('=') == std::string::npos || a.find('=') == 0)
+          fail(at, "'" + a + "': expected key=value, as `run --set` takes");
         const std::string k = a.substr(0, a.find('='));
         // The run's label says its mode and seed: they come from the case's own keys only.
         if (k == "mode" || k == "seed")
@@ -298,12 +305,12 @@ io::ScenarioConfig caseConfig(const BenchCase& c, const std::string& mode,
     } else {
       // As `surfmap run --mesh`: the overrides place the object before the plan, and win after.
       cfg = io::loadScenario(c.base);
-      io::applyOverrides(cfg, c.set, c.dir);
+      io::applyOverrides(cfg, c.set, c.dir, "set");
       io::validate(cfg);  // a bad value named, not planned with
       cfg = planForMesh(c.mesh, cfg);
     }
     if (!mode.empty()) cfg.mode = mode;
-    io::applyOverrides(cfg, c.set, c.dir);
+    io::applyOverrides(cfg, c.set, c.dir, "set");
     if (seed) cfg.seed = *seed;
     // The table's precision, recall and F-score columns (and targets on them) need their
     // thresholds scored, whatever else a case's evaluation.thresholds_mm asks for.

@@ -118,9 +118,10 @@ ScenarioConfig loadObjectOnly(const std::string& path);
 
 // Applies `key=value` overrides (YAML values, dotted keys as in the file). A relative path
 // (object.mesh, robot.urdf, map.initial_*) is taken relative to `relative_to`, by default the
-// current directory, and stored absolute.
+// current directory, and stored absolute. `origin` names where they were given in errors (a bench
+// case's `set`, say).
 void applyOverrides(ScenarioConfig& config, const std::vector<std::string>& assignments,
-                    const std::string& relative_to = "");
+                    const std::string& relative_to = "", const std::string& origin = "--set");
 
 // Checks every value's range; throws std::runtime_error naming the key.
 void validate(const ScenarioConfig& config);
