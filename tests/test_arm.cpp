@@ -216,6 +216,14 @@ TEST(ArmKinematics, ErrorsNameTheFileOrLink) {
   EXPECT_NE(
       errorOf([&] { ArmKinematics(ArmModelConfig{mimic}); }).find("joint 'joint3' mimics another"),
       std::string::npos);
+  // The mount: the fixed joint from the platform into arm_base, as the URDF gives it.
+  const ArmKinematics arm{ArmModelConfig{kUrdf}};
+  ASSERT_TRUE(arm.mount().has_value());
+  EXPECT_EQ(arm.mount()->joint, "arm_mount");
+  EXPECT_EQ(arm.mount()->parent_link, "platform");
+  EXPECT_TRUE(arm.mount()->T_parent_root.translation().isApprox(Eigen::Vector3d(0.574, 0, 0.75)));
+  EXPECT_TRUE(arm.mount()->T_parent_root.linear().isApprox(rz(kPi).linear(), 1e-12));
+  EXPECT_FALSE(ArmKinematics(ArmModelConfig{kUrdf, "platform", "hand"}).mount().has_value());
   const std::string folder = std::filesystem::path(loop).parent_path().string();
   EXPECT_NE(errorOf([&] { ArmKinematics(ArmModelConfig{folder}); }).find("is a folder"),
             std::string::npos);

@@ -126,6 +126,39 @@ TEST(Cli, RunReconstructionOptions) {
                  "(lower value (nan) is not a valid float)");
 }
 
+// The URDF's arm_mount and the scenario's arm base describe one robot: a mount moved in the URDF
+// alone was ignored (the arm stayed where robot.arm_base_* put it).
+TEST(Cli, TheUrdfsArmMountMustAgreeWithTheScenario) {
+  const fs::path d = scratch("mount");
+  std::ifstream in(fs::path(SURFMAP_SOURCE_DIR) / "datasets/robots/hermies3.urdf");
+  const std::string urdf((std::istreambuf_iterator<char>(in)), {});
+  const auto mounted = [&](const std::string& name, const std::string& origin) {
+    std::string text = urdf;
+    const std::string from = "<origin xyz=\"0.574 0 0.75\" rpy=\"0 0 3.141592653589793\"/>";
+    const std::size_t at = text.find(from);
+    EXPECT_NE(at, std::string::npos);
+    text.replace(at, from.size(), origin);
+    std::ofstream(d / name) << text;
+    return (d / name).string();
+  };
+  const std::string ahead =
+      mounted("ahead.urdf", "<origin xyz=\"0.6 0 0.75\" rpy=\"0 0 3.141592653589793\"/>");
+  expectRunError("--set 'robot.urdf=" + ahead + "'",
+                 "joint 'arm_mount' mounts arm_base 0.6 m ahead at 0.75 m height, where the "
+                 "scenario has robot.arm_base_x_m = 0.574");
+  expectRunError("--mesh '" + std::string(SURFMAP_SOURCE_DIR) + "/meshes/sphere.ply' --set " +
+                     "'robot.urdf=" + ahead + "'",
+                 "make the two agree");
+  expectRunError("--set 'robot.urdf=" +
+                     mounted("aside.urdf", "<origin xyz=\"0.574 0.1 0.75\" rpy=\"0 0 0\"/>") + "'",
+                 "mounts arm_base at (0.574, 0.1, 0.75) m, rotated 180 deg from a half turn");
+  const Result agreed = surfmap("run --set 'robot.urdf=" + ahead +
+                                "' --set robot.arm_base_x_m=0.6 --set duration_s=1 --set "
+                                "reconstruction.enabled=false --out '" +
+                                (d / "agreed").string() + "'");
+  EXPECT_EQ(agreed.code, 0) << agreed.output;
+}
+
 std::string readText(const fs::path& p) {
   std::ifstream f(p);
   return std::string((std::istreambuf_iterator<char>(f)), {});

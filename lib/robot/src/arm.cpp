@@ -247,12 +247,27 @@ ArmKinematics::ArmKinematics(const ArmModelConfig& config) {
   KDL::Chain chain = buildChain(*model, config, names, lo, hi, vel);
   impl_ = std::make_unique<Impl>(config.urdf_path, std::move(chain), std::move(names), toEigen(lo),
                                  toEigen(hi), toEigen(vel));
+  const urdf::LinkConstSharedPtr root = model->getLink(config.root_link);
+  if (root->parent_joint && root->parent_joint->type == urdf::Joint::FIXED) {
+    const urdf::Pose& o = root->parent_joint->parent_to_joint_origin_transform;
+    ArmMount m{root->parent_joint->name, root->parent_joint->parent_link_name,
+               Eigen::Isometry3d::Identity()};
+    m.T_parent_root.translation() = Eigen::Vector3d(o.position.x, o.position.y, o.position.z);
+    m.T_parent_root.linear() =
+        Eigen::Quaterniond(o.rotation.w, o.rotation.x, o.rotation.y, o.rotation.z)
+            .normalized()
+            .toRotationMatrix();
+    mount_ = m;
+  }
 }
 
 ArmKinematics::ArmKinematics(const ArmKinematics& other)
-    : impl_(std::make_unique<Impl>(*other.impl_)) {}
+    : impl_(std::make_unique<Impl>(*other.impl_)), mount_(other.mount_) {}
 ArmKinematics& ArmKinematics::operator=(const ArmKinematics& other) {
-  if (this != &other) impl_ = std::make_unique<Impl>(*other.impl_);
+  if (this != &other) {
+    impl_ = std::make_unique<Impl>(*other.impl_);
+    mount_ = other.mount_;
+  }
   return *this;
 }
 ArmKinematics::ArmKinematics(ArmKinematics&&) noexcept = default;

@@ -329,6 +329,7 @@ io::ScenarioConfig planForMesh(const std::string& mesh_path, const io::ScenarioC
   auto hitAt = [&](double h) { return levelHit(world, path.start, h, range); };
 
   const robot::ArmKinematics kin({io::resolvePath(c, c.robot.urdf), "arm_base", "hand"});
+  checkArmMount(kin, c);
   const robot::ArmIk ik(kin, c.ik);
   const double standoff = c.controller.D_g_m + c.sensor.length_m;
   const double heading = std::atan2(path.start.dir.y(), path.start.dir.x());

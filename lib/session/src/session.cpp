@@ -95,6 +95,29 @@ Eigen::Isometry3d platformToArm(const io::ScenarioConfig& c) {
          Eigen::AngleAxisd(kPi, Eigen::Vector3d::UnitZ());
 }
 
+void checkArmMount(const robot::ArmKinematics& kin, const io::ScenarioConfig& c) {
+  // A mount on another link (a URDF whose platform is named otherwise, or with a torso between)
+  // is not the platform frame the paper's equations use: left to the scenario's keys.
+  if (!kin.mount() || kin.mount()->parent_link != "platform") return;
+  const Eigen::Isometry3d& urdf = kin.mount()->T_parent_root;
+  const Eigen::Isometry3d scenario = platformToArm(c);
+  const Eigen::Vector3d p = urdf.translation();
+  const double turned = Eigen::AngleAxisd(urdf.linear().transpose() * scenario.linear()).angle();
+  const std::string joint =
+      fmt::format("robot.urdf '{}': joint '{}'", kin.urdfPath(), kin.mount()->joint);
+  if (std::abs(p.y()) > 1e-6 || turned > 1e-6)
+    throw std::runtime_error(fmt::format(
+        "{} mounts arm_base at ({:.4g}, {:.4g}, {:.4g}) m, rotated {:.4g} deg from a half turn "
+        "about z: surfmap's arm sits on the platform's x axis turned 180 deg about z (the paper's "
+        "eqs. 1-3), so give the joint xyz=\"B 0 height\" rpy=\"0 0 3.141592653589793\"",
+        joint, p.x(), p.y(), p.z(), turned * (180.0 / kPi)));
+  if ((p - scenario.translation()).norm() > 1e-6)
+    throw std::runtime_error(fmt::format(
+        "{} mounts arm_base {:.4g} m ahead at {:.4g} m height, where the scenario has "
+        "robot.arm_base_x_m = {:.4g} and robot.arm_base_height_m = {:.4g}: make the two agree",
+        joint, p.x(), p.z(), c.controller.B_m, c.robot.arm_base_height_m));
+}
+
 Eigen::Isometry3d objectPose(const io::ObjectConfig& o) {
   const Eigen::Vector3d r = o.rpy_deg * (kPi / 180.0);
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
@@ -168,6 +191,7 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
 
   // --- the robot
   const robot::ArmKinematics kin({io::resolvePath(cfg, cfg.robot.urdf), "arm_base", "hand"});
+  checkArmMount(kin, cfg);
   const robot::ArmIk ik(kin, cfg.ik);
   robot::ArmDrive drive(kin.numJoints(), dt, cfg.arm);
   const Eigen::Isometry3d T_home =

@@ -48,6 +48,9 @@ Eigen::Isometry3d handGoalFrame(const Eigen::Vector3d& hand, const Eigen::Vector
 
 // The arm base in the platform frame: B ahead, at its height, turned by pi (eqs. 1-3).
 Eigen::Isometry3d platformToArm(const io::ScenarioConfig& config);
+// Throws when the URDF mounts the arm on link `platform` elsewhere than platformToArm places it
+// (robot.arm_base_x_m, robot.arm_base_height_m): one robot, described twice, must agree.
+void checkArmMount(const robot::ArmKinematics& kin, const io::ScenarioConfig& config);
 
 // The object's placement from the scenario (position, roll-pitch-yaw in degrees).
 Eigen::Isometry3d objectPose(const io::ObjectConfig& object);

@@ -4,6 +4,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <memory>
+#include <optional>
 #include <random>
 #include <string>
 #include <vector>
@@ -18,6 +19,12 @@ struct ArmModelConfig {
   std::string urdf_path;
   std::string root_link = "arm_base";
   std::string tip_link = "hand";
+};
+
+// Where the URDF mounts the arm: the fixed joint into root_link from its parent link.
+struct ArmMount {
+  std::string joint, parent_link;
+  Eigen::Isometry3d T_parent_root = Eigen::Isometry3d::Identity();
 };
 
 // Forward kinematics and Jacobian of the arm chain, in the arm frame A. Copyable; not safe to
@@ -36,6 +43,8 @@ class ArmKinematics {
   int numJoints() const;
   const std::vector<std::string>& jointNames() const;
   const std::string& urdfPath() const;
+  // The URDF's mount of the arm base, if root_link hangs from a parent by a fixed joint.
+  const std::optional<ArmMount>& mount() const { return mount_; }
 
   // T_arm_hand for joint vector q (rad). Throws std::invalid_argument if q has the wrong size.
   Eigen::Isometry3d fk(const Eigen::VectorXd& q) const;
@@ -70,6 +79,7 @@ class ArmKinematics {
 
   struct Impl;
   std::unique_ptr<Impl> impl_;
+  std::optional<ArmMount> mount_;
 };
 
 // The arm's redundancy resolution (paper: minimum Euclidean norm, 50 Hz).
