@@ -126,6 +126,11 @@ void runCommand(const RunOptions& o) {
   io::ScenarioConfig cfg = io::loadScenario(o.scenario.empty() ? defaultScenario() : o.scenario);
   std::string plan_notes;  // what --mesh planned, said once the configuration is accepted
   if (!o.mesh.empty()) {
+    // The path is planned for the --mesh file: another object.mesh would be simulated instead.
+    for (const std::string& a : o.set)
+      if (a.substr(0, a.find('=')) == "object.mesh")
+        throw std::runtime_error("--mesh and --set '" + a +
+                                 "' both name the object: give the mesh once, with --mesh");
     // The plan needs the object as the user places it (--set object.scale=0.001 for a mesh in
     // millimetres, object.position_m for one on a stand); the overrides are applied again below
     // so that a key the user set also wins over what the planner chose. Validated first, so that

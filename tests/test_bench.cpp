@@ -162,6 +162,9 @@ TEST(BenchSuite, MalformedCasesAreErrorsNamingTheCase) {
                   "non-negative integer, got 'one'");
   EXPECT_CONTAINS(suiteError("cases:\n  - {name: a, scenario: s.yaml, set: [seed=2]}\n"),
                   "give the case's seed with its own key");
+  EXPECT_CONTAINS(
+      suiteError("cases:\n  - {name: a, mesh: m.ply, set: [object.mesh=other.ply]}\n"),
+      "'object.mesh=other.ply': the case's mesh is its object; give it once, as mesh");
   // A set entry without '=' is named where it is, not as a `--set` of the command line.
   EXPECT_CONTAINS(suiteError("cases:\n  - {name: a, scenario: s.yaml, set: [duration_s]}\n"),
                   "cases[0]: set: 'duration_s': expected key=value");

@@ -639,6 +639,9 @@ TEST(Cli, ObjectOutOfReachAndSurfaceNeverSeen) {
                  "never saw the surface");
   // A mesh in millimetres read as metres: refused before planning, with the fix.
   expectRunError("--mesh meshes/barrel.ply --set object.scale=1000", "object.scale=0.001");
+  // The path planned for --mesh while another object.mesh was simulated (and scored), silently.
+  expectRunError("--mesh meshes/box.ply --set object.mesh=meshes/sphere.ply",
+                 "--mesh and --set 'object.mesh=meshes/sphere.ply' both name the object");
   // A robot working beyond the map's octree (+-65.5 m at 2 mm) would have every sample refused.
   expectRunError("--set 'object.position_m=[100, 0, 0]' --set robot.start.x_m=98.096",
                  "beyond the map's +-65.54 m");

@@ -210,6 +210,11 @@ BenchCase parseCase(const YAML::Node& n, const std::string& where, const fs::pat
   }
   if (c.scenario.empty() == c.mesh.empty())
     fail(where, "a case names exactly one of scenario and mesh");
+  // A mesh case's object is its mesh: planned for it, a second one in set would be simulated.
+  if (!c.mesh.empty())
+    for (const std::string& a : c.set)
+      if (a.substr(0, a.find('=')) == "object.mesh")
+        fail(where, "'" + a + "': the case's mesh is its object; give it once, as mesh");
   if (seen.count("base") != 0 && c.mesh.empty())
     fail(where, "'base' (the scenario a mesh is planned from) applies to a mesh case only");
   if (c.name.empty()) c.name = fs::path(c.scenario.empty() ? c.mesh : c.scenario).stem().string();
