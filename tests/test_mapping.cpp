@@ -654,6 +654,43 @@ TEST_F(SurfaceMapFiles, ANewerThanBoundLeavesOlderPointsOut) {
 
 // PCL's readers allocate for the header's point count before reading: a small file declaring
 // 4e8 points took gigabytes. The count must fit in the file's bytes; the files surfmap writes do.
+// Clouds from other tools keep 64-bit fields (CloudCompare, Open3D): pcl::fromPCLPointCloud2 left
+// such a field unread, so a PLY of 3000 points with double x, y, z loaded as 3000 points at the
+// origin and double normals as zeros. They are narrowed to the map's 32-bit floats.
+TEST_F(SurfaceMapFiles, DoubleFieldsAreReadAndOtherTypesRefused) {
+  const std::string row = "0.1234567890123 -2.5 3.75 0 0 1 0.5 0.25 4\n";
+  writeText(path("double.ply"),
+            "ply\nformat ascii 1.0\nelement vertex 2\nproperty double x\nproperty double "
+            "y\nproperty double z\nproperty double nx\nproperty double ny\nproperty double nz\n"
+            "property float origin_x\nproperty float origin_y\nproperty float origin_z\n"
+            "end_header\n" +
+                row + "1 2 3 0 1 0 0 0 0\n");
+  writeText(path("double.pcd"),
+            "VERSION 0.7\nFIELDS x y z normal_x normal_y normal_z origin_x origin_y origin_z\n"
+            "SIZE 8 8 8 8 8 8 8 8 8\nTYPE F F F F F F F F F\nCOUNT 1 1 1 1 1 1 1 1 1\n"
+            "WIDTH 2\nHEIGHT 1\nPOINTS 2\nDATA ascii\n" +
+                row + "1 2 3 0 1 0 0 0 0\n");
+  for (const char* name : {"double.ply", "double.pcd"}) {
+    const SurfaceMap m = SurfaceMap::load(path(name), "", SurfaceMapConfig{});
+    ASSERT_EQ(m.size(), 2) << name;
+    EXPECT_EQ(m.points()[0], Eigen::Vector3f(0.1234567890123f, -2.5f, 3.75f).cast<double>())
+        << name;
+    EXPECT_EQ(m.points()[1], Eigen::Vector3d(1, 2, 3)) << name;
+    EXPECT_EQ(m.normals()[1], Eigen::Vector3d(0, 1, 0)) << name;
+  }
+  writeText(path("int.pcd"),
+            "VERSION 0.7\nFIELDS x y z origin_x origin_y origin_z\nSIZE 4 4 4 4 4 4\n"
+            "TYPE I F F F F F\nCOUNT 1 1 1 1 1 1\nWIDTH 1\nHEIGHT 1\nPOINTS 1\nDATA ascii\n"
+            "1 2 3 0 0 0\n");
+  try {
+    SurfaceMap::load(path("int.pcd"), "", SurfaceMapConfig{});
+    ADD_FAILURE() << "an integer x loaded";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("field 'x' is not a float or a double"), std::string::npos)
+        << e.what();
+  }
+}
+
 TEST_F(SurfaceMapFiles, AHeaderDeclaringMorePointsThanTheFileHoldsIsRefused) {
   const std::string fields =
       "FIELDS x y z origin_x origin_y origin_z\nSIZE 4 4 4 4 4 4\nTYPE F F F F F F\n"
@@ -673,6 +710,25 @@ TEST_F(SurfaceMapFiles, AHeaderDeclaringMorePointsThanTheFileHoldsIsRefused) {
       ADD_FAILURE() << name << " loaded";
     } catch (const std::runtime_error& e) {
       EXPECT_NE(std::string(e.what()).find("declares 400000000 points, more than its"),
+                std::string::npos)
+          << e.what();
+    }
+  }
+  // A negative count: PCL allocated for it as for a huge one (std::bad_alloc, or a vector error).
+  writeText(path("neg.pcd"),
+            "VERSION 0.7\n" + fields + "WIDTH 2\nHEIGHT 1\nPOINTS -3\nDATA ascii\n" + rows);
+  writeText(path("neg.ply"),
+            "ply\nformat ascii 1.0\nelement vertex -5\nproperty float x\nproperty float "
+            "y\nproperty float z\nproperty float origin_x\nproperty float origin_y\nproperty "
+            "float origin_z\nend_header\n" +
+                rows);
+  for (const auto& [name, line] :
+       {std::pair{"neg.pcd", "'POINTS -3'"}, std::pair{"neg.ply", "'element vertex -5'"}}) {
+    try {
+      SurfaceMap::load(path(name), "", SurfaceMapConfig{});
+      ADD_FAILURE() << name << " loaded";
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find(std::string(line) + " gives no count of 0 or more"),
                 std::string::npos)
           << e.what();
     }

@@ -551,6 +551,20 @@ TEST(MeshIo, TransformedAndBounds) {
   EXPECT_TRUE(b.max().isApprox(Vector3d(1.4, 2.6, 4.6), 1e-12));
 }
 
+// assimp took a negative element count as none: a mesh with 'element face -2' was read as a
+// cloud of its vertices, silently.
+TEST(MeshIo, ANegativeElementCountIsACorruptHeader) {
+  const TempDir dir;
+  const std::string path = (dir.path / "neg.ply").string();
+  std::ofstream(path) << "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty "
+                         "float y\nproperty float z\nelement face -2\nproperty list uchar int "
+                         "vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n";
+  for (const auto load : {&loadMesh, &loadPointsOrMesh})
+    EXPECT_NE(errorOf(path, load).find("'element face -2' gives no count of 0 or more"),
+              std::string::npos)
+        << errorOf(path, load);
+}
+
 TEST(MeshIo, ErrorsNameTheFile) {
   const TempDir dir;
   const std::string missing = (dir.path / "missing.ply").string();

@@ -14,6 +14,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -173,7 +174,10 @@ std::string pointFileProblem(const std::string& path, const std::string& ext) {
         ascii = a == "ascii";
       } else if (word == "element") {
         close();
-        words >> a >> count;
+        // PCL allocated for a negative count as for a huge one (std::bad_alloc).
+        if (!(words >> a >> count) || !(count >= 0.0) || count != std::floor(count))
+          return "its header's '" + line.substr(0, line.find_last_not_of("\r ") + 1) +
+                 "' gives no count of 0 or more: the header is corrupt";
         per_item = 0.0;
         if (a == "vertex") declared = count;
       } else if (word == "property") {
@@ -199,9 +203,11 @@ std::string pointFileProblem(const std::string& path, const std::string& ext) {
       words >> word;
       if (word == "SIZE" || word == "COUNT")
         for (int v = 0; words >> v;) (word == "SIZE" ? sizes : counts).push_back(v);
-      else if (word == "POINTS")
-        words >> declared;
-      else if (word == "DATA") {
+      else if (word == "POINTS") {
+        if (!(words >> declared) || !(declared >= 0.0) || declared != std::floor(declared))
+          return "its header's '" + line.substr(0, line.find_last_not_of("\r ") + 1) +
+                 "' gives no count of 0 or more: the header is corrupt";
+      } else if (word == "DATA") {
         words >> word;
         if (word == "binary_compressed") return "";
         ascii = word == "ascii";
@@ -257,6 +263,64 @@ std::string pointFileProblem(const std::string& path, const std::string& ext) {
   return m.str();
 }
 
+// The fields surfmap reads as 32-bit floats, as a blob of the file gives them: 64-bit ones (what
+// CloudCompare and Open3D write) narrowed to 32 bits, since pcl::fromPCLPointCloud2 leaves a
+// field of another type unread (every point at 0, silently). Any other type is refused by name.
+void narrowToFloat(const std::string& path, pcl::PCLPointCloud2& blob) {
+  static const char* const kRead[] = {"x",        "y",         "z",        "normal_x", "normal_y",
+                                      "normal_z", "curvature", "origin_x", "origin_y", "origin_z"};
+  bool any = false;
+  for (const pcl::PCLPointField& f : blob.fields) {
+    if (std::find_if(std::begin(kRead), std::end(kRead),
+                     [&](const char* n) { return f.name == n; }) == std::end(kRead))
+      continue;
+    if (f.count != 1)
+      fail(path, "field '" + f.name + "' holds " + std::to_string(f.count) + " values a point");
+    if (f.datatype == pcl::PCLPointField::FLOAT64)
+      any = true;
+    else if (f.datatype != pcl::PCLPointField::FLOAT32)
+      fail(path, "field '" + f.name + "' is not a float or a double (PCL type " +
+                     std::to_string(static_cast<int>(f.datatype)) + "): surfmap reads those");
+  }
+  if (!any) return;
+  pcl::PCLPointCloud2 narrow;
+  narrow.header = blob.header;
+  narrow.height = blob.height;
+  narrow.width = blob.width;
+  narrow.is_bigendian = blob.is_bigendian;
+  narrow.is_dense = blob.is_dense;
+  std::uint32_t offset = 0;
+  for (pcl::PCLPointField f : blob.fields) {
+    if (f.datatype == pcl::PCLPointField::FLOAT64) f.datatype = pcl::PCLPointField::FLOAT32;
+    f.offset = offset;
+    offset += static_cast<std::uint32_t>(pcl::getFieldSize(f.datatype)) * f.count;
+    narrow.fields.push_back(f);
+  }
+  narrow.point_step = offset;
+  narrow.row_step = narrow.point_step * narrow.width;
+  const std::size_t points = static_cast<std::size_t>(blob.width) * blob.height;
+  narrow.data.resize(points * narrow.point_step);
+  for (std::size_t i = 0; i < points; ++i) {
+    const std::uint8_t* from = blob.data.data() + i * blob.point_step;
+    std::uint8_t* to = narrow.data.data() + i * narrow.point_step;
+    for (std::size_t k = 0; k < blob.fields.size(); ++k) {
+      const pcl::PCLPointField& a = blob.fields[k];
+      const pcl::PCLPointField& b = narrow.fields[k];
+      if (a.datatype == pcl::PCLPointField::FLOAT64) {
+        for (std::uint32_t c = 0; c < a.count; ++c) {
+          double v = 0.0;
+          std::memcpy(&v, from + a.offset + 8 * c, 8);
+          const auto f = static_cast<float>(v);  // beyond float's range: inf, refused below
+          std::memcpy(to + b.offset + 4 * c, &f, 4);
+        }
+      } else {
+        std::memcpy(to + b.offset, from + a.offset, pcl::getFieldSize(a.datatype) * a.count);
+      }
+    }
+  }
+  blob = std::move(narrow);
+}
+
 void loadPoints(const std::string& path, SurfaceMap::Impl& m) {
   requireExists(path);
   const std::string ext = lowerExtension(path);
@@ -287,6 +351,7 @@ void loadPoints(const std::string& path, SurfaceMap::Impl& m) {
   const bool has_normals = pcl::getFieldIndex(blob, "normal_x") >= 0 &&
                            pcl::getFieldIndex(blob, "normal_y") >= 0 &&
                            pcl::getFieldIndex(blob, "normal_z") >= 0;
+  narrowToFloat(path, blob);
   pcl::PointCloud<MapPoint> cloud;
   pcl::fromPCLPointCloud2(blob, cloud);
   const bool has_curvature = pcl::getFieldIndex(blob, "curvature") >= 0;

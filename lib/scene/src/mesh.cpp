@@ -480,7 +480,10 @@ std::string plyTruncation(const std::string& path) {
     } else if (keyword == "element") {
       Element e;
       long long count = 0;
-      if (!(words >> e.name >> count) || count < 0) return "";
+      // assimp took a negative face count as none: a mesh read as a cloud of its vertices.
+      if (!(words >> e.name >> count) || count < 0)
+        return "its header's '" + line.substr(0, line.find_last_not_of("\r ") + 1) +
+               "' gives no count of 0 or more: the header is corrupt";
       // assimp reads a strip as one triangle (20 triangles of a 22-vertex strip: one), silently.
       if (e.name == "tristrips" && count > 0)
         return "its triangles are strips (element tristrips), which are not read: write them as "
