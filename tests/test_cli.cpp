@@ -237,7 +237,10 @@ TEST(Cli, ReplayRebuildsTheRunFromItsLog) {
            {"'" + (d / "run" / "log.csv").string() + "' --set map.register=true",
             "--set map.register: a replay"},
            {"'" + (d / "run" / "log.csv").string() + "' --set map.max_age_s=0",
-            "--set map.max_age_s: a replay"}}) {
+            "--set map.max_age_s: a replay"},
+           // Taken, it went into a config.yaml that `surfmap run` then refused.
+           {"'" + (d / "run" / "log.csv").string() + "' --set controller.rate_hz=7",
+            "controller.rate_hz = 7 Hz does not divide the 300 Hz simulation clock"}}) {
     const Result bad = surfmap("replay " + args + " --out '" + (d / "bad").string() + "'");
     EXPECT_NE(bad.code, 0) << args;
     EXPECT_EQ(lines(bad.output), 1) << args << "\n" << bad.output;

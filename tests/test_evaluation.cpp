@@ -475,5 +475,9 @@ TEST(ReconstructionMetrics, PointFiles) {
   EXPECT_NE(error("1,2,3\n1,inf,3\n").find("row 3 holds an infinite coordinate"),
             std::string::npos);
   EXPECT_EQ(error("1,2,3\nnan,nan,nan\n"), "no error");
+  // Beyond float's range the distances overflowed: "accuracy inf mm" and exit 0.
+  EXPECT_NE(error("1,2,3\n1e300,0,0\n").find("row 3 holds a coordinate of 1e+300 m, beyond"),
+            std::string::npos);
+  EXPECT_EQ(error("1e30,0,0\n"), "no error");  // far, but within it: the figures are right
   std::filesystem::remove_all(dir);
 }

@@ -349,6 +349,14 @@ scene::TriangleMesh loadCsvPoints(const std::string& path, bool true_hits_first,
       if (p.array().isInf().any())
         throw std::runtime_error("point file '" + path + "' row " + std::to_string(row) +
                                  " holds an infinite coordinate");
+      // Beyond the 32-bit range a mesh is read in, the squared distances overflow to inf.
+      if (p.cwiseAbs().maxCoeff() > std::numeric_limits<float>::max()) {
+        std::ostringstream m;
+        m << "point file '" << path << "' row " << row << " holds a coordinate of "
+          << p.cwiseAbs().maxCoeff()
+          << " m, beyond the 32-bit float range (3.4e38) every mesh and cloud is read in";
+        throw std::runtime_error(m.str());
+      }
       return p;
     };
     if (present(measured)) {

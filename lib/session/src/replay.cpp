@@ -8,6 +8,7 @@
 #include <set>
 #include <stdexcept>
 
+#include "session_internal.hpp"
 #include "surfmap/evaluation/series.hpp"
 #include "surfmap/geometry/types.hpp"
 #include "surfmap/io/run_folder.hpp"
@@ -180,6 +181,8 @@ std::string replay(const std::string& log_path, const io::ScenarioConfig& cfg,
                    const std::optional<scene::TriangleMesh>& truth_world,
                    const std::string& out_dir, bool overwrite, const std::string& truth_path) {
   io::validate(cfg);
+  // The config.yaml written below runs again (`surfmap run`): its rates must divide the clock.
+  rateDivisors(cfg);
   const io::CsvTable log = io::readCsv(log_path);
   // The log (and the scenario and mesh it is scored with) must outlive a --force onto its folder.
   std::vector<std::string> inputs = {log_path, cfg.source_path, truth_path};

@@ -95,6 +95,17 @@ Eigen::Isometry3d platformToArm(const io::ScenarioConfig& c) {
          Eigen::AngleAxisd(kPi, Eigen::Vector3d::UnitZ());
 }
 
+RateDivisors rateDivisors(const io::ScenarioConfig& c) {
+  const control::Clock clock(c.rates.clock_hz);
+  return {clock.divisor(c.sensor.rate_hz, "sensor.rate_hz"),
+          clock.divisor(c.controller.rate_hz, "controller.rate_hz"),
+          clock.divisor(c.ik.rate_hz, "ik.rate_hz"),
+          clock.divisor(c.rates.fk_hz, "rates.fk_hz"),
+          clock.divisor(c.rates.odometry_hz, "rates.odometry_hz"),
+          clock.divisor(c.platform_control.rate_hz, "platform_control.rate_hz"),
+          clock.divisor(c.rates.log_hz, "rates.log_hz")};
+}
+
 void checkArmMount(const robot::ArmKinematics& kin, const io::ScenarioConfig& c) {
   // A mount on another link (a URDF whose platform is named otherwise, or with a torso between)
   // is not the platform frame the paper's equations use: left to the scenario's keys.
@@ -181,13 +192,9 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
   // --- the clock and its rates
   const control::Clock clock(cfg.rates.clock_hz);
   const double dt = clock.dt();
-  const int div_sensor = clock.divisor(cfg.sensor.rate_hz, "sensor.rate_hz");
-  const int div_ctrl = clock.divisor(cfg.controller.rate_hz, "controller.rate_hz");
-  const int div_ik = clock.divisor(cfg.ik.rate_hz, "ik.rate_hz");
-  const int div_fk = clock.divisor(cfg.rates.fk_hz, "rates.fk_hz");
-  const int div_odo = clock.divisor(cfg.rates.odometry_hz, "rates.odometry_hz");
-  const int div_plat = clock.divisor(cfg.platform_control.rate_hz, "platform_control.rate_hz");
-  const int div_log = clock.divisor(cfg.rates.log_hz, "rates.log_hz");
+  const RateDivisors div = rateDivisors(cfg);
+  const int div_sensor = div.sensor, div_ctrl = div.controller, div_ik = div.ik, div_fk = div.fk,
+            div_odo = div.odometry, div_plat = div.platform, div_log = div.log;
 
   // --- the robot
   const robot::ArmKinematics kin({io::resolvePath(cfg, cfg.robot.urdf), "arm_base", "hand"});

@@ -46,6 +46,13 @@ void checkWheelSpeeds(const io::ScenarioConfig& cfg, const control::ArcTrajector
 // session sends the arm such goals; the --mesh planner checks them with IK).
 Eigen::Isometry3d handGoalFrame(const Eigen::Vector3d& hand, const Eigen::Vector3d& beam);
 
+// Each rate's tick divisor of the simulation clock (cfg.rates.clock_hz); throws, naming the key
+// and the nearest rates that divide it, for a rate that does not.
+struct RateDivisors {
+  int sensor, controller, ik, fk, odometry, platform, log;
+};
+RateDivisors rateDivisors(const io::ScenarioConfig& config);
+
 // The arm base in the platform frame: B ahead, at its height, turned by pi (eqs. 1-3).
 Eigen::Isometry3d platformToArm(const io::ScenarioConfig& config);
 // Throws when the URDF mounts the arm on link `platform` elsewhere than platformToArm places it
