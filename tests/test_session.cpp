@@ -153,6 +153,26 @@ TEST(Session, TheSummaryWarnsWhenMostSamplesSawNoSurface) {
       << session::summary(cfg, m);
 }
 
+// A share near 100 % is not rounded up to it: 3 samples of 10000 outside the band read "100 %".
+TEST(Session, TheSummarysShareWithinTheBandIsNotRoundedToAll) {
+  const io::ScenarioConfig cfg;
+  session::Metrics m;
+  const auto within = [&](double share) {
+    m.standoff_within_20pct = share;
+    const std::string s = session::summary(cfg, m);
+    const std::size_t at = s.find(" % within");
+    return at == std::string::npos
+               ? s
+               : s.substr(s.rfind(' ', at - 1) + 1, at - s.rfind(' ', at - 1) - 1);
+  };
+  EXPECT_EQ(within(1.0), "100");
+  EXPECT_EQ(within(0.9997), "99.97");
+  EXPECT_EQ(within(0.999999), "99.99");
+  EXPECT_EQ(within(0.5), "50");
+  EXPECT_EQ(within(0.00004), "0.01");
+  EXPECT_EQ(within(0.0), "0");
+}
+
 TEST(Session, EveryRateRunsAsOftenAsItShould) {
   const auto cfg = paperBarrel({"duration_s=5"});
   const auto r = session::simulate(cfg);
@@ -498,6 +518,20 @@ TEST(Replay, PointsComeFromOriginBeamAndDistance) {
   const session::ReplayResult s = session::replayLog(log, "hand.csv", cfg, &wall);
   EXPECT_TRUE(s.metrics.scored);
   EXPECT_NEAR(s.metrics.world_error_mean_m, 0.001, 1e-6);
+
+  // A robot's "no return" distance beyond the map's range (5000, 1e300) is refused by the map and
+  // left out of the stand-off (it made the RMS inf); a distance held from an earlier row (a nan
+  // beam, whatever the sensor columns hold) is no new sample.
+  io::CsvTable odd = log;
+  odd.addRow({0.04, 5000.0, 0.0, 0.002, 0.5, 1.0, 0.0, 0.0});
+  odd.addRow({0.05, 1e300, 0.0, 0.002, 0.5, 1.0, 0.0, 0.0});
+  odd.addRow({0.06, 0.1, 0.0, 0.002, 0.5, nan, nan, nan});
+  const session::ReplayResult o = session::replayLog(odd, "odd.csv", cfg, nullptr);
+  EXPECT_EQ(o.metrics.samples, 5);
+  EXPECT_EQ(o.metrics.map_refused, 2);
+  EXPECT_EQ(o.metrics.map_points, 3);
+  EXPECT_NEAR(o.metrics.standoff_rms_m, 0.01 / std::sqrt(3.0), 1e-12);
+  EXPECT_NEAR(o.metrics.standoff_max_abs_m, 0.01, 1e-12);
 
   // A column missing or a beam that is not unit length is named.
   io::CsvTable cut({"t_s", "D_m"});

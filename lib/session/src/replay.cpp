@@ -84,7 +84,7 @@ ReplayResult replayLog(const io::CsvTable& log, const std::string& log_name,
                                row[static_cast<size_t>(col[7])]);
     // A distance without a beam is a reading held from an earlier row (a log faster than the
     // sensor): not a new sample.
-    if (beam.array().isNaN().all() && origin.array().isNaN().all()) continue;
+    if (beam.array().isNaN().all()) continue;
     // The log keeps 10 significant digits: a unit vector reads back to within ~1e-9.
     if (!beam.allFinite() || std::abs(beam.norm() - 1.0) > 1e-6)
       throw std::runtime_error("'" + log_name + "' row " + std::to_string(i + 1) +
@@ -97,8 +97,12 @@ ReplayResult replayLog(const io::CsvTable& log, const std::string& log_name,
     const int pass = std::isfinite(pass_value) ? static_cast<int>(pass_value) : 0;
     ++m.samples;
     passes.insert(pass);
-    standoff.push_back(D - cfg.controller.D_g_m);
-    if (map.insert({origin + D * beam, origin, t, pass}) && true_hits) {
+    const bool kept = map.insert({origin + D * beam, origin, t, pass});
+    // A reading the map refuses (beyond map.max_range_m, a robot's "no return" value such as
+    // 5000, or with no finite origin) is no distance to the surface either: counted as refused,
+    // not in the stand-off. A run's own log has none (its sensor's range is within the map's).
+    if (kept) standoff.push_back(D - cfg.controller.D_g_m);
+    if (kept && true_hits) {
       const Eigen::Vector3d hit(row[static_cast<size_t>(true_col[0])],
                                 row[static_cast<size_t>(true_col[1])],
                                 row[static_cast<size_t>(true_col[2])]);
@@ -112,6 +116,10 @@ ReplayResult replayLog(const io::CsvTable& log, const std::string& log_name,
                              "return)");
   m.passes = static_cast<int>(passes.size());
   m.duration_s = t_last - t_first;
+  if (standoff.empty())
+    throw std::runtime_error("'" + log_name + "': the map refused every range sample (" +
+                             std::to_string(m.samples) +
+                             "): beyond map.max_range_m, or without a finite sensor origin");
   const evaluation::ErrorStats s = evaluation::summarize(standoff);
   m.standoff_mean_m = s.mean;
   m.standoff_rms_m = s.rms;
@@ -204,9 +212,9 @@ std::string replay(const std::string& log_path, const io::ScenarioConfig& cfg,
   std::string text = fmt::format(
       "replay of {}: {} rows over {:.1f} s, {} samples ({} without a return), {} passes\n",
       log_path, m.rows, m.duration_s, m.samples, m.dropouts, m.passes);
-  text += fmt::format(
-      "  standoff D - D_g: RMS {:.2f} mm, peak {:.2f} mm; {:.0f} % within +/-20 %\n",
-      1e3 * m.standoff_rms_m, 1e3 * m.standoff_max_abs_m, 100 * m.standoff_within_20pct);
+  text += fmt::format("  standoff D - D_g: RMS {:.2f} mm, peak {:.2f} mm; {} % within +/-20 %\n",
+                      1e3 * m.standoff_rms_m, 1e3 * m.standoff_max_abs_m,
+                      percentText(m.standoff_within_20pct));
   text += fmt::format("  map: {} points ({} refused)", m.map_points, m.map_refused);
   if (m.scored)
     text += fmt::format("; off the truth: mean {:.2f} mm, max {:.2f} mm; ",

@@ -1,7 +1,10 @@
 #include <fmt/format.h>
 
+#include <algorithm>
+#include <cmath>
 #include <nlohmann/json.hpp>
 
+#include "session_internal.hpp"
 #include "surfmap/session/session.hpp"
 
 namespace surfmap::session {
@@ -85,6 +88,14 @@ std::string metricsJson(const io::ScenarioConfig& cfg, const Metrics& m,
   return j.dump(2) + "\n";
 }
 
+std::string percentText(double fraction) {
+  const double p = 100.0 * fraction;
+  if (!std::isfinite(p)) return fmt::format("{}", p);
+  const bool edge = (p > 0.0 && p < 0.5) || (p >= 99.5 && p < 100.0);
+  // Two decimals, but never shown as 0.00 or 100.00 when it is neither.
+  return edge ? fmt::format("{:.2f}", std::clamp(p, 0.01, 99.99)) : fmt::format("{:.0f}", p);
+}
+
 std::string summary(const io::ScenarioConfig& cfg, const Metrics& m,
                     const std::optional<Metrics>& paper) {
   const double Dg = cfg.controller.D_g_m;
@@ -93,9 +104,9 @@ std::string summary(const io::ScenarioConfig& cfg, const Metrics& m,
                    cfg.name, cfg.mode, cfg.seed, m.simulated_s, m.wall_s, m.real_time_factor);
   s += fmt::format(
       "  standoff D - D_g: RMS {:.1f} mm, peak {:.1f} mm ({:.0f} % of D_g), low-frequency peak "
-      "{:.1f} mm; {:.0f} % within +/-20 %\n",
+      "{:.1f} mm; {} % within +/-20 %\n",
       1e3 * m.standoff_rms_m, 1e3 * m.standoff_max_abs_m, 100 * m.standoff_max_abs_m / Dg,
-      1e3 * m.standoff_lowfreq_peak_m, 100 * m.standoff_within_20pct);
+      1e3 * m.standoff_lowfreq_peak_m, percentText(m.standoff_within_20pct));
   s += fmt::format(
       "  normal: theta_s high-frequency {:.2f} deg, theta_c {:.2f} deg; beam off the true normal "
       "{:.1f} deg RMS; yaw lag {:.2f} cycles of {:.0f} Hz\n",

@@ -53,6 +53,10 @@ struct RateDivisors {
 };
 RateDivisors rateDivisors(const io::ScenarioConfig& config);
 
+// A share as a percentage for the summaries: whole, except near 0 and 100 %, where it keeps two
+// decimals rather than round a 99.97 % up to "100".
+std::string percentText(double fraction);
+
 // The arm base in the platform frame: B ahead, at its height, turned by pi (eqs. 1-3).
 Eigen::Isometry3d platformToArm(const io::ScenarioConfig& config);
 // Throws when the URDF mounts the arm on link `platform` elsewhere than platformToArm places it
