@@ -17,6 +17,7 @@
 
 #include "commands.hpp"
 #include "surfmap/evaluation/reconstruction_metrics.hpp"
+#include "surfmap/geometry/temp_names.hpp"
 #include "surfmap/io/csv.hpp"
 #include "surfmap/io/interrupt.hpp"
 #include "surfmap/io/plot.hpp"
@@ -160,8 +161,7 @@ void writeHistogram(const evaluation::ReconstructionEvaluation& e,
   // that fails leaves the files of an earlier --force run as they were, and no folder it made.
   std::vector<fs::path> made;  // folders above the image that were not there, deepest first
   for (fs::path f = fs::absolute(folder); !fs::exists(f); f = f.parent_path()) made.push_back(f);
-  const fs::path work =
-      fs::path(folder) / (".histogram-" + stem + ".tmp-" + std::to_string(::getpid()));
+  const fs::path work = tempBeside((fs::path(folder) / stem).string(), ".histogram-");
   const int slot = io::removeOnInterrupt(work.string());
   const auto discard = [&] {
     std::error_code ec;

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "scratch.hpp"
+#include "surfmap/geometry/temp_names.hpp"
 #include "surfmap/io/csv.hpp"
 #include "surfmap/io/nearest.hpp"
 #include "surfmap/io/plot.hpp"
@@ -324,6 +325,21 @@ TEST(RunFolder, LongNamesStayWithinAFileName) {
   }
   EXPECT_TRUE(fs::exists(d / name / "a.txt"));
   EXPECT_EQ(io::folderName(std::string(10000, 'n'), "run"), std::string(100, 'n'));
+  // The same for the single files written through a temporary one (evaluate --json, the meshes,
+  // the point files): 251 characters failed with "File name too long" after the work was done.
+  const std::string file = (d / (std::string(246, 'f') + ".json")).string();
+  io::writeFileAtomic(file, "{}");
+  EXPECT_TRUE(fs::exists(file));
+  EXPECT_EQ(fs::path(tempBeside(file, ".histogram-")).filename().string().size(), 255u);
+  EXPECT_EQ(fs::path(tempBeside(file, ".histogram-")).parent_path(), d);
+  EXPECT_EQ(fs::path(tempBeside((d / "short.ply").string()))
+                .filename()
+                .string()
+                .rfind("short.ply.tmp-", 0),
+            0u);
+  std::size_t entries = 0;
+  for ([[maybe_unused]] const auto& e : fs::directory_iterator(d)) ++entries;
+  EXPECT_EQ(entries, 2u);  // the folder and the file: no temporary left
 }
 
 TEST(RunFolder, NothingIsLeftUnlessCommitted) {

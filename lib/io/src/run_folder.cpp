@@ -12,6 +12,7 @@
 #include <stdexcept>
 #include <system_error>
 
+#include "surfmap/geometry/temp_names.hpp"
 #include "surfmap/io/interrupt.hpp"
 
 namespace surfmap::io {
@@ -129,12 +130,8 @@ RunFolder::RunFolder(const std::string& final_path, bool overwrite,
   // The folders above it that are not there yet are made here, and go again unless committed.
   for (fs::path p = parent; !p.empty() && !fs::exists(p) && p != p.root_path(); p = p.parent_path())
     created_.push_back(p.string());
-  // ".<name>.tmp-<pid>", the name cut so the whole stays within a file name's 255 bytes: a legal
-  // 250-character folder name was refused with "File name too long" for its temporary one.
-  const std::string suffix = ".tmp-" + std::to_string(::getpid());
-  std::string stem = fs::path(final_).filename().string();
-  if (1 + stem.size() + suffix.size() > 255) stem.resize(255 - 1 - suffix.size());
-  temp_ = (parent / ("." + stem + suffix)).string();
+  // ".<name>.tmp-<pid>", hidden beside it.
+  temp_ = tempBeside((parent / fs::path(final_).filename()).string(), ".");
   // Registered before anything is made, so that a signal from here on finds all of it (the
   // handler passes over what is not there yet).
   interrupt_slots_.push_back(removeOnInterrupt(temp_));
@@ -222,7 +219,7 @@ std::string uniqueFolder(const std::string& base) {
 }
 
 void writeFileAtomic(const std::string& path, const std::string& contents) {
-  const std::string tmp = path + ".tmp-" + std::to_string(::getpid());
+  const std::string tmp = tempBeside(path);
   std::error_code ec;
   try {
     writeOrThrow(tmp, contents, path);

@@ -25,6 +25,7 @@
 #include <string>
 
 #include "surface_map_impl.hpp"
+#include "surfmap/geometry/temp_names.hpp"
 #include "surfmap/geometry/text_formats.hpp"
 
 namespace surfmap::mapping {
@@ -103,7 +104,7 @@ std::string lowerExtension(const std::string& path) {
 // under the real name. `write` returns false or throws on failure.
 void writeAtomically(const std::string& path,
                      const std::function<bool(const std::string&)>& write) {
-  const std::string tmp = path + ".tmp";
+  const std::string tmp = tempBeside(path);
   bool ok = false;
   std::string why = "could not be written";
   try {

@@ -31,6 +31,7 @@
 #include <string_view>
 #include <vector>
 
+#include "surfmap/geometry/temp_names.hpp"
 #include "surfmap/geometry/text_formats.hpp"
 
 namespace surfmap::scene {
@@ -1037,7 +1038,7 @@ void saveMesh(const TriangleMesh& mesh, const std::string& path) {
   // staged under its final name in a scratch folder beside the target and then moved out.
   const fs::path target(path);
   const fs::path parent = target.parent_path();
-  const fs::path staging = path + ".tmp-" + std::to_string(::getpid());
+  const fs::path staging = tempBeside(path);
   std::error_code ec;
   fs::remove_all(staging, ec);
   if (!fs::create_directory(staging, ec)) throw fail(ec ? ec.message() : "cannot stage");
@@ -1120,7 +1121,7 @@ void saveMeshWithVertexValues(const TriangleMesh& mesh, const std::vector<double
     put(static_cast<std::uint8_t>(3));
     for (int k = 0; k < 3; ++k) put(static_cast<std::int32_t>(f[k]));
   }
-  const std::string tmp = path + ".tmp-" + std::to_string(::getpid());
+  const std::string tmp = tempBeside(path);
   try {
     writeChecked(tmp, out.data(), out.size());
   } catch (const std::exception& e) {
