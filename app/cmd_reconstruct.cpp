@@ -43,8 +43,7 @@ void runReconstruct(const ReconstructOptions& opt) {
   const mapping::SurfaceMap map = mapping::SurfaceMap::load(opt.points, "", {});
   std::size_t dropped = 0;
   if (const auto why = session::cannotReconstruct(map, method))
-    throw std::runtime_error("'" + opt.points + "': " + *why +
-                             (map.size() >= 4 ? "; --method afsr meshes its ribbon" : ""));
+    throw std::runtime_error("'" + opt.points + "': " + *why + "; --method afsr meshes its ribbon");
   const reconstruction::OrientedPoints oriented = session::orientedPoints(map, dropped);
   if (oriented.points.empty() && dropped > 0)
     throw std::runtime_error("'" + opt.points + "' has no point with a normal");

@@ -997,6 +997,22 @@ TEST(Cli, PoissonRefusesOneScanLineUpFront) {
   const Result afsr = surfmap("reconstruct '" + points + "' -o '" + (d / "a.ply").string() + "'");
   EXPECT_EQ(afsr.code, 0) << afsr.output;
   EXPECT_TRUE(fs::exists(d / "a.ply"));
+  // Few positions, each many times (a robot parked): that count is the reason, not a curve.
+  for (const int distinct : {1, 5}) {
+    const fs::path cloud = d / ("repeated" + std::to_string(distinct) + ".ply");
+    std::ofstream f(cloud);
+    f << "ply\nformat ascii 1.0\nelement vertex " << 100 * distinct
+      << "\nproperty float x\nproperty float y\nproperty float z\nproperty float nx\nproperty "
+         "float ny\nproperty float nz\nproperty float origin_x\nproperty float origin_y\n"
+         "property float origin_z\nend_header\n";
+    for (int copy = 0; copy < 100; ++copy)
+      for (int k = 0; k < distinct; ++k)
+        f << 0.01 * k << " 0 " << 0.003 * k * k << " 0 0 1 0 0 1\n";
+    f.close();
+    expectOneLineError(
+        "reconstruct '" + cloud.string() + "' --method poisson -o '" + (d / "r.ply").string() + "'",
+        "poisson needs at least 10 distinct points, got " + std::to_string(distinct));
+  }
 }
 
 TEST(Cli, ReconstructARunsPoints) {

@@ -21,9 +21,27 @@ reconstruction::OrientedPoints orientedPoints(const mapping::SurfaceMap& map,
   return oriented;
 }
 
+namespace {
+
+// Points at distinct positions (a map may hold one position many times: a robot parked).
+std::size_t distinctPoints(const mapping::SurfaceMap& map) {
+  std::vector<Eigen::Vector3d> p = map.points();
+  const auto less = [](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+    return std::lexicographical_compare(a.data(), a.data() + 3, b.data(), b.data() + 3);
+  };
+  std::sort(p.begin(), p.end(), less);
+  return static_cast<std::size_t>(std::unique(p.begin(), p.end()) - p.begin());
+}
+
+}  // namespace
+
 std::optional<std::string> cannotReconstruct(const mapping::SurfaceMap& map,
                                              reconstruction::Method method) {
   if (method != reconstruction::Method::Poisson || map.size() == 0 || map.spansASurface())
+    return std::nullopt;
+  // Too few positions are no curve either: the method's own count says so ("needs at least 10
+  // distinct points, got 1"), not a curve a ribbon could be meshed from.
+  if (distinctPoints(map) < static_cast<std::size_t>(reconstruction::minimumPoints(method, 0)))
     return std::nullopt;
   return std::string(
       "the points are one curve (their neighbours lie along a line everywhere, as on a single "
@@ -48,7 +66,7 @@ SurfaceProducts makeSurfaceProducts(const mapping::SurfaceMap& map, const io::Sc
   const reconstruction::Method method = reconstruction::parseMethod(cfg.reconstruction.method);
   if (const auto why = cannotReconstruct(map, method)) {
     // The advancing front meshes a ribbon of 4 or more distinct points; fewer, it refuses too.
-    p.message = *why + (map.size() >= 4 ? "; reconstruction.method=afsr meshes its ribbon" : "");
+    p.message = *why + "; reconstruction.method=afsr meshes its ribbon";
     return p;
   }
   reconstruction::ReconstructionConfig params = cfg.reconstruction.params;
