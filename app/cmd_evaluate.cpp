@@ -53,6 +53,22 @@ std::string fixed(double v, int digits) {
   return buf;
 }
 
+// The shortest text that reads back as v.
+std::string shortestExact(double v) {
+  char buf[32];
+  for (int digits = 1; digits <= 17; ++digits) {
+    std::snprintf(buf, sizeof buf, "%.*g", digits, v);
+    if (std::strtod(buf, nullptr) == v) break;
+  }
+  return buf;
+}
+
+// A threshold in mm: two decimals, or as many as it needs (1.001 is not "1.00", which 1 is too).
+std::string millimetres(double mm) {
+  const std::string two = fixed(mm, 2);
+  return std::strtod(two.c_str(), nullptr) == mm ? two : shortestExact(mm);
+}
+
 // One row of the table: the label, then the unrestricted and (if any) the swept value.
 void row(std::ostream& out, const std::string& label, const std::string& all,
          const std::string& swept, bool with_swept) {
@@ -80,7 +96,7 @@ void printTable(const evaluation::ReconstructionEvaluation& e,
   out << "sampling " << c.sample_density_per_m2 << " points/m² (at least " << c.min_samples
       << " per mesh), seed " << c.seed << ", thresholds";
   for (std::size_t i = 0; i < c.thresholds_m.size(); ++i)
-    out << (i ? ", " : " ") << c.thresholds_m[i] * 1e3;
+    out << (i ? ", " : " ") << shortestExact(c.thresholds_m[i] * 1e3);
   out << " mm\n";
   if (sw)
     out << "swept region: truth "
@@ -105,7 +121,7 @@ void printTable(const evaluation::ReconstructionEvaluation& e,
   row(out, "Hausdorff", mm(a.hausdorff_m), mm(s.hausdorff_m), sw);
   row(out, "95th percentile", mm(a.p95_m), mm(s.p95_m), sw);
   for (std::size_t i = 0; i < a.scores.size(); ++i) {
-    const std::string at = " @ " + fixed(a.scores[i].tau_m * 1e3, 2) + " mm";
+    const std::string at = " @ " + millimetres(a.scores[i].tau_m * 1e3) + " mm";
     row(out, "precision" + at, fixed(a.scores[i].precision, 4), fixed(s.scores[i].precision, 4),
         sw);
     row(out, "recall" + at, truthSide(a, fixed(a.scores[i].recall, 4)),
@@ -219,7 +235,7 @@ void runEvaluate(const EvaluateOptions& opt) {
   for (std::size_t i = 0; i < opt.thresholds_mm.size(); ++i)
     for (std::size_t j = 0; j < i; ++j)
       if (opt.thresholds_mm[i] == opt.thresholds_mm[j])
-        throw std::runtime_error("--thresholds: " + fixed(opt.thresholds_mm[i], 2) +
+        throw std::runtime_error("--thresholds: " + millimetres(opt.thresholds_mm[i]) +
                                  " mm is listed twice; give each once");
   if (!opt.histogram.empty() && !io::gnuplotAvailable())
     throw std::runtime_error("--histogram '" + opt.histogram +
@@ -350,7 +366,7 @@ void addEvaluateCommand(CLI::App& app) {
   cmd->add_option("--thresholds", opt->thresholds_mm, "Precision/recall thresholds (mm)")
       ->delimiter(',')
       ->capture_default_str()
-      ->check(positiveNumber());
+      ->check(positiveNumber(1e4));
   cmd->add_option("--seed", opt->seed, "Seed of the surface sampling")
       ->capture_default_str()
       ->check(wholeNumber(0, UINT64_MAX));

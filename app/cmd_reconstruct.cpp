@@ -96,11 +96,11 @@ void addReconstructCommand(CLI::App& app) {
                       "afsr and scale-space: longest facet edge, x the average point spacing "
                       "(<= 0: no bound)")
           ->capture_default_str()
-          ->check(finiteNumber());
+          ->check(finiteNumber(1000.0));
   CLI::Option* trim = cmd->add_option("--trim-distance", opt->config.trim_distance_m,
                                       "Poisson: remove faces farther than this from every point, "
                                       "metres, > 0 (default 2 x the average spacing)")
-                          ->check(positiveNumber());
+                          ->check(positiveNumber(10.0));
   cmd->callback([opt, max_edge, trim] {
     opt->max_edge_given = max_edge->count() > 0;
     opt->trim_given = trim->count() > 0;

@@ -44,8 +44,8 @@ CLI::Validator wholeNumber(std::uint64_t min,
                            std::uint64_t max = std::numeric_limits<std::int64_t>::max());
 // A finite number > 0, at most max.
 CLI::Validator positiveNumber(double max = HUGE_VAL);
-// A finite number.
-CLI::Validator finiteNumber();
+// A finite number, at most max.
+CLI::Validator finiteNumber(double max = HUGE_VAL);
 
 // A path given as '' (which would silently mean the option's default): refused.
 CLI::Validator nonEmpty();

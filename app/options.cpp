@@ -63,15 +63,16 @@ CLI::Validator positiveNumber(double max) {
       std::isfinite(max) ? "IN (0, " + shortest(max) + "]" : "POSITIVE");
 }
 
-CLI::Validator finiteNumber() {
+CLI::Validator finiteNumber(double max) {
   return CLI::Validator(
-      [](std::string& s) -> std::string {
+      [=](std::string& s) -> std::string {
         double v = 0.0;
         if (!parseDecimal(s, v)) return "'" + s + "' is not a number";
+        if (v > max) return "must be at most " + shortest(max) + ", got " + s;
         if (!std::isfinite(v)) return "must be a finite number, got " + s;
         return {};
       },
-      "FINITE");
+      std::isfinite(max) ? "AT MOST " + shortest(max) : "FINITE");
 }
 
 CLI::Validator nonEmpty() {

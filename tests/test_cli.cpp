@@ -619,6 +619,14 @@ TEST(Cli, ReconstructAndEvaluateOptionsAreCheckedBeforeTheWork) {
             "--trim-distance: must be a number > 0, got 0"},
            {"reconstruct p.pcd --max-edge-factor nan",
             "--max-edge-factor: must be a finite number, got nan"},
+           // A slipped exponent, refused as a bad option (exit 2) rather than after the points
+           // load.
+           {"reconstruct p.pcd --max-edge-factor 1e300",
+            "--max-edge-factor: must be at most 1000, got 1e300"},
+           {"reconstruct p.pcd --method poisson --trim-distance 1e300",
+            "--trim-distance: must be at most 10, got 1e300"},
+           {"evaluate r.ply --truth t.ply --thresholds 1,1e300",
+            "--thresholds: must be at most 10000, got 1e300"},
            {"reconstruct p.pcd --trim-distance 0.001",
             "--trim-distance applies to --method poisson"},
            {"reconstruct p.pcd --method poisson --max-edge-factor 5",
@@ -885,6 +893,13 @@ TEST(Cli, EvaluateIdenticalMeshesScoresOne) {
   const auto f1 = r.output.find("F-score @ 1.00 mm");
   EXPECT_NE(r.output.substr(f1, 60).find("1.0000"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("20000 points/m²"), std::string::npos) << r.output;
+  // Thresholds apart by less than the labels' two decimals keep labels apart ("@ 1.00 mm" twice).
+  const Result close =
+      surfmap("evaluate meshes/box.ply --truth meshes/box.ply --density 2e3 --thresholds 1,1.001");
+  ASSERT_EQ(close.code, 0) << close.output;
+  EXPECT_NE(close.output.find("thresholds 1, 1.001 mm"), std::string::npos) << close.output;
+  EXPECT_NE(close.output.find("precision @ 1.00 mm"), std::string::npos) << close.output;
+  EXPECT_NE(close.output.find("precision @ 1.001 mm"), std::string::npos) << close.output;
   EXPECT_TRUE(fs::exists(json));
   std::ifstream j(json);
   const std::string text((std::istreambuf_iterator<char>(j)), {});

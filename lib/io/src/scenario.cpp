@@ -632,7 +632,10 @@ void validate(const ScenarioConfig& c) {
                "must be from 1 to 5e7");
   if (c.evaluation.thresholds_m.empty())
     throw std::runtime_error("evaluation.thresholds_mm: give at least one threshold");
-  for (double tau : c.evaluation.thresholds_m) positive("evaluation.thresholds_mm", tau * 1000.0);
+  for (double tau : c.evaluation.thresholds_m) {
+    positive("evaluation.thresholds_mm", tau * 1000.0);
+    atMost("evaluation.thresholds_mm", tau * 1000.0, 1e4, "mm");
+  }
   for (std::size_t i = 0; i < c.evaluation.thresholds_m.size(); ++i)
     for (std::size_t j = 0; j < i; ++j)
       if (c.evaluation.thresholds_m[i] == c.evaluation.thresholds_m[j])

@@ -17,6 +17,7 @@
 #include <cmath>
 #include <cstdio>
 #include <map>
+#include <sstream>
 #include <stdexcept>
 #include <utility>
 
@@ -152,9 +153,9 @@ Soup poisson(const OrientedPoints& input, const ReconstructionConfig& config) {
   }
   if (soup.faces.empty())
     throw std::runtime_error("Poisson's surface lies nowhere within the trim distance (" +
-                             std::to_string(trim) + " m) of the points");
+                             (std::ostringstream() << trim).str() + " m) of the points");
   char note[128];
-  std::snprintf(note, sizeof note, "trimmed %ld Poisson faces farther than %.1f mm from the points",
+  std::snprintf(note, sizeof note, "trimmed %ld Poisson faces farther than %.3g mm from the points",
                 trimmed, trim * 1000.0);
   soup.note = note;
   return soup;
