@@ -99,14 +99,10 @@ void benchCommand(const BenchOptions& o) {
                              "', which bench replaces whole: write the reference elsewhere");
   if (!o.save_reference.empty() && fs::is_directory(o.save_reference))
     throw std::runtime_error("--save-reference '" + o.save_reference + "' is a folder");
-  if (!o.save_reference.empty()) {
-    const fs::path parent = fs::absolute(o.save_reference).parent_path();
-    if (!fs::is_directory(parent))
-      throw std::runtime_error("--save-reference '" + o.save_reference + "': folder '" +
-                               parent.string() + "' does not exist");
-    // Refreshing a reference in place is what the option is for: an existing one is replaced.
+  // Refreshing a reference in place is what the option is for: an existing one is replaced. Its
+  // folder is made if it is not there, as every other output's is.
+  if (!o.save_reference.empty())
     checkOutputFile(o.save_reference, "--save-reference", {o.suite}, true);
-  }
   const session::BenchResult result =
       session::runSuite(suite, [](int i, int total, const std::string& label) {
         std::cerr << "[" << i + 1 << "/" << total << "] " << label << "\n";
@@ -118,6 +114,13 @@ void benchCommand(const BenchOptions& o) {
   // The runs that went are written, and compared with the reference; a reference is not saved,
   // as it would hold no values for the failed ones. A failed run is an error: exit 1, not 3.
   if (result.runs_failed == 0 && !o.save_reference.empty()) {
+    const fs::path parent = fs::absolute(o.save_reference).parent_path();
+    std::error_code ec;
+    fs::create_directories(parent, ec);
+    if (ec)
+      throw std::runtime_error("--save-reference '" + o.save_reference +
+                               "': cannot create the folder '" + parent.string() +
+                               "': " + ec.message());
     io::writeFileAtomic(o.save_reference, session::referenceJson(result));
     std::cout << "wrote the reference " << o.save_reference << "\n";
   }

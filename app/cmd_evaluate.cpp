@@ -291,6 +291,19 @@ void runEvaluate(const EvaluateOptions& opt) {
   try {
     truth = scene::loadMesh(opt.truth);
   } catch (const std::exception& e) {
+    // A cloud given as the truth (a run's points.ply): assimp's "Mesh contains no faces
+    // (truncated or corrupt?)" blames the file.
+    std::size_t points = 0;
+    try {
+      const scene::TriangleMesh cloud = scene::loadPointsOrMesh(opt.truth);
+      if (cloud.faces.empty()) points = cloud.vertices.size();
+    } catch (const std::exception&) {
+    }
+    if (points > 0)
+      throw std::runtime_error("--truth '" + opt.truth + "' is a point cloud (" +
+                               std::to_string(points) +
+                               " points, no faces): the truth is a mesh, such as the run's "
+                               "object (meshes/...)");
     throw std::runtime_error(std::string("truth: ") + e.what());
   }
   const scene::TriangleMesh input = evaluation::loadMeshOrPoints(opt.input);
@@ -342,7 +355,8 @@ void addEvaluateCommand(CLI::App& app) {
       ->check(nonEmpty());
   cmd->add_option("--truth", opt->truth, "Ground-truth mesh")->required()->check(nonEmpty());
   cmd->add_option("--swept", opt->swept,
-                  "Points the beam swept (a run's points.ply or log.csv): restricts the truth")
+                  "Points the beam swept (a run's swept.ply, or its log.csv for the true hits): "
+                  "restricts the truth")
       ->check(nonEmpty())
       ->check(CLI::ExistingFile);
   CLI::Option* swept_radius =

@@ -43,6 +43,8 @@ void runReplay(const ReplayOptions& o) {
   // The log holds what the controller did, so a key that would have changed it changes nothing
   // here; taken and written into the replay's config.yaml, it would say it had.
   for (const std::string& a : o.set) {
+    if (a.find('=') == std::string::npos || a.find('=') == 0)
+      throw std::runtime_error("--set '" + a + "': expected key=value");
     const std::string key = a.substr(0, a.find('='));
     // The map controller's keys (its smoothing, height moves, search, trim and horizon) changed
     // what the log holds, not how its map is built.

@@ -162,9 +162,8 @@ TEST(BenchSuite, MalformedCasesAreErrorsNamingTheCase) {
                   "non-negative integer, got 'one'");
   EXPECT_CONTAINS(suiteError("cases:\n  - {name: a, scenario: s.yaml, set: [seed=2]}\n"),
                   "give the case's seed with its own key");
-  EXPECT_CONTAINS(
-      suiteError("cases:\n  - {name: a, mesh: m.ply, set: [object.mesh=other.ply]}\n"),
-      "'object.mesh=other.ply': the case's mesh is its object; give it once, as mesh");
+  EXPECT_CONTAINS(suiteError("cases:\n  - {name: a, mesh: m.ply, set: [object.mesh=other.ply]}\n"),
+                  "'object.mesh=other.ply': the case's mesh is its object; give it once, as mesh");
   // A set entry without '=' is named where it is, not as a `--set` of the command line.
   EXPECT_CONTAINS(suiteError("cases:\n  - {name: a, scenario: s.yaml, set: [duration_s]}\n"),
                   "cases[0]: set: 'duration_s': expected key=value");
@@ -586,6 +585,18 @@ TEST(BenchCli, WritesTheTableAndRefusesBadInput) {
   for (const char* f : {"bench.md", "bench.csv", "bench.json"})
     EXPECT_TRUE(fs::exists(out / f)) << f;
   EXPECT_TRUE(fs::exists(dir / "ref.json"));
+  // The reference's folder is made, as every output's is ("folder does not exist" before); a file
+  // in its path is named as such.
+  std::ofstream(dir / "a_file") << "x";
+  r = runSurfmap("bench '" + (dir / "tiny.yaml").string() + "' --out '" + (dir / "made").string() +
+                 "' --save-reference '" + (dir / "a_file" / "ref.json").string() + "'");
+  EXPECT_NE(r.code, 0);
+  EXPECT_CONTAINS(r.output, (dir / "a_file").string() + "' is not a folder");
+  EXPECT_FALSE(fs::exists(dir / "made"));
+  r = runSurfmap("bench '" + (dir / "tiny.yaml").string() + "' --out '" + (dir / "made").string() +
+                 "' --save-reference '" + (dir / "new" / "ref.json").string() + "'");
+  EXPECT_EQ(r.code, 0) << r.output;
+  EXPECT_TRUE(fs::exists(dir / "new" / "ref.json"));
 
   // The same run is within its own reference; an existing folder needs --force.
   r = runSurfmap("bench '" + (dir / "tiny.yaml").string() + "' --out '" + out.string() +

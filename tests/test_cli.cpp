@@ -238,6 +238,8 @@ TEST(Cli, ReplayRebuildsTheRunFromItsLog) {
             "--set map.register: a replay"},
            {"'" + (d / "run" / "log.csv").string() + "' --set map.max_age_s=0",
             "--set map.max_age_s: a replay"},
+           {"'" + (d / "run" / "log.csv").string() + "' --set foo",
+            "--set 'foo': expected key=value"},
            // Taken, it went into a config.yaml that `surfmap run` then refused.
            {"'" + (d / "run" / "log.csv").string() + "' --set controller.rate_hz=7",
             "controller.rate_hz = 7 Hz does not divide the 300 Hz simulation clock"}}) {
@@ -893,6 +895,13 @@ TEST(Cli, EvaluateIdenticalMeshesScoresOne) {
   const auto f1 = r.output.find("F-score @ 1.00 mm");
   EXPECT_NE(r.output.substr(f1, 60).find("1.0000"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("20000 points/m²"), std::string::npos) << r.output;
+  // A cloud given as the truth is named as one (assimp: "Mesh contains no faces (truncated or
+  // corrupt?)").
+  const fs::path cloud = d / "cloud.ply";
+  std::ofstream(cloud) << "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty "
+                          "float y\nproperty float z\nend_header\n0 0 0\n1 0 0\n0 1 0\n";
+  expectOneLineError("evaluate meshes/box.ply --truth '" + cloud.string() + "'",
+                     "is a point cloud (3 points, no faces): the truth is a mesh");
   // Thresholds apart by less than the labels' two decimals keep labels apart ("@ 1.00 mm" twice).
   const Result close =
       surfmap("evaluate meshes/box.ply --truth meshes/box.ply --density 2e3 --thresholds 1,1.001");

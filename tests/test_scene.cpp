@@ -572,6 +572,13 @@ TEST(MeshIo, ErrorsNameTheFile) {
   const std::string corrupt = (dir.path / "corrupt.ply").string();
   std::ofstream(empty).close();
   std::ofstream(corrupt) << "\x13\x37garbage\xff\xfe not a mesh \x01\x02\x03";
+  // A scenario named as a mesh: assimp's guess at its format ("Invalid .ply file", for a YAML that
+  // names a .ply) is said to be a guess.
+  const std::string yaml = (dir.path / "scenario.yaml").string();
+  std::ofstream(yaml) << "object:\n  mesh: ../meshes/sphere.ply\n";
+  EXPECT_NE(errorOf(yaml).find("(a .yaml file: surfmap reads meshes and clouds as OBJ, STL, PLY"),
+            std::string::npos)
+      << errorOf(yaml);
   for (const auto& [path, what] :
        {std::pair{missing, "does not exist"}, {empty, "is empty"}, {corrupt, "cannot read mesh"}}) {
     const std::string msg = errorOf(path);

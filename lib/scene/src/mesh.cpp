@@ -724,6 +724,14 @@ std::string errorHint(const std::string& path, const std::string& assimp_error) 
     return " (an ASCII STL that ends inside a facet: truncated?)";
   if (assimp_error.find("STL: Invalid number of vertices") != std::string::npos)
     return " (an ASCII STL facet of other than 3 vertices, or one cut short)";
+  // A file of another kind altogether (a scenario's .yaml named by mistake): assimp's guess at
+  // its format ("Invalid .ply file: Incorrect magic number", for a YAML naming a .ply) misleads.
+  const std::string ext = extensionOf(path);
+  static const char* const kMeshes[] = {".obj", ".stl", ".ply", ".off", ".gltf", ".glb"};
+  if (std::none_of(std::begin(kMeshes), std::end(kMeshes), [&](const char* e) { return ext == e; }))
+    return " (" +
+           (ext.empty() ? std::string("a file without an extension") : "a " + ext + " file") +
+           ": surfmap reads meshes and clouds as OBJ, STL, PLY, OFF or glTF/GLB)";
   return "";
 }
 
