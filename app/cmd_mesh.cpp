@@ -50,13 +50,14 @@ void runMesh(const MeshOptions& opt) {
   scene::ShapeResolution res = scene::defaultResolution(opt.shape);
   if (opt.segments) res.segments = *opt.segments;
   if (opt.rings) res.rings = *opt.rings;
-  // Each bound alone allows 2^40 vertices (tens of TB); 2e7 vertices are about 1.5 GB in memory
-  // and ten times the finest shape anyone would commit.
-  constexpr double kMaxVertices = 2e7;
+  // Each bound alone allows 2^40 vertices (tens of TB). Measured: 4e6 vertices (a sphere of 2000
+  // x 1999, 8e6 triangles) take 1.5 GB and 6.5 s; 2e7 took 7.4 GB and 45 s. 4e6 is far finer than
+  // a ground truth needs (the committed ones hold 2e4 at most).
+  constexpr double kMaxVertices = 4e6;
   if (static_cast<double>(res.segments) * static_cast<double>(res.rings + 1) > kMaxVertices)
     throw std::runtime_error("--segments " + std::to_string(res.segments) + " x --rings " +
                              std::to_string(res.rings) +
-                             " is more than 20 million vertices; choose fewer");
+                             " is more than 4 million vertices; choose fewer");
   const std::string out = opt.output.empty() ? "meshes/" + opt.shape + ".ply" : opt.output;
   checkMeshExtension(out);
   checkMeshOutput(out, opt.output.empty() ? "the shape's file" : "-o", {}, opt.force);

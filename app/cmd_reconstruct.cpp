@@ -81,7 +81,17 @@ void addReconstructCommand(CLI::App& app) {
       ->required()
       ->check(nonEmpty());
   cmd->add_option("--method", opt->method, "afsr (open surfaces), poisson (trimmed) or scale-space")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(CLI::Validator(
+          [](std::string& m) -> std::string {
+            try {
+              reconstruction::parseMethod(m);
+            } catch (const std::invalid_argument& e) {
+              return e.what();
+            }
+            return {};
+          },
+          "METHOD"));
   cmd->add_option("-o,--output", opt->output,
                   "Mesh file; the format follows the extension: .ply .obj .stl .glb .gltf .off "
                   "(default <points stem>_mesh.ply beside the input)")

@@ -574,8 +574,8 @@ TEST(Cli, UnknownCommandListsTheCommandsAndVersionPrintsIt) {
 // 2 for a command line that cannot be parsed, whatever CLI11's own status for the kind; 1 for an
 // error in the input or the work (bench's 3 is in test_bench.cpp).
 TEST(Cli, ExitStatusesSayWhatKindOfFailure) {
-  for (const std::string args :
-       {"", "runn", "--versio", "run --sed 3", "run --seed -3", "evaluate t.ply", "mesh"}) {
+  for (const std::string args : {"", "runn", "--versio", "run --sed 3", "run --seed -3",
+                                 "evaluate t.ply", "mesh", "reconstruct p.pcd --method POISSON"}) {
     const Result r = surfmap(args);
     EXPECT_EQ(r.code, 2) << args << "\n" << r.output;
   }
@@ -595,6 +595,8 @@ TEST(Cli, NumericOptionsSayTheRuleInOneShortLine) {
            {"run --seed 99999999999999999999", "--seed: must be a whole number from 0 to "},
            {"reconstruct p.pcd --time-limit 0", "--time-limit: must be a number > 0, got 0"},
            {"reconstruct p.pcd --time-limit abc", "--time-limit: 'abc' is not a number"},
+           {"reconstruct p.pcd --method POISSON",
+            "--method: unknown reconstruction method 'POISSON': use afsr, poisson or scale-space"},
            {"reconstruct p.pcd --time-limit 2e6", "--time-limit: must be at most 1e+06, got 2e6"},
            {"evaluate r.ply --truth t.ply --seed -1", "--seed: must be a whole number >= 0"},
            {"evaluate r.ply --truth t.ply --density nan", "--density: must be a number > 0"},
@@ -687,7 +689,10 @@ TEST(Cli, MeshCommand) {
   // was std::bad_alloc), and no file written.
   expectOneLineError(
       "mesh sphere --segments 1048576 --rings 1048576 -o '" + (d / "h.ply").string() + "'",
-      "more than 20 million vertices");
+      "more than 4 million vertices");
+  // Within each bound and under 20 million, 4000 x 4999 took 7.4 GB: refused too.
+  expectOneLineError("mesh sphere --segments 4000 --rings 4999 -o '" + (d / "h.ply").string() + "'",
+                     "more than 4 million vertices");
   EXPECT_FALSE(fs::exists(d / "h.ply"));
   // A count the shape does not use is refused, not ignored; one too coarse for a solid is refused
   // up front with the least there is, not as a mesh without triangles.

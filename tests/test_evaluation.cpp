@@ -454,6 +454,15 @@ TEST(ReconstructionMetrics, PointFiles) {
   EXPECT_NEAR(ply.vertices[2].z(), 0.5, 1e-7);
   std::ofstream(dir / "bad.csv") << "a,b,c\n1,2,3\n";
   EXPECT_THROW(loadMeshOrPoints((dir / "bad.csv").string()), std::runtime_error);
+  // A column named twice was read from its first: refused, as replay refuses it.
+  std::ofstream(dir / "twice.csv") << "xs_m,ys_m,zs_m,zs_m\n1,2,3,4\n";
+  try {
+    loadMeshOrPoints((dir / "twice.csv").string());
+    ADD_FAILURE() << "a doubled column was read";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("names the column 'zs_m' twice"), std::string::npos)
+        << e.what();
+  }
   // A bad row is named by its first bad cell, x before y before z, and a short one as short.
   const auto error = [&](const std::string& text) {
     std::ofstream(dir / "row.csv") << "x,y,z\n" << text;
@@ -479,5 +488,6 @@ TEST(ReconstructionMetrics, PointFiles) {
   EXPECT_NE(error("1,2,3\n1e300,0,0\n").find("row 3 holds a coordinate of 1e+300 m, beyond"),
             std::string::npos);
   EXPECT_EQ(error("1e30,0,0\n"), "no error");  // far, but within it: the figures are right
+
   std::filesystem::remove_all(dir);
 }
