@@ -53,12 +53,13 @@ std::string fixed(double v, int digits) {
   return buf;
 }
 
-// The shortest text that reads back as v.
+// The shortest text, to 15 significant digits, that reads back as v: a threshold given as 0.9 mm
+// and held in metres is 0.9000000000000001 mm, shown as 0.9.
 std::string shortestExact(double v) {
   char buf[32];
-  for (int digits = 1; digits <= 17; ++digits) {
+  for (int digits = 1; digits <= 15; ++digits) {
     std::snprintf(buf, sizeof buf, "%.*g", digits, v);
-    if (std::strtod(buf, nullptr) == v) break;
+    if (std::abs(std::strtod(buf, nullptr) - v) <= 1e-12 * std::abs(v)) break;
   }
   return buf;
 }
@@ -66,7 +67,9 @@ std::string shortestExact(double v) {
 // A threshold in mm: two decimals, or as many as it needs (1.001 is not "1.00", which 1 is too).
 std::string millimetres(double mm) {
   const std::string two = fixed(mm, 2);
-  return std::strtod(two.c_str(), nullptr) == mm ? two : shortestExact(mm);
+  return std::abs(std::strtod(two.c_str(), nullptr) - mm) <= 1e-12 * std::abs(mm)
+             ? two
+             : shortestExact(mm);
 }
 
 // One row of the table: the label, then the unrestricted and (if any) the swept value.

@@ -38,6 +38,9 @@ CLI::Validator wholeNumber(std::uint64_t min, std::uint64_t max) {
         if (!parseDecimal(s, ignored)) return "'" + s + "' is not a number";
         const std::string want = "must be a whole number " + rule + ", got " + s;
         if (s.find_first_not_of("0123456789") != std::string::npos) return want;
+        // CLI11 converts "010" as octal (seed 8), as YAML does in a scenario or a bench suite.
+        if (s.size() > 1 && s[0] == '0')
+          return "write it without a leading 0 (it would read as octal), got " + s;
         errno = 0;
         const unsigned long long v = std::strtoull(s.c_str(), nullptr, 10);
         if (errno == ERANGE || v > max)

@@ -152,6 +152,13 @@ TEST(Cli, TheUrdfsArmMountMustAgreeWithTheScenario) {
   expectRunError("--set 'robot.urdf=" +
                      mounted("aside.urdf", "<origin xyz=\"0.574 0.1 0.75\" rpy=\"0 0 0\"/>") + "'",
                  "mounts arm_base at (0.574, 0.1, 0.75) m, rotated 180 deg from a half turn");
+  // pi as a URDF often writes it (3.14159, 2.7e-6 rad short) is the half turn.
+  const Result rounded =
+      surfmap("run --set 'robot.urdf=" +
+              mounted("rounded.urdf", "<origin xyz=\"0.574 0 0.75\" rpy=\"0 0 3.14159\"/>") +
+              "' --set duration_s=1 --set reconstruction.enabled=false --out '" +
+              (d / "rounded").string() + "'");
+  EXPECT_EQ(rounded.code, 0) << rounded.output;
   const Result agreed = surfmap("run --set 'robot.urdf=" + ahead +
                                 "' --set robot.arm_base_x_m=0.6 --set duration_s=1 --set "
                                 "reconstruction.enabled=false --out '" +
@@ -592,6 +599,8 @@ TEST(Cli, NumericOptionsSayTheRuleInOneShortLine) {
            {"run --seed -3", "--seed: must be a whole number >= 0, got -3"},
            {"run --seed abc", "--seed: 'abc' is not a number"},
            {"run --seed 1.5", "--seed: must be a whole number >= 0, got 1.5"},
+           // CLI11 read it as octal: seed 8.
+           {"run --seed 010", "--seed: write it without a leading 0 (it would read as octal)"},
            {"run --seed 99999999999999999999", "--seed: must be a whole number from 0 to "},
            {"reconstruct p.pcd --time-limit 0", "--time-limit: must be a number > 0, got 0"},
            {"reconstruct p.pcd --time-limit abc", "--time-limit: 'abc' is not a number"},
@@ -914,6 +923,13 @@ TEST(Cli, EvaluateIdenticalMeshesScoresOne) {
   EXPECT_NE(close.output.find("thresholds 1, 1.001 mm"), std::string::npos) << close.output;
   EXPECT_NE(close.output.find("precision @ 1.00 mm"), std::string::npos) << close.output;
   EXPECT_NE(close.output.find("precision @ 1.001 mm"), std::string::npos) << close.output;
+  // Held in metres, 0.9 mm is 0.9000000000000001 mm: shown as given.
+  const Result tenths = surfmap(
+      "evaluate meshes/box.ply --truth meshes/box.ply --density 2e3 --thresholds 0.9,1.3,2");
+  ASSERT_EQ(tenths.code, 0) << tenths.output;
+  EXPECT_NE(tenths.output.find("thresholds 0.9, 1.3, 2 mm"), std::string::npos) << tenths.output;
+  EXPECT_NE(tenths.output.find("precision @ 0.90 mm"), std::string::npos) << tenths.output;
+  EXPECT_NE(tenths.output.find("precision @ 1.30 mm"), std::string::npos) << tenths.output;
   EXPECT_TRUE(fs::exists(json));
   std::ifstream j(json);
   const std::string text((std::istreambuf_iterator<char>(j)), {});

@@ -337,6 +337,14 @@ TEST(RunFolder, LongNamesStayWithinAFileName) {
                 .string()
                 .rfind("short.ply.tmp-", 0),
             0u);
+  // Cut between characters, not inside one: 200 two-byte characters keep 116 whole ones.
+  std::string accents;
+  for (int i = 0; i < 200; ++i) accents += "\xC3\xA9";
+  const std::string cut = fs::path(tempBeside((d / accents).string(), ".")).filename().string();
+  EXPECT_LE(cut.size(), 255u);
+  const std::string kept = cut.substr(1, cut.find(".tmp-") - 1);
+  EXPECT_EQ(kept.size() % 2, 0u) << kept.size();
+  EXPECT_EQ(kept.substr(0, 4), "\xC3\xA9\xC3\xA9");
   std::size_t entries = 0;
   for ([[maybe_unused]] const auto& e : fs::directory_iterator(d)) ++entries;
   EXPECT_EQ(entries, 2u);  // the folder and the file: no temporary left

@@ -678,6 +678,18 @@ TEST_F(SurfaceMapFiles, DoubleFieldsAreReadAndOtherTypesRefused) {
     EXPECT_EQ(m.points()[1], Eigen::Vector3d(1, 2, 3)) << name;
     EXPECT_EQ(m.normals()[1], Eigen::Vector3d(0, 1, 0)) << name;
   }
+  // Beyond float's range a double is inf (the cast itself would be undefined): not a point.
+  writeText(path("huge.ply"),
+            "ply\nformat ascii 1.0\nelement vertex 1\nproperty double x\nproperty double "
+            "y\nproperty double z\nproperty float origin_x\nproperty float origin_y\n"
+            "property float origin_z\nend_header\n1e300 0 0 0 0 0\n");
+  try {
+    SurfaceMap::load(path("huge.ply"), "", SurfaceMapConfig{});
+    ADD_FAILURE() << "a point at 1e300 loaded";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("point 0 or its origin is not finite"), std::string::npos)
+        << e.what();
+  }
   writeText(path("int.pcd"),
             "VERSION 0.7\nFIELDS x y z origin_x origin_y origin_z\nSIZE 4 4 4 4 4 4\n"
             "TYPE I F F F F F\nCOUNT 1 1 1 1 1 1\nWIDTH 1\nHEIGHT 1\nPOINTS 1\nDATA ascii\n"

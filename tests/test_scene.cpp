@@ -579,6 +579,12 @@ TEST(MeshIo, ErrorsNameTheFile) {
   EXPECT_NE(errorOf(yaml).find("(a .yaml file: surfmap reads meshes and clouds as OBJ, STL, PLY"),
             std::string::npos)
       << errorOf(yaml);
+  // assimp reads paper_barrel.yaml as an empty scene: "truncated or corrupt?" blamed the file.
+  const std::string scenario =
+      std::string(SURFMAP_SOURCE_DIR) + "/datasets/scenarios/paper_barrel.yaml";
+  EXPECT_NE(errorOf(scenario).find("(a .yaml file: surfmap reads"), std::string::npos)
+      << errorOf(scenario);
+  EXPECT_EQ(errorOf(scenario).find("truncated"), std::string::npos) << errorOf(scenario);
   for (const auto& [path, what] :
        {std::pair{missing, "does not exist"}, {empty, "is empty"}, {corrupt, "cannot read mesh"}}) {
     const std::string msg = errorOf(path);

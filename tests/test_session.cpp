@@ -170,6 +170,8 @@ TEST(Session, TheSummarysShareWithinTheBandIsNotRoundedToAll) {
   EXPECT_EQ(within(0.999999), "99.99");
   EXPECT_EQ(within(0.5), "50");
   EXPECT_EQ(within(0.00004), "0.01");
+  EXPECT_EQ(within(0.005), "0.50");  // one sample in 200: fmt rounds 0.5 half to even, to "0"
+  EXPECT_EQ(within(0.995), "99.50");
   EXPECT_EQ(within(0.0), "0");
 }
 
@@ -532,6 +534,19 @@ TEST(Replay, PointsComeFromOriginBeamAndDistance) {
   EXPECT_EQ(o.metrics.map_points, 3);
   EXPECT_NEAR(o.metrics.standoff_rms_m, 0.01 / std::sqrt(3.0), 1e-12);
   EXPECT_NEAR(o.metrics.standoff_max_abs_m, 0.01, 1e-12);
+
+  // Every beam empty: the beams are what is missing, not the distances.
+  io::CsvTable beamless(session::replayColumns());
+  beamless.addRow({0.00, 0.10, 0.0, 0.0, 0.5, nan, nan, nan});
+  beamless.addRow({0.01, 0.10, 0.0, 0.0, 0.5, nan, nan, nan});
+  try {
+    session::replayLog(beamless, "beamless.csv", cfg, nullptr);
+    ADD_FAILURE() << "a log without beams was replayed";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("none of its 2 rows with a distance has a beam"),
+              std::string::npos)
+        << e.what();
+  }
 
   // A column missing or a beam that is not unit length is named.
   io::CsvTable cut({"t_s", "D_m"});

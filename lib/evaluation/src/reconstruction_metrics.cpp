@@ -299,13 +299,10 @@ scene::TriangleMesh loadCsvPoints(const std::string& path, bool true_hits_first,
   if (!in || !std::getline(in, line))
     throw std::runtime_error("cannot read point file '" + path + "'");
   const std::vector<std::string> header = splitComma(line);
-  // A column named twice: which one is meant cannot be known (replay refuses it too).
-  for (std::size_t i = 0; i < header.size(); ++i)
-    for (std::size_t j = 0; j < i; ++j)
-      if (!header[i].empty() && header[i] == header[j])
-        throw std::runtime_error("point file '" + path + "' names the column '" + header[i] +
-                                 "' twice");
   const auto find = [&](const std::string& name) {
+    // A column it reads named twice: which one is meant cannot be known (replay refuses it too).
+    if (std::count(header.begin(), header.end(), name) > 1)
+      throw std::runtime_error("point file '" + path + "' names the column '" + name + "' twice");
     const auto it = std::find(header.begin(), header.end(), name);
     return it == header.end() ? -1 : static_cast<int>(it - header.begin());
   };

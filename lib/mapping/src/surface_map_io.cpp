@@ -311,7 +311,10 @@ void narrowToFloat(const std::string& path, pcl::PCLPointCloud2& blob) {
         for (std::uint32_t c = 0; c < a.count; ++c) {
           double v = 0.0;
           std::memcpy(&v, from + a.offset + 8 * c, 8);
-          const auto f = static_cast<float>(v);  // beyond float's range: inf, refused below
+          // Beyond float's range (a cast there is undefined): inf, refused below as not finite.
+          constexpr float kInf = std::numeric_limits<float>::infinity();
+          const float f = std::abs(v) > std::numeric_limits<float>::max() ? (v > 0 ? kInf : -kInf)
+                                                                          : static_cast<float>(v);
           std::memcpy(to + b.offset + 4 * c, &f, 4);
         }
       } else {

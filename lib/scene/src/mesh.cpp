@@ -714,6 +714,15 @@ std::string contentHint(const std::string& path) {
 std::string errorHint(const std::string& path, const std::string& assimp_error) {
   const std::string hint = contentHint(path);
   if (!hint.empty()) return hint;
+  // A file of another kind altogether (a scenario's .yaml named by mistake): assimp's guess at
+  // its format ("Invalid .ply file: Incorrect magic number", for a YAML naming a .ply) misleads,
+  // and so would "truncated or corrupt?".
+  const std::string ext = extensionOf(path);
+  static const char* const kMeshes[] = {".obj", ".stl", ".ply", ".off", ".gltf", ".glb"};
+  if (std::none_of(std::begin(kMeshes), std::end(kMeshes), [&](const char* e) { return ext == e; }))
+    return " (" +
+           (ext.empty() ? std::string("a file without an extension") : "a " + ext + " file") +
+           ": surfmap reads meshes and clouds as OBJ, STL, PLY, OFF or glTF/GLB)";
   if (assimp_error.rfind("Validation failed", 0) == 0) return " (truncated or corrupt?)";
   // assimp's STL messages say what its reader found, not what is wrong with the file.
   if (assimp_error.find("Failed to determine STL storage representation") != std::string::npos)
@@ -724,14 +733,6 @@ std::string errorHint(const std::string& path, const std::string& assimp_error) 
     return " (an ASCII STL that ends inside a facet: truncated?)";
   if (assimp_error.find("STL: Invalid number of vertices") != std::string::npos)
     return " (an ASCII STL facet of other than 3 vertices, or one cut short)";
-  // A file of another kind altogether (a scenario's .yaml named by mistake): assimp's guess at
-  // its format ("Invalid .ply file: Incorrect magic number", for a YAML naming a .ply) misleads.
-  const std::string ext = extensionOf(path);
-  static const char* const kMeshes[] = {".obj", ".stl", ".ply", ".off", ".gltf", ".glb"};
-  if (std::none_of(std::begin(kMeshes), std::end(kMeshes), [&](const char* e) { return ext == e; }))
-    return " (" +
-           (ext.empty() ? std::string("a file without an extension") : "a " + ext + " file") +
-           ": surfmap reads meshes and clouds as OBJ, STL, PLY, OFF or glTF/GLB)";
   return "";
 }
 

@@ -46,6 +46,7 @@ ReplayResult replayLog(const io::CsvTable& log, const std::string& log_name,
   const double cycle_s = 1.0 / cfg.controller.rate_hz;
   long cycle = std::numeric_limits<long>::min();
   double t_first = 0.0, t_last = 0.0;
+  long held = 0;  // rows with a distance and no beam
   for (size_t i = 0; i < log.rows(); ++i) {
     const std::vector<double>& row = log.row(i);
     const double t = row[static_cast<size_t>(col[0])];
@@ -84,7 +85,10 @@ ReplayResult replayLog(const io::CsvTable& log, const std::string& log_name,
                                row[static_cast<size_t>(col[7])]);
     // A distance without a beam is a reading held from an earlier row (a log faster than the
     // sensor): not a new sample.
-    if (beam.array().isNaN().all()) continue;
+    if (beam.array().isNaN().all()) {
+      ++held;
+      continue;
+    }
     // The log keeps 10 significant digits: a unit vector reads back to within ~1e-9.
     if (!beam.allFinite() || std::abs(beam.norm() - 1.0) > 1e-6)
       throw std::runtime_error("'" + log_name + "' row " + std::to_string(i + 1) +
@@ -110,6 +114,11 @@ ReplayResult replayLog(const io::CsvTable& log, const std::string& log_name,
     }
   }
   map.integrate();
+  // Every distance without a beam: the beam columns are what is missing, not the distances.
+  if (m.samples == 0 && held > 0)
+    throw std::runtime_error("'" + log_name + "': none of its " + std::to_string(held) +
+                             " rows with a distance has a beam (beam_x/y/z empty or nan): each "
+                             "sample needs its beam direction");
   if (m.samples == 0)
     throw std::runtime_error("'" + log_name +
                              "' holds no range sample (every D_m is nan, zero or negative: no "

@@ -91,7 +91,7 @@ std::string metricsJson(const io::ScenarioConfig& cfg, const Metrics& m,
 std::string percentText(double fraction) {
   const double p = 100.0 * fraction;
   if (!std::isfinite(p)) return fmt::format("{}", p);
-  const bool edge = (p > 0.0 && p < 0.5) || (p >= 99.5 && p < 100.0);
+  const bool edge = (p > 0.0 && p < 1.0) || (p > 99.0 && p < 100.0);
   // Two decimals, but never shown as 0.00 or 100.00 when it is neither.
   return edge ? fmt::format("{:.2f}", std::clamp(p, 0.01, 99.99)) : fmt::format("{:.0f}", p);
 }

@@ -116,13 +116,16 @@ void checkArmMount(const robot::ArmKinematics& kin, const io::ScenarioConfig& c)
   const double turned = Eigen::AngleAxisd(urdf.linear().transpose() * scenario.linear()).angle();
   const std::string joint =
       fmt::format("robot.urdf '{}': joint '{}'", kin.urdfPath(), kin.mount()->joint);
-  if (std::abs(p.y()) > 1e-6 || turned > 1e-6)
+  // Within what a URDF writes: pi as 3.14159 is 2.7e-6 rad off, 3.1416 7e-6; 1e-4 rad and 10 um
+  // are far below anything the arm could tell.
+  constexpr double kTurned = 1e-4, kMoved = 1e-5;
+  if (std::abs(p.y()) > kMoved || turned > kTurned)
     throw std::runtime_error(fmt::format(
         "{} mounts arm_base at ({:.4g}, {:.4g}, {:.4g}) m, rotated {:.4g} deg from a half turn "
         "about z: surfmap's arm sits on the platform's x axis turned 180 deg about z (the paper's "
         "eqs. 1-3), so give the joint xyz=\"B 0 height\" rpy=\"0 0 3.141592653589793\"",
         joint, p.x(), p.y(), p.z(), turned * (180.0 / kPi)));
-  if ((p - scenario.translation()).norm() > 1e-6)
+  if ((p - scenario.translation()).norm() > kMoved)
     throw std::runtime_error(fmt::format(
         "{} mounts arm_base {:.4g} m ahead at {:.4g} m height, where the scenario has "
         "robot.arm_base_x_m = {:.4g} and robot.arm_base_height_m = {:.4g}: make the two agree",

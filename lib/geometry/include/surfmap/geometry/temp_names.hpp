@@ -3,6 +3,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <string>
 
@@ -15,8 +16,12 @@ inline std::string tempBeside(const std::string& path, const std::string& prefix
   const std::filesystem::path p(path);
   const std::string suffix = ".tmp-" + std::to_string(::getpid());
   std::string name = p.filename().string();
-  const std::size_t room = 255 - prefix.size() - suffix.size();
-  if (name.size() > room) name.resize(room);
+  std::size_t room = 255 - std::min<std::size_t>(255, prefix.size() + suffix.size());
+  if (name.size() > room) {
+    // Not inside a UTF-8 character: back to the start of the one the cut would split.
+    while (room > 0 && (static_cast<unsigned char>(name[room]) & 0xC0) == 0x80) --room;
+    name.resize(room);
+  }
   return (p.parent_path() / (prefix + name + suffix)).string();
 }
 
