@@ -565,6 +565,19 @@ TEST(MeshIo, ANegativeElementCountIsACorruptHeader) {
         << errorOf(path, load);
 }
 
+// A barrel's cap is a fan: at 32768 segments that many triangles share their first vertex, which
+// CGAL's distance-query kd-tree took as each one's point and split one by one, 32768 calls deep:
+// a stack overflow (segfault) in `evaluate` and `run --mesh` of a mesh `surfmap mesh` writes.
+TEST(Scene, AFanOfManyTrianglesIsQueriedWithoutOverflow) {
+  ShapeResolution res;
+  res.segments = 32768;
+  res.rings = 1;
+  const Scene barrel(makeBarrel(0.286, 0.851, res));
+  const ClosestPoint cap = barrel.closest({0.01, 0.02, 0.9});
+  EXPECT_NEAR(cap.distance_m, 0.9 - 0.851, 1e-9);
+  EXPECT_NEAR(barrel.closest({1.0, 0.0, 0.4}).distance_m, 1.0 - 0.286, 1e-6);
+}
+
 TEST(MeshIo, ErrorsNameTheFile) {
   const TempDir dir;
   const std::string missing = (dir.path / "missing.ply").string();

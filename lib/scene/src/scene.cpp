@@ -8,6 +8,7 @@
 #include <CGAL/AABB_tree.h>
 #include <CGAL/AABB_triangle_primitive.h>
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/centroid.h>
 
 #include <cmath>
 #include <mutex>
@@ -40,9 +41,19 @@ struct Scene::Impl {
   Tree tree;
   // The kd-tree that seeds unhinted closest-point queries costs more to build than a whole
   // session's hinted queries (from the ray's hit) need: it is built on the first unhinted one.
+  // Its points are the triangles' centroids, not CGAL's default of each one's first vertex: a
+  // fan (a barrel's cap of 32768 segments) gives thousands of triangles the same first vertex,
+  // and CGAL's kd-tree, splitting identical points one by one, recursed 32768 deep and
+  // overflowed the stack (a segfault in `evaluate` and `run --mesh`).
   std::once_flag search_tree_built;
   void needSearchTree() {
-    std::call_once(search_tree_built, [this] { tree.accelerate_distance_queries(); });
+    std::call_once(search_tree_built, [this] {
+      std::vector<Tree::Point_and_primitive_id> hints;
+      hints.reserve(triangles.size());
+      for (auto t = triangles.cbegin(); t != triangles.cend(); ++t)
+        hints.emplace_back(CGAL::centroid(*t), t);
+      tree.accelerate_distance_queries(hints.cbegin(), hints.cend());
+    });
   }
 
   int faceOf(Triangles::const_iterator t) const {
