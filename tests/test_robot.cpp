@@ -168,4 +168,18 @@ TEST(RangeSensor, WindowAndGrazingDropouts) {
   ASSERT_TRUE(r.true_hit.has_value());  // the beam does reach the face ...
   EXPECT_NEAR(r.incidence_rad, 80 * kPi / 180, 1e-9);
   EXPECT_FALSE(r.distance_m.has_value());  // ... but too obliquely to return
+  // A reading the noise takes out of the window is none either (sigma 1 m kept -1.2 and 3 m).
+  cfg.noise_sigma_m = 1.0;
+  T.linear() = Eigen::AngleAxisd(kPi, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  T.translation() = Eigen::Vector3d(0.5, 0.0, 0.4);  // D = 0.138 before the noise
+  const RangeSensor wild(cfg);
+  int returns = 0;
+  for (int i = 0; i < 2000; ++i)
+    if (const auto d = wild.measure(s, T, rng).distance_m) {
+      ++returns;
+      EXPECT_GE(*d, cfg.min_range_m);
+      EXPECT_LE(*d, cfg.max_range_m);
+    }
+  EXPECT_GT(returns, 0);
+  EXPECT_LT(returns, 400);  // P(0.03 <= 0.138 + N(0, 1) <= 0.25) = 8.6 %
 }

@@ -19,7 +19,11 @@ RangeReading RangeSensor::measure(const scene::Scene& scene, const Eigen::Isomet
   r.incidence_rad = std::acos(std::clamp(-beam.dot(r.true_hit->normal_world), -1.0, 1.0));
   const double D = r.true_hit->distance_m;
   if (D < config_.min_range_m || r.incidence_rad > deg2rad(config_.max_incidence_deg)) return r;
-  r.distance_m = D + noise;
+  // A reading outside the window is none: the sensor reports nothing there, noisy or not (with
+  // sensor.noise_sigma_m = 1, readings of -1.2 and 3 m were kept as samples).
+  const double measured = D + noise;
+  if (measured < config_.min_range_m || measured > config_.max_range_m) return r;
+  r.distance_m = measured;
   return r;
 }
 

@@ -497,8 +497,8 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
       const Eigen::Isometry3d T_arm_W =
           (T_map_odom * toIsometry(odometry.pose()) * T_platform_arm).inverse();
       yaw_map_odom = std::atan2(T_map_odom.linear()(1, 0), T_map_odom.linear()(0, 0));
-      const bool lost =
-          map_mode && point_W && t - last_return_t >= cfg.map_control.search_after_s - 1e-9;
+      const bool lost = map_mode && point_W && t > last_return_t &&
+                        t - last_return_t >= cfg.map_control.search_after_s - 1e-9;
       if (!lost) search_hand_arm.reset();
       if (map_mode && !lost && cycle_returns > 0)
         map_ctl.observeStandoff(cycle_error_sum / cycle_returns);
