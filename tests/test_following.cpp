@@ -317,3 +317,13 @@ TEST(Following, ConcaveWallByMeshKeepsItsDistance) {
   EXPECT_LT(map.standoff_rms_m, 2e-3);
   EXPECT_GE(returnShare(map), 0.95);
 }
+
+// map.search_after_s may be tiny: with the 1e-9 tolerance, 1e-9 s made the cycle of a return
+// "lost" too, and the sphere was searched for in all 401 cycles (the arm never driven by the map,
+// the stand-off 71 mm RMS). A search needs a cycle without a return.
+TEST(Following, ATinySearchDelaySearchesOnlyWithoutReturns) {
+  const session::Metrics& m =
+      run("sphere", true, "map", {"map.search_after_s=1e-9", "duration_s=20"});
+  EXPECT_LT(m.map_search_cycles, 20);
+  EXPECT_LT(m.standoff_rms_m, 2e-3);
+}
