@@ -327,3 +327,12 @@ TEST(Following, ATinySearchDelaySearchesOnlyWithoutReturns) {
   EXPECT_LT(m.map_search_cycles, 20);
   EXPECT_LT(m.standoff_rms_m, 2e-3);
 }
+
+// The stand-off trim's gain is per 0.1 s: taken per cycle of a 300 Hz controller, it wound up to
+// -14 mm and froze there (14 mm RMS on the sphere, 0.5 at 10 Hz).
+TEST(Following, TheTrimKeepsItsPaceAtAFasterController) {
+  const session::Metrics& m =
+      run("sphere", true, "map", {"sensor.rate_hz=300", "controller.rate_hz=300", "duration_s=40"});
+  EXPECT_LT(m.standoff_rms_m, 2e-3);
+  EXPECT_LT(std::abs(m.standoff_mean_m), 1e-3);
+}

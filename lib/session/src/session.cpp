@@ -158,6 +158,11 @@ control::MapControllerConfig mapControllerConfig(const io::ScenarioConfig& c) {
   control::MapControllerConfig m = c.map_control;
   m.D_g_m = c.controller.D_g_m;
   m.L_m = c.sensor.length_m;
+  // map.range_gain is the share of the error trimmed per 0.1 s (a cycle of the paper's 10 Hz): per
+  // cycle of a faster controller it is that much smaller. Taken per cycle at 300 Hz, it integrated
+  // 30 times as fast as the arm could answer, wound up to -14 mm on the sphere and froze there
+  // (errors beyond map.range_skip_m are skipped): 14 mm RMS instead of 0.5.
+  m.range_gain = std::min(1.0, c.map_control.range_gain * 10.0 / c.controller.rate_hz);
   return m;
 }
 
