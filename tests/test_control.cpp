@@ -366,6 +366,39 @@ TEST(MapController, FallBackAimsAtTheCyclesMeanDistanceAlongTheNormal) {
   EXPECT_LT((goal[1].beam_world - goal[0].beam_world).norm(), 1e-12);
 }
 
+// An arc that does not come back (return_to_start false) is driven back on every other pass: each
+// pass used to start at the arc's start, and the reference jumped there from the last one's end.
+TEST(Coverage, AnArcThatDoesNotReturnIsDrivenBackOnTheNextPass) {
+  ArcTrajectoryConfig a;
+  a.sweep_deg = 60.0;
+  a.speed_mps = 0.2;
+  a.return_to_start = false;
+  const ArcTrajectory arc(a, {-2.0, 0.0, 0.0});
+  EXPECT_FALSE(arc.endsAtStart());
+  CoverageConfig c;
+  c.passes = 3;
+  const CoveragePlan plan(c, arc);
+  const double T = arc.duration();
+  for (double edge : {T, 2.0 * T}) {
+    const TrajectoryPoint before = plan.at(edge - 1e-6), after = plan.at(edge + 1e-6);
+    EXPECT_NEAR(before.pose_world.x, after.pose_world.x, 1e-6) << edge;
+    EXPECT_NEAR(before.pose_world.y, after.pose_world.y, 1e-6) << edge;
+  }
+  // The second pass runs the first backwards, its velocity reversed; the third as the first.
+  const TrajectoryPoint out = plan.at(0.3 * T), back = plan.at(T + 0.7 * T);
+  EXPECT_NEAR(out.pose_world.x, back.pose_world.x, 1e-9);
+  EXPECT_NEAR(out.pose_world.y, back.pose_world.y, 1e-9);
+  EXPECT_NEAR(out.twist_body.omega, -back.twist_body.omega, 1e-9);
+  EXPECT_NEAR(plan.at(2.3 * T).pose_world.x, out.pose_world.x, 1e-12);
+  // A whole turn ends where it starts: every pass runs forwards.
+  a.sweep_deg = 360.0;
+  const ArcTrajectory circle(a, {-2.0, 0.0, 0.0});
+  EXPECT_TRUE(circle.endsAtStart());
+  const CoveragePlan round(c, circle);
+  EXPECT_NEAR(round.at(1.3 * circle.duration()).twist_body.omega,
+              round.at(0.3 * circle.duration()).twist_body.omega, 1e-12);
+}
+
 TEST(Coverage, PassesAtSeveralHeightsAndARaster) {
   ArcTrajectoryConfig a;
   a.sweep_deg = 30.0;

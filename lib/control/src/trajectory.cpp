@@ -72,6 +72,21 @@ TrajectoryPoint ArcTrajectory::at(double t) const {
   return p;
 }
 
+bool ArcTrajectory::endsAtStart() const {
+  if (config_.return_to_start) return true;
+  const double turns = std::abs(sweep_) / (2.0 * kPi);
+  return std::abs(turns - std::round(turns)) < 1e-9;
+}
+
+TrajectoryPoint CoveragePlan::at(double t) const {
+  // Each pass started at the arc's start: the reference jumped back 3.3 m from where the last
+  // pass ended, and the platform cut across at its full speed.
+  if (arc_.endsAtStart() || pass(t) % 2 == 0) return arc_.at(local(t));
+  TrajectoryPoint p = arc_.at(arc_.duration() - local(t));
+  p.twist_body = {-p.twist_body.vx, -p.twist_body.vy, -p.twist_body.omega};
+  return p;
+}
+
 CoveragePlan::CoveragePlan(const CoverageConfig& c, const ArcTrajectory& arc)
     : config_(c), arc_(arc) {
   if (c.passes < 1) throw std::invalid_argument("coverage.passes must be at least 1");

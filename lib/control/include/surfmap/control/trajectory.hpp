@@ -32,6 +32,8 @@ class ArcTrajectory {
   double radius() const { return radius_; }
   // Peak yaw rate about the centre (rad/s).
   double peakRate() const { return rate_max_; }
+  // Whether it ends where it started: it returns, or sweeps whole turns.
+  bool endsAtStart() const;
 
  private:
   // Angle swept and its rate at time s into one leg.
@@ -55,7 +57,9 @@ class CoveragePlan {
  public:
   // Throws std::invalid_argument for passes < 1, a negative amplitude or a non-positive period.
   CoveragePlan(const CoverageConfig& config, const ArcTrajectory& arc);
-  TrajectoryPoint at(double t) const { return arc_.at(local(t)); }
+  // An arc that ends elsewhere than it starts (return_to_start false, not whole turns) is driven
+  // back on every other pass, so that a pass starts where the last one ended.
+  TrajectoryPoint at(double t) const;
   // Offset of the beam height from the start height at time t (m).
   double zOffset(double t) const;
   int pass(double t) const;
