@@ -175,6 +175,31 @@ TEST(Session, TheSummarysShareWithinTheBandIsNotRoundedToAll) {
   EXPECT_EQ(within(0.0), "0");
 }
 
+// What was not measured is not printed as a value: a theta_s never fitted read "0.00 deg", and a
+// lag searched only to 5 cycles read "5.00" at 300 Hz, where the servo's 100 ms is 30 cycles.
+TEST(Session, TheSummarySaysWhatWasNotMeasured) {
+  const io::ScenarioConfig cfg;
+  session::Metrics m;
+  m.normals_fitted = 0;
+  m.yaw_lag_measured = false;
+  std::string s = session::summary(cfg, m);
+  EXPECT_NE(s.find("no line fit (theta_s never measured)"), std::string::npos) << s;
+  EXPECT_NE(s.find("yaw lag not measured (the target never turned)"), std::string::npos) << s;
+  m.normals_fitted = 10;
+  m.yaw_lag_measured = true;
+  m.yaw_lag_at_limit = true;
+  m.yaw_lag_cycles = 5.0;
+  s = session::summary(cfg, m);
+  EXPECT_NE(s.find("theta_s high-frequency 0.00 deg"), std::string::npos) << s;
+  EXPECT_NE(s.find("yaw lag at least 5.00 cycles of 10 Hz"), std::string::npos) << s;
+
+  const auto fast = session::simulate(
+      paperBarrel({"duration_s=12", "controller.rate_hz=300", "reconstruction.enabled=false"}));
+  EXPECT_GT(fast.metrics.yaw_lag_cycles, 20.0);  // ~0.14 s of 300 Hz cycles
+  EXPECT_FALSE(fast.metrics.yaw_lag_at_limit);
+  EXPECT_TRUE(fast.metrics.yaw_lag_measured);
+}
+
 TEST(Session, EveryRateRunsAsOftenAsItShould) {
   const auto cfg = paperBarrel({"duration_s=5"});
   const auto r = session::simulate(cfg);

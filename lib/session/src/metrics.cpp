@@ -114,9 +114,16 @@ Metrics SeriesCollector::finish(const io::ScenarioConfig& cfg, double sim_s, dou
     target.push_back(yaw_target_[i]);
     measured.push_back(yaw_meas_[i]);
   }
-  m.yaw_lag_cycles = estimateLag(target, measured, 5.0 / cycles_per_sample,
+  // Up to 0.5 s (5 cycles at the paper's 10 Hz): the servo's 100 ms is 30 cycles of a 300 Hz
+  // controller, which a search of 5 cycles reported as 5.00.
+  const double max_cycles = std::max(5.0, 0.5 * cfg.controller.rate_hz);
+  m.yaw_lag_cycles = estimateLag(target, measured, max_cycles / cycles_per_sample,
                                  static_cast<int>(std::lround(20.0 * cycles_per_sample))) *
                      cycles_per_sample;
+  m.yaw_lag_at_limit = m.yaw_lag_cycles >= max_cycles - 1e-9;
+  // A target that never turned (no line fit, a path at rest) has no lag to measure.
+  const auto [lo, hi] = std::minmax_element(target.begin(), target.end());
+  m.yaw_lag_measured = !target.empty() && *hi - *lo > 1e-3;
   const std::vector<double> w = finite(world_error_);
   const ErrorStats we = summarize(w);
   m.world_error_mean_m = we.mean;

@@ -13,14 +13,24 @@ namespace {
 
 // The figures the map and paper modes are compared on.
 nlohmann::ordered_json comparable(const Metrics& m) {
+  // A normal neither the map nor a line fit ever gave is null, not the 0 of a theta_s never moved.
+  const auto normal = [&](double map_value, double fit_value) {
+    return m.map_cycles_used > 0  ? nlohmann::ordered_json(map_value)
+           : m.normals_fitted > 0 ? nlohmann::ordered_json(fit_value)
+                                  : nlohmann::ordered_json(nullptr);
+  };
   return {{"standoff_rms_m", m.standoff_rms_m},
           {"standoff_max_abs_m", m.standoff_max_abs_m},
           {"standoff_lowfreq_peak_m", m.standoff_lowfreq_peak_m},
           {"orientation_rms_deg", m.orientation_rms_deg},
           {"normal_highfreq_std_deg",
-           m.map_cycles_used > 0 ? m.map_normal_highfreq_std_deg : m.theta_s_highfreq_std_deg},
-          {"normal_rms_error_deg",
-           m.map_cycles_used > 0 ? m.map_normal_rms_deg : m.normal_theta_s_rms_deg}};
+           normal(m.map_normal_highfreq_std_deg, m.theta_s_highfreq_std_deg)},
+          {"normal_rms_error_deg", normal(m.map_normal_rms_deg, m.normal_theta_s_rms_deg)}};
+}
+
+// A comparable's normal figure for the summary: "none" where no normal was measured.
+std::string degrees(const nlohmann::ordered_json& v) {
+  return v.is_number() ? fmt::format("{:.2f} deg", v.get<double>()) : std::string("none");
 }
 
 }  // namespace
@@ -52,6 +62,8 @@ std::string metricsJson(const io::ScenarioConfig& cfg, const Metrics& m,
                  {"fits", m.normals_fitted},
                  {"cycles", m.cycles}};
   j["yaw_lag_cycles"] = m.yaw_lag_cycles;
+  j["yaw_lag_at_limit"] = m.yaw_lag_at_limit;
+  j["yaw_lag_measured"] = m.yaw_lag_measured;
   j["world_points"] = {{"mean_error_m", m.world_error_mean_m},
                        {"rms_error_m", m.world_error_rms_m},
                        {"max_error_m", m.world_error_max_m},
@@ -107,11 +119,19 @@ std::string summary(const io::ScenarioConfig& cfg, const Metrics& m,
       "{:.1f} mm; {} % within +/-20 %\n",
       1e3 * m.standoff_rms_m, 1e3 * m.standoff_max_abs_m, 100 * m.standoff_max_abs_m / Dg,
       1e3 * m.standoff_lowfreq_peak_m, percentText(m.standoff_within_20pct));
-  s += fmt::format(
-      "  normal: theta_s high-frequency {:.2f} deg, theta_c {:.2f} deg; beam off the true normal "
-      "{:.1f} deg RMS; yaw lag {:.2f} cycles of {:.0f} Hz\n",
-      m.theta_s_highfreq_std_deg, m.theta_c_highfreq_std_deg, m.orientation_rms_deg,
-      m.yaw_lag_cycles, cfg.controller.rate_hz);
+  // What was not measured is not printed as a value: without a line fit theta_s never moved
+  // (M larger than the track, a spread never reached), and a lag at the search's end is a bound.
+  const std::string theta =
+      m.normals_fitted > 0 ? fmt::format("theta_s high-frequency {:.2f} deg, theta_c {:.2f} deg",
+                                         m.theta_s_highfreq_std_deg, m.theta_c_highfreq_std_deg)
+                           : std::string("no line fit (theta_s never measured)");
+  const std::string lag =
+      !m.yaw_lag_measured
+          ? std::string("not measured (the target never turned)")
+          : std::string(m.yaw_lag_at_limit ? "at least " : "") +
+                fmt::format("{:.2f} cycles of {:.0f} Hz", m.yaw_lag_cycles, cfg.controller.rate_hz);
+  s += fmt::format("  normal: {}; beam off the true normal {:.1f} deg RMS; yaw lag {}\n", theta,
+                   m.orientation_rms_deg, lag);
   s += fmt::format(
       "  world points off the mesh: mean {:.2f} mm, max {:.2f} mm; platform drift {:.1f} mm "
       "(max {:.1f} mm)\n",
@@ -141,10 +161,10 @@ std::string summary(const io::ScenarioConfig& cfg, const Metrics& m,
   if (paper) {
     const auto a = comparable(m), b = comparable(*paper);
     s += fmt::format(
-        "  {} vs paper: standoff RMS {:.2f} vs {:.2f} mm, normal high-frequency {:.2f} vs "
-        "{:.2f} deg, beam off the normal {:.1f} vs {:.1f} deg RMS\n",
+        "  {} vs paper: standoff RMS {:.2f} vs {:.2f} mm, normal high-frequency {} vs "
+        "{}, beam off the normal {:.1f} vs {:.1f} deg RMS\n",
         cfg.mode, 1e3 * a["standoff_rms_m"].get<double>(), 1e3 * b["standoff_rms_m"].get<double>(),
-        a["normal_highfreq_std_deg"].get<double>(), b["normal_highfreq_std_deg"].get<double>(),
+        degrees(a["normal_highfreq_std_deg"]), degrees(b["normal_highfreq_std_deg"]),
         a["orientation_rms_deg"].get<double>(), b["orientation_rms_deg"].get<double>());
   }
   s += fmt::format("  samples: {} valid, {} without a return\n", m.samples, m.dropouts);

@@ -26,7 +26,9 @@ struct Metrics {
   // theta_s and theta_c against the true normal in the true platform frame (10 Hz).
   double normal_theta_s_rms_deg = 0, normal_theta_c_rms_deg = 0;
   double theta_s_highfreq_std_deg = 0, theta_c_highfreq_std_deg = 0;  // 1 s high-pass
-  double yaw_lag_cycles = 0;  // measured theta_b behind theta_c + pi/2, in 10 Hz cycles
+  double yaw_lag_cycles = 0;      // measured theta_b behind theta_c + pi/2, in controller cycles
+  bool yaw_lag_at_limit = false;  // the lag is at least the 0.5 s searched: a bound, not a value
+  bool yaw_lag_measured = true;   // false: the target never turned (by 1 mrad), no lag to measure
   // World points (x_s, y_s, z) against the mesh.
   double world_error_mean_m = 0, world_error_rms_m = 0, world_error_max_m = 0;
   double world_error_lowfreq_rms_m = 0, world_error_highfreq_std_m = 0;
