@@ -190,6 +190,22 @@ TEST(SurfaceMapPlane, ASpotScannedOverAndOverStillHasItsNormals) {
   EXPECT_LT(worst_deg, 1.0);
 }
 
+// The local query takes at most 20000 neighbours: a spot scanned for long made every point there
+// one, and the 10 Hz query grew with the time (parked 4000 s: 40 s of simulation, now 5 s). Capped,
+// it still answers with the plane.
+TEST(SurfaceMapPlane, TheLocalQueryOfASpotScannedForLongIsCapped) {
+  std::mt19937 rng(5);
+  std::vector<MapSample> samples;
+  for (int k = 0; k < 400; ++k)  // 400 x 121 points, 30000 of them within the radius
+    for (const MapSample& s : scanPlane(0.0, 0.1, true, rng, 0.01)) samples.push_back(s);
+  SurfaceMap map(SurfaceMapConfig{});
+  insertAll(map, samples);
+  const LocalSurface l = map.query(Eigen::Vector3d::Zero(), Eigen::Vector3d(0.0, 0.0, 0.1));
+  EXPECT_EQ(l.support, 20000);
+  ASSERT_TRUE(l.valid);
+  EXPECT_LT(angleDeg(l.normal_world, Eigen::Vector3d::UnitZ()), 1.0);
+}
+
 // ---- (b) cylinder ----
 
 TEST(SurfaceMapCylinder, NormalsWithinOneDegreeOfRadial) {

@@ -177,7 +177,13 @@ LocalSurface SurfaceMap::query(const Eigen::Vector3d& p_world,
   if (m.cloud->empty() || !p_world.allFinite() || !view_origin_world.allFinite()) return out;
   pcl::Indices neighbours;
   std::vector<float> sqr_distances;
-  m.index.radiusSearch(toPcl(p_world), m.config.normal_radius_m, neighbours, sqr_distances);
+  // At most kMaxQueryNeighbours: a robot scanning one spot for long makes every point there a
+  // neighbour, and the 10 Hz query grew with the points (parked 4000 s: 40 s of simulation, the
+  // allowed 36000 s about an hour). The committed sessions' largest neighbourhood is 1278 points
+  // (barrel_band), far below the cap, and unchanged by it.
+  constexpr unsigned kMaxQueryNeighbours = 20000;
+  m.index.radiusSearch(toPcl(p_world), m.config.normal_radius_m, neighbours, sqr_distances,
+                       kMaxQueryNeighbours);
   // A NaN bound, like the default -inf, keeps every neighbour.
   if (newer_than_s > -std::numeric_limits<double>::infinity())
     neighbours.erase(std::remove_if(neighbours.begin(), neighbours.end(),
