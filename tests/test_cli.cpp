@@ -669,6 +669,9 @@ TEST(Cli, ObjectOutOfReachAndSurfaceNeverSeen) {
   // A robot working beyond the map's octree (+-65.5 m at 2 mm) would have every sample refused.
   expectRunError("--set 'object.position_m=[100, 0, 0]' --set robot.start.x_m=98.096",
                  "beyond the map's +-65.54 m");
+  // The beam's own range reaching out is named as such, not as a mesh in millimetres.
+  expectRunError("--set sensor.max_range_m=1000",
+                 "(sensor.max_range_m = 1000 m reaches that far: lower it, or coarsen");
   // Coarser voxels reach farther, but not past the 10 km a map's cloud may be reloaded from.
   expectRunError(
       "--set map.resolution_m=0.5 --set 'object.position_m=[12000, 0, 0]' "

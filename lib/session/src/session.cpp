@@ -257,9 +257,15 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
       std::ostringstream m;
       m.precision(4);
       m << "the robot works up to " << farthest << " m from the world origin, beyond the map's +-"
-        << extent << " m at map.resolution_m = " << cfg.map.resolution_m
-        << " (a mesh in millimetres? --set object.scale=0.001; or move the object nearer the "
-           "origin with object.position_m)";
+        << extent << " m at map.resolution_m = " << cfg.map.resolution_m;
+      // The beam's own range may be what reaches out (sensor.max_range_m = 1000 was told to try
+      // a mesh in millimetres).
+      if (cfg.sensor.max_range_m > 0.5 * farthest)
+        m << " (sensor.max_range_m = " << cfg.sensor.max_range_m
+          << " m reaches that far: lower it, or coarsen map.resolution_m)";
+      else
+        m << " (a mesh in millimetres? --set object.scale=0.001; or move the object nearer the "
+             "origin with object.position_m)";
       throw std::runtime_error(m.str());
     }
   }
