@@ -116,6 +116,15 @@ class SurfaceMapFiles : public ::testing::Test {
   }
   void TearDown() override { fs::remove_all(dir_); }
   std::string path(const std::string& name) const { return (dir_ / name).string(); }
+  // Why loading the file `name` (points only) fails, or "loaded".
+  std::string loadError(const std::string& name) const {
+    try {
+      SurfaceMap::load(path(name), "", SurfaceMapConfig{});
+    } catch (const std::runtime_error& e) {
+      return e.what();
+    }
+    return "loaded";
+  }
   fs::path dir_;
 };
 
@@ -699,24 +708,14 @@ TEST_F(SurfaceMapFiles, DoubleFieldsAreReadAndOtherTypesRefused) {
             "ply\nformat ascii 1.0\nelement vertex 1\nproperty double x\nproperty double "
             "y\nproperty double z\nproperty float origin_x\nproperty float origin_y\n"
             "property float origin_z\nend_header\n1e300 0 0 0 0 0\n");
-  try {
-    SurfaceMap::load(path("huge.ply"), "", SurfaceMapConfig{});
-    ADD_FAILURE() << "a point at 1e300 loaded";
-  } catch (const std::runtime_error& e) {
-    EXPECT_NE(std::string(e.what()).find("point 0 or its origin is not finite"), std::string::npos)
-        << e.what();
-  }
+  EXPECT_NE(loadError("huge.ply").find("point 0 or its origin is not finite"), std::string::npos)
+      << loadError("huge.ply");
   writeText(path("int.pcd"),
             "VERSION 0.7\nFIELDS x y z origin_x origin_y origin_z\nSIZE 4 4 4 4 4 4\n"
             "TYPE I F F F F F\nCOUNT 1 1 1 1 1 1\nWIDTH 1\nHEIGHT 1\nPOINTS 1\nDATA ascii\n"
             "1 2 3 0 0 0\n");
-  try {
-    SurfaceMap::load(path("int.pcd"), "", SurfaceMapConfig{});
-    ADD_FAILURE() << "an integer x loaded";
-  } catch (const std::runtime_error& e) {
-    EXPECT_NE(std::string(e.what()).find("field 'x' is not a float or a double"), std::string::npos)
-        << e.what();
-  }
+  EXPECT_NE(loadError("int.pcd").find("field 'x' is not a float or a double"), std::string::npos)
+      << loadError("int.pcd");
 }
 
 TEST_F(SurfaceMapFiles, AHeaderDeclaringMorePointsThanTheFileHoldsIsRefused) {
@@ -751,16 +750,10 @@ TEST_F(SurfaceMapFiles, AHeaderDeclaringMorePointsThanTheFileHoldsIsRefused) {
             "float origin_z\nend_header\n" +
                 rows);
   for (const auto& [name, line] :
-       {std::pair{"neg.pcd", "'POINTS -3'"}, std::pair{"neg.ply", "'element vertex -5'"}}) {
-    try {
-      SurfaceMap::load(path(name), "", SurfaceMapConfig{});
-      ADD_FAILURE() << name << " loaded";
-    } catch (const std::runtime_error& e) {
-      EXPECT_NE(std::string(e.what()).find(std::string(line) + " gives no count of 0 or more"),
-                std::string::npos)
-          << e.what();
-    }
-  }
+       {std::pair{"neg.pcd", "'POINTS -3'"}, std::pair{"neg.ply", "'element vertex -5'"}})
+    EXPECT_NE(loadError(name).find(std::string(line) + " gives no count of 0 or more"),
+              std::string::npos)
+        << loadError(name);
   // The same rows with their true count load, as text and as the binary files a map writes.
   const std::string two = "VERSION 0.7\n" + fields + "WIDTH 2\nHEIGHT 1\nPOINTS 2\nDATA ascii\n";
   writeText(path("two.pcd"), two + rows);

@@ -161,6 +161,11 @@ std::string pointFileProblem(const std::string& path, const std::string& ext) {
   double needed = 0.0, declared = 0.0;
   std::string line;
   bool text = false;  // the data are text
+  // A negative or fractional count: PCL allocated for it as for a huge one (std::bad_alloc).
+  const auto badCount = [](const std::string& header_line) {
+    return "its header's '" + header_line.substr(0, header_line.find_last_not_of("\r ") + 1) +
+           "' gives no count of 0 or more: the header is corrupt";
+  };
   if (ext == ".ply") {
     bool ascii = false, ended = false;
     double count = 0.0, per_item = 0.0;
@@ -175,10 +180,8 @@ std::string pointFileProblem(const std::string& path, const std::string& ext) {
         ascii = a == "ascii";
       } else if (word == "element") {
         close();
-        // PCL allocated for a negative count as for a huge one (std::bad_alloc).
         if (!(words >> a >> count) || !(count >= 0.0) || count != std::floor(count))
-          return "its header's '" + line.substr(0, line.find_last_not_of("\r ") + 1) +
-                 "' gives no count of 0 or more: the header is corrupt";
+          return badCount(line);
         per_item = 0.0;
         if (a == "vertex") declared = count;
       } else if (word == "property") {
@@ -206,8 +209,7 @@ std::string pointFileProblem(const std::string& path, const std::string& ext) {
         for (int v = 0; words >> v;) (word == "SIZE" ? sizes : counts).push_back(v);
       else if (word == "POINTS") {
         if (!(words >> declared) || !(declared >= 0.0) || declared != std::floor(declared))
-          return "its header's '" + line.substr(0, line.find_last_not_of("\r ") + 1) +
-                 "' gives no count of 0 or more: the header is corrupt";
+          return badCount(line);
       } else if (word == "DATA") {
         words >> word;
         if (word == "binary_compressed") return "";
