@@ -53,6 +53,7 @@ void runReplay(const ReplayOptions& o) {
                                                           "map.max_z_shift_m",
                                                           "map.search_after_s",
                                                           "map.search_depth_m",
+                                                          "map.search_sweep_m",
                                                           "map.max_age_s",
                                                           "map.range_gain"};
     const bool used = (key.rfind("map.", 0) == 0 && key.rfind("map.initial_", 0) != 0 &&

@@ -1,6 +1,7 @@
 // The clock, the platform trajectory and tracking, and the paper controller's cycle.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 
@@ -191,6 +192,59 @@ TEST(MapController, BoundsTheTurnAndSlidesTowardsTheHeight) {
   // A vertical face: the aim rises by the bounded 2 cm, not the asked 10 cm.
   EXPECT_NEAR(g.hand_world.z(), 0.52, 1e-9);
   EXPECT_THROW(MapController(MapControllerConfig{0.0}), std::invalid_argument);
+}
+
+// A search that finds nothing for search_sweep_after_s sweeps: the aim circles the search's point
+// across the beam, a turn per period, widening by the pitch a turn up to the radius, and starts
+// again from the middle. Without a sweep (radius 0) the beam stays on the point.
+TEST(MapController, ALongSearchSpiralsAboutItsPoint) {
+  MapControllerConfig c;
+  c.search_depth_m = 0.03;
+  c.search_sweep_after_s = 1.0;
+  c.search_sweep_period_s = 2.0;
+  c.search_sweep_pitch_m = 0.01;
+  c.search_sweep_radius_m = 0.05;
+  c.cycle_s = 0.1;
+  MapControllerConfig still = c;
+  still.search_sweep_radius_m = 0.0;
+  MapController ctl(c), held(still);
+  const Eigen::Vector3d behind(1.03, 0.0, 0.5);
+  const Eigen::Vector3d hand(0.8, 0.0, 0.5);
+  for (MapController* m : {&ctl, &held}) {
+    m->reset({1.0, 0.0, 0.0});
+    m->update(faceAt(Eigen::Vector3d(-1.0, 0.0, 0.0)), 0.5);
+  }
+  // Where the beam crosses the plane through the search's point across it.
+  auto offset = [&](const Eigen::Vector3d& beam) -> Eigen::Vector3d {
+    const Eigen::Vector3d to = behind - hand;
+    const Eigen::Vector3d at = hand + (to.squaredNorm() / beam.dot(to)) * beam;
+    return at - behind;
+  };
+  double largest = 0.0, one_turn = 0.0, four_turns = 0.0, after_restart = 0.0;
+  for (int k = 0; k <= 120; ++k) {
+    const double r = offset(ctl.search(hand).beam_world).norm();
+    const double still_r = offset(held.search(hand).beam_world).norm();
+    EXPECT_NEAR(still_r, 0.0, 1e-12) << k;
+    if (k <= 10) {
+      EXPECT_NEAR(r, 0.0, 1e-12) << k;  // the first second: the point itself
+    }
+    largest = std::max(largest, r);
+    if (k == 30) one_turn = r;        // 2 s of sweep
+    if (k == 90) four_turns = r;      // 8 s
+    if (k == 111) after_restart = r;  // 10.1 s: out at the radius after five, then 0.05 of a turn
+  }
+  EXPECT_NEAR(one_turn, 0.01, 1e-9);
+  EXPECT_NEAR(four_turns, 0.04, 1e-9);
+  EXPECT_NEAR(after_restart, 0.0005, 1e-9);
+  EXPECT_LE(largest, 0.05 + 1e-9);
+  EXPECT_GT(largest, 0.049);
+  EXPECT_THROW(
+      [] {
+        MapControllerConfig bad;
+        bad.search_sweep_radius_m = -0.01;
+        MapController{bad};
+      }(),
+      std::invalid_argument);
 }
 
 // The search for a lost surface aims from the hand at the point search_depth_m behind the last hit,

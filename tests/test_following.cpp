@@ -309,6 +309,23 @@ TEST(Following, BoxEdgesAreFoundAgainByTheMapsSearch) {
   EXPECT_LT(map.standoff_rms_m, 0.02);  // seeds 1-6: 10.6-16.9 mm
 }
 
+// A small object: the sphere scaled to 3 cm radius on a stand. Circling it turns the platform's
+// frame rigidly about it, so a beam the odometry's drift has moved off it stays off while the
+// search aims at the same point; the search's sweep crosses it. Measured (seed 3): 10262 of 11494
+// samples valid, the search 81 cycles; without the sweep 5155 and 594 (a search of 44 s). Seeds
+// 1-3 of this sphere and of one of 1.5 cm radius: 57091 samples kept against 48432 without.
+TEST(Following, ASmallObjectLostIsFoundAgainByTheSweep) {
+  const std::vector<std::string> small = {"object.scale=0.1", "object.position_m=[0, 0, 0.35]",
+                                          "seed=3"};
+  std::vector<std::string> still = small;
+  still.push_back("map.search_sweep_m=0");
+  const auto& swept = run("sphere", true, "map", small);
+  const auto& held = run("sphere", true, "map", still);
+  EXPECT_GE(returnShare(swept), 0.8);
+  EXPECT_LT(returnShare(held), 0.6);
+  EXPECT_LT(swept.map_search_cycles, held.map_search_cycles / 3);
+}
+
 // The concave wall by --mesh: its outer (convex) face, followed about its axis.
 TEST(Following, ConcaveWallByMeshKeepsItsDistance) {
   const auto& map = run("concave_wall", true, "map");

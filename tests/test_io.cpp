@@ -144,6 +144,8 @@ TEST(Scenario, ValuesOutOfRangeNameTheirKey) {
       {"map.register_gain=1.5", "map.register_gain"},
       {"map.search_after_s=0", "map.search_after_s"},
       {"map.search_depth_m=-0.01", "map.search_depth_m"},
+      {"map.search_sweep_m=-0.01", "map.search_sweep_m"},
+      {"map.search_sweep_m=2", "map.search_sweep_m"},
       {"map.max_age_s=-1", "map.max_age_s"},
       {"object.scale=1e300", "object.scale"},
       {"evaluation.thresholds_mm=[2, 1, 2]", "evaluation.thresholds_mm"},

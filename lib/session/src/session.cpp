@@ -163,6 +163,7 @@ control::MapControllerConfig mapControllerConfig(const io::ScenarioConfig& c) {
   // 30 times as fast as the arm could answer, wound up to -14 mm on the sphere and froze there
   // (errors beyond map.range_skip_m are skipped): 14 mm RMS instead of 0.5.
   m.range_gain = std::min(1.0, c.map_control.range_gain * 10.0 / c.controller.rate_hz);
+  m.cycle_s = 1.0 / c.controller.rate_hz;
   return m;
 }
 

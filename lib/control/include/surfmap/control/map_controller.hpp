@@ -19,6 +19,17 @@ struct MapControllerConfig {
   // point search_depth_m behind the last hit, along its normal.
   double search_after_s = 0.5;
   double search_depth_m = 0.03;
+  // A search that has found nothing after search_sweep_after_s sweeps: the beam's aim circles the
+  // search's point on a spiral across the beam, one turn per search_sweep_period_s, widening by
+  // search_sweep_pitch_m a turn up to search_sweep_radius_m, then starting again from the middle.
+  // The platform's motion sweeps the beam onto a face beyond an edge, but circling a small object
+  // turns the platform's frame rigidly about it, and a beam that odometry's drift has moved off
+  // the object then stays off it. Only the radius is a scenario key; 0 turns the sweep off.
+  double search_sweep_after_s = 1.0;
+  double search_sweep_radius_m = 0.05;
+  double search_sweep_period_s = 2.0;
+  double search_sweep_pitch_m = 0.01;
+  double cycle_s = 0.1;  // the controller's cycle, which search() counts in
   // The map's answer is fitted to the points measured in the last max_age_s only (0: all). Each
   // point sits off the surface by the odometry's drift since it was measured, so neighbours from
   // a pass long ago tilt the plane: passes 3 mm apart whose drift differs by 1 mm tilt it 18 deg.
@@ -87,8 +98,9 @@ class MapController {
   // normal. Whatever lies beyond the hit, the surface there is between that point and the sensor,
   // so as the platform carries the hand on (the session holds it in the arm's frame) the beam
   // sweeps onto the continuation, or, at a wall's end, stays aimed at it for the way back. The
-  // filters and the track restart from this beam when returns resume. Call only after update() or
-  // fallBack().
+  // filters and the track restart from this beam when returns resume. After search_sweep_after_s
+  // without a return the aim spirals about that point (search_sweep_radius_m). Call only after
+  // update() or fallBack().
   MapGoal search(const Eigen::Vector3d& hand_world);
   // The cycle's mean measured D - D_g, before update() or fallBack() of a cycle with returns: the
   // trim (see range_gain) that their goal applies; an error beyond range_skip_m is left out.
@@ -115,6 +127,7 @@ class MapController {
   int track_count_ = 0;
   Eigen::Matrix3d chords_ = Eigen::Matrix3d::Zero();  // decayed sum of unit chord outer products
   bool searching_ = false;
+  int search_cycles_ = 0;                   // cycles since the search started
   double range_trim_m_ = 0.0;               // subtracted from D_g + L in the goal
   Eigen::Vector3d search_target_{0, 0, 0};  // what search() aims at, fixed when it starts
 };
