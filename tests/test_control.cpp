@@ -203,10 +203,10 @@ TEST(MapController, ALongSearchSpiralsAboutItsPoint) {
   c.search_sweep_after_s = 1.0;
   c.search_sweep_period_s = 2.0;
   c.search_sweep_pitch_m = 0.01;
-  c.search_sweep_radius_m = 0.05;
+  c.search_sweep_m = 0.05;
   c.cycle_s = 0.1;
   MapControllerConfig still = c;
-  still.search_sweep_radius_m = 0.0;
+  still.search_sweep_m = 0.0;
   MapController ctl(c), held(still);
   const Eigen::Vector3d behind(1.03, 0.0, 0.5);
   const Eigen::Vector3d hand(0.8, 0.0, 0.5);
@@ -241,7 +241,7 @@ TEST(MapController, ALongSearchSpiralsAboutItsPoint) {
   EXPECT_THROW(
       [] {
         MapControllerConfig bad;
-        bad.search_sweep_radius_m = -0.01;
+        bad.search_sweep_m = -0.01;
         MapController{bad};
       }(),
       std::invalid_argument);

@@ -32,8 +32,8 @@ MapController::MapController(const MapControllerConfig& c) : config_(c) {
   if (!(c.max_z_shift_m >= 0.0)) bad("max_z_shift_m", c.max_z_shift_m, "must not be negative");
   if (!(c.search_after_s > 0.0)) bad("search_after_s", c.search_after_s, "must be positive");
   if (!(c.search_depth_m > 0.0)) bad("search_depth_m", c.search_depth_m, "must be positive");
-  if (!(c.search_sweep_radius_m >= 0.0))
-    bad("search_sweep_radius_m", c.search_sweep_radius_m, "must not be negative (0: no sweep)");
+  if (!(c.search_sweep_m >= 0.0))
+    bad("search_sweep_m", c.search_sweep_m, "must not be negative (0: no sweep)");
   if (!(c.search_sweep_after_s >= 0.0 && c.search_sweep_period_s > 0.0 &&
         c.search_sweep_pitch_m > 0.0 && c.cycle_s > 0.0))
     bad("search_sweep_period_s", c.search_sweep_period_s,
@@ -167,12 +167,12 @@ MapGoal MapController::search(const Eigen::Vector3d& hand) {
   }
   Eigen::Vector3d to = search_target_ - hand;
   const double swept_s = search_cycles_++ * config_.cycle_s - config_.search_sweep_after_s;
-  if (config_.search_sweep_radius_m > 0.0 && swept_s > 0.0 && to.norm() > 1e-9) {
+  if (config_.search_sweep_m > 0.0 && swept_s > 0.0 && to.norm() > 1e-9) {
     // An Archimedean spiral across the beam: its turns lie search_sweep_pitch_m apart, so an
     // object wider than that is crossed wherever it lies within the radius. Restarted from the
     // middle once it is out at the radius (a drift that grows brings the object back inside).
     const double turns = swept_s / config_.search_sweep_period_s;
-    const double turns_out = config_.search_sweep_radius_m / config_.search_sweep_pitch_m;
+    const double turns_out = config_.search_sweep_m / config_.search_sweep_pitch_m;
     const double t = std::fmod(turns, turns_out);
     const double radius = t * config_.search_sweep_pitch_m;
     const double phase = 2.0 * M_PI * t;

@@ -233,7 +233,7 @@ std::vector<Field> fields(ScenarioConfig& c) {
       num("map.max_z_shift_m", c.map_control.max_z_shift_m),
       num("map.search_after_s", c.map_control.search_after_s),
       num("map.search_depth_m", c.map_control.search_depth_m),
-      num("map.search_sweep_m", c.map_control.search_sweep_radius_m),
+      num("map.search_sweep_m", c.map_control.search_sweep_m),
       num("map.max_age_s", c.map_control.max_age_s),
       num("map.range_gain", c.map_control.range_gain),
       text("map.initial_points", c.map_initial_points),
@@ -579,8 +579,8 @@ void validate(const ScenarioConfig& c) {
   atMost("map.search_after_s", c.map_control.search_after_s, kLongest_s, "s");
   positive("map.search_depth_m", c.map_control.search_depth_m);
   atMost("map.search_depth_m", c.map_control.search_depth_m, 10.0, "m");
-  nonNegative("map.search_sweep_m", c.map_control.search_sweep_radius_m);
-  atMost("map.search_sweep_m", c.map_control.search_sweep_radius_m, 1.0, "m");
+  nonNegative("map.search_sweep_m", c.map_control.search_sweep_m);
+  atMost("map.search_sweep_m", c.map_control.search_sweep_m, 1.0, "m");
   nonNegative("map.max_age_s", c.map_control.max_age_s);
   atMost("map.max_age_s", c.map_control.max_age_s, kLongest_s, "s (0 takes every point)");
   if (!(c.map_control.range_gain >= 0.0 && c.map_control.range_gain <= 1.0))

@@ -21,12 +21,12 @@ struct MapControllerConfig {
   double search_depth_m = 0.03;
   // A search that has found nothing after search_sweep_after_s sweeps: the beam's aim circles the
   // search's point on a spiral across the beam, one turn per search_sweep_period_s, widening by
-  // search_sweep_pitch_m a turn up to search_sweep_radius_m, then starting again from the middle.
+  // search_sweep_pitch_m a turn up to search_sweep_m, then starting again from the middle.
   // The platform's motion sweeps the beam onto a face beyond an edge, but circling a small object
   // turns the platform's frame rigidly about it, and a beam that odometry's drift has moved off
   // the object then stays off it. Only the radius is a scenario key; 0 turns the sweep off.
   double search_sweep_after_s = 1.0;
-  double search_sweep_radius_m = 0.05;
+  double search_sweep_m = 0.05;
   double search_sweep_period_s = 2.0;
   double search_sweep_pitch_m = 0.01;
   double cycle_s = 0.1;  // the controller's cycle, which search() counts in
@@ -99,7 +99,7 @@ class MapController {
   // so as the platform carries the hand on (the session holds it in the arm's frame) the beam
   // sweeps onto the continuation, or, at a wall's end, stays aimed at it for the way back. The
   // filters and the track restart from this beam when returns resume. After search_sweep_after_s
-  // without a return the aim spirals about that point (search_sweep_radius_m). Call only after
+  // without a return the aim spirals about that point (search_sweep_m). Call only after
   // update() or fallBack().
   MapGoal search(const Eigen::Vector3d& hand_world);
   // The cycle's mean measured D - D_g, before update() or fallBack() of a cycle with returns: the
