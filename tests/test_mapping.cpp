@@ -215,6 +215,41 @@ TEST(SurfaceMapPlane, TheLocalQueryOfASpotScannedForLongIsCapped) {
   EXPECT_LT(angleDeg(l.normal_world, Eigen::Vector3d::UnitZ()), 1.0);
 }
 
+// The cap must not hide a long-parked spot's recent points: the octree's first 20000 of its 60000
+// neighbours could all be old ones. A query for recent points only (the live controller's) finds
+// them among the map's last points. The old scans here lie on a plane tilted by 20 deg (drift);
+// the recent scan is level.
+TEST(SurfaceMapPlane, TheCappedQueryStillFindsTheRecentPoints) {
+  std::mt19937 rng(6);
+  const Eigen::AngleAxisd tilt(20.0 * M_PI / 180.0, Eigen::Vector3d::UnitX());
+  std::vector<MapSample> samples;
+  for (int k = 0; k < 800; ++k)  // 800 x 121 points tilted, ~60000 within the radius
+    for (MapSample s : scanPlane(0.0, 0.1, true, rng, 0.01)) {
+      s.point_world = tilt * s.point_world;
+      s.origin_world = tilt * s.origin_world;
+      s.t_s = 0.01 * k;
+      samples.push_back(s);
+    }
+  for (MapSample s : scanPlane(0.0, 0.1, true, rng, 0.01)) {  // then one level scan
+    s.t_s = 100.0;
+    samples.push_back(s);
+  }
+  SurfaceMap map(SurfaceMapConfig{});
+  insertAll(map, samples);
+  const Eigen::Vector3d origin(0.0, 0.0, 0.1);
+  const LocalSurface all = map.query(Eigen::Vector3d::Zero(), origin);
+  EXPECT_EQ(all.support, 20000);
+  const LocalSurface recent = map.query(Eigen::Vector3d::Zero(), origin, 50.0);
+  // Every point of the level scan within the radius (about 81 of its 121), as stored (in float).
+  int within = 0;
+  for (const MapSample& s : samples)
+    if (s.t_s >= 50.0 && s.point_world.cast<float>().squaredNorm() <= 0.01f * 0.01f) ++within;
+  EXPECT_GT(within, 60);
+  EXPECT_EQ(recent.support, within);
+  ASSERT_TRUE(recent.valid);
+  EXPECT_LT(angleDeg(recent.normal_world, Eigen::Vector3d::UnitZ()), 1.0);
+}
+
 // ---- (b) cylinder ----
 
 TEST(SurfaceMapCylinder, NormalsWithinOneDegreeOfRadial) {

@@ -70,6 +70,7 @@ void SurfaceMap::Impl::addPoint(const pcl::PointXYZ& p, const Eigen::Vector3f& o
                                 const pcl::Normal& normal, double t_s) {
   index.addPointToCloud(p, cloud);
   origins.push_back(origin);
+  if (!times.empty() && !(t_s >= times.back())) times_ordered = false;
   times.push_back(t_s);
   const bool known = !std::isnan(normal.normal_x) || !std::isnan(normal.normal_y) ||
                      !std::isnan(normal.normal_z) || !std::isnan(normal.curvature);
@@ -182,15 +183,30 @@ LocalSurface SurfaceMap::query(const Eigen::Vector3d& p_world,
   // allowed 36000 s about an hour). The committed sessions' largest neighbourhood is 1278 points
   // (barrel_band), far below the cap, and unchanged by it.
   constexpr unsigned kMaxQueryNeighbours = 20000;
-  m.index.radiusSearch(toPcl(p_world), m.config.normal_radius_m, neighbours, sqr_distances,
-                       kMaxQueryNeighbours);
+  const std::size_t found = static_cast<std::size_t>(m.index.radiusSearch(
+      toPcl(p_world), m.config.normal_radius_m, neighbours, sqr_distances, kMaxQueryNeighbours));
   // A NaN bound, like the default -inf, keeps every neighbour.
-  if (newer_than_s > -std::numeric_limits<double>::infinity())
-    neighbours.erase(std::remove_if(neighbours.begin(), neighbours.end(),
-                                    [&](pcl::index_t i) {
-                                      return m.times[static_cast<std::size_t>(i)] < newer_than_s;
-                                    }),
-                     neighbours.end());
+  if (newer_than_s > -std::numeric_limits<double>::infinity()) {
+    if (found >= kMaxQueryNeighbours && m.times_ordered) {
+      // The cap cut the neighbourhood short, perhaps before its recent points: the points
+      // measured since newer_than_s are the cloud's last ones, so they are looked at directly,
+      // newest first, up to the same cap (a long-parked robot's own recent scans are a few
+      // hundred points; the octree's 20000 could all have been old ones).
+      neighbours.clear();
+      const Eigen::Vector3f q = p_world.cast<float>();
+      const auto r2 = static_cast<float>(m.config.normal_radius_m * m.config.normal_radius_m);
+      for (std::size_t i = m.cloud->size();
+           i-- > 0 && m.times[i] >= newer_than_s && neighbours.size() < kMaxQueryNeighbours;)
+        if (((*m.cloud)[i].getVector3fMap() - q).squaredNorm() <= r2)
+          neighbours.push_back(static_cast<pcl::index_t>(i));
+    } else {
+      neighbours.erase(std::remove_if(neighbours.begin(), neighbours.end(),
+                                      [&](pcl::index_t i) {
+                                        return m.times[static_cast<std::size_t>(i)] < newer_than_s;
+                                      }),
+                       neighbours.end());
+    }
+  }
   out.support = static_cast<int>(neighbours.size());
   if (out.support < m.config.min_support) return out;
   double width_m = 0.0, thickness_m = 0.0;

@@ -33,6 +33,9 @@ struct SurfaceMap::Impl {
   // When cloud point i was measured (MapSample::t_s); a loaded map's points have -inf, older than
   // anything this session measures. Only query()'s newer_than_s reads it.
   std::vector<double> times;
+  // Whether `times` never decreases (every point inserted no earlier than the one before, as a
+  // session inserts them): the points measured after a time are then the cloud's last ones.
+  bool times_ordered = true;
   // The first normals->size() points' normals; every later point has none (NaN) until
   // estimateNormals(). Inserting a point stores no NaN normal for it: 32 bytes a point that a live
   // session never reads, and a ninth of a revisited map's insert time in their writing.

@@ -112,7 +112,8 @@ class SurfaceMap {
   // newer_than_s, its normal turned toward view_origin_world; support counts those points. A
   // loaded map's points (load()) are older than any bound. A platform's odometry drifts, so a
   // point measured long ago sits off the surface by the drift since then: the live controller
-  // asks for recent points only (the scenario key map.max_age_s).
+  // asks for recent points only (the scenario key map.max_age_s). At most 20000 neighbours are
+  // fitted; where a spot holds more, a bounded query takes the newest of them.
   LocalSurface query(const Eigen::Vector3d& p_world, const Eigen::Vector3d& view_origin_world,
                      double newer_than_s = -std::numeric_limits<double>::infinity()) const;
   // Whether the points are a surface somewhere rather than only curves (one scan line, whose
