@@ -588,16 +588,23 @@ TEST(Replay, PointsComeFromOriginBeamAndDistance) {
   // Rows out of time order, and a pass that is not a whole number, are not one session's log.
   std::vector<std::string> with_pass = session::replayColumns();
   with_pass.push_back("pass");
-  io::CsvTable back(with_pass), half(with_pass), none(with_pass), endless(with_pass);
+  io::CsvTable back(with_pass), half(with_pass), none(with_pass), endless(with_pass),
+      far(with_pass), blank(with_pass);
   back.addRow({0.1, 0.1, 0.0, 0.0, 0.5, 1.0, 0.0, 0.0, 0.0});
   back.addRow({0.0, 0.1, 0.0, 0.0, 0.5, 1.0, 0.0, 0.0, 0.0});
   half.addRow({0.0, 0.1, 0.0, 0.0, 0.5, 1.0, 0.0, 0.0, 1.5});
   // A robot's "no return" as -1, and a time that is not one, are named as what they are.
   none.addRow({0.0, -1.0, 0.0, 0.0, 0.5, 1.0, 0.0, 0.0, 0.0});
   endless.addRow({std::numeric_limits<double>::infinity(), 0.1, 0.0, 0.0, 0.5, 1.0, 0.0, 0.0, 0.0});
+  far.addRow({0.0, 0.1, 0.0, 0.0, 0.5, 1.0, 0.0, 0.0, std::numeric_limits<double>::infinity()});
+  // An empty pass cell is pass 0, as a log without the column.
+  blank.addRow({0.0, 0.1, 0.0, 0.0, 0.5, 1.0, 0.0, 0.0, nan});
+  blank.addRow({0.01, 0.1, 0.0, 0.001, 0.5, 1.0, 0.0, 0.0, 2.0});
+  EXPECT_EQ(session::replayLog(blank, "log.csv", cfg, nullptr).metrics.passes, 2);
   for (const auto& [table, why] :
        {std::pair{&back, "row 2: t_s goes back in time"},
         {&half, "row 1: pass must be a whole"},
+        {&far, "row 1: pass must be a whole"},
         {&none, "holds no range sample (every D_m is nan, zero or negative"},
         {&endless, "row 1: t_s is infinite"}}) {
     try {

@@ -94,7 +94,8 @@ ReplayResult replayLog(const io::CsvTable& log, const std::string& log_name,
       throw std::runtime_error("'" + log_name + "' row " + std::to_string(i + 1) +
                                ": beam_x/y/z is not a unit vector");
     const double pass_value = pass_col >= 0 ? row[static_cast<size_t>(pass_col)] : 0.0;
-    if (std::isfinite(pass_value) &&
+    // An empty cell (nan) is pass 0, as a log without the column.
+    if (!std::isnan(pass_value) &&
         (pass_value < 0.0 || pass_value > 1e6 || pass_value != std::floor(pass_value)))
       throw std::runtime_error("'" + log_name + "' row " + std::to_string(i + 1) +
                                ": pass must be a whole number in [0, 1e6]");
