@@ -380,10 +380,13 @@ void addEvaluateCommand(CLI::App& app) {
   cmd->add_option("--density", opt->density_per_m2, "Surface samples per m² on each mesh")
       ->capture_default_str()
       ->check(positiveNumber());
-  cmd->add_option("--thresholds", opt->thresholds_mm, "Precision/recall thresholds (mm)")
-      ->delimiter(',')
-      ->capture_default_str()
-      ->check(positiveNumber(1e4));
+  cmd->add_option_function<std::string>(
+         "--thresholds",
+         [opt](const std::string& text) { opt->thresholds_mm = splitPositiveList(text); },
+         "Precision/recall thresholds (mm), separated by commas")
+      ->default_str("1,2,5")
+      ->type_name("LIST")
+      ->check(positiveList(1e4));
   cmd->add_option("--seed", opt->seed, "Seed of the surface sampling")
       ->capture_default_str()
       ->check(wholeNumber(0, UINT64_MAX));

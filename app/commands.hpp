@@ -46,6 +46,11 @@ CLI::Validator wholeNumber(std::uint64_t min,
 CLI::Validator positiveNumber(double max = HUGE_VAL);
 // A finite number, at most max.
 CLI::Validator finiteNumber(double max = HUGE_VAL);
+// Comma-separated finite numbers > 0, each at most max, none empty. An option of a vector with
+// CLI11's delimiter drops an empty item ("1,,2" read as 1,2, "1," as 1): this one is given the
+// whole text and splitPositiveList() makes the numbers.
+CLI::Validator positiveList(double max = HUGE_VAL);
+std::vector<double> splitPositiveList(const std::string& text);
 
 // A path given as '' (which would silently mean the option's default): refused.
 CLI::Validator nonEmpty();

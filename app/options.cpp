@@ -66,6 +66,41 @@ CLI::Validator positiveNumber(double max) {
       std::isfinite(max) ? "IN (0, " + shortest(max) + "]" : "POSITIVE");
 }
 
+std::vector<double> splitPositiveList(const std::string& text) {
+  std::vector<double> out;
+  std::size_t from = 0;
+  while (true) {
+    const std::size_t comma = text.find(',', from);
+    double v = 0.0;
+    parseDecimal(text.substr(from, comma == std::string::npos ? std::string::npos : comma - from),
+                 v);
+    out.push_back(v);
+    if (comma == std::string::npos) return out;
+    from = comma + 1;
+  }
+}
+
+CLI::Validator positiveList(double max) {
+  const CLI::Validator each = positiveNumber(max);
+  return CLI::Validator(
+      [=](std::string& s) -> std::string {
+        if (s.empty()) return "give at least one number";
+        std::size_t from = 0;
+        while (true) {
+          const std::size_t comma = s.find(',', from);
+          std::string item =
+              s.substr(from, comma == std::string::npos ? std::string::npos : comma - from);
+          if (item.empty())
+            return "'" + s + "' has an empty item: give numbers separated by single commas";
+          const std::string why = each(item);
+          if (!why.empty()) return why;
+          if (comma == std::string::npos) return {};
+          from = comma + 1;
+        }
+      },
+      each.get_description());
+}
+
 CLI::Validator finiteNumber(double max) {
   return CLI::Validator(
       [=](std::string& s) -> std::string {

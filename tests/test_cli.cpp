@@ -610,6 +610,10 @@ TEST(Cli, NumericOptionsSayTheRuleInOneShortLine) {
            {"evaluate r.ply --truth t.ply --seed -1", "--seed: must be a whole number >= 0"},
            {"evaluate r.ply --truth t.ply --density nan", "--density: must be a number > 0"},
            {"evaluate r.ply --truth t.ply --thresholds 1,x", "--thresholds: 'x' is not a number"},
+           // CLI11's list options drop an empty item: 1,,2 was taken as 1,2.
+           {"evaluate r.ply --truth t.ply --thresholds 1,,2",
+            "--thresholds: '1,,2' has an empty item"},
+           {"evaluate r.ply --truth t.ply --thresholds 1,", "--thresholds: '1,' has an empty item"},
            {"mesh sphere --segments 2", "--segments: must be a whole number from 3 to 1048576"},
            {"mesh sphere --rings abc", "--rings: 'abc' is not a number"},
            {"reconstruct p.pcd --time-limit 0x10", "--time-limit: '0x10' is not a number"},
