@@ -326,6 +326,17 @@ TEST(Following, ASmallObjectLostIsFoundAgainByTheSweep) {
   EXPECT_LT(swept.map_search_cycles, held.map_search_cycles / 3);
 }
 
+// A surface 2 km out: the run says that the map's 32-bit points there are 0.12 mm apart.
+TEST(Following, AFarSurfaceIsSaidToCarryTheMapsRounding) {
+  const std::vector<std::string> far = {"object.position_m=[2000, 0, 0]", "map.resolution_m=0.1",
+                                        "duration_s=5"};
+  const session::Metrics& m = run("barrel", true, "map", far);
+  EXPECT_GT(m.farthest_hit_m, 1999.7);
+  EXPECT_LT(m.farthest_hit_m, 2000.3);
+  EXPECT_NE(session::summary(byMesh("barrel", far), m).find("0.12 mm apart"), std::string::npos);
+  EXPECT_LT(run("barrel", true, "map", {"duration_s=5"}).farthest_hit_m, 1.0);
+}
+
 // The concave wall by --mesh: its outer (convex) face, followed about its axis.
 TEST(Following, ConcaveWallByMeshKeepsItsDistance) {
   const auto& map = run("concave_wall", true, "map");

@@ -153,6 +153,22 @@ TEST(Session, TheSummaryWarnsWhenMostSamplesSawNoSurface) {
       << session::summary(cfg, m);
 }
 
+// The map's 32-bit points are 0.12 mm apart past 1024 m: a surface that far out is said to carry
+// that rounding (a run there had no word of it; evaluate warned of the same files).
+TEST(Session, TheSummaryWarnsOfAFarSurfacesRounding) {
+  const io::ScenarioConfig cfg;
+  session::Metrics m;
+  m.samples = 100;
+  m.farthest_hit_m = 1000.0;  // 0.06 mm apart: said nothing
+  EXPECT_EQ(session::summary(cfg, m).find("warning"), std::string::npos)
+      << session::summary(cfg, m);
+  m.farthest_hit_m = 2000.0;
+  EXPECT_NE(session::summary(cfg, m).find("warning: the surface lies 2000 m from the world origin, "
+                                          "where the map's 32-bit points are 0.12 mm apart"),
+            std::string::npos)
+      << session::summary(cfg, m);
+}
+
 // A share near 100 % is not rounded up to it: 3 samples of 10000 outside the band read "100 %".
 TEST(Session, TheSummarysShareWithinTheBandIsNotRoundedToAll) {
   const io::ScenarioConfig cfg;

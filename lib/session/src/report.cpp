@@ -174,6 +174,16 @@ std::string summary(const io::ScenarioConfig& cfg, const Metrics& m,
         "  warning: {:.0f} % of the samples saw no surface: the path kept the beam off the object "
         "(is the object within the arm's heights and reach along the whole path?)\n",
         100.0 * static_cast<double>(m.dropouts) / static_cast<double>(m.samples + m.dropouts));
+  // The map keeps 32-bit floats (PCL's clouds, and what its files hold): 0.12 mm apart past 1 km,
+  // 0.98 mm past 8 km, where the map's points and their error carry the rounding.
+  const double spacing_m =
+      m.farthest_hit_m > 0.0 ? std::ldexp(1.0, std::ilogb(m.farthest_hit_m) - 23) : 0.0;
+  if (spacing_m > 1e-4)
+    s += fmt::format(
+        "  warning: the surface lies {:.0f} m from the world origin, where the map's 32-bit "
+        "points are {:.2f} mm apart: its points and their errors carry that rounding (place the "
+        "object and the robot nearer the origin)\n",
+        m.farthest_hit_m, 1e3 * spacing_m);
   return s;
 }
 

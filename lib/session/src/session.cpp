@@ -653,6 +653,9 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
     result.metrics.registration_rms_before_m = reg_before_sum / reg_updates;
     result.metrics.registration_rms_after_m = reg_after_sum / reg_updates;
   }
+  for (const Eigen::Vector3d& p : swept)
+    result.metrics.farthest_hit_m =
+        std::max(result.metrics.farthest_hit_m, p.cwiseAbs().maxCoeff());
   result.map = std::make_shared<mapping::SurfaceMap>(std::move(map));
   result.swept_world = std::move(swept);
   result.swept_measured = initial_points;

@@ -48,6 +48,9 @@ struct Metrics {
   int registration_updates = 0, registration_attempts = 0;
   double registration_shift_m = 0, registration_yaw_deg = 0;
   double registration_rms_before_m = 0, registration_rms_after_m = 0;
+  // The largest |coordinate| of a surface point the beam hit: where the map's 32-bit points are
+  // coarser than the sensor resolves, the summary says so (not in metrics.json).
+  double farthest_hit_m = 0;
   // Samples.
   int samples = 0, dropouts = 0, normals_fitted = 0, cycles = 0;
   double simulated_s = 0, wall_s = 0, real_time_factor = 0;
