@@ -66,37 +66,50 @@ CLI::Validator positiveNumber(double max) {
       std::isfinite(max) ? "IN (0, " + shortest(max) + "]" : "POSITIVE");
 }
 
-std::vector<double> splitPositiveList(const std::string& text) {
-  std::vector<double> out;
+namespace {
+
+// The comma-separated items of a list, blanks around each removed, empty ones kept.
+std::vector<std::string> listItems(const std::string& text) {
+  std::vector<std::string> items;
   std::size_t from = 0;
   while (true) {
     const std::size_t comma = text.find(',', from);
-    double v = 0.0;
-    parseDecimal(text.substr(from, comma == std::string::npos ? std::string::npos : comma - from),
-                 v);
-    out.push_back(v);
-    if (comma == std::string::npos) return out;
+    std::string item =
+        text.substr(from, comma == std::string::npos ? std::string::npos : comma - from);
+    const std::size_t first = item.find_first_not_of(" \t");
+    item = first == std::string::npos
+               ? std::string()
+               : item.substr(first, item.find_last_not_of(" \t") - first + 1);
+    items.push_back(item);
+    if (comma == std::string::npos) return items;
     from = comma + 1;
   }
+}
+
+}  // namespace
+
+std::vector<double> splitPositiveList(const std::string& text) {
+  std::vector<double> out;
+  for (const std::string& item : listItems(text)) {
+    double v = 0.0;
+    parseDecimal(item, v);
+    out.push_back(v);
+  }
+  return out;
 }
 
 CLI::Validator positiveList(double max) {
   const CLI::Validator each = positiveNumber(max);
   return CLI::Validator(
       [=](std::string& s) -> std::string {
-        if (s.empty()) return "give at least one number";
-        std::size_t from = 0;
-        while (true) {
-          const std::size_t comma = s.find(',', from);
-          std::string item =
-              s.substr(from, comma == std::string::npos ? std::string::npos : comma - from);
+        if (s.find_first_not_of(" \t") == std::string::npos) return "give at least one number";
+        for (std::string item : listItems(s)) {
           if (item.empty())
             return "'" + s + "' has an empty item: give numbers separated by single commas";
           const std::string why = each(item);
           if (!why.empty()) return why;
-          if (comma == std::string::npos) return {};
-          from = comma + 1;
         }
+        return {};
       },
       each.get_description());
 }

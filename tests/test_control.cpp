@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <vector>
 
 #include "surfmap/control/clock.hpp"
 #include "surfmap/control/map_controller.hpp"
@@ -195,8 +196,29 @@ TEST(MapController, BoundsTheTurnAndSlidesTowardsTheHeight) {
 }
 
 // A search that finds nothing for search_sweep_after_s sweeps: the aim circles the search's point
-// across the beam, a turn per period, widening by the pitch a turn up to the radius, and starts
-// again from the middle. Without a sweep (radius 0) the beam stays on the point.
+// across the beam, a turn per period, out to the radius in whole turns at most the pitch apart and
+// back in along them. Without a sweep (radius 0) the beam stays on the point.
+namespace {
+
+// The offsets from the search's point, across the beam, where search() aims in cycles 0..cycles
+// (the hand held still; the search starts in cycle 0).
+std::vector<Eigen::Vector3d> sweepOffsets(const MapControllerConfig& c, int cycles) {
+  MapController ctl(c);
+  ctl.reset({1.0, 0.0, 0.0});
+  ctl.update(faceAt(Eigen::Vector3d(-1.0, 0.0, 0.0)), 0.5);
+  const Eigen::Vector3d behind(1.03, 0.0, 0.5);  // the last hit (1, 0, 0.5), 3 cm deeper
+  const Eigen::Vector3d hand(0.8, 0.0, 0.5);
+  std::vector<Eigen::Vector3d> out;
+  for (int k = 0; k <= cycles; ++k) {
+    const Eigen::Vector3d beam = ctl.search(hand).beam_world;
+    const Eigen::Vector3d to = behind - hand;
+    out.push_back(hand + (to.squaredNorm() / beam.dot(to)) * beam - behind);
+  }
+  return out;
+}
+
+}  // namespace
+
 TEST(MapController, ALongSearchSpiralsAboutItsPoint) {
   MapControllerConfig c;
   c.search_depth_m = 0.03;
@@ -205,39 +227,51 @@ TEST(MapController, ALongSearchSpiralsAboutItsPoint) {
   c.search_sweep_pitch_m = 0.01;
   c.search_sweep_m = 0.05;
   c.cycle_s = 0.1;
+  const std::vector<Eigen::Vector3d> o = sweepOffsets(c, 220);
+  for (int k = 0; k <= 10; ++k) EXPECT_NEAR(o[k].norm(), 0.0, 1e-12) << k;  // the first second
+  for (const Eigen::Vector3d& d : o) EXPECT_NEAR(d.x(), 0.0, 1e-12);        // across the beam
+  // The beam along +x: the spiral's axes are +y and +z. Cycle 10 + 10 s x (turns / 2).
+  const auto expect = [&](int k, double y, double z) {
+    EXPECT_NEAR(o[k].y(), y, 1e-9) << k;
+    EXPECT_NEAR(o[k].z(), z, 1e-9) << k;
+  };
+  expect(15, 0.0, 0.0025);  // a quarter turn: up, 2.5 mm out
+  expect(20, -0.005, 0.0);  // half a turn: the other side
+  expect(30, 0.01, 0.0);    // one turn: one pitch out
+  expect(90, 0.04, 0.0);    // four turns
+  expect(110, 0.05, 0.0);   // five: at the radius
+  expect(111, 0.0495 * std::cos(0.1 * M_PI), 0.0495 * std::sin(0.1 * M_PI));  // coming back in
+  expect(210, 0.0, 0.0);  // ten turns: back in the middle, and out again
+  for (const Eigen::Vector3d& d : o) EXPECT_LE(d.norm(), 0.05 + 1e-9);
+  // No jump: neighbouring cycles at most a turn's tenth of the outer circle apart.
+  for (std::size_t k = 1; k < o.size(); ++k)
+    EXPECT_LE((o[k] - o[k - 1]).norm(), 2.0 * M_PI * 0.05 / 20.0 + 0.01 / 20.0 + 1e-9) << k;
+
+  // A radius of half a pitch is one turn out and one back, so it reaches every side, at least half
+  // way out (a fraction of a turn left one side unswept: its lowest z was 0).
+  MapControllerConfig half = c;
+  half.search_sweep_m = 0.005;
+  double lo_y = 0.0, hi_y = 0.0, lo_z = 0.0, hi_z = 0.0;
+  for (const Eigen::Vector3d& d : sweepOffsets(half, 60)) {
+    EXPECT_LE(d.norm(), 0.005 + 1e-9);
+    lo_y = std::min(lo_y, d.y()), hi_y = std::max(hi_y, d.y());
+    lo_z = std::min(lo_z, d.z()), hi_z = std::max(hi_z, d.z());
+  }
+  EXPECT_LT(lo_y, -0.002);
+  EXPECT_GT(hi_y, 0.002);
+  EXPECT_LT(lo_z, -0.002);
+  EXPECT_GT(hi_z, 0.002);
+
+  // At 300 Hz the same seconds are thirty times the cycles.
+  MapControllerConfig fast = c;
+  fast.cycle_s = 1.0 / 300.0;
+  const std::vector<Eigen::Vector3d> f = sweepOffsets(fast, 900);
+  EXPECT_NEAR(f[300].norm(), 0.0, 1e-12);
+  EXPECT_NEAR(f[900].y(), 0.01, 1e-9);  // 3 s: one turn out
+
   MapControllerConfig still = c;
   still.search_sweep_m = 0.0;
-  MapController ctl(c), held(still);
-  const Eigen::Vector3d behind(1.03, 0.0, 0.5);
-  const Eigen::Vector3d hand(0.8, 0.0, 0.5);
-  for (MapController* m : {&ctl, &held}) {
-    m->reset({1.0, 0.0, 0.0});
-    m->update(faceAt(Eigen::Vector3d(-1.0, 0.0, 0.0)), 0.5);
-  }
-  // Where the beam crosses the plane through the search's point across it.
-  auto offset = [&](const Eigen::Vector3d& beam) -> Eigen::Vector3d {
-    const Eigen::Vector3d to = behind - hand;
-    const Eigen::Vector3d at = hand + (to.squaredNorm() / beam.dot(to)) * beam;
-    return at - behind;
-  };
-  double largest = 0.0, one_turn = 0.0, four_turns = 0.0, after_restart = 0.0;
-  for (int k = 0; k <= 120; ++k) {
-    const double r = offset(ctl.search(hand).beam_world).norm();
-    const double still_r = offset(held.search(hand).beam_world).norm();
-    EXPECT_NEAR(still_r, 0.0, 1e-12) << k;
-    if (k <= 10) {
-      EXPECT_NEAR(r, 0.0, 1e-12) << k;  // the first second: the point itself
-    }
-    largest = std::max(largest, r);
-    if (k == 30) one_turn = r;        // 2 s of sweep
-    if (k == 90) four_turns = r;      // 8 s
-    if (k == 111) after_restart = r;  // 10.1 s: out at the radius after five, then 0.05 of a turn
-  }
-  EXPECT_NEAR(one_turn, 0.01, 1e-9);
-  EXPECT_NEAR(four_turns, 0.04, 1e-9);
-  EXPECT_NEAR(after_restart, 0.0005, 1e-9);
-  EXPECT_LE(largest, 0.05 + 1e-9);
-  EXPECT_GT(largest, 0.049);
+  for (const Eigen::Vector3d& d : sweepOffsets(still, 60)) EXPECT_NEAR(d.norm(), 0.0, 1e-12);
   EXPECT_THROW(
       [] {
         MapControllerConfig bad;

@@ -311,9 +311,9 @@ TEST(Following, BoxEdgesAreFoundAgainByTheMapsSearch) {
 
 // A small object: the sphere scaled to 3 cm radius on a stand. Circling it turns the platform's
 // frame rigidly about it, so a beam the odometry's drift has moved off it stays off while the
-// search aims at the same point; the search's sweep crosses it. Measured (seed 3): 10262 of 11494
-// samples valid, the search 81 cycles; without the sweep 5155 and 594 (a search of 44 s). Seeds
-// 1-3 of this sphere and of one of 1.5 cm radius: 57091 samples kept against 48432 without.
+// search aims at the same point; the search's sweep crosses it. Measured (seed 3): 9750 of 11494
+// samples valid, the search 122 cycles; without the sweep 5155 and 594 (lost at 57 s, never found
+// again). Seeds 1-3 of this sphere and of one of 1.5 cm radius: 56462 samples against 48432.
 TEST(Following, ASmallObjectLostIsFoundAgainByTheSweep) {
   const std::vector<std::string> small = {"object.scale=0.1", "object.position_m=[0, 0, 0.35]",
                                           "seed=3"};

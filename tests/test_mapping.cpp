@@ -248,6 +248,15 @@ TEST(SurfaceMapPlane, TheCappedQueryStillFindsTheRecentPoints) {
   EXPECT_EQ(recent.support, within);
   ASSERT_TRUE(recent.valid);
   EXPECT_LT(angleDeg(recent.normal_world, Eigen::Vector3d::UnitZ()), 1.0);
+
+  // Inserted out of time order (the level scan first, then the old ones), the map's last points
+  // are not its newest, and the query falls back to filtering what the octree found: looked for
+  // among the last points, it found none.
+  std::vector<MapSample> shuffled(samples.end() - 121, samples.end());
+  shuffled.insert(shuffled.end(), samples.begin(), samples.end() - 121);
+  SurfaceMap unordered(SurfaceMapConfig{});
+  insertAll(unordered, shuffled);
+  EXPECT_GT(unordered.query(Eigen::Vector3d::Zero(), origin, 50.0).support, 0);
 }
 
 // ---- (b) cylinder ----

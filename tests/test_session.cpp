@@ -153,6 +153,20 @@ TEST(Session, TheSummaryWarnsWhenMostSamplesSawNoSurface) {
       << session::summary(cfg, m);
 }
 
+// The map controller counts its search and trims its stand-off in the scenario's controller
+// cycles: at 300 Hz the sweep's second is 300 cycles and the trim's gain a thirtieth a cycle.
+TEST(Session, TheMapControllerWorksInTheControllersCycles) {
+  io::ScenarioConfig cfg;
+  cfg.controller.rate_hz = 300.0;
+  const control::MapControllerConfig fast = session::mapControllerConfig(cfg);
+  EXPECT_DOUBLE_EQ(fast.cycle_s, 1.0 / 300.0);
+  EXPECT_DOUBLE_EQ(fast.range_gain, cfg.map_control.range_gain / 30.0);
+  EXPECT_DOUBLE_EQ(fast.D_g_m, cfg.controller.D_g_m);
+  cfg.controller.rate_hz = 10.0;
+  EXPECT_DOUBLE_EQ(session::mapControllerConfig(cfg).cycle_s, 0.1);
+  EXPECT_DOUBLE_EQ(session::mapControllerConfig(cfg).range_gain, cfg.map_control.range_gain);
+}
+
 // The map's 32-bit points are 0.12 mm apart past 1024 m: a surface that far out is said to carry
 // that rounding (a run there had no word of it; evaluate warned of the same files).
 TEST(Session, TheSummaryWarnsOfAFarSurfacesRounding) {
@@ -613,14 +627,20 @@ TEST(Replay, PointsComeFromOriginBeamAndDistance) {
   none.addRow({0.0, -1.0, 0.0, 0.0, 0.5, 1.0, 0.0, 0.0, 0.0});
   endless.addRow({std::numeric_limits<double>::infinity(), 0.1, 0.0, 0.0, 0.5, 1.0, 0.0, 0.0, 0.0});
   far.addRow({0.0, 0.1, 0.0, 0.0, 0.5, 1.0, 0.0, 0.0, std::numeric_limits<double>::infinity()});
-  // An empty pass cell is pass 0, as a log without the column.
-  blank.addRow({0.0, 0.1, 0.0, 0.0, 0.5, 1.0, 0.0, 0.0, nan});
-  blank.addRow({0.01, 0.1, 0.0, 0.001, 0.5, 1.0, 0.0, 0.0, 2.0});
+  // An empty pass cell is the pass of the row before (0 before any): a cell lost from passes 1 and
+  // 2 made a third pass 0.
+  blank.addRow({0.0, 0.1, 0.0, 0.0, 0.5, 1.0, 0.0, 0.0, 1.0});
+  blank.addRow({0.01, 0.1, 0.0, 0.001, 0.5, 1.0, 0.0, 0.0, nan});
+  blank.addRow({0.02, 0.1, 0.0, 0.002, 0.5, 1.0, 0.0, 0.0, 2.0});
   EXPECT_EQ(session::replayLog(blank, "log.csv", cfg, nullptr).metrics.passes, 2);
+  // A pass that is not one is refused on a dropout's row too.
+  io::CsvTable dropped(with_pass);
+  dropped.addRow({0.0, nan, nan, nan, nan, nan, nan, nan, -3.0});
   for (const auto& [table, why] :
        {std::pair{&back, "row 2: t_s goes back in time"},
         {&half, "row 1: pass must be a whole"},
-        {&far, "row 1: pass must be a whole"},
+        {&far, "row 1: pass must be a whole number in [0, 1e6], got inf"},
+        {&dropped, "row 1: pass must be a whole number in [0, 1e6], got -3"},
         {&none, "holds no range sample (every D_m is nan, zero or negative"},
         {&endless, "row 1: t_s is infinite"}}) {
     try {

@@ -34,10 +34,13 @@ MapController::MapController(const MapControllerConfig& c) : config_(c) {
   if (!(c.search_depth_m > 0.0)) bad("search_depth_m", c.search_depth_m, "must be positive");
   if (!(c.search_sweep_m >= 0.0))
     bad("search_sweep_m", c.search_sweep_m, "must not be negative (0: no sweep)");
-  if (!(c.search_sweep_after_s >= 0.0 && c.search_sweep_period_s > 0.0 &&
-        c.search_sweep_pitch_m > 0.0 && c.cycle_s > 0.0))
-    bad("search_sweep_period_s", c.search_sweep_period_s,
-        "the sweep's delay, period, pitch and the cycle must be positive");
+  if (!(c.search_sweep_after_s >= 0.0))
+    bad("search_sweep_after_s", c.search_sweep_after_s, "must not be negative");
+  if (!(c.search_sweep_period_s > 0.0))
+    bad("search_sweep_period_s", c.search_sweep_period_s, "must be positive");
+  if (!(c.search_sweep_pitch_m > 0.0))
+    bad("search_sweep_pitch_m", c.search_sweep_pitch_m, "must be positive");
+  if (!(c.cycle_s > 0.0)) bad("cycle_s", c.cycle_s, "must be positive");
   if (!(c.max_age_s >= 0.0)) bad("max_age_s", c.max_age_s, "must not be negative (0: all points)");
   if (!(c.range_gain >= 0.0 && c.range_gain <= 1.0))
     bad("range_gain", c.range_gain, "must lie in [0, 1]");
@@ -164,21 +167,30 @@ MapGoal MapController::search(const Eigen::Vector3d& hand) {
     chords_.setZero();
     range_trim_m_ = 0.0;
     search_cycles_ = 0;
+    search_u_ = (search_target_ - hand).unitOrthogonal();
   }
   Eigen::Vector3d to = search_target_ - hand;
   const double swept_s = search_cycles_++ * config_.cycle_s - config_.search_sweep_after_s;
   if (config_.search_sweep_m > 0.0 && swept_s > 0.0 && to.norm() > 1e-9) {
-    // An Archimedean spiral across the beam: its turns lie search_sweep_pitch_m apart, so an
-    // object wider than that is crossed wherever it lies within the radius. Restarted from the
-    // middle once it is out at the radius (a drift that grows brings the object back inside).
-    const double turns = swept_s / config_.search_sweep_period_s;
-    const double turns_out = config_.search_sweep_m / config_.search_sweep_pitch_m;
-    const double t = std::fmod(turns, turns_out);
-    const double radius = t * config_.search_sweep_pitch_m;
+    // An Archimedean spiral across the beam, out to the radius in whole turns (at most
+    // search_sweep_pitch_m apart, so an object wider than that is crossed wherever it lies within
+    // the radius; a part of a turn would leave a side unswept) and back in along the same turns,
+    // then out again (a drift that grows brings the object back inside): no jump of the aim.
+    const double turns_out =
+        std::max(1.0, std::ceil(config_.search_sweep_m / config_.search_sweep_pitch_m - 1e-9));
+    const double pitch = config_.search_sweep_m / turns_out;
+    const double t = std::fmod(swept_s / config_.search_sweep_period_s, 2.0 * turns_out);
+    const double radius = pitch * (t <= turns_out ? t : 2.0 * turns_out - t);
     const double phase = 2.0 * M_PI * t;
-    const Eigen::Vector3d u = to.unitOrthogonal();
-    const Eigen::Vector3d v = to.normalized().cross(u);
-    to += radius * (std::cos(phase) * u + std::sin(phase) * v);
+    // The spiral's axes are carried from cycle to cycle, kept across the beam as the hand moves:
+    // taken afresh from the beam's direction alone (unitOrthogonal), they spin half a turn within
+    // two cycles of a nearly vertical beam (a search over a top face).
+    const Eigen::Vector3d d = to.normalized();
+    Eigen::Vector3d u = search_u_ - search_u_.dot(d) * d;
+    if (u.norm() < 0.1) u = d.unitOrthogonal();
+    search_u_ = u.normalized();
+    const Eigen::Vector3d v = d.cross(search_u_);
+    to += radius * (std::cos(phase) * search_u_ + std::sin(phase) * v);
   }
   if (to.norm() > 1e-9) beam_g_ = beam_c_ = to.normalized();
   return {hand, beam_c_};

@@ -195,8 +195,13 @@ LocalSurface SurfaceMap::query(const Eigen::Vector3d& p_world,
       neighbours.clear();
       const Eigen::Vector3f q = p_world.cast<float>();
       const auto r2 = static_cast<float>(m.config.normal_radius_m * m.config.normal_radius_m);
-      for (std::size_t i = m.cloud->size();
-           i-- > 0 && m.times[i] >= newer_than_s && neighbours.size() < kMaxQueryNeighbours;)
+      // At most kMaxScanned points are looked at (2000 s of 100 Hz samples): a long
+      // map.max_age_s may make the recent points most of a large map.
+      constexpr std::size_t kMaxScanned = 200000;
+      const std::size_t n = m.cloud->size();
+      const std::size_t stop = n > kMaxScanned ? n - kMaxScanned : 0;
+      for (std::size_t i = n;
+           i-- > stop && m.times[i] >= newer_than_s && neighbours.size() < kMaxQueryNeighbours;)
         if (((*m.cloud)[i].getVector3fMap() - q).squaredNorm() <= r2)
           neighbours.push_back(static_cast<pcl::index_t>(i));
     } else {

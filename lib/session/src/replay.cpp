@@ -47,6 +47,7 @@ ReplayResult replayLog(const io::CsvTable& log, const std::string& log_name,
   long cycle = std::numeric_limits<long>::min();
   double t_first = 0.0, t_last = 0.0;
   long held = 0;  // rows with a distance and no beam
+  int pass = 0;   // the row's pass: the last one given
   for (size_t i = 0; i < log.rows(); ++i) {
     const std::vector<double>& row = log.row(i);
     const double t = row[static_cast<size_t>(col[0])];
@@ -73,6 +74,16 @@ ReplayResult replayLog(const io::CsvTable& log, const std::string& log_name,
       map.integrate();
       cycle = c;
     }
+    // Checked on every row, a dropout's too: a column that is not a pass is refused wherever it
+    // shows. An empty cell (nan) is the pass of the row before (a cell lost from a log with the
+    // column; pass 0 before any), not a pass of its own.
+    const double pass_value = pass_col >= 0 ? row[static_cast<size_t>(pass_col)] : 0.0;
+    if (!std::isnan(pass_value) &&
+        (pass_value < 0.0 || pass_value > 1e6 || pass_value != std::floor(pass_value)))
+      throw std::runtime_error(
+          "'" + log_name + "' row " + std::to_string(i + 1) +
+          fmt::format(": pass must be a whole number in [0, 1e6], got {}", pass_value));
+    if (!std::isnan(pass_value)) pass = static_cast<int>(pass_value);
     const double D = row[static_cast<size_t>(col[1])];
     // No return: nan, or a distance that is not one (a robot may log 0 or -1 for "none").
     if (!std::isfinite(D) || D <= 0.0) {
@@ -93,13 +104,6 @@ ReplayResult replayLog(const io::CsvTable& log, const std::string& log_name,
     if (!beam.allFinite() || std::abs(beam.norm() - 1.0) > 1e-6)
       throw std::runtime_error("'" + log_name + "' row " + std::to_string(i + 1) +
                                ": beam_x/y/z is not a unit vector");
-    const double pass_value = pass_col >= 0 ? row[static_cast<size_t>(pass_col)] : 0.0;
-    // An empty cell (nan) is pass 0, as a log without the column.
-    if (!std::isnan(pass_value) &&
-        (pass_value < 0.0 || pass_value > 1e6 || pass_value != std::floor(pass_value)))
-      throw std::runtime_error("'" + log_name + "' row " + std::to_string(i + 1) +
-                               ": pass must be a whole number in [0, 1e6]");
-    const int pass = std::isfinite(pass_value) ? static_cast<int>(pass_value) : 0;
     ++m.samples;
     passes.insert(pass);
     const bool kept = map.insert({origin + D * beam, origin, t, pass});

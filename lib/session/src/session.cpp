@@ -154,19 +154,6 @@ mapping::SurfaceMap initialMap(const io::ScenarioConfig& c) {
       c.map_initial_octree.empty() ? "" : io::resolvePath(c, c.map_initial_octree), c.map);
 }
 
-control::MapControllerConfig mapControllerConfig(const io::ScenarioConfig& c) {
-  control::MapControllerConfig m = c.map_control;
-  m.D_g_m = c.controller.D_g_m;
-  m.L_m = c.sensor.length_m;
-  // map.range_gain is the share of the error trimmed per 0.1 s (a cycle of the paper's 10 Hz): per
-  // cycle of a faster controller it is that much smaller. Taken per cycle at 300 Hz, it integrated
-  // 30 times as fast as the arm could answer, wound up to -14 mm on the sphere and froze there
-  // (errors beyond map.range_skip_m are skipped): 14 mm RMS instead of 0.5.
-  m.range_gain = std::min(1.0, c.map_control.range_gain * 10.0 / c.controller.rate_hz);
-  m.cycle_s = 1.0 / c.controller.rate_hz;
-  return m;
-}
-
 // The map's answer handed to the controller as a value: the latest point moved onto the local
 // plane (the plane averages many samples, the point is one), with the plane's normal.
 control::SurfaceEstimate mapEstimate(const mapping::LocalSurface& l, const Eigen::Vector3d& p) {
@@ -183,6 +170,19 @@ std::mt19937_64 stream(std::uint64_t seed, std::uint32_t module) {
 }
 
 }  // namespace
+
+control::MapControllerConfig mapControllerConfig(const io::ScenarioConfig& c) {
+  control::MapControllerConfig m = c.map_control;
+  m.D_g_m = c.controller.D_g_m;
+  m.L_m = c.sensor.length_m;
+  // map.range_gain is the share of the error trimmed per 0.1 s (a cycle of the paper's 10 Hz): per
+  // cycle of a faster controller it is that much smaller. Taken per cycle at 300 Hz, it integrated
+  // 30 times as fast as the arm could answer, wound up to -14 mm on the sphere and froze there
+  // (errors beyond map.range_skip_m are skipped): 14 mm RMS instead of 0.5.
+  m.range_gain = std::min(1.0, c.map_control.range_gain * 10.0 / c.controller.rate_hz);
+  m.cycle_s = 1.0 / c.controller.rate_hz;
+  return m;
+}
 
 scene::TriangleMesh truthMesh(const io::ScenarioConfig& cfg) {
   return scene::transformed(scene::loadMesh(io::resolvePath(cfg, cfg.object.mesh)),

@@ -21,7 +21,7 @@ struct MapControllerConfig {
   double search_depth_m = 0.03;
   // A search that has found nothing after search_sweep_after_s sweeps: the beam's aim circles the
   // search's point on a spiral across the beam, one turn per search_sweep_period_s, widening by
-  // search_sweep_pitch_m a turn up to search_sweep_m, then starting again from the middle.
+  // at most search_sweep_pitch_m a turn (whole turns) out to search_sweep_m, then back in.
   // The platform's motion sweeps the beam onto a face beyond an edge, but circling a small object
   // turns the platform's frame rigidly about it, and a beam that odometry's drift has moved off
   // the object then stays off it. Only the radius is a scenario key; 0 turns the sweep off.
@@ -128,6 +128,7 @@ class MapController {
   Eigen::Matrix3d chords_ = Eigen::Matrix3d::Zero();  // decayed sum of unit chord outer products
   bool searching_ = false;
   int search_cycles_ = 0;                   // cycles since the search started
+  Eigen::Vector3d search_u_{0, 1, 0};       // the sweep's first axis across the beam
   double range_trim_m_ = 0.0;               // subtracted from D_g + L in the goal
   Eigen::Vector3d search_target_{0, 0, 0};  // what search() aims at, fixed when it starts
 };

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "surfmap/control/map_controller.hpp"
 #include "surfmap/io/csv.hpp"
 #include "surfmap/io/scenario.hpp"
 #include "surfmap/mapping/surface_map.hpp"
@@ -76,6 +77,11 @@ using Stage = std::function<void(const std::string& what)>;
 // The scenario's object mesh as placed in the world (object.scale, position_m, rpy_deg).
 // Throws std::runtime_error naming the file when it does not load.
 scene::TriangleMesh truthMesh(const io::ScenarioConfig& config);
+
+// The map controller's settings for a scenario: its map_control keys with the controller's D_g,
+// the sensor's length, the stand-off trim's gain per cycle (map.range_gain is per 0.1 s) and the
+// cycle the sweep counts in.
+control::MapControllerConfig mapControllerConfig(const io::ScenarioConfig& config);
 
 // Simulates the scenario. Throws std::runtime_error for input the run cannot use: a mesh that
 // does not load, an object out of the arm's reach, a surface the sensor never sees.
