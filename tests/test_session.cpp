@@ -5,6 +5,7 @@
 #include <cmath>
 #include <filesystem>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <random>
 #include <string>
 #include <vector>
@@ -431,6 +432,24 @@ TEST(MapMode, TheSweptRegionIsWhereTheBeamTrulyHit) {
             std::string::npos);
   EXPECT_NE(session::surfaceProductsJson(own, c).find("\"swept_by\": \"map_points\""),
             std::string::npos);
+
+  // A truth too large for its samples is sampled more coarsely, and said so: the sphere's 1.13 m²
+  // held in 20000 samples instead of 1e5 per m².
+  EXPECT_FALSE(p.sample_density_lowered);
+  EXPECT_DOUBLE_EQ(p.sample_density_per_m2, c.evaluation.sample_density_per_m2);
+  const session::SurfaceProducts coarse =
+      session::makeSurfaceProducts(*r.map, c, &r.truth_world, &r.swept_world, 0, 2e4);
+  ASSERT_TRUE(coarse.evaluation);
+  EXPECT_TRUE(coarse.sample_density_lowered);
+  EXPECT_NEAR(coarse.sample_density_per_m2 * coarse.evaluation->truth_area_m2, 2e4, 1e-6);
+  EXPECT_NEAR(static_cast<double>(coarse.evaluation->unrestricted.truth_samples), 2e4, 1.0);
+  EXPECT_NE(session::surfaceProductsSummary(coarse).find("lowered from "
+                                                         "evaluation.sample_density_per_m2"),
+            std::string::npos);
+  const auto json = nlohmann::json::parse(session::surfaceProductsJson(coarse, c));
+  EXPECT_DOUBLE_EQ(json["metrics"]["config"]["sample_density_per_m2"].get<double>(),
+                   coarse.sample_density_per_m2);
+  EXPECT_TRUE(json["sample_density_lowered"].get<bool>());
 }
 
 TEST(MapMode, SphereWithNoiseOffStaysWithinTwoMillimetres) {

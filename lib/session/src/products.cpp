@@ -51,8 +51,9 @@ std::optional<std::string> cannotReconstruct(const mapping::SurfaceMap& map,
 SurfaceProducts makeSurfaceProducts(const mapping::SurfaceMap& map, const io::ScenarioConfig& cfg,
                                     const scene::TriangleMesh* truth_world,
                                     const std::vector<Eigen::Vector3d>* swept,
-                                    std::size_t swept_measured) {
+                                    std::size_t swept_measured, double max_truth_samples) {
   SurfaceProducts p;
+  p.max_truth_samples = max_truth_samples;
   p.method = cfg.reconstruction.method;
   if (!cfg.reconstruction.enabled) return p;
   const reconstruction::OrientedPoints input = orientedPoints(map, p.points_without_normal);
@@ -85,6 +86,16 @@ SurfaceProducts makeSurfaceProducts(const mapping::SurfaceMap& map, const io::Sc
   const auto start = std::chrono::steady_clock::now();
   evaluation::ReconstructionMetricsConfig ec = cfg.evaluation;
   ec.seed = cfg.seed;
+  // The truth is sampled whole, but a run scans a band of it: on a large object the samples cost
+  // minutes and gigabytes (a drum scaled 15x, 460 m² at 1e5 per m²: 4.6e7 samples, 4.5 min, 4.3 GB)
+  // for a region a few centimetres tall. At most max_truth_samples: the density is lowered to that
+  // (metrics.json's evaluation config holds the density used; the summary says so).
+  const double truth_area_m2 = evaluation::surfaceArea(*truth_world);
+  if (truth_area_m2 * ec.sample_density_per_m2 > max_truth_samples) {
+    ec.sample_density_per_m2 = max_truth_samples / truth_area_m2;
+    p.sample_density_lowered = true;
+  }
+  p.sample_density_per_m2 = ec.sample_density_per_m2;
   p.swept_by = !swept                            ? "map_points"
                : swept_measured == 0             ? "true_hits"
                : swept_measured >= swept->size() ? "map_points"
@@ -141,7 +152,9 @@ std::string surfaceProductsJson(const SurfaceProducts& p, const io::ScenarioConf
   if (p.evaluation) {
     evaluation::ReconstructionMetricsConfig ec = cfg.evaluation;
     ec.seed = cfg.seed;
+    ec.sample_density_per_m2 = p.sample_density_per_m2;  // as used: lowered for a large truth
     j["swept_by"] = p.swept_by;
+    j["sample_density_lowered"] = p.sample_density_lowered;
     j["metrics"] = nlohmann::ordered_json::parse(evaluation::toJson(*p.evaluation, ec));
   }
   return j.dump(2);
@@ -176,6 +189,11 @@ std::string surfaceProductsSummary(const SurfaceProducts& p) {
   for (std::size_t i = 0; i < m.scores.size(); ++i)
     s += fmt::format("{} {:.3f} at {:g} mm", i == 0 ? "" : ",", m.scores[i].fscore,
                      1e3 * m.scores[i].tau_m);
+  if (p.sample_density_lowered)
+    s += fmt::format(
+        "\n  (both meshes sampled at {1:.0f} per m², lowered from "
+        "evaluation.sample_density_per_m2 to hold the truth's {0:.0f} m² in {2:g} samples)",
+        p.evaluation->truth_area_m2, p.sample_density_per_m2, p.max_truth_samples);
   return s + "\n";
 }
 

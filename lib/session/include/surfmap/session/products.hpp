@@ -29,6 +29,11 @@ struct SurfaceProducts {
   // continued run: the earlier map's points, then this run's true hits).
   std::string swept_by;
   double evaluation_seconds = 0.0;
+  // The truth's sampling density used; lowered from evaluation.sample_density_per_m2 where the
+  // truth would have had more than max_truth_samples (a large object).
+  double sample_density_per_m2 = 0.0;
+  bool sample_density_lowered = false;
+  double max_truth_samples = 0.0;
 };
 
 // The map's points that have a normal. A saved map keeps points whose neighbourhood was too thin
@@ -48,12 +53,14 @@ std::optional<std::string> cannotReconstruct(const mapping::SurfaceMap& map,
 // swept_world, ReplayResult::swept_world), or with null the map's own points (a real robot's
 // log has no true hits); the first `swept_measured` of `swept` are measured points (a continued
 // map's). A failing method is reported in the result (ok = false), not thrown: the session's
-// other outputs stand without it.
+// other outputs stand without it. The truth is sampled whole, at evaluation.sample_density_per_m2
+// or lower: at most max_truth_samples (a run scans a band of a large object, whose samples took
+// minutes and gigabytes).
 SurfaceProducts makeSurfaceProducts(const mapping::SurfaceMap& map,
                                     const io::ScenarioConfig& config,
                                     const scene::TriangleMesh* truth_world,
                                     const std::vector<Eigen::Vector3d>* swept = nullptr,
-                                    std::size_t swept_measured = 0);
+                                    std::size_t swept_measured = 0, double max_truth_samples = 2e6);
 
 // Writes mesh.<ext> for each of reconstruction.formats and, with a truth, mesh_error.ply into the
 // folder; returns the names written (none when there is no mesh).
