@@ -213,6 +213,25 @@ TEST(Planner, OpenWallsGetAnArcAlongTheirFaceAndClosedObjectsAFullCircle) {
   EXPECT_LT(big.coverage.z_step_m, 0.0) << said;
   EXPECT_NE(said.find("apart"), std::string::npos);
 
+  // A wall 1.2 x 0.3 m with a block 0.4 m square standing 0.9 m in front of it: seen from the
+  // block's side the two fronts, parallel and 0.75 m apart in depth, were one run of hits, bent by
+  // the circle fit into a face "under 11 cm wide" (refused). Split where the depth jumps, the
+  // wall's 1.2 m back is followed.
+  {
+    scene::TriangleMesh pair = scene::makeBox(1.2, 0.3, 0.6);
+    scene::TriangleMesh block = scene::makeBox(0.4, 0.4, 0.6);
+    const int base = static_cast<int>(pair.vertices.size());
+    for (Eigen::Vector3d v : block.vertices)
+      pair.vertices.push_back(v + Eigen::Vector3d(0, -1.2, 0));
+    for (const Eigen::Vector3i& f : block.faces)
+      pair.faces.push_back(f + Eigen::Vector3i::Constant(base));
+    scene::saveMesh(pair, dir + "/wall_and_block.ply");
+    const auto behind = session::planForMesh(dir + "/wall_and_block.ply", byMesh("barrel", {}));
+    const double r = (behind.trajectory.center_m - Eigen::Vector2d(0.0, 0.15)).norm();  // its back
+    EXPECT_NEAR(behind.trajectory.sweep_deg * kPi / 180.0 * r, 1.2 - 0.06, 0.06)
+        << session::describePlan(behind);
+  }
+
   // A wall 5 m long: a 10 m arc would leave it 6 cm at 1.1 m either side of its middle and end
   // there (the beam's tolerance); the arc is flattened to 62.5 m so that it runs to 3 cm inside
   // each end.

@@ -128,8 +128,12 @@ Path arcAlongOneFace(const scene::Scene& world, const Eigen::AlignedBox3d& box, 
     const Eigen::Vector2d dir = unit(k * kPi / 8.0);
     const Eigen::Vector2d across(-dir.y(), dir.x());
     // The view's longest run of neighbouring hits whose normal turns by under 20 degrees from one
-    // to the next: one face, not two faces meeting at an edge (a box seen across its corner).
+    // to the next and whose depth along the view steps by under 2 cm (a face inclined by less
+    // than 76 degrees to it): one face, not two faces meeting at an edge (a box seen across its
+    // corner), nor parallel faces at different depths (an L-shaped block's two fronts, an object
+    // behind another), which the circle fit below would bend into one.
     std::vector<Eigen::Vector2d> p, n;
+    double last_depth = 0.0;
     auto keep = [&] {
       if (p.size() > points.size()) {
         points = p;
@@ -145,7 +149,11 @@ Path arcAlongOneFace(const scene::Scene& world, const Eigen::AlignedBox3d& box, 
         continue;
       }
       const Eigen::Vector2d normal = hit->normal_world.head<2>().normalized();
-      if (!n.empty() && n.back().dot(normal) < std::cos(20.0 * kPi / 180.0)) keep();
+      const double depth = (hit->point_world.head<2>() - axis).dot(dir);
+      if (!n.empty() && (n.back().dot(normal) < std::cos(20.0 * kPi / 180.0) ||
+                         std::abs(depth - last_depth) > 4.0 * kStep))
+        keep();
+      last_depth = depth;
       p.push_back(hit->point_world.head<2>());
       n.push_back(normal);
     }
