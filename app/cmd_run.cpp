@@ -114,6 +114,22 @@ void checkSameObject(const std::string& resume, const io::ScenarioConfig& cfg) {
     throw std::runtime_error(where +
                              "its object was scaled or placed differently (object.scale, "
                              "object.position_m, object.rpy_deg in its config.yaml)");
+  // The same path may hold another mesh by now (edited, re-exported larger): its metrics.json
+  // records what the map was of.
+  const fs::path metrics = fs::path(resume) / "metrics.json";
+  if (!fs::exists(metrics)) return;
+  std::ifstream in(metrics, std::ios::binary);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::string why;
+  try {
+    why = session::objectDifference(text, session::truthMesh(cfg));
+  } catch (const std::exception& e) {
+    throw std::runtime_error(where + e.what());
+  }
+  if (!why.empty())
+    throw std::runtime_error(where + "its map is of " + mesh_b +
+                             " as the file was then, and it holds another mesh now (" + why +
+                             "); continue a run of the same object");
 }
 
 void runCommand(const RunOptions& o) {

@@ -820,6 +820,13 @@ TEST(Cli, MeshRunMapsTheSphereAndContinues) {
   expectRunError(a, "its map is of");
   expectRunError("--mesh meshes/sphere.ply" + a + " --set 'object.position_m=[0.1, 0, 0]'",
                  "placed differently");
+  // So is the same path holding another mesh by now: its metrics.json records the mesh it was.
+  fs::copy_file(fs::path(SURFMAP_SOURCE_DIR) / "meshes" / "bowl.ply", d / "copy.ply",
+                fs::copy_options::overwrite_existing);
+  expectRunError(
+      "--mesh '" + (d / "copy.ply").string() + "' --continue '" + (d / "b").string() + "'",
+      "copy.ply as the file was then, and it holds another mesh now (18242 vertices "
+      "and 36480 faces then, 18434 and 36864 now)");
   // A map that does not exist, or is corrupt, is an error naming it, and leaves no folder.
   expectRunError("--continue /nonexistent/run", "--continue /nonexistent/run: no such run folder");
   expectRunError("--continue " SURFMAP_SOURCE_DIR "/README.md", "README.md: not a folder");

@@ -3,8 +3,10 @@
 #include <algorithm>
 #include <cmath>
 #include <nlohmann/json.hpp>
+#include <vector>
 
 #include "session_internal.hpp"
+#include "surfmap/evaluation/reconstruction_metrics.hpp"
 #include "surfmap/session/session.hpp"
 
 namespace surfmap::session {
@@ -35,12 +37,89 @@ std::string degrees(const nlohmann::ordered_json& v) {
 
 }  // namespace
 
+namespace {
+
+struct Fingerprint {
+  std::size_t vertices = 0, faces = 0;
+  double area_m2 = 0.0;
+  Eigen::Vector3d lo{0, 0, 0}, hi{0, 0, 0};
+};
+
+Fingerprint fingerprintOf(const scene::TriangleMesh& mesh) {
+  Fingerprint f;
+  f.vertices = mesh.vertices.size();
+  f.faces = mesh.faces.size();
+  f.area_m2 = evaluation::surfaceArea(mesh);
+  if (!mesh.vertices.empty()) f.lo = f.hi = mesh.vertices.front();
+  for (const Eigen::Vector3d& v : mesh.vertices) {
+    f.lo = f.lo.cwiseMin(v);
+    f.hi = f.hi.cwiseMax(v);
+  }
+  return f;
+}
+
+}  // namespace
+
+std::string objectJson(const io::ScenarioConfig& cfg, const scene::TriangleMesh& placed) {
+  const Fingerprint f = fingerprintOf(placed);
+  nlohmann::ordered_json j = {{"mesh", cfg.object.mesh},
+                              {"vertices", f.vertices},
+                              {"faces", f.faces},
+                              {"area_m2", f.area_m2},
+                              {"bounds_min_m", {f.lo.x(), f.lo.y(), f.lo.z()}},
+                              {"bounds_max_m", {f.hi.x(), f.hi.y(), f.hi.z()}}};
+  return j.dump();
+}
+
+std::string objectDifference(const std::string& metrics_json, const scene::TriangleMesh& placed) {
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(metrics_json);
+  } catch (const std::exception& e) {
+    throw std::runtime_error(std::string("its metrics.json is not JSON: ") + e.what());
+  }
+  if (!j.is_object() || !j.contains("object") || !j["object"].is_object()) return {};
+  const nlohmann::json& o = j["object"];
+  const Fingerprint now = fingerprintOf(placed);
+  try {
+    const auto vertices = o.at("vertices").get<std::size_t>();
+    const auto faces = o.at("faces").get<std::size_t>();
+    if (vertices != now.vertices || faces != now.faces)
+      return fmt::format("{} vertices and {} faces then, {} and {} now", vertices, faces,
+                         now.vertices, now.faces);
+    const auto area = o.at("area_m2").get<double>();
+    const auto lo = o.at("bounds_min_m").get<std::vector<double>>();
+    const auto hi = o.at("bounds_max_m").get<std::vector<double>>();
+    // Written with 17 digits, read back exactly; the tolerance is for another platform's rounding
+    // of the same arithmetic.
+    const double size = std::max(1.0, (now.hi - now.lo).norm());
+    bool same = std::abs(area - now.area_m2) <= 1e-9 * std::max(1.0, now.area_m2) &&
+                lo.size() == 3 && hi.size() == 3;
+    for (int k = 0; same && k < 3; ++k)
+      same =
+          std::abs(lo[k] - now.lo[k]) <= 1e-9 * size && std::abs(hi[k] - now.hi[k]) <= 1e-9 * size;
+    if (!same)
+      return fmt::format(
+          "{:.4g} m² from ({:.4g}, {:.4g}, {:.4g}) to ({:.4g}, {:.4g}, {:.4g}) m "
+          "then, {:.4g} m² from ({:.4g}, {:.4g}, {:.4g}) to ({:.4g}, {:.4g}, {:.4g}) "
+          "m now",
+          area, lo.at(0), lo.at(1), lo.at(2), hi.at(0), hi.at(1), hi.at(2), now.area_m2, now.lo.x(),
+          now.lo.y(), now.lo.z(), now.hi.x(), now.hi.y(), now.hi.z());
+  } catch (const nlohmann::json::exception& e) {
+    throw std::runtime_error(std::string("its metrics.json's object record is not one: ") +
+                             e.what());
+  }
+  return {};
+}
+
 std::string metricsJson(const io::ScenarioConfig& cfg, const Metrics& m,
-                        const std::optional<Metrics>& paper, const std::string& reconstruction) {
+                        const std::optional<Metrics>& paper, const std::string& reconstruction,
+                        const std::string& object) {
   nlohmann::ordered_json j;
   j["scenario"] = cfg.name;
   j["seed"] = cfg.seed;
   j["mode"] = cfg.mode;
+  if (!object.empty()) j["object"] = nlohmann::ordered_json::parse(object);
   j["standoff"] = {
       {"D_g_m", cfg.controller.D_g_m},
       {"mean_m", m.standoff_mean_m},

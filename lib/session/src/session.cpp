@@ -697,7 +697,8 @@ std::string run(const io::ScenarioConfig& config, const std::string& out_dir, bo
   say("writing the run folder and figures");
   folder.write("metrics.json",
                metricsJson(config, r.metrics, paper,
-                           products.attempted ? surfaceProductsJson(products, config) : ""));
+                           products.attempted ? surfaceProductsJson(products, config) : "",
+                           objectJson(config, r.truth_world)));
   r.map->savePly(folder.path("points.ply"));
   r.map->savePcd(folder.path("points.pcd"));
   // The true hits, one per map point, for a run that continues this one; only where every mark

@@ -88,10 +88,20 @@ control::MapControllerConfig mapControllerConfig(const io::ScenarioConfig& confi
 RunResult simulate(const io::ScenarioConfig& config, const Progress& progress = {});
 
 // metrics.json for the run; with `paper`, the same scenario under the paper's controller beside it;
-// with `reconstruction` (surfaceProductsJson), that object under the key "reconstruction".
+// with `reconstruction` (surfaceProductsJson), that object under the key "reconstruction"; with
+// `object` (objectJson), that under "object".
 std::string metricsJson(const io::ScenarioConfig& config, const Metrics& metrics,
                         const std::optional<Metrics>& paper = std::nullopt,
-                        const std::string& reconstruction = {});
+                        const std::string& reconstruction = {}, const std::string& object = {});
+// The placed object's fingerprint for metrics.json: its mesh file, vertex and face counts, area
+// and bounds (world frame). A run that continues this one checks its object against it
+// (objectDifference): by then the same path may hold another mesh, whose truth the old points
+// would be scored against.
+std::string objectJson(const io::ScenarioConfig& config, const scene::TriangleMesh& placed);
+// What differs between the object a run folder's metrics.json (its text) records and `placed`
+// ("1728 faces then, 12 now", ...); empty when they agree or the file records none (a folder from
+// before the fingerprint). Throws std::runtime_error when the text is not JSON.
+std::string objectDifference(const std::string& metrics_json, const scene::TriangleMesh& placed);
 // The few lines `surfmap run` prints.
 std::string summary(const io::ScenarioConfig& config, const Metrics& metrics,
                     const std::optional<Metrics>& paper = std::nullopt);
