@@ -480,6 +480,20 @@ TEST(Plot, AnEmptyFigureIsNotWrittenButNamed) {
   EXPECT_GT(fs::file_size(d / "drawn.png"), 1000u);
 }
 
+// The paper's time figures span the whole run, and a stretch without a return (nan) breaks their
+// lines: flagged as gnuplot's "missing", it was drawn as a straight ramp between its ends, and the
+// time axis ended at the last valid value.
+TEST(Plot, TheTimeFiguresSpanTheRunAndBreakAtNan) {
+  const fs::path d = scratch("plot_gaps");
+  io::renderFigures(d.string(), io::paperFigures(0.102, 45.9));
+  for (const char* name : {"fig3_theta_s", "fig5_distance", "fig6_yaw"}) {
+    std::ifstream in(d / "plots" / (std::string(name) + ".gp"));
+    const std::string gp((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    EXPECT_NE(gp.find("set xrange [0:45.9]"), std::string::npos) << name << ":\n" << gp;
+    EXPECT_EQ(gp.find("missing"), std::string::npos) << name << ":\n" << gp;
+  }
+}
+
 // A full disk, where the machine lets the test mount a small tmpfs (root, outside most
 // containers): the write fails with the system's reason, the file there before is kept intact,
 // and no temporary is left.

@@ -148,7 +148,14 @@ TEST(Session, TheSummaryWarnsWhenMostSamplesSawNoSurface) {
   EXPECT_NE(session::summary(cfg, m).find("warning: 75 % of the samples saw no surface"),
             std::string::npos)
       << session::summary(cfg, m);
-  m.samples = 300;
+  // A third lost still warns, of the figures being of the others; a tenth does not.
+  m.samples = 200;
+  m.dropouts = 100;
+  EXPECT_NE(session::summary(cfg, m).find("warning: 33 % of the samples saw no surface: the "
+                                          "figures above are of the others"),
+            std::string::npos)
+      << session::summary(cfg, m);
+  m.samples = 900;
   m.dropouts = 100;
   EXPECT_EQ(session::summary(cfg, m).find("warning"), std::string::npos)
       << session::summary(cfg, m);

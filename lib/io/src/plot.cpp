@@ -13,9 +13,11 @@ namespace fs = std::filesystem;
 
 namespace {
 
+// No `set datafile missing 'nan'`: gnuplot draws a line on through a value flagged missing, so a
+// stretch without a return (D nan) was a straight ramp between its ends; a nan read as a number
+// is invalid, which breaks the line there.
 const char* kPreamble =
     "set datafile separator comma\n"
-    "set datafile missing 'nan'\n"
     "set grid\n"
     "set key top right\n";
 
@@ -80,33 +82,39 @@ PlotResult renderFigures(const std::string& folder, const std::vector<Figure>& f
   return result;
 }
 
-std::vector<Figure> paperFigures(double D_g_m) {
+std::vector<Figure> paperFigures(double D_g_m, double duration_s) {
+  // The whole run on the time axis: autoscaled, it ended at the last valid value (a run whose
+  // beam lost the surface showed 11 s of 46).
+  const std::string time_axis = fmt::format("set xrange [0:{}]\n", duration_s);
   std::vector<Figure> figs;
   figs.push_back({"fig3_theta_s",
-                  "set title 'Fig. 3: surface normal estimate theta_s (platform frame)'\n"
-                  "set xlabel 'time (s)'\nset ylabel 'angle (deg)'\n"
-                  "plot 'log.csv' using 't_s':(column('theta_s_rad')*180/pi) with lines lw 1 "
-                  "title 'theta_s (raw)', \\\n"
-                  "     '' using 't_s':(column('theta_c_rad')*180/pi) with lines lw 2 "
-                  "title 'theta_c (filtered target)', \\\n"
-                  "     '' using 't_s':(column('true_theta_s_rad')*180/pi) with lines dt 2 "
-                  "title 'true normal'\n"});
-  figs.push_back({"fig5_distance",
-                  fmt::format("set title 'Fig. 5: measured distance D'\n"
-                              "set xlabel 'time (s)'\nset ylabel 'D (m)'\n"
-                              "Dg = {0:.6f}\n"
-                              "plot 'log.csv' using 't_s':'D_m' with lines lw 1.5 title 'D', \\\n"
-                              "     Dg with lines lc rgb 'black' title 'D_g', \\\n"
-                              "     1.2*Dg with lines dt 2 lc rgb 'gray40' title '+/-20 %', \\\n"
-                              "     0.8*Dg with lines dt 2 lc rgb 'gray40' notitle\n",
-                              D_g_m)});
-  figs.push_back({"fig6_yaw",
-                  "set title 'Fig. 6: end-effector yaw, target vs measured (arm frame)'\n"
-                  "set xlabel 'time (s)'\nset ylabel 'yaw (deg)'\n"
-                  "plot 'log.csv' using 't_s':(column('goal_theta_b_rad')*180/pi) with lines "
-                  "lw 2 title 'target (theta_c + pi/2 in the paper mode)', \\\n"
-                  "     '' using 't_s':(column('arm_theta_b_rad')*180/pi) with lines lw 1 "
-                  "title 'measured theta_b'\n"});
+                  time_axis +
+                      "set title 'Fig. 3: surface normal estimate theta_s (platform frame)'\n"
+                      "set xlabel 'time (s)'\nset ylabel 'angle (deg)'\n"
+                      "plot 'log.csv' using 't_s':(column('theta_s_rad')*180/pi) with lines lw 1 "
+                      "title 'theta_s (raw)', \\\n"
+                      "     '' using 't_s':(column('theta_c_rad')*180/pi) with lines lw 2 "
+                      "title 'theta_c (filtered target)', \\\n"
+                      "     '' using 't_s':(column('true_theta_s_rad')*180/pi) with lines dt 2 "
+                      "title 'true normal'\n"});
+  figs.push_back(
+      {"fig5_distance",
+       time_axis + fmt::format("set title 'Fig. 5: measured distance D'\n"
+                               "set xlabel 'time (s)'\nset ylabel 'D (m)'\n"
+                               "Dg = {0:.6f}\n"
+                               "plot 'log.csv' using 't_s':'D_m' with lines lw 1.5 title 'D', \\\n"
+                               "     Dg with lines lc rgb 'black' title 'D_g', \\\n"
+                               "     1.2*Dg with lines dt 2 lc rgb 'gray40' title '+/-20 %', \\\n"
+                               "     0.8*Dg with lines dt 2 lc rgb 'gray40' notitle\n",
+                               D_g_m)});
+  figs.push_back(
+      {"fig6_yaw", time_axis +
+                       "set title 'Fig. 6: end-effector yaw, target vs measured (arm frame)'\n"
+                       "set xlabel 'time (s)'\nset ylabel 'yaw (deg)'\n"
+                       "plot 'log.csv' using 't_s':(column('goal_theta_b_rad')*180/pi) with lines "
+                       "lw 2 title 'target (theta_c + pi/2 in the paper mode)', \\\n"
+                       "     '' using 't_s':(column('arm_theta_b_rad')*180/pi) with lines lw 1 "
+                       "title 'measured theta_b'\n"});
   figs.push_back({"fig7_world_points",
                   "set title 'Fig. 7: world surface points over the true section'\n"
                   "set xlabel 'x (m)'\nset ylabel 'y (m)'\nset size ratio -1\n"

@@ -248,11 +248,21 @@ std::string summary(const io::ScenarioConfig& cfg, const Metrics& m,
   }
   s += fmt::format("  samples: {} valid, {} without a return\n", m.samples, m.dropouts);
   // Said, not only counted: the figures above then describe a small part of the path.
+  const double lost =
+      static_cast<double>(m.dropouts) / std::max(1.0, static_cast<double>(m.samples + m.dropouts));
   if (m.dropouts > m.samples)
     s += fmt::format(
         "  warning: {:.0f} % of the samples saw no surface: the path kept the beam off the object "
         "(is the object within the arm's heights and reach along the whole path?)\n",
-        100.0 * static_cast<double>(m.dropouts) / static_cast<double>(m.samples + m.dropouts));
+        100.0 * lost);
+  else if (lost > 0.2)
+    // A half or a third lost read as a clean run: the figures above are of the samples with a
+    // return (a 2 cm pole lost 47 %, "99.83 % within +/-20 %").
+    s += fmt::format(
+        "  warning: {:.0f} % of the samples saw no surface: the figures above are of the others "
+        "(the beam lost the surface along the way: an edge, or an object thinner than the plan's "
+        "raster or its drift)\n",
+        100.0 * lost);
   // The map keeps 32-bit floats (PCL's clouds, and what its files hold): 0.12 mm apart past 1 km,
   // 0.98 mm past 8 km, where the map's points and their error carry the rounding.
   const double spacing_m =

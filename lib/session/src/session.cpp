@@ -707,8 +707,8 @@ std::string run(const io::ScenarioConfig& config, const std::string& out_dir, bo
   if (swept_file) mapping::savePointsPly(r.swept_world, folder.path("swept.ply"));
   const std::vector<std::string> meshes = writeSurfaceProducts(products, config, folder);
   r.map->saveOctree(folder.path("map.bt"));
-  const io::PlotResult plots =
-      io::renderFigures(folder.path(""), io::paperFigures(config.controller.D_g_m));
+  const io::PlotResult plots = io::renderFigures(
+      folder.path(""), io::paperFigures(config.controller.D_g_m, r.metrics.simulated_s));
   std::string text = summary(config, r.metrics, paper) + surfaceProductsSummary(products);
   folder.commit();
   text += "wrote " + folder.shownPath() +

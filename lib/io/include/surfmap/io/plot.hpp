@@ -27,6 +27,6 @@ std::string gnuplotQuoted(const std::string& text);
 bool gnuplotAvailable();
 
 // The paper's Figs. 3, 5, 6 and 7 drawn from log.csv (and section.csv for Fig. 7).
-std::vector<Figure> paperFigures(double D_g_m);
+std::vector<Figure> paperFigures(double D_g_m, double duration_s);
 
 }  // namespace surfmap::io
