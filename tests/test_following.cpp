@@ -261,6 +261,12 @@ TEST(Planner, OpenWallsGetAnArcAlongTheirFaceAndClosedObjectsAFullCircle) {
   EXPECT_EQ(cube.coverage.z_step_m, 0.0);
   EXPECT_NE(session::describePlan(cube).find("1 pass at z"), std::string::npos);
   EXPECT_EQ(tank.coverage.passes, 3);  // a tall one keeps three
+  // Nor a raster wider than the object: a plate 3 mm thick got +-5 mm and three passes 0 mm
+  // apart, and lost 93 % of its samples.
+  scene::saveMesh(scene::makeBox(0.6, 0.4, 0.003), dir + "/plate.ply");
+  const auto plate = session::planForMesh(dir + "/plate.ply", at_home);
+  EXPECT_EQ(plate.coverage.passes, 1) << session::describePlan(plate);
+  EXPECT_LE(plate.coverage.raster_amplitude_m, 0.0015) << session::describePlan(plate);
 
   // A level square (a floor tile, raised or not) has no side for the level beam: said so.
   for (const double z : {0.0, 0.3}) {
