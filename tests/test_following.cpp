@@ -268,6 +268,27 @@ TEST(Planner, OpenWallsGetAnArcAlongTheirFaceAndClosedObjectsAFullCircle) {
   EXPECT_EQ(plate.coverage.passes, 1) << session::describePlan(plate);
   EXPECT_LE(plate.coverage.raster_amplitude_m, 0.0015) << session::describePlan(plate);
 
+  // A mesh scaled to millimetres, to nothing or a thousandfold is named with its scale and what to
+  // do: it was "flat and level" (stand it up), a degenerate mesh without a file, or "in
+  // millimetres?" for a scale of 1000.
+  for (const auto& [scale, why] : std::vector<std::pair<std::string, std::string>>{
+           {"0.001", "at object.scale = 0.001 is 1.04 mm across: too small to follow"},
+           {"1e-300", "at object.scale = 1e-300: the mesh has no triangle of non-zero area"},
+           {"1000", "at object.scale = 1000 reaches 600 m from the world origin"}}) {
+    io::ScenarioConfig scaled =
+        io::loadScenario(SURFMAP_SOURCE_DIR "/datasets/scenarios/paper_barrel.yaml");
+    io::applyOverrides(scaled, {"object.scale=" + scale});
+    try {
+      session::planForMesh(SURFMAP_SOURCE_DIR "/meshes/sphere.ply", scaled);
+      ADD_FAILURE() << "planned the sphere at scale " << scale;
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find(why), std::string::npos) << e.what();
+      if (scale == "1000") {
+        EXPECT_NE(std::string(e.what()).find("lower object.scale"), std::string::npos) << e.what();
+      }
+    }
+  }
+
   // A level square (a floor tile, raised or not) has no side for the level beam: said so.
   for (const double z : {0.0, 0.3}) {
     const std::string tile = dir + "/tile.obj";

@@ -284,7 +284,19 @@ io::ScenarioConfig planForMesh(const std::string& mesh_path, const io::ScenarioC
   c.mode = "map";
   const scene::TriangleMesh mesh =
       scene::transformed(scene::loadMesh(c.object.mesh), c.object.scale, objectPose(c.object));
-  const scene::Scene world(mesh);
+  // Scaled to nothing (object.scale=1e-300), every face has lost its area: said with the file and
+  // the scale, which the scene's own message knows neither of.
+  const auto scaled = [&] {
+    return c.object.scale == 1.0 ? std::string()
+                                 : fmt::format(" at object.scale = {}", c.object.scale);
+  };
+  std::optional<scene::Scene> built;
+  try {
+    built.emplace(mesh);
+  } catch (const std::exception& e) {
+    throw std::runtime_error(fmt::format("the mesh '{}'{}: {}", mesh_path, scaled(), e.what()));
+  }
+  const scene::Scene& world = *built;
   const Eigen::AlignedBox3d box = world.bounds();
   const Eigen::Vector2d axis = box.center().head<2>();
   // The map's octree spans 2^15 voxels either side of the origin (the session refuses a robot
@@ -294,12 +306,20 @@ io::ScenarioConfig planForMesh(const std::string& mesh_path, const io::ScenarioC
   const double reach = std::max(box.min().cwiseAbs().maxCoeff(), box.max().cwiseAbs().maxCoeff());
   if (reach > 2.0 * extent)
     throw std::runtime_error(fmt::format(
-        "the mesh '{}' reaches {:.0f} m from the world origin, beyond the map's +-{:.1f} m at "
-        "map.resolution_m = {}: a mesh in millimetres? --set object.scale=0.001",
-        mesh_path, reach, extent, c.map.resolution_m));
+        "the mesh '{}'{} reaches {:.0f} m from the world origin, beyond the map's +-{:.1f} m at "
+        "map.resolution_m = {}: {}",
+        mesh_path, scaled(), reach, extent, c.map.resolution_m,
+        c.object.scale > 1.0 ? "lower object.scale (a mesh in metres needs none)"
+                             : "a mesh in millimetres? --set object.scale=0.001"));
 
   // A level mesh (a floor tile, a table top) has no side for the level beam to meet, wherever it
   // is placed: said as such, not as a height out of reach or an inside-out mesh.
+  // Unless it is small every way: a mesh a few millimetres across is most likely in other units.
+  if (box.diagonal().norm() < 0.01)
+    throw std::runtime_error(
+        fmt::format("the mesh '{}'{} is {:.3g} mm across: too small to follow; check its units "
+                    "(object.scale: a mesh in millimetres needs 0.001, one in metres none)",
+                    mesh_path, scaled(), 1e3 * box.diagonal().norm()));
   if (box.max().z() - box.min().z() < 1e-3)
     throw std::runtime_error(fmt::format(
         "the mesh '{}' is flat and level (all of it within 1 mm of z {:.3f} m): the sensor "
