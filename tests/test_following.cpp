@@ -268,6 +268,21 @@ TEST(Planner, OpenWallsGetAnArcAlongTheirFaceAndClosedObjectsAFullCircle) {
   EXPECT_EQ(plate.coverage.passes, 1) << session::describePlan(plate);
   EXPECT_LE(plate.coverage.raster_amplitude_m, 0.0015) << session::describePlan(plate);
 
+  // A box with one triangle wound against its neighbours is planned (where its faces face out)
+  // and said to be wound so: it was followed on part of one face without a word.
+  {
+    scene::TriangleMesh mixed = scene::makeBox(0.6, 0.4, 0.8);
+    std::swap(mixed.faces[3][1], mixed.faces[3][2]);
+    scene::saveMesh(mixed, dir + "/mixed.ply");
+    std::string notes;
+    session::planForMesh(dir + "/mixed.ply", byMesh("barrel", {}), &notes);
+    EXPECT_NE(notes.find("3 edges of the mesh have two faces wound the same way"),
+              std::string::npos)
+        << notes;
+    session::planForMesh(dir + "/big_box.ply", byMesh("barrel", {}), &notes);
+    EXPECT_EQ(notes.find("wound"), std::string::npos) << notes;
+  }
+
   // A mesh scaled to millimetres, to nothing or a thousandfold is named with its scale and what to
   // do: it was "flat and level" (stand it up), a degenerate mesh without a file, or "in
   // millimetres?" for a scale of 1000.

@@ -67,6 +67,28 @@ std::string errorOf(const std::string& path,
 
 }  // namespace
 
+// Faces wound against their neighbours are counted by the edges two faces run along the same way:
+// none in the committed meshes, three for one flipped triangle of a box (each of its edges), also
+// when no vertex is shared (an STL's triangles each have their own).
+TEST(Mesh, FacesWoundAgainstTheirNeighboursAreCounted) {
+  for (const char* name : {"barrel", "box", "concave_wall", "wavy_wall", "sphere", "bowl"})
+    EXPECT_EQ(scene::edgesWoundAlike(
+                  scene::loadMesh(std::string(SURFMAP_SOURCE_DIR "/meshes/") + name + ".ply")),
+              0u)
+        << name;
+  scene::TriangleMesh box = scene::makeBox(0.6, 0.4, 0.8);
+  std::swap(box.faces[3][1], box.faces[3][2]);
+  EXPECT_EQ(scene::edgesWoundAlike(box), 3u);
+  scene::TriangleMesh soup;
+  for (const Eigen::Vector3i& f : box.faces) {
+    const int base = static_cast<int>(soup.vertices.size());
+    for (int k = 0; k < 3; ++k)
+      soup.vertices.push_back(box.vertices[static_cast<std::size_t>(f[k])]);
+    soup.faces.emplace_back(base, base + 1, base + 2);
+  }
+  EXPECT_EQ(scene::edgesWoundAlike(soup), 3u);
+}
+
 TEST(Raycast, BoxFaceIsExact) {
   const Scene scene(makeBox(0.6, 0.4, 0.8));
   const auto hit = scene.raycast({-2.0, 0.05, 0.3}, {3.0, 0.0, 0.0}, 10.0);  // dir not unit

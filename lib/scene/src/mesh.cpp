@@ -29,6 +29,7 @@
 #include <sstream>
 #include <stdexcept>
 #include <string_view>
+#include <unordered_map>
 #include <vector>
 
 #include "surfmap/geometry/temp_names.hpp"
@@ -1156,6 +1157,30 @@ Eigen::AlignedBox3d bounds(const TriangleMesh& mesh) {
   Eigen::AlignedBox3d box;
   for (const Eigen::Vector3d& v : mesh.vertices) box.extend(v);
   return box;
+}
+
+std::size_t edgesWoundAlike(const TriangleMesh& mesh) {
+  // Counted here rather than by CGAL's orient_polygon_soup, which reorients a soup instead of
+  // saying whether it needed to. Each vertex is named by its coordinates (the first index holding
+  // them), then each directed edge by its two names.
+  std::unordered_map<std::string, std::size_t> name;
+  std::vector<std::size_t> id(mesh.vertices.size());
+  for (std::size_t i = 0; i < mesh.vertices.size(); ++i) {
+    const Eigen::Vector3d& v = mesh.vertices[i];
+    id[i] =
+        name.emplace(std::string(reinterpret_cast<const char*>(v.data()), sizeof(double) * 3), i)
+            .first->second;
+  }
+  std::unordered_map<std::uint64_t, int> directed;
+  std::size_t alike = 0;
+  for (const Eigen::Vector3i& f : mesh.faces)
+    for (int k = 0; k < 3; ++k) {
+      const auto a = static_cast<std::uint64_t>(id[static_cast<std::size_t>(f[k])]);
+      const auto b = static_cast<std::uint64_t>(id[static_cast<std::size_t>(f[(k + 1) % 3])]);
+      if (a == b) continue;
+      if (++directed[(a << 32) ^ b] == 2) ++alike;
+    }
+  return alike;
 }
 
 }  // namespace surfmap::scene

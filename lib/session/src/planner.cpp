@@ -476,6 +476,14 @@ io::ScenarioConfig planForMesh(const std::string& mesh_path, const io::ScenarioC
       *notes +=
           "; the arm holds the sensor along the surface's normal at no height in "
           "view, so the passes stay at one height";
+    // A mesh whose faces are wound against their neighbours was followed on the part that faces
+    // out, silently (a cube with every other triangle flipped: 0.19 m of one face).
+    if (const std::size_t alike = scene::edgesWoundAlike(mesh))
+      *notes += fmt::format(
+          "; {} edges of the mesh have two faces wound the same way along them: some faces are "
+          "wound against their neighbours, their normals pointing in, and are taken as facing "
+          "away (re-orient the faces coherently, e.g. in MeshLab)",
+          alike);
     const double size = box.diagonal().norm();
     if (size > 20.0)
       *notes += fmt::format(
