@@ -281,6 +281,19 @@ TEST(Planner, OpenWallsGetAnArcAlongTheirFaceAndClosedObjectsAFullCircle) {
         << notes;
     session::planForMesh(dir + "/big_box.ply", byMesh("barrel", {}), &notes);
     EXPECT_EQ(notes.find("wound"), std::string::npos) << notes;
+    EXPECT_EQ(notes.find("separate parts"), std::string::npos) << notes;
+    // A second box 4 m away: the plan is for both, and says so.
+    scene::TriangleMesh two = scene::makeBox(0.6, 0.4, 0.8);
+    const int base = static_cast<int>(two.vertices.size());
+    for (const Eigen::Vector3d& v : scene::makeBox(0.6, 0.4, 0.8).vertices)
+      two.vertices.push_back(v + Eigen::Vector3d(4.0, 0.0, 0.0));
+    for (const Eigen::Vector3i& f : scene::makeBox(0.6, 0.4, 0.8).faces)
+      two.faces.push_back(f + Eigen::Vector3i::Constant(base));
+    scene::saveMesh(two, dir + "/two.ply");
+    session::planForMesh(dir + "/two.ply", byMesh("barrel", {}), &notes);
+    EXPECT_NE(notes.find("the mesh is 2 separate parts spread over 4.69 m, the largest 50 %"),
+              std::string::npos)
+        << notes;
   }
 
   // A mesh scaled to millimetres, to nothing or a thousandfold is named with its scale and what to

@@ -89,6 +89,27 @@ TEST(Mesh, FacesWoundAgainstTheirNeighboursAreCounted) {
   EXPECT_EQ(scene::edgesWoundAlike(soup), 3u);
 }
 
+// The parts of a mesh: one for each committed (closed) mesh; a box and a stray triangle far out
+// are two, the box first, its area and bounds its own, also as a soup.
+TEST(Mesh, SeparatePartsAreFoundWithTheirAreaAndBounds) {
+  for (const char* name : {"barrel", "box", "concave_wall", "wavy_wall", "sphere", "bowl"})
+    EXPECT_EQ(scene::meshParts(
+                  scene::loadMesh(std::string(SURFMAP_SOURCE_DIR "/meshes/") + name + ".ply"))
+                  .size(),
+              1u)
+        << name;
+  scene::TriangleMesh m = scene::makeBox(0.6, 0.4, 0.8);
+  const int base = static_cast<int>(m.vertices.size());
+  m.vertices.insert(m.vertices.end(), {{20, 0, 0}, {20.01, 0, 0}, {20, 0.01, 0}});
+  m.faces.emplace_back(base, base + 1, base + 2);
+  const std::vector<scene::MeshPart> parts = scene::meshParts(m);
+  ASSERT_EQ(parts.size(), 2u);
+  EXPECT_NEAR(parts[0].area_m2, 2 * (0.6 * 0.4 + 0.6 * 0.8 + 0.4 * 0.8), 1e-12);
+  EXPECT_EQ(parts[0].faces, 12u);
+  EXPECT_NEAR(parts[0].bounds.diagonal().norm(), std::sqrt(0.36 + 0.16 + 0.64), 1e-12);
+  EXPECT_NEAR(parts[1].area_m2, 0.5e-4, 1e-12);
+}
+
 TEST(Raycast, BoxFaceIsExact) {
   const Scene scene(makeBox(0.6, 0.4, 0.8));
   const auto hit = scene.raycast({-2.0, 0.05, 0.3}, {3.0, 0.0, 0.0}, 10.0);  // dir not unit

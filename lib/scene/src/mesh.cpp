@@ -1159,10 +1159,11 @@ Eigen::AlignedBox3d bounds(const TriangleMesh& mesh) {
   return box;
 }
 
-std::size_t edgesWoundAlike(const TriangleMesh& mesh) {
-  // Counted here rather than by CGAL's orient_polygon_soup, which reorients a soup instead of
-  // saying whether it needed to. Each vertex is named by its coordinates (the first index holding
-  // them), then each directed edge by its two names.
+namespace {
+
+// Each vertex named by its coordinates: the first index holding them (a soup's copies of one
+// corner get one name).
+std::vector<std::size_t> vertexNames(const TriangleMesh& mesh) {
   std::unordered_map<std::string, std::size_t> name;
   std::vector<std::size_t> id(mesh.vertices.size());
   for (std::size_t i = 0; i < mesh.vertices.size(); ++i) {
@@ -1171,6 +1172,51 @@ std::size_t edgesWoundAlike(const TriangleMesh& mesh) {
         name.emplace(std::string(reinterpret_cast<const char*>(v.data()), sizeof(double) * 3), i)
             .first->second;
   }
+  return id;
+}
+
+}  // namespace
+
+std::vector<MeshPart> meshParts(const TriangleMesh& mesh) {
+  // Union-find over the vertex names; a few lines, where a CGAL connected-components call would
+  // first need the soup turned into a valid polygon mesh (which a broken file may not be).
+  const std::vector<std::size_t> id = vertexNames(mesh);
+  std::vector<std::size_t> parent(mesh.vertices.size());
+  for (std::size_t i = 0; i < parent.size(); ++i) parent[i] = i;
+  const auto root = [&](std::size_t i) {
+    while (parent[i] != i) i = parent[i] = parent[parent[i]];
+    return i;
+  };
+  for (const Eigen::Vector3i& f : mesh.faces)
+    for (int k = 1; k < 3; ++k) {
+      const std::size_t a = root(id[static_cast<std::size_t>(f[0])]);
+      const std::size_t b = root(id[static_cast<std::size_t>(f[k])]);
+      if (a != b) parent[std::max(a, b)] = std::min(a, b);
+    }
+  std::unordered_map<std::size_t, MeshPart> parts;
+  for (const Eigen::Vector3i& f : mesh.faces) {
+    MeshPart& part = parts[root(id[static_cast<std::size_t>(f[0])])];
+    const Eigen::Vector3d& a = mesh.vertices[static_cast<std::size_t>(f[0])];
+    const Eigen::Vector3d& b = mesh.vertices[static_cast<std::size_t>(f[1])];
+    const Eigen::Vector3d& c = mesh.vertices[static_cast<std::size_t>(f[2])];
+    part.area_m2 += 0.5 * (b - a).cross(c - a).norm();
+    part.bounds.extend(a);
+    part.bounds.extend(b);
+    part.bounds.extend(c);
+    ++part.faces;
+  }
+  std::vector<MeshPart> out;
+  for (auto& entry : parts) out.push_back(entry.second);
+  std::sort(out.begin(), out.end(), [](const MeshPart& x, const MeshPart& y) {
+    return x.area_m2 != y.area_m2 ? x.area_m2 > y.area_m2 : x.faces > y.faces;
+  });
+  return out;
+}
+
+std::size_t edgesWoundAlike(const TriangleMesh& mesh) {
+  // Counted here rather than by CGAL's orient_polygon_soup, which reorients a soup instead of
+  // saying whether it needed to: each directed edge by its ends' names.
+  const std::vector<std::size_t> id = vertexNames(mesh);
   std::unordered_map<std::uint64_t, int> directed;
   std::size_t alike = 0;
   for (const Eigen::Vector3i& f : mesh.faces)

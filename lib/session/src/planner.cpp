@@ -484,6 +484,20 @@ io::ScenarioConfig planForMesh(const std::string& mesh_path, const io::ScenarioC
           "wound against their neighbours, their normals pointing in, and are taken as facing "
           "away (re-orient the faces coherently, e.g. in MeshLab)",
           alike);
+    // Two objects in one file, or a stray fragment far out: the plan is for their common bounds,
+    // about whose centre it turns (a cube with a 1 cm triangle 20 m away was followed along one
+    // face, 2.5 deg of a 10 m arc).
+    const std::vector<scene::MeshPart> parts = scene::meshParts(mesh);
+    double area = 0.0;
+    for (const scene::MeshPart& part : parts) area += part.area_m2;
+    if (parts.size() > 1 && parts.front().bounds.diagonal().norm() < 0.9 * box.diagonal().norm())
+      *notes += fmt::format(
+          "; the mesh is {} separate parts spread over {:.2f} m, the largest {:.0f} % of its area "
+          "and {:.2f} m across: the plan is for them all together (give one object a file of its "
+          "own to map it whole)",
+          parts.size(), box.diagonal().norm(),
+          100.0 * parts.front().area_m2 / std::max(1e-300, area),
+          parts.front().bounds.diagonal().norm());
     const double size = box.diagonal().norm();
     if (size > 20.0)
       *notes += fmt::format(

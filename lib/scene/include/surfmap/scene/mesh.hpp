@@ -54,4 +54,13 @@ Eigen::AlignedBox3d bounds(const TriangleMesh& mesh);
 // is checked too. 0 for a consistently wound mesh, open or closed.
 std::size_t edgesWoundAlike(const TriangleMesh& mesh);
 
+// The mesh's connected parts (faces joined by shared vertices, matched by coordinates), largest
+// area first: two objects in one file, or a stray fragment far from the object.
+struct MeshPart {
+  double area_m2 = 0.0;
+  Eigen::AlignedBox3d bounds;
+  std::size_t faces = 0;
+};
+std::vector<MeshPart> meshParts(const TriangleMesh& mesh);
+
 }  // namespace surfmap::scene
