@@ -198,6 +198,14 @@ TEST(Cli, ReplayRebuildsTheRunFromItsLog) {
     EXPECT_NEAR(jsonNumber(again, key), jsonNumber(live, key), 1e-8) << key;
   EXPECT_EQ(jsonNumber(again, "points"), jsonNumber(live, "points"));
   EXPECT_GT(jsonNumber(again, "points"), 700);
+  // Scored against its config's object, the replay records that object as a run does, for a run
+  // that continues its folder to check against.
+  const auto object = [](const std::string& json) {
+    const std::size_t at = json.find("\"object\":");
+    return at == std::string::npos ? std::string() : json.substr(at, json.find('}', at) - at);
+  };
+  EXPECT_FALSE(object(live).empty());
+  EXPECT_EQ(object(again), object(live));
   // The rays are integrated in the same batches as live, so the octree is the same, byte for byte.
   EXPECT_EQ(readText(d / "run" / "replay" / "map.bt"), readText(d / "run" / "map.bt"));
   // With registration the log holds each sample as the map got it, in the corrected frame: the

@@ -267,6 +267,12 @@ TEST(Planner, OpenWallsGetAnArcAlongTheirFaceAndClosedObjectsAFullCircle) {
   const auto plate = session::planForMesh(dir + "/plate.ply", at_home);
   EXPECT_EQ(plate.coverage.passes, 1) << session::describePlan(plate);
   EXPECT_LE(plate.coverage.raster_amplitude_m, 0.0015) << session::describePlan(plate);
+  // Under 4 cm tall, no raster at all: a 25 mm plate's +-5 mm (three passes) lost 87 %.
+  scene::saveMesh(scene::makeBox(0.6, 0.4, 0.025), dir + "/plate25.ply");
+  const auto plate25 = session::planForMesh(dir + "/plate25.ply", at_home);
+  EXPECT_EQ(plate25.coverage.raster_amplitude_m, 0.0) << session::describePlan(plate25);
+  EXPECT_EQ(cube.coverage.raster_amplitude_m, 0.0);
+  EXPECT_GT(tank.coverage.raster_amplitude_m, 0.0);
 
   // A box with one triangle wound against its neighbours is planned (where its faces face out)
   // and said to be wound so: it was followed on part of one face without a word.

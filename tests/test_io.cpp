@@ -492,6 +492,17 @@ TEST(Plot, TheTimeFiguresSpanTheRunAndBreakAtNan) {
     EXPECT_NE(gp.find("set xrange [0:45.9]"), std::string::npos) << name << ":\n" << gp;
     EXPECT_EQ(gp.find("missing"), std::string::npos) << name << ":\n" << gp;
   }
+  // Drawn from a log whose D has a gap: the nan rows are read as invalid (gnuplot's table marks
+  // them "u", undefined), not skipped as missing, which is what breaks the line.
+  if (!io::gnuplotAvailable()) GTEST_SKIP() << "gnuplot not found";
+  std::ofstream(d / "gap.csv") << "t_s,D_m\n0,0.1\n1,nan\n2,0.1\n";
+  std::ofstream(d / "table.gp") << "set datafile separator comma\nset table '"
+                                << (d / "table.txt").string() << "'\nplot '"
+                                << (d / "gap.csv").string() << "' using 't_s':'D_m' with lines\n";
+  ASSERT_EQ(std::system(("gnuplot '" + (d / "table.gp").string() + "' 2>/dev/null").c_str()), 0);
+  std::ifstream table(d / "table.txt");
+  const std::string rows((std::istreambuf_iterator<char>(table)), std::istreambuf_iterator<char>());
+  EXPECT_NE(rows.find(" u"), std::string::npos) << rows;
 }
 
 // A full disk, where the machine lets the test mount a small tmpfs (root, outside most

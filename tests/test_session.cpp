@@ -175,6 +175,26 @@ TEST(Session, TheMapControllerWorksInTheControllersCycles) {
   EXPECT_DOUBLE_EQ(session::mapControllerConfig(cfg).range_gain, cfg.map_control.range_gain);
 }
 
+// A run folder's metrics.json records its object, and a continuing run's object is compared with
+// it: the same mesh agrees, a copy scaled by 1 % (same counts) is told by its area and bounds, a
+// folder without the record (an older version's) is not checked, and a file that is not JSON is
+// named.
+TEST(Session, TheRecordedObjectTellsAnotherMeshAtTheSamePath) {
+  io::ScenarioConfig cfg = paperBarrel();
+  const scene::TriangleMesh placed = session::truthMesh(cfg);
+  const std::string metrics = "{\"object\": " + session::objectJson(cfg, placed) + "}";
+  EXPECT_EQ(session::objectDifference(metrics, placed), "");
+  const scene::TriangleMesh larger =
+      scene::transformed(placed, 1.01, Eigen::Isometry3d::Identity());
+  const std::string why = session::objectDifference(metrics, larger);
+  EXPECT_NE(why.find(" m² from ("), std::string::npos) << why;
+  EXPECT_NE(why.find("then, "), std::string::npos) << why;
+  EXPECT_EQ(session::objectDifference("{\"seed\": 1}", larger), "");
+  EXPECT_THROW(session::objectDifference("garbage", placed), std::runtime_error);
+  EXPECT_NE(session::objectJson(cfg, placed).find(io::resolvePath(cfg, cfg.object.mesh)),
+            std::string::npos);
+}
+
 // The map's 32-bit points are 0.12 mm apart past 1024 m: a surface that far out is said to carry
 // that rounding (a run there had no word of it; evaluate warned of the same files).
 TEST(Session, TheSummaryWarnsOfAFarSurfacesRounding) {
@@ -441,7 +461,7 @@ TEST(MapMode, TheSweptRegionIsWhereTheBeamTrulyHit) {
             std::string::npos);
 
   // A truth too large for its samples is sampled more coarsely, and said so: the sphere's 1.13 m²
-  // held in 20000 samples instead of 1e5 per m².
+  // held in 20000 samples instead of 1e5 per m²; the mesh is sampled as before.
   EXPECT_FALSE(p.sample_density_lowered);
   EXPECT_DOUBLE_EQ(p.sample_density_per_m2, c.evaluation.sample_density_per_m2);
   const session::SurfaceProducts coarse =
@@ -453,9 +473,14 @@ TEST(MapMode, TheSweptRegionIsWhereTheBeamTrulyHit) {
   EXPECT_NE(session::surfaceProductsSummary(coarse).find("lowered from "
                                                          "evaluation.sample_density_per_m2"),
             std::string::npos);
+  // The mesh keeps its density: as many samples as unlowered.
+  EXPECT_EQ(coarse.evaluation->unrestricted.reconstruction_samples,
+            p.evaluation->unrestricted.reconstruction_samples);
   const auto json = nlohmann::json::parse(session::surfaceProductsJson(coarse, c));
-  EXPECT_DOUBLE_EQ(json["metrics"]["config"]["sample_density_per_m2"].get<double>(),
+  EXPECT_DOUBLE_EQ(json["metrics"]["config"]["truth_sample_density_per_m2"].get<double>(),
                    coarse.sample_density_per_m2);
+  EXPECT_DOUBLE_EQ(json["metrics"]["config"]["sample_density_per_m2"].get<double>(),
+                   c.evaluation.sample_density_per_m2);
   EXPECT_TRUE(json["sample_density_lowered"].get<bool>());
 }
 

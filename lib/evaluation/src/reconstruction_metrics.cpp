@@ -111,6 +111,8 @@ std::vector<double> distances(const Target& to, const std::vector<Eigen::Vector3
 void checkConfig(const ReconstructionMetricsConfig& c) {
   if (!(c.sample_density_per_m2 > 0.0) || !std::isfinite(c.sample_density_per_m2))
     throw std::invalid_argument("sample density must be positive and finite");
+  if (!(c.truth_sample_density_per_m2 >= 0.0) || !std::isfinite(c.truth_sample_density_per_m2))
+    throw std::invalid_argument("the truth's sample density must be finite and not negative");
   if (c.min_samples == 0 || c.min_samples > 50000000)
     throw std::invalid_argument("minimum sample count must be from 1 to 5e7");
   if (!(c.swept_radius_m > 0.0) || !std::isfinite(c.swept_radius_m))
@@ -213,7 +215,10 @@ TruthSide sampleTruth(const scene::TriangleMesh& truth, const ReconstructionMetr
   t.area_m2 = surfaceArea(truth);
   if (!(t.area_m2 > 0.0)) throw std::invalid_argument("the truth mesh has no area");
   std::vector<std::size_t> faces;
-  t.samples = sampleFaces(truth, sampleCount(t.area_m2, config), rng, &faces);
+  ReconstructionMetricsConfig own = config;
+  if (config.truth_sample_density_per_m2 > 0.0)
+    own.sample_density_per_m2 = config.truth_sample_density_per_m2;
+  t.samples = sampleFaces(truth, sampleCount(t.area_m2, own), rng, &faces);
   t.normals.reserve(faces.size());
   for (std::size_t f : faces) {
     const Eigen::Vector3i& face = truth.faces[f];
@@ -563,6 +568,8 @@ std::string toJson(const ReconstructionEvaluation& e, const ReconstructionMetric
                  {"swept_radius_m", config.swept_radius_m},
                  {"swept_local_hull", config.swept_local_hull},
                  {"swept_min_spread_m", config.swept_min_spread_m}};
+  if (config.truth_sample_density_per_m2 > 0.0)
+    j["config"]["truth_sample_density_per_m2"] = config.truth_sample_density_per_m2;
   j["reconstruction_is_cloud"] = e.reconstruction_is_cloud;
   j["reconstruction_area_m2"] = e.reconstruction_area_m2;
   j["truth_area_m2"] = e.truth_area_m2;

@@ -15,7 +15,8 @@ namespace {
 
 // No `set datafile missing 'nan'`: gnuplot draws a line on through a value flagged missing, so a
 // stretch without a return (D nan) was a straight ramp between its ends; a nan read as a number
-// is invalid, which breaks the line there.
+// is invalid, which breaks the line there. A value with nan either side is then no line at all:
+// Fig. 5 marks each sample with a point too.
 const char* kPreamble =
     "set datafile separator comma\n"
     "set grid\n"
@@ -102,7 +103,8 @@ std::vector<Figure> paperFigures(double D_g_m, double duration_s) {
        time_axis + fmt::format("set title 'Fig. 5: measured distance D'\n"
                                "set xlabel 'time (s)'\nset ylabel 'D (m)'\n"
                                "Dg = {0:.6f}\n"
-                               "plot 'log.csv' using 't_s':'D_m' with lines lw 1.5 title 'D', \\\n"
+                               "plot 'log.csv' using 't_s':'D_m' with linespoints lw 1.5 pt 7 ps "
+                               "0.3 title 'D', \\\n"
                                "     Dg with lines lc rgb 'black' title 'D_g', \\\n"
                                "     1.2*Dg with lines dt 2 lc rgb 'gray40' title '+/-20 %', \\\n"
                                "     0.8*Dg with lines dt 2 lc rgb 'gray40' notitle\n",

@@ -422,7 +422,10 @@ io::ScenarioConfig planForMesh(const std::string& mesh_path, const io::ScenarioC
     }
     // A quarter of the band, at most 2 cm; no floor: a 3 mm plate got a raster of +-5 mm, wider
     // than itself, and lost 93 % of its samples (a band of one 5 mm step gets none: a level line).
-    amplitude = std::min(0.25 * (hi - lo), 0.02);
+    // An object under 4 cm tall (two of the map's 2 cm normal radii) gets none either: the map's
+    // plane of a strip that narrow tilts the beam off it (a 12 mm plate with +-2.5 mm lost 63 %,
+    // a 25 mm one in three passes 87 %; level, neither lost any).
+    amplitude = box.max().z() - box.min().z() < 0.04 ? 0.0 : std::min(0.25 * (hi - lo), 0.02);
     first = std::clamp(z, lo + amplitude, std::max(lo + amplitude, hi - amplitude));
     room = std::max(0.0, hi - amplitude - first);
     // Started at the top of the band (a tall object, whose mid-height is above what the arm
@@ -451,7 +454,8 @@ io::ScenarioConfig planForMesh(const std::string& mesh_path, const io::ScenarioC
   // Two more passes widen the band by `room`, at three times the time: planned only when that is
   // at least half of what one pass's raster covers (2 x amplitude). An object a centimetre or two
   // tall gets one pass, not three at (nearly) one height.
-  const bool one_band = std::abs(room) < std::max(amplitude, kStep) - 1e-9;
+  // Without a raster (an object under 4 cm tall), passes less than 5 mm apart repeat one line.
+  const bool one_band = std::abs(room) < (amplitude > 0.0 ? amplitude : 0.01) - 1e-9;
   c.coverage.passes = one_band ? 1 : 3;
   c.coverage.z_step_m = one_band ? 0.0 : std::clamp(room / 2.0, -0.08, 0.08);
   c.coverage.raster_amplitude_m = amplitude;

@@ -91,11 +91,14 @@ SurfaceProducts makeSurfaceProducts(const mapping::SurfaceMap& map, const io::Sc
   // for a region a few centimetres tall. At most max_truth_samples: the density is lowered to that
   // (metrics.json's evaluation config holds the density used; the summary says so).
   const double truth_area_m2 = evaluation::surfaceArea(*truth_world);
+  // The reconstruction keeps its density: its samples cost little, and they set how finely the
+  // mesh's accuracy is measured.
   if (truth_area_m2 * ec.sample_density_per_m2 > max_truth_samples) {
-    ec.sample_density_per_m2 = max_truth_samples / truth_area_m2;
+    ec.truth_sample_density_per_m2 = max_truth_samples / truth_area_m2;
     p.sample_density_lowered = true;
   }
-  p.sample_density_per_m2 = ec.sample_density_per_m2;
+  p.sample_density_per_m2 =
+      p.sample_density_lowered ? ec.truth_sample_density_per_m2 : ec.sample_density_per_m2;
   p.swept_by = !swept                            ? "map_points"
                : swept_measured == 0             ? "true_hits"
                : swept_measured >= swept->size() ? "map_points"
@@ -152,13 +155,27 @@ std::string surfaceProductsJson(const SurfaceProducts& p, const io::ScenarioConf
   if (p.evaluation) {
     evaluation::ReconstructionMetricsConfig ec = cfg.evaluation;
     ec.seed = cfg.seed;
-    ec.sample_density_per_m2 = p.sample_density_per_m2;  // as used: lowered for a large truth
+    if (p.sample_density_lowered) ec.truth_sample_density_per_m2 = p.sample_density_per_m2;
     j["swept_by"] = p.swept_by;
     j["sample_density_lowered"] = p.sample_density_lowered;
     j["metrics"] = nlohmann::ordered_json::parse(evaluation::toJson(*p.evaluation, ec));
   }
   return j.dump(2);
 }
+
+namespace {
+
+// Said below the scores of a truth sampled more coarsely than the scenario asks.
+std::string densityNote(const SurfaceProducts& p) {
+  if (!p.sample_density_lowered) return {};
+  return fmt::format(
+      "  (the truth's {:.0f} m² sampled at {:.0f} per m², lowered from "
+      "evaluation.sample_density_per_m2 to hold it in {:g} samples; `surfmap evaluate mesh.ply "
+      "--truth ... --swept swept.ply --density ...` scores it more finely)\n",
+      p.evaluation->truth_area_m2, p.sample_density_per_m2, p.max_truth_samples);
+}
+
+}  // namespace
 
 std::string surfaceProductsSummary(const SurfaceProducts& p) {
   if (!p.attempted) return {};
@@ -174,7 +191,8 @@ std::string surfaceProductsSummary(const SurfaceProducts& p) {
     for (std::size_t i = 0; i < m.scores.size(); ++i)
       s += fmt::format("{} {:.3f} at {:g} mm", i == 0 ? "" : ",", m.scores[i].precision,
                        1e3 * m.scores[i].tau_m);
-    return s + "; the scan sweeps no area of the truth, so no completeness or recall\n";
+    return s + "; the scan sweeps no area of the truth, so no completeness or recall\n" +
+           densityNote(p);
   }
   const evaluation::ReconstructionMetrics& m =
       p.evaluation->swept ? *p.evaluation->swept : p.evaluation->unrestricted;
@@ -189,12 +207,7 @@ std::string surfaceProductsSummary(const SurfaceProducts& p) {
   for (std::size_t i = 0; i < m.scores.size(); ++i)
     s += fmt::format("{} {:.3f} at {:g} mm", i == 0 ? "" : ",", m.scores[i].fscore,
                      1e3 * m.scores[i].tau_m);
-  if (p.sample_density_lowered)
-    s += fmt::format(
-        "\n  (both meshes sampled at {1:.0f} per m², lowered from "
-        "evaluation.sample_density_per_m2 to hold the truth's {0:.0f} m² in {2:g} samples)",
-        p.evaluation->truth_area_m2, p.sample_density_per_m2, p.max_truth_samples);
-  return s + "\n";
+  return s + "\n" + densityNote(p);
 }
 
 }  // namespace surfmap::session

@@ -170,9 +170,11 @@ ReplayResult replayLog(const io::CsvTable& log, const std::string& log_name,
 namespace {
 
 std::string replayJson(const std::string& log_path, const io::ScenarioConfig& cfg,
-                       const ReplayMetrics& m, const SurfaceProducts& products) {
+                       const ReplayMetrics& m, const SurfaceProducts& products,
+                       const std::string& object) {
   nlohmann::ordered_json j;
   j["log"] = log_path;
+  if (!object.empty()) j["object"] = nlohmann::ordered_json::parse(object);
   j["rows"] = m.rows;
   j["samples"] = {{"valid", m.samples}, {"dropouts", m.dropouts}, {"passes", m.passes}};
   j["duration_s"] = m.duration_s;
@@ -216,7 +218,11 @@ std::string replay(const std::string& log_path, const io::ScenarioConfig& cfg,
   const SurfaceProducts products =
       makeSurfaceProducts(*r.map, cfg, truth, r.swept_world.empty() ? nullptr : &r.swept_world);
   const ReplayMetrics& m = r.metrics;
-  folder.write("metrics.json", replayJson(log_path, cfg, m, products));
+  // The object its config.yaml names, as a run records it, so that a run continuing this folder
+  // can tell whether that file still holds it; a --truth of another file is not that object.
+  const bool own_object = truth != nullptr && truth_path.empty();
+  folder.write("metrics.json",
+               replayJson(log_path, cfg, m, products, own_object ? objectJson(cfg, *truth) : ""));
   folder.write("config.yaml", io::toYaml(cfg));  // the settings the replay used
   r.map->savePly(folder.path("points.ply"));
   r.map->savePcd(folder.path("points.pcd"));

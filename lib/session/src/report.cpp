@@ -62,7 +62,7 @@ Fingerprint fingerprintOf(const scene::TriangleMesh& mesh) {
 
 std::string objectJson(const io::ScenarioConfig& cfg, const scene::TriangleMesh& placed) {
   const Fingerprint f = fingerprintOf(placed);
-  nlohmann::ordered_json j = {{"mesh", cfg.object.mesh},
+  nlohmann::ordered_json j = {{"mesh", io::resolvePath(cfg, cfg.object.mesh)},
                               {"vertices", f.vertices},
                               {"faces", f.faces},
                               {"area_m2", f.area_m2},

@@ -16,7 +16,10 @@ namespace surfmap::evaluation {
 
 struct ReconstructionMetricsConfig {
   double sample_density_per_m2 = 1e6;  // surface samples per m² drawn on each mesh
-  std::size_t min_samples = 1000;      // at least this many per mesh, however small its area
+  // The truth's own density where it differs (0: sample_density_per_m2): a run lowers it for a
+  // large object, whose whole surface it samples to score the band it scanned.
+  double truth_sample_density_per_m2 = 0.0;
+  std::size_t min_samples = 1000;  // at least this many per mesh, however small its area
   std::vector<double> thresholds_m{0.001, 0.002, 0.005};  // tau for precision/recall/F (m)
   std::uint64_t seed = 1;                                 // of the sampling generator
   // The swept region, where the `swept` metrics look for the truth. With swept_local_hull (the
