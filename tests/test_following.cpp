@@ -308,7 +308,11 @@ TEST(Planner, OpenWallsGetAnArcAlongTheirFaceAndClosedObjectsAFullCircle) {
   for (const auto& [scale, why] : std::vector<std::pair<std::string, std::string>>{
            {"0.001", "at object.scale = 0.001 is 1.04 mm across: too small to follow"},
            {"1e-300", "at object.scale = 1e-300: the mesh has no triangle of non-zero area"},
-           {"1000", "at object.scale = 1000 reaches 600 m from the world origin"}}) {
+           {"1000", "at object.scale = 1000 reaches 600 m from the world origin"},
+           // 18 m across: its sides at the arm's heights face down too steeply.
+           {"30",
+            "at object.scale = 30 faces the sensor at z 0.700 m (the level beam meets none "
+            "within 60 deg"}}) {
     io::ScenarioConfig scaled =
         io::loadScenario(SURFMAP_SOURCE_DIR "/datasets/scenarios/paper_barrel.yaml");
     io::applyOverrides(scaled, {"object.scale=" + scale});

@@ -312,14 +312,14 @@ io::ScenarioConfig planForMesh(const std::string& mesh_path, const io::ScenarioC
         c.object.scale > 1.0 ? "lower object.scale (a mesh in metres needs none)"
                              : "a mesh in millimetres? --set object.scale=0.001"));
 
-  // A level mesh (a floor tile, a table top) has no side for the level beam to meet, wherever it
-  // is placed: said as such, not as a height out of reach or an inside-out mesh.
-  // Unless it is small every way: a mesh a few millimetres across is most likely in other units.
+  // A mesh a few millimetres across is most likely in other units (or scaled wrong).
   if (box.diagonal().norm() < 0.01)
     throw std::runtime_error(
         fmt::format("the mesh '{}'{} is {:.3g} mm across: too small to follow; check its units "
                     "(object.scale: a mesh in millimetres needs 0.001, one in metres none)",
                     mesh_path, scaled(), 1e3 * box.diagonal().norm()));
+  // A level mesh (a floor tile, a table top) has no side for the level beam to meet, wherever it
+  // is placed: said as such, not as a height out of reach or an inside-out mesh.
   if (box.max().z() - box.min().z() < 1e-3)
     throw std::runtime_error(fmt::format(
         "the mesh '{}' is flat and level (all of it within 1 mm of z {:.3f} m): the sensor "
@@ -375,7 +375,10 @@ io::ScenarioConfig planForMesh(const std::string& mesh_path, const io::ScenarioC
   };
   if (!placeAt(z))
     throw std::runtime_error(
-        fmt::format("no side of the mesh '{}' faces the sensor at z {:.3f} m", mesh_path, z));
+        fmt::format("no side of the mesh '{}'{} faces the sensor at z {:.3f} m (the level beam "
+                    "meets none within 60 deg of its normal there: place it with "
+                    "object.position_m)",
+                    mesh_path, scaled(), z));
   // A surface, not a curve: three passes climbing the mesh, with a z raster between them so the
   // map sees patches, not lines (a single scan line leaves its 3-D normal undetermined). The
   // band they cover is where, seen from the start, the surface faces the beam and the arm can
@@ -503,7 +506,7 @@ io::ScenarioConfig planForMesh(const std::string& mesh_path, const io::ScenarioC
           100.0 * parts.front().area_m2 / std::max(1e-300, area),
           parts.front().bounds.diagonal().norm());
     const double size = box.diagonal().norm();
-    if (size > 20.0)
+    if (size > 20.0 && c.object.scale == 1.0)
       *notes += fmt::format(
           "; the mesh is {:.0f} m across: if its units are millimetres, add "
           "--set object.scale=0.001",
