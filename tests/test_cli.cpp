@@ -673,8 +673,10 @@ TEST(Cli, ObjectOutOfReachAndSurfaceNeverSeen) {
   expectRunError("--set 'object.position_m=[6, 6, 0]'", "out of the arm's reach");
   expectRunError("--set 'object.position_m=[-1.33, 0.95, 0]' --set duration_s=3",
                  "never saw the surface");
-  // A mesh in millimetres read as metres: refused before planning, with the fix.
-  expectRunError("--mesh meshes/barrel.ply --set object.scale=1000", "object.scale=0.001");
+  // A mesh scaled a thousandfold: refused before planning, with the fix (the scale given, not a
+  // mesh in millimetres: Planner.AMeshInMillimetresPlansAsInMetres has that one).
+  expectRunError("--mesh meshes/barrel.ply --set object.scale=1000",
+                 "at object.scale = 1000 reaches 851 m from the world origin");
   // The path planned for --mesh while another object.mesh was simulated (and scored), silently.
   expectRunError("--mesh meshes/box.ply --set object.mesh=meshes/sphere.ply",
                  "--mesh and --set 'object.mesh=meshes/sphere.ply' both name the object");

@@ -147,6 +147,16 @@ TEST(Planner, AMeshInMillimetresPlansAsInMetres) {
   EXPECT_NEAR(millimetres.robot.start_world.x, metres.robot.start_world.x, 1e-6);
   EXPECT_NEAR(millimetres.robot.start_world.y, metres.robot.start_world.y, 1e-6);
   EXPECT_DOUBLE_EQ(millimetres.trajectory.sweep_deg, metres.trajectory.sweep_deg);
+  // Read as metres, it is refused with the fix.
+  try {
+    session::planForMesh(
+        path, io::loadScenario(SURFMAP_SOURCE_DIR "/datasets/scenarios/paper_barrel.yaml"));
+    ADD_FAILURE() << "planned a mesh in millimetres as metres";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("a mesh in millimetres? --set object.scale=0.001"),
+              std::string::npos)
+        << e.what();
+  }
 }
 
 // The bowl on a 0.35 m stand: the arm now serves its lower outside, which faces down by up to
