@@ -363,6 +363,14 @@ TEST(Planner, OpenWallsGetAnArcAlongTheirFaceAndClosedObjectsAFullCircle) {
     EXPECT_FALSE(c.trajectory.return_to_start);
     EXPECT_DOUBLE_EQ(c.trajectory.speed_mps, 0.3);  // the scenario's: no normal turns too fast
   }
+  // Turned about z, the box keeps its band: the circle starts where a face meets the beam, not on
+  // an edge (at 45 deg the band came out 12 cm higher, 7.5 cm a pass instead of 8).
+  const auto straight = byMesh("box", {});
+  for (const char* yaw : {"30", "45", "60"}) {
+    const auto turned = byMesh("box", {std::string("object.rpy_deg=[0, 0, ") + yaw + "]"});
+    EXPECT_DOUBLE_EQ(turned.robot.home_z_m, straight.robot.home_z_m) << yaw;
+    EXPECT_DOUBLE_EQ(turned.coverage.z_step_m, straight.coverage.z_step_m) << yaw;
+  }
 }
 
 // `surfmap run --mesh meshes/wavy_wall.ply`: the waves turn the normal by +-25 deg every 0.2 m.

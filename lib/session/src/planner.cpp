@@ -340,16 +340,35 @@ io::ScenarioConfig planForMesh(const std::string& mesh_path, const io::ScenarioC
   Path path;
   if (closedAround(world, axis, z, far)) {
     path.center = axis;
-    path.start = {axis - far * Eigen::Vector2d::UnitX(), Eigen::Vector2d::UnitX()};
     auto hitAt = [&](double a) {
       const Eigen::Vector2d u = unit(a);
       return levelHit(world, {axis + far * u, -u}, z, 2.0 * far);
     };
+    // The circle starts from -x, or the nearest azimuth (in 1/32 turns) whose hit faces the beam
+    // within 10 deg: from an edge (a box turned 45 deg about z) the band below was sized for the
+    // sensor held along one face's normal, 45 deg off the beam, and came out at other heights.
+    double a0 = kPi;
+    for (int k = 0; k <= 16; ++k) {
+      bool found = false;
+      for (const double a : {kPi + k * kPi / 16.0, kPi - k * kPi / 16.0}) {
+        const auto hit = hitAt(a);
+        if (hit && hit->normal_world.head<2>().normalized().dot(unit(a)) > std::cos(kPi / 18.0)) {
+          a0 = a;
+          found = true;
+          break;
+        }
+      }
+      if (found) break;
+    }
+    // From -x exactly as before where that faces the beam (unit(pi) has a y of 1e-16).
+    path.start = a0 == kPi
+                     ? LevelRay{axis - far * Eigen::Vector2d::UnitX(), Eigen::Vector2d::UnitX()}
+                     : LevelRay{axis + far * unit(a0), -unit(a0)};
     // Differenced over 2 cm of the surface, so that a coarse mesh's facets do not count as turns.
-    const auto start_hit = hitAt(kPi);
+    const auto start_hit = hitAt(a0);
     const double r = start_hit ? (start_hit->point_world.head<2>() - axis).norm() : 0.0;
     const double window = std::clamp(0.02 / std::max(r, 1e-3), kPi / 360.0, kPi / 4.0);
-    path.normal_turn = normalTurn(hitAt, kPi, 3.0 * kPi, kPi / 360.0, window);
+    path.normal_turn = normalTurn(hitAt, a0, a0 + 2.0 * kPi, kPi / 360.0, window);
   } else {
     path = arcAlongOneFace(world, box, z, far, mesh_path);
   }
