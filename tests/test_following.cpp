@@ -277,6 +277,19 @@ TEST(Planner, OpenWallsGetAnArcAlongTheirFaceAndClosedObjectsAFullCircle) {
   const auto plate = session::planForMesh(dir + "/plate.ply", at_home);
   EXPECT_EQ(plate.coverage.passes, 1) << session::describePlan(plate);
   EXPECT_LE(plate.coverage.raster_amplitude_m, 0.0015) << session::describePlan(plate);
+  // A mesh whose middle is below the arm's heights and whose top reaches 5 mm into them is refused
+  // as that: the level beam there meets only its rim (said "no side faces the sensor" before).
+  scene::saveMesh(scene::makeBox(0.6, 0.4, 0.205), dir + "/low.ply");
+  try {
+    session::planForMesh(
+        dir + "/low.ply",
+        io::loadScenario(SURFMAP_SOURCE_DIR "/datasets/scenarios/paper_barrel.yaml"));
+    ADD_FAILURE() << "planned a box reaching 5 mm into the arm's heights";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("less than 1 cm into the heights the arm reaches"),
+              std::string::npos)
+        << e.what();
+  }
   // Under 4 cm tall, no raster at all: a 25 mm plate's +-5 mm (three passes) lost 87 %.
   scene::saveMesh(scene::makeBox(0.6, 0.4, 0.025), dir + "/plate25.ply");
   const auto plate25 = session::planForMesh(dir + "/plate25.ply", at_home);

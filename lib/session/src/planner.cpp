@@ -329,11 +329,18 @@ io::ScenarioConfig planForMesh(const std::string& mesh_path, const io::ScenarioC
   // The beam at mid-height, within what the arm reaches comfortably about its home height.
   const double home_z_world = c.robot.arm_base_height_m + c.robot.home_z_m;
   const double z = std::clamp(box.center().z(), home_z_world - 0.25, home_z_world + 0.25);
-  if (z < box.min().z() || z > box.max().z())
+  // A mesh whose middle is out of reach must reach 1 cm into the heights the arm serves: at the
+  // very edge the level beam meets only its rim (a flat torus 0 to 0.2 m tall: "no side faces the
+  // sensor at z 0.200 m").
+  const bool clamped = z != box.center().z();
+  if (z < box.min().z() || z > box.max().z() ||
+      (clamped && std::min(z - box.min().z(), box.max().z() - z) < 0.01))
     throw std::runtime_error(fmt::format(
-        "the mesh '{}' spans z {:.3f} to {:.3f} m, outside the heights the arm reaches ({:.3f} "
+        "the mesh '{}' spans z {:.3f} to {:.3f} m, {} the heights the arm reaches ({:.3f} "
         "to {:.3f} m): place it with object.position_m, or check its units (object.scale)",
-        mesh_path, box.min().z(), box.max().z(), home_z_world - 0.25, home_z_world + 0.25));
+        mesh_path, box.min().z(), box.max().z(),
+        z < box.min().z() || z > box.max().z() ? "outside" : "less than 1 cm into",
+        home_z_world - 0.25, home_z_world + 0.25));
   c.robot.home_z_m = z - c.robot.arm_base_height_m;
 
   const double far = box.diagonal().norm() + 1.0;
