@@ -87,6 +87,15 @@ TEST(Mesh, FacesWoundAgainstTheirNeighboursAreCounted) {
     soup.faces.emplace_back(base, base + 1, base + 2);
   }
   EXPECT_EQ(scene::edgesWoundAlike(soup), 3u);
+  // A face given twice, or a third face on an edge (a T), is no winding fault.
+  scene::TriangleMesh twice = scene::makeBox(0.6, 0.4, 0.8);
+  twice.faces.push_back(twice.faces[0]);
+  EXPECT_EQ(scene::edgesWoundAlike(twice), 0u);
+  scene::TriangleMesh tee = scene::makeBox(0.6, 0.4, 0.8);
+  const Eigen::Vector3i& f = tee.faces[0];
+  tee.vertices.push_back({0.0, 0.0, 5.0});
+  tee.faces.emplace_back(f[0], f[1], static_cast<int>(tee.vertices.size()) - 1);
+  EXPECT_EQ(scene::edgesWoundAlike(tee), 0u);
 }
 
 // The parts of a mesh: one for each committed (closed) mesh; a box and a stray triangle far out

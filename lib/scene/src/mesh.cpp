@@ -1218,14 +1218,17 @@ std::size_t edgesWoundAlike(const TriangleMesh& mesh) {
   // saying whether it needed to: each directed edge by its ends' names.
   const std::vector<std::size_t> id = vertexNames(mesh);
   std::unordered_map<std::uint64_t, int> directed;
-  std::size_t alike = 0;
   for (const Eigen::Vector3i& f : mesh.faces)
     for (int k = 0; k < 3; ++k) {
       const auto a = static_cast<std::uint64_t>(id[static_cast<std::size_t>(f[k])]);
       const auto b = static_cast<std::uint64_t>(id[static_cast<std::size_t>(f[(k + 1) % 3])]);
-      if (a == b) continue;
-      if (++directed[(a << 32) ^ b] == 2) ++alike;
+      if (a != b) ++directed[(a << 32) | b];
     }
+  // Run twice one way and never the other: two faces wound alike. A face given twice (its edges
+  // run twice each way) or three faces on one edge (a T, run both ways) are other faults.
+  std::size_t alike = 0;
+  for (const auto& [key, count] : directed)
+    if (count >= 2 && directed.count((key << 32) | (key >> 32)) == 0) ++alike;
   return alike;
 }
 

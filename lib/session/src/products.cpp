@@ -170,7 +170,7 @@ std::string densityNote(const SurfaceProducts& p) {
   if (!p.sample_density_lowered) return {};
   return fmt::format(
       "  (the truth's {:.0f} m² sampled at {:.0f} per m², lowered from "
-      "evaluation.sample_density_per_m2 to hold it in {:g} samples; `surfmap evaluate mesh.ply "
+      "evaluation.sample_density_per_m2 to hold it in {:.0f} samples; `surfmap evaluate mesh.ply "
       "--truth ... --swept swept.ply --density ...` scores it more finely)\n",
       p.evaluation->truth_area_m2, p.sample_density_per_m2, p.max_truth_samples);
 }

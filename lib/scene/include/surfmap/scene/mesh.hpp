@@ -48,10 +48,11 @@ TriangleMesh transformed(const TriangleMesh& mesh, double scale, const Eigen::Is
 // Axis-aligned bounds of the vertices.
 Eigen::AlignedBox3d bounds(const TriangleMesh& mesh);
 
-// How many edges two or more faces run along in the same direction: faces wound against their
-// neighbours (an inconsistently oriented mesh, whose normals point in on some faces). Edges are
-// matched by their end points' coordinates, so a mesh whose faces do not share vertices (an STL)
-// is checked too. 0 for a consistently wound mesh, open or closed.
+// How many edges two or more faces run along in the same direction and none the other way: faces
+// wound against their neighbours (an inconsistently oriented mesh, whose normals point in on some
+// faces); a face given twice or three faces on one edge are not counted. Edges are matched by
+// their end points' coordinates, so a mesh whose faces do not share vertices (an STL) is checked
+// too. 0 for a consistently wound mesh, open or closed.
 std::size_t edgesWoundAlike(const TriangleMesh& mesh);
 
 // The mesh's connected parts (faces joined by shared vertices, matched by coordinates), largest
