@@ -260,8 +260,8 @@ std::string summary(const io::ScenarioConfig& cfg, const Metrics& m,
     // return (a 2 cm pole lost 47 %, "99.83 % within +/-20 %").
     s += fmt::format(
         "  warning: {:.0f} % of the samples saw no surface: the figures above are of the others "
-        "(the beam lost the surface along the way: an edge, or an object thinner than the plan's "
-        "raster or its drift)\n",
+        "(the beam lost the surface along the way: at edges, or on an object not much larger "
+        "than the odometry's drift)\n",
         100.0 * lost);
   // The map keeps 32-bit floats (PCL's clouds, and what its files hold): 0.12 mm apart past 1 km,
   // 0.98 mm past 8 km, where the map's points and their error carry the rounding.
