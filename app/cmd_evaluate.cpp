@@ -386,6 +386,7 @@ void addEvaluateCommand(CLI::App& app) {
          "Precision/recall thresholds (mm), separated by commas")
       ->default_str("1,2,5")
       ->type_name("LIST")
+      ->multi_option_policy(CLI::MultiOptionPolicy::Join)
       ->check(positiveList(1e4));
   cmd->add_option("--seed", opt->seed, "Seed of the surface sampling")
       ->capture_default_str()

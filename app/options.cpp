@@ -68,12 +68,14 @@ CLI::Validator positiveNumber(double max) {
 
 namespace {
 
-// The comma-separated items of a list, blanks around each removed, empty ones kept.
+// The comma-separated items of a list (or one per line), blanks around each removed, empty ones
+// kept.
 std::vector<std::string> listItems(const std::string& text) {
   std::vector<std::string> items;
   std::size_t from = 0;
   while (true) {
-    const std::size_t comma = text.find(',', from);
+    // A newline is where CLI11 joined the option given twice (--thresholds 1 --thresholds 2).
+    const std::size_t comma = text.find_first_of(",\n", from);
     std::string item =
         text.substr(from, comma == std::string::npos ? std::string::npos : comma - from);
     const std::size_t first = item.find_first_not_of(" \t");

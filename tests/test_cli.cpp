@@ -622,6 +622,9 @@ TEST(Cli, NumericOptionsSayTheRuleInOneShortLine) {
            {"evaluate r.ply --truth t.ply --thresholds 1,,2",
             "--thresholds: '1,,2' has an empty item"},
            {"evaluate r.ply --truth t.ply --thresholds 1,", "--thresholds: '1,' has an empty item"},
+           // Given twice, the lists are one (each checked as given).
+           {"evaluate r.ply --truth t.ply --thresholds 2 --thresholds 2",
+            "--thresholds: 2.00 mm is listed twice"},
            {"mesh sphere --segments 2", "--segments: must be a whole number from 3 to 1048576"},
            {"mesh sphere --rings abc", "--rings: 'abc' is not a number"},
            {"reconstruct p.pcd --time-limit 0x10", "--time-limit: '0x10' is not a number"},
@@ -945,6 +948,10 @@ TEST(Cli, EvaluateIdenticalMeshesScoresOne) {
       surfmap("evaluate meshes/box.ply --truth meshes/box.ply --density 2e3 --thresholds 1,1.001");
   ASSERT_EQ(close.code, 0) << close.output;
   EXPECT_NE(close.output.find("thresholds 1, 1.001 mm"), std::string::npos) << close.output;
+  const Result twice = surfmap(
+      "evaluate meshes/box.ply --truth meshes/box.ply --density 2e3 --thresholds 1 --thresholds 2");
+  ASSERT_EQ(twice.code, 0) << twice.output;
+  EXPECT_NE(twice.output.find("thresholds 1, 2 mm"), std::string::npos) << twice.output;
   EXPECT_NE(close.output.find("precision @ 1.00 mm"), std::string::npos) << close.output;
   EXPECT_NE(close.output.find("precision @ 1.001 mm"), std::string::npos) << close.output;
   // Held in metres, 0.9 mm is 0.9000000000000001 mm: shown as given.
