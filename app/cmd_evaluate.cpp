@@ -18,6 +18,7 @@
 #include "commands.hpp"
 #include "surfmap/evaluation/reconstruction_metrics.hpp"
 #include "surfmap/geometry/temp_names.hpp"
+#include "surfmap/geometry/types.hpp"
 #include "surfmap/io/csv.hpp"
 #include "surfmap/io/interrupt.hpp"
 #include "surfmap/io/plot.hpp"
@@ -324,8 +325,7 @@ void runEvaluate(const EvaluateOptions& opt) {
        {Named{opt.truth, &truth.vertices}, Named{opt.input, &input.vertices}}) {
     double farthest = 0.0;
     for (const Eigen::Vector3d& v : *points) farthest = std::max(farthest, v.cwiseAbs().maxCoeff());
-    const double spacing_mm =
-        farthest > 0.0 ? 1e3 * std::ldexp(1.0, std::ilogb(farthest) - 23) : 0.0;
+    const double spacing_mm = 1e3 * float32Spacing(farthest);
     if (spacing_mm > 0.1 * finest)
       std::cerr << "surfmap: warning: '" << name << "' reaches " << farthest
                 << " m from the origin, where 32-bit coordinates are " << spacing_mm

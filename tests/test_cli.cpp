@@ -948,12 +948,13 @@ TEST(Cli, EvaluateIdenticalMeshesScoresOne) {
       surfmap("evaluate meshes/box.ply --truth meshes/box.ply --density 2e3 --thresholds 1,1.001");
   ASSERT_EQ(close.code, 0) << close.output;
   EXPECT_NE(close.output.find("thresholds 1, 1.001 mm"), std::string::npos) << close.output;
+  EXPECT_NE(close.output.find("precision @ 1.00 mm"), std::string::npos) << close.output;
+  EXPECT_NE(close.output.find("precision @ 1.001 mm"), std::string::npos) << close.output;
+  // Given twice, the option's lists are one.
   const Result twice = surfmap(
       "evaluate meshes/box.ply --truth meshes/box.ply --density 2e3 --thresholds 1 --thresholds 2");
   ASSERT_EQ(twice.code, 0) << twice.output;
   EXPECT_NE(twice.output.find("thresholds 1, 2 mm"), std::string::npos) << twice.output;
-  EXPECT_NE(close.output.find("precision @ 1.00 mm"), std::string::npos) << close.output;
-  EXPECT_NE(close.output.find("precision @ 1.001 mm"), std::string::npos) << close.output;
   // Held in metres, 0.9 mm is 0.9000000000000001 mm: shown as given.
   const Result tenths = surfmap(
       "evaluate meshes/box.ply --truth meshes/box.ply --density 2e3 --thresholds 0.9,1.3,2");

@@ -88,11 +88,10 @@ SurfaceProducts makeSurfaceProducts(const mapping::SurfaceMap& map, const io::Sc
   ec.seed = cfg.seed;
   // The truth is sampled whole, but a run scans a band of it: on a large object the samples cost
   // minutes and gigabytes (a drum scaled 15x, 460 m² at 1e5 per m²: 4.6e7 samples, 4.5 min, 4.3 GB)
-  // for a region a few centimetres tall. At most max_truth_samples: the density is lowered to that
-  // (metrics.json's evaluation config holds the density used; the summary says so).
+  // for a region a few centimetres tall. At most max_truth_samples: the truth's density is lowered
+  // to that (metrics.json's evaluation config holds it; the summary says so). The reconstruction
+  // keeps its density: its samples cost little, and they set how finely its accuracy is measured.
   const double truth_area_m2 = evaluation::surfaceArea(*truth_world);
-  // The reconstruction keeps its density: its samples cost little, and they set how finely the
-  // mesh's accuracy is measured.
   if (truth_area_m2 * ec.sample_density_per_m2 > max_truth_samples) {
     ec.truth_sample_density_per_m2 = max_truth_samples / truth_area_m2;
     p.sample_density_lowered = true;

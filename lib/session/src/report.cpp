@@ -7,6 +7,8 @@
 
 #include "session_internal.hpp"
 #include "surfmap/evaluation/reconstruction_metrics.hpp"
+#include "surfmap/geometry/types.hpp"
+#include "surfmap/scene/mesh.hpp"
 #include "surfmap/session/session.hpp"
 
 namespace surfmap::session {
@@ -35,10 +37,6 @@ std::string degrees(const nlohmann::ordered_json& v) {
   return v.is_number() ? fmt::format("{:.2f} deg", v.get<double>()) : std::string("none");
 }
 
-}  // namespace
-
-namespace {
-
 struct Fingerprint {
   std::size_t vertices = 0, faces = 0;
   double area_m2 = 0.0;
@@ -50,11 +48,10 @@ Fingerprint fingerprintOf(const scene::TriangleMesh& mesh) {
   f.vertices = mesh.vertices.size();
   f.faces = mesh.faces.size();
   f.area_m2 = evaluation::surfaceArea(mesh);
-  if (!mesh.vertices.empty()) f.lo = f.hi = mesh.vertices.front();
-  for (const Eigen::Vector3d& v : mesh.vertices) {
-    f.lo = f.lo.cwiseMin(v);
-    f.hi = f.hi.cwiseMax(v);
-  }
+  if (mesh.vertices.empty()) return f;
+  const Eigen::AlignedBox3d box = scene::bounds(mesh);
+  f.lo = box.min();
+  f.hi = box.max();
   return f;
 }
 
@@ -265,8 +262,7 @@ std::string summary(const io::ScenarioConfig& cfg, const Metrics& m,
         100.0 * lost);
   // The map keeps 32-bit floats (PCL's clouds, and what its files hold): 0.12 mm apart past 1 km,
   // 0.98 mm past 8 km, where the map's points and their error carry the rounding.
-  const double spacing_m =
-      m.farthest_hit_m > 0.0 ? std::ldexp(1.0, std::ilogb(m.farthest_hit_m) - 23) : 0.0;
+  const double spacing_m = float32Spacing(m.farthest_hit_m);
   if (spacing_m > 1e-4)
     s += fmt::format(
         "  warning: the surface lies {:.0f} m from the world origin, where the map's 32-bit "

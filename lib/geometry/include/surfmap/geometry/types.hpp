@@ -2,6 +2,7 @@
 #pragma once
 
 #include <Eigen/Geometry>
+#include <cmath>
 
 namespace surfmap {
 
@@ -36,6 +37,11 @@ Eigen::Vector2d inverseTransformPoint(const Pose2& pose, const Eigen::Vector2d& 
 Eigen::Isometry3d toIsometry(const Pose2& pose, double z = 0.0);
 
 inline double deg2rad(double d) { return d * kPi / 180.0; }
+// The gap between neighbouring 32-bit floats at a coordinate of this magnitude (0 at 0): what
+// assimp's meshes, PCL's clouds and most mesh files round to (0.12 mm past 1024 m).
+inline double float32Spacing(double magnitude) {
+  return magnitude > 0.0 ? std::ldexp(1.0, std::ilogb(magnitude) - 23) : 0.0;
+}
 inline double rad2deg(double r) { return r * 180.0 / kPi; }
 
 }  // namespace surfmap
