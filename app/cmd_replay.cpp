@@ -81,7 +81,18 @@ void runReplay(const ReplayOptions& o) {
     truth = session::truthMesh(cfg);
   const std::string out =
       o.out.empty() ? io::uniqueFolder((fs::path(o.log).parent_path() / "replay").string()) : o.out;
-  std::cout << session::replay(o.log, cfg, truth, out, o.force, o.truth);
+  // Scored against another file (--truth) or nothing (--no-truth), the folder still records the
+  // config's object its map is of, where that loads, so that `run --continue` of it can tell
+  // whether the file still holds it. One that does not load records nothing: the folder is then
+  // checked by the object's name alone, as one from another machine.
+  std::optional<scene::TriangleMesh> own;
+  if ((!o.truth.empty() || o.no_truth) && !config_path.empty() && !cfg.object.mesh.empty()) {
+    try {
+      own = session::truthMesh(cfg);
+    } catch (const std::exception&) {
+    }
+  }
+  std::cout << session::replay(o.log, cfg, truth, out, o.force, o.truth, own ? &*own : nullptr);
   if (!truth) std::cout << "note: no truth mesh (give --truth or --config): nothing was scored\n";
 }
 

@@ -206,6 +206,11 @@ TEST(Cli, ReplayRebuildsTheRunFromItsLog) {
   };
   EXPECT_FALSE(object(live).empty());
   EXPECT_EQ(object(again), object(live));
+  // Scored against nothing, it still records the object its map is of.
+  const Result unscored = surfmap("replay '" + (d / "run" / "log.csv").string() +
+                                  "' --no-truth --out '" + (d / "unscored").string() + "'");
+  ASSERT_EQ(unscored.code, 0) << unscored.output;
+  EXPECT_EQ(object(readText(d / "unscored" / "metrics.json")), object(live));
   // The rays are integrated in the same batches as live, so the octree is the same, byte for byte.
   EXPECT_EQ(readText(d / "run" / "replay" / "map.bt"), readText(d / "run" / "map.bt"));
   // With registration the log holds each sample as the map got it, in the corrected frame: the

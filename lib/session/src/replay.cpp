@@ -203,7 +203,8 @@ std::string replayJson(const std::string& log_path, const io::ScenarioConfig& cf
 
 std::string replay(const std::string& log_path, const io::ScenarioConfig& cfg,
                    const std::optional<scene::TriangleMesh>& truth_world,
-                   const std::string& out_dir, bool overwrite, const std::string& truth_path) {
+                   const std::string& out_dir, bool overwrite, const std::string& truth_path,
+                   const scene::TriangleMesh* object_world) {
   io::validate(cfg);
   // The config.yaml written below runs again (`surfmap run`): its rates must divide the clock.
   rateDivisors(cfg);
@@ -220,9 +221,9 @@ std::string replay(const std::string& log_path, const io::ScenarioConfig& cfg,
   const ReplayMetrics& m = r.metrics;
   // The object its config.yaml names, as a run records it, so that a run continuing this folder
   // can tell whether that file still holds it; a --truth of another file is not that object.
-  const bool own_object = truth != nullptr && truth_path.empty();
+  const scene::TriangleMesh* own = truth != nullptr && truth_path.empty() ? truth : object_world;
   folder.write("metrics.json",
-               replayJson(log_path, cfg, m, products, own_object ? objectJson(cfg, *truth) : ""));
+               replayJson(log_path, cfg, m, products, own ? objectJson(cfg, *own) : ""));
   folder.write("config.yaml", io::toYaml(cfg));  // the settings the replay used
   r.map->savePly(folder.path("points.ply"));
   r.map->savePcd(folder.path("points.pcd"));

@@ -53,9 +53,12 @@ ReplayResult replayLog(const io::CsvTable& log, const std::string& log_name,
 // Reads the log, replays it, reconstructs and writes the folder (metrics.json, points.ply,
 // points.pcd, map.bt, mesh files, mesh_error.ply with a truth) atomically. Returns the summary.
 // truth_path names the file truth_world came from ("" for the config's object), so that the
-// output folder may not hold it.
+// output folder may not hold it. object_world is the config's object as placed, where it loaded:
+// metrics.json records it (as a run does) for a run continuing the folder to check against,
+// whatever the replay was scored with; null records none.
 std::string replay(const std::string& log_path, const io::ScenarioConfig& config,
                    const std::optional<scene::TriangleMesh>& truth_world,
-                   const std::string& out_dir, bool overwrite, const std::string& truth_path = "");
+                   const std::string& out_dir, bool overwrite, const std::string& truth_path = "",
+                   const scene::TriangleMesh* object_world = nullptr);
 
 }  // namespace surfmap::session
