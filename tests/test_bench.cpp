@@ -766,3 +766,26 @@ TEST(BenchSuite, AFailedRunKeepsTheOthers) {
   EXPECT_CONTAINS(c.output,
                   "; against the reference " + (dir / "ok.json").string() + ": 1 run(s) failed\n");
 }
+
+TEST(BenchSuite, ARunWhoseTruthWasSampledCoarselySaysSo) {
+  // A density the run's 2e6 truth samples cannot hold on the drum's 2 m²: lowered, and said.
+  const session::BenchSuite s = session::parseSuite(
+      "name: coarse\ncases:\n"
+      "  - {name: dense, scenario: ../scenarios/paper_barrel.yaml, "
+      "set: [duration_s=2, evaluation.sample_density_per_m2=1e8]}\n"
+      "  - {name: plain, scenario: ../scenarios/paper_barrel.yaml, set: [duration_s=2]}\n",
+      kSuiteName);
+  const BenchResult res = session::runSuite(s);
+  ASSERT_EQ(res.runs.size(), 2u);
+  ASSERT_TRUE(res.runs[0].truth_density_lowered_per_m2.has_value());
+  EXPECT_GT(*res.runs[0].truth_density_lowered_per_m2, 5e5);
+  EXPECT_LT(*res.runs[0].truth_density_lowered_per_m2, 1e8);
+  EXPECT_FALSE(res.runs[1].truth_density_lowered_per_m2.has_value());
+  const std::string md = session::benchMarkdown(res);
+  EXPECT_CONTAINS(md, "## Truth sampled coarsely\n\n- dense paper seed 1: the truth sampled at ");
+  EXPECT_EQ(md.find("- plain paper seed 1: the truth"), std::string::npos) << md;
+  const nlohmann::json j = nlohmann::json::parse(session::benchJson(res, false));
+  EXPECT_DOUBLE_EQ(j["runs"][0]["reconstruction"]["truth_density_lowered_per_m2"].get<double>(),
+                   *res.runs[0].truth_density_lowered_per_m2);
+  EXPECT_FALSE(j["runs"][1]["reconstruction"].contains("truth_density_lowered_per_m2"));
+}

@@ -386,6 +386,7 @@ BenchRun runConfigured(const BenchCase& c, const io::ScenarioConfig& cfg) {
   run.reconstruction_method = p.method;
   run.reconstruction_enabled = cfg.reconstruction.enabled;
   run.reconstruction_ok = p.ok;
+  if (p.sample_density_lowered) run.truth_density_lowered_per_m2 = p.sample_density_per_m2;
   run.reconstruction_message = p.attempted ? p.message
                                : cfg.reconstruction.enabled
                                    ? "not attempted: the map has no points"
@@ -539,6 +540,15 @@ std::string benchMarkdown(const BenchResult& res) {
     if (r.error.empty() && r.reconstruction_enabled && !r.reconstruction_ok)
       notes += fmt::format("- {}: reconstruction ({}) gave no mesh: {}\n", runLabel(r),
                            r.reconstruction_method, r.reconstruction_message);
+  // Scored more coarsely than the case asks (a large object): its figures are not those of the
+  // case's density, and a reader comparing runs should know.
+  std::string coarse;
+  for (const BenchRun& r : res.runs)
+    if (r.truth_density_lowered_per_m2)
+      coarse += fmt::format(
+          "- {}: the truth sampled at {:.0f} per m², lowered from "
+          "evaluation.sample_density_per_m2 for a truth that large\n",
+          runLabel(r), *r.truth_density_lowered_per_m2);
   s += fmt::format(
       "\nLengths in mm, angles in degrees. Reconstruction metrics (accuracy to F-scores) are those "
       "of the swept region: the truth the beam scanned. `-`: no value: no mesh (the "
@@ -547,6 +557,7 @@ std::string benchMarkdown(const BenchResult& res) {
       "deterministic; everything else is a function of the suite and its seeds.\n",
       notes.empty() ? "" : ", or failed: see Reconstruction below");
   if (!notes.empty()) s += "\n## Reconstruction\n\n" + notes;
+  if (!coarse.empty()) s += "\n## Truth sampled coarsely\n\n" + coarse;
   std::string failed;
   for (const BenchRun& r : res.runs)
     if (!r.error.empty()) failed += fmt::format("- {}: {}\n", runLabel(r), r.error);
@@ -618,6 +629,8 @@ std::string benchJson(const BenchResult& res, bool with_wall) {
                              {"enabled", r.reconstruction_enabled},
                              {"ok", r.reconstruction_ok},
                              {"message", r.reconstruction_message}};
+    if (r.truth_density_lowered_per_m2)
+      run["reconstruction"]["truth_density_lowered_per_m2"] = *r.truth_density_lowered_per_m2;
     Json metrics = Json::object();
     for (const auto& [k, v] : r.metrics) metrics[k] = optionalJson(v);
     run["metrics"] = metrics;

@@ -95,6 +95,9 @@ struct BenchRun {
   bool reconstruction_enabled = true;  // the run's reconstruction.enabled
   bool reconstruction_ok = false;
   std::string reconstruction_message;  // why not ok, or the method's notes
+  // Where the run's truth was too large for the scenario's evaluation.sample_density_per_m2
+  // (SurfaceProducts::sample_density_lowered): the density it was scored at; nullopt otherwise.
+  std::optional<double> truth_density_lowered_per_m2;
   // benchMetricKeys() order; nullopt where the run has no value (no mesh, no map answer).
   std::vector<std::pair<std::string, std::optional<double>>> metrics;
   std::vector<TargetResult> targets;
