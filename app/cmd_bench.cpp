@@ -69,12 +69,22 @@ void benchCommand(const BenchOptions& o) {
           "--reference '" + o.reference + "' is a reference of the suite '" + of + "', not of '" +
           suite.name + "': run that suite, or save one for this suite with --save-reference");
   }
-  // The suite, its reference and its cases' files must outlive a --force onto their folder.
-  std::vector<std::string> inputs = {o.suite, o.reference};
+  // The suite, its reference and its cases' files must outlive a --force onto their folder, and
+  // a --save-reference naming one of them.
+  std::vector<std::string> inputs = {suite.path, o.reference};
   for (const session::BenchCase& c : suite.cases) {
     inputs.push_back(c.scenario);
     inputs.push_back(c.mesh);
     inputs.push_back(c.base);
+    // The files a case's `set` names (relative to the suite).
+    for (const std::string& a : c.set) {
+      const std::size_t eq = a.find('=');
+      const std::string key = a.substr(0, eq);
+      if (eq != std::string::npos &&
+          (key == "object.mesh" || key == "robot.urdf" || key == "map.initial_points" ||
+           key == "map.initial_octree" || key == "map.initial_swept"))
+        inputs.push_back((fs::path(c.dir) / a.substr(eq + 1)).string());
+    }
     // And what the case's scenario names in turn: its mesh, robot and starting map. A scenario
     // that does not load is the suite's error, said by the run that reads it.
     const std::string& named = c.scenario.empty() ? c.base : c.scenario;
@@ -101,8 +111,14 @@ void benchCommand(const BenchOptions& o) {
     throw std::runtime_error("--save-reference '" + o.save_reference + "' is a folder");
   // Refreshing a reference in place is what the option is for: an existing one is replaced. Its
   // folder is made if it is not there, as every other output's is.
-  if (!o.save_reference.empty())
-    checkOutputFile(o.save_reference, "--save-reference", {o.suite}, true);
+  // Any other input of the suite is refused (a scenario or a mesh a case reads).
+  if (!o.save_reference.empty()) {
+    std::vector<std::string> others;
+    std::error_code ec;
+    for (const std::string& input : inputs)
+      if (o.reference.empty() || !fs::equivalent(input, o.reference, ec)) others.push_back(input);
+    checkOutputFile(o.save_reference, "--save-reference", others, true);
+  }
   const session::BenchResult result =
       session::runSuite(suite, [](int i, int total, const std::string& label) {
         std::cerr << "[" << i + 1 << "/" << total << "] " << label << "\n";

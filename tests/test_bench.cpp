@@ -597,6 +597,19 @@ TEST(BenchCli, WritesTheTableAndRefusesBadInput) {
                  "' --save-reference '" + (dir / "new" / "ref.json").string() + "'");
   EXPECT_EQ(r.code, 0) << r.output;
   EXPECT_TRUE(fs::exists(dir / "new" / "ref.json"));
+  // Nor does it replace a file a case reads: the mesh it maps (before, a JSON file took its place).
+  fs::copy_file(kSource / "meshes/box.ply", dir / "case_box.ply");
+  {
+    std::ofstream f(dir / "meshed.yaml");
+    f << "name: meshed\ncases:\n  - {name: box, mesh: case_box.ply, set: [duration_s=1]}\n";
+  }
+  r = runSurfmap("bench '" + (dir / "meshed.yaml").string() + "' --out '" +
+                 (dir / "meshed").string() + "' --save-reference '" +
+                 (dir / "case_box.ply").string() + "'");
+  EXPECT_NE(r.code, 0);
+  EXPECT_CONTAINS(r.output, "is this command's input");
+  EXPECT_EQ(readFile(dir / "case_box.ply"), readFile(kSource / "meshes/box.ply"));
+  EXPECT_FALSE(fs::exists(dir / "meshed"));
 
   // The same run is within its own reference; an existing folder needs --force.
   r = runSurfmap("bench '" + (dir / "tiny.yaml").string() + "' --out '" + out.string() +
