@@ -85,22 +85,42 @@ bool sameMesh(const std::string& a, const std::string& b) {
                     std::istreambuf_iterator<char>(fb), std::istreambuf_iterator<char>());
 }
 
-// A continued map must be of this run's object, placed as it is: another object's points would
-// be scored against the wrong truth and would steer the map controller. Checked against the
-// object.* keys of the folder's config.yaml (its other keys may be another version's); a folder
-// without one (a map from elsewhere) is taken as it is.
-void checkSameObject(const std::string& resume, const io::ScenarioConfig& cfg) {
-  const fs::path previous = fs::path(resume) / "config.yaml";
+// A map started from must be of this run's object, placed as it is: another object's points would
+// be scored against the wrong truth and would steer the map controller. The folder holding the
+// map's points tells what they are of: its metrics.json's `object` record (the placed mesh's
+// counts, area and bounds) where it has one, which a copy of the mesh, moved or on another
+// machine, matches; else the object.* keys of its config.yaml (its other keys may be another
+// version's). A folder with neither (a map from elsewhere) is taken as it is.
+void checkSameObject(const fs::path& folder, const std::string& where,
+                     const io::ScenarioConfig& cfg) {
+  const io::ObjectConfig& b = cfg.object;
+  const std::string mesh_b = io::resolvePath(cfg, b.mesh);
+  const fs::path metrics = folder / "metrics.json";
+  if (fs::exists(metrics)) {
+    std::ifstream in(metrics, std::ios::binary);
+    const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    std::optional<std::string> why;
+    try {
+      why = session::objectDifference(text, session::truthMesh(cfg));
+    } catch (const std::exception& e) {
+      throw std::runtime_error(where + e.what());
+    }
+    if (why && !why->empty())
+      throw std::runtime_error(where + "its map is of another object than this run's " + mesh_b +
+                               " as placed (" + *why +
+                               "); continue a run of the same object, scaled and placed as it was");
+    if (why) return;
+  }
+  const fs::path previous = folder / "config.yaml";
   if (!fs::exists(previous)) return;
-  const std::string where = "--continue " + resume + ": ";
   io::ScenarioConfig before;
   try {
     before = io::loadObjectOnly(previous.string());
   } catch (const std::exception& e) {
     throw std::runtime_error(where + "cannot read its config.yaml: " + e.what());
   }
-  const io::ObjectConfig &a = before.object, &b = cfg.object;
-  const std::string mesh_a = io::resolvePath(before, a.mesh), mesh_b = io::resolvePath(cfg, b.mesh);
+  const io::ObjectConfig& a = before.object;
+  const std::string mesh_a = io::resolvePath(before, a.mesh);
   if (!fs::exists(mesh_a)) {
     // The folder came from another checkout or machine: its mesh can only be known by name.
     if (fs::path(mesh_a).filename() != fs::path(mesh_b).filename())
@@ -114,22 +134,6 @@ void checkSameObject(const std::string& resume, const io::ScenarioConfig& cfg) {
     throw std::runtime_error(where +
                              "its object was scaled or placed differently (object.scale, "
                              "object.position_m, object.rpy_deg in its config.yaml)");
-  // The same path may hold another mesh by now (edited, re-exported larger): its metrics.json
-  // records what the map was of.
-  const fs::path metrics = fs::path(resume) / "metrics.json";
-  if (!fs::exists(metrics)) return;
-  std::ifstream in(metrics, std::ios::binary);
-  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  std::string why;
-  try {
-    why = session::objectDifference(text, session::truthMesh(cfg));
-  } catch (const std::exception& e) {
-    throw std::runtime_error(where + e.what());
-  }
-  if (!why.empty())
-    throw std::runtime_error(where + "its map is of " + mesh_b +
-                             " as the file was then, and it holds another mesh now (" + why +
-                             "); continue a run of the same object");
 }
 
 void runCommand(const RunOptions& o) {
@@ -169,7 +173,14 @@ void runCommand(const RunOptions& o) {
   io::applyOverrides(cfg, o.set);
   if (o.seed) cfg.seed = *o.seed;
   io::validate(cfg);
-  if (!o.resume.empty()) checkSameObject(o.resume, cfg);
+  // Whether by --continue, a scenario's or --set's map.initial_points.
+  if (!cfg.map_initial_points.empty()) {
+    const std::string points = io::resolvePath(cfg, cfg.map_initial_points);
+    checkSameObject(fs::path(points).parent_path(),
+                    o.resume.empty() ? "map.initial_points " + cfg.map_initial_points + ": "
+                                     : "--continue " + o.resume + ": ",
+                    cfg);
+  }
   // Flushed: with stdout in a file, the plan shows before a run of minutes, not after it.
   if (!o.mesh.empty()) std::cout << session::describePlan(cfg) << plan_notes << std::endl;
   const std::string stem = io::folderName(cfg.name, "run");

@@ -843,16 +843,35 @@ TEST(Cli, MeshRunMapsTheSphereAndContinues) {
                 fs::copy_options::overwrite_existing);
   expectRunError(
       "--mesh '" + (d / "copy.ply").string() + "' --continue '" + (d / "b").string() + "'",
-      "copy.ply as the file was then, and it holds another mesh now (18242 vertices "
-      "and 36480 faces then, 18434 and 36864 now)");
+      "its map is of another object than this run's " + (d / "copy.ply").string() +
+          " as placed (18242 vertices and 36480 faces then, 18434 and 36864 now)");
+  // The record, not the path, tells the object: a copy of the sphere under another name continues
+  // b, whose config.yaml names copy.ply (a bowl by now), as a folder moved to another machine does.
+  fs::copy_file(fs::path(SURFMAP_SOURCE_DIR) / "meshes" / "sphere.ply", d / "moved.ply");
+  const Result moved =
+      surfmap("run --mesh '" + (d / "moved.ply").string() + "' --continue '" + (d / "b").string() +
+              "' --set duration_s=1 --set "
+              "reconstruction.enabled=false --out '" +
+              (d / "f").string() + "'");
+  EXPECT_EQ(moved.code, 0) << moved.output;
+  // Nor is the check passed by the map's files without their config.yaml, or named by keys.
+  fs::create_directories(d / "bare");
+  for (const char* f : {"points.pcd", "map.bt", "swept.ply", "metrics.json"})
+    fs::copy_file(d / "b" / f, d / "bare" / f);
+  expectRunError("--continue '" + (d / "bare").string() + "'", "its map is of another object");
+  expectRunError("--set map.initial_points='" + (d / "bare" / "points.pcd").string() + "'",
+                 "map.initial_points " + (d / "bare" / "points.pcd").string() +
+                     ": its map is of another object");
   // A map that does not exist, or is corrupt, is an error naming it, and leaves no folder.
   expectRunError("--continue /nonexistent/run", "--continue /nonexistent/run: no such run folder");
   expectRunError("--continue " SURFMAP_SOURCE_DIR "/README.md", "README.md: not a folder");
   std::ofstream(d / "a" / "points.pcd") << "garbage";
   const std::string sphere = "--set object.mesh=" SURFMAP_SOURCE_DIR "/meshes/sphere.ply";
   expectRunError(sphere + a, "points.pcd");
-  // A folder from another checkout or version: its mesh path not on this machine, a key this
-  // version does not know. Only its object is read; a mesh it cannot open is known by name.
+  // A folder from another checkout or an older version (no object record in its metrics.json):
+  // its mesh path not on this machine, a key this version does not know. Only its object is
+  // read; a mesh it cannot open is known by name.
+  fs::remove(d / "a" / "metrics.json");
   const auto recorded = [&](const std::string& mesh) {
     std::ifstream in(d / "a" / "config.yaml");
     std::string yaml((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());

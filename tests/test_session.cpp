@@ -176,20 +176,26 @@ TEST(Session, TheMapControllerWorksInTheControllersCycles) {
 }
 
 // A run folder's metrics.json records its object, and a continuing run's object is compared with
-// it: the same mesh agrees, a copy scaled by 1 % (same counts) is told by its area and bounds, a
-// folder without the record (an older version's) is not checked, and a file that is not JSON is
-// named.
+// it: the same mesh agrees, a copy scaled by 1 % (same counts) is told by its area and bounds, one
+// moved by its bounds alone, a folder without the record (an older version's) has no answer, and a
+// file that is not JSON is named.
 TEST(Session, TheRecordedObjectTellsAnotherMeshAtTheSamePath) {
   io::ScenarioConfig cfg = paperBarrel();
   const scene::TriangleMesh placed = session::truthMesh(cfg);
   const std::string metrics = "{\"object\": " + session::objectJson(cfg, placed) + "}";
-  EXPECT_EQ(session::objectDifference(metrics, placed), "");
+  EXPECT_EQ(session::objectDifference(metrics, placed), std::string());
   const scene::TriangleMesh larger =
       scene::transformed(placed, 1.01, Eigen::Isometry3d::Identity());
-  const std::string why = session::objectDifference(metrics, larger);
+  const std::string why = session::objectDifference(metrics, larger).value_or("none");
   EXPECT_NE(why.find(" m² from ("), std::string::npos) << why;
   EXPECT_NE(why.find("then, "), std::string::npos) << why;
-  EXPECT_EQ(session::objectDifference("{\"seed\": 1}", larger), "");
+  // Moved, not changed: said as such.
+  Eigen::Isometry3d moved = Eigen::Isometry3d::Identity();
+  moved.translation() = Eigen::Vector3d(0.1, 0.0, 0.0);
+  const std::string where =
+      session::objectDifference(metrics, scene::transformed(placed, 1.0, moved)).value_or("none");
+  EXPECT_EQ(where.rfind("placed differently: from (", 0), 0u) << where;
+  EXPECT_FALSE(session::objectDifference("{\"seed\": 1}", larger).has_value());
   EXPECT_THROW(session::objectDifference("garbage", placed), std::runtime_error);
   EXPECT_NE(session::objectJson(cfg, placed).find(io::resolvePath(cfg, cfg.object.mesh)),
             std::string::npos);

@@ -68,14 +68,15 @@ std::string objectJson(const io::ScenarioConfig& cfg, const scene::TriangleMesh&
   return j.dump();
 }
 
-std::string objectDifference(const std::string& metrics_json, const scene::TriangleMesh& placed) {
+std::optional<std::string> objectDifference(const std::string& metrics_json,
+                                            const scene::TriangleMesh& placed) {
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(metrics_json);
   } catch (const std::exception& e) {
     throw std::runtime_error(std::string("its metrics.json is not JSON: ") + e.what());
   }
-  if (!j.is_object() || !j.contains("object") || !j["object"].is_object()) return {};
+  if (!j.is_object() || !j.contains("object") || !j["object"].is_object()) return std::nullopt;
   const nlohmann::json& o = j["object"];
   const Fingerprint now = fingerprintOf(placed);
   try {
@@ -95,6 +96,14 @@ std::string objectDifference(const std::string& metrics_json, const scene::Trian
     for (int k = 0; same && k < 3; ++k)
       same =
           std::abs(lo[k] - now.lo[k]) <= 1e-9 * size && std::abs(hi[k] - now.hi[k]) <= 1e-9 * size;
+    // The same area elsewhere: the mesh moved, turned or was placed otherwise.
+    if (!same && std::abs(area - now.area_m2) <= 1e-9 * std::max(1.0, now.area_m2))
+      return fmt::format(
+          "placed differently: from ({:.4g}, {:.4g}, {:.4g}) to ({:.4g}, {:.4g}, {:.4g}) m then, "
+          "from ({:.4g}, {:.4g}, {:.4g}) to ({:.4g}, {:.4g}, {:.4g}) m now; see object.position_m "
+          "and object.rpy_deg in its config.yaml",
+          lo.at(0), lo.at(1), lo.at(2), hi.at(0), hi.at(1), hi.at(2), now.lo.x(), now.lo.y(),
+          now.lo.z(), now.hi.x(), now.hi.y(), now.hi.z());
     if (!same)
       return fmt::format(
           "{:.4g} m² from ({:.4g}, {:.4g}, {:.4g}) to ({:.4g}, {:.4g}, {:.4g}) m "
@@ -106,7 +115,7 @@ std::string objectDifference(const std::string& metrics_json, const scene::Trian
     throw std::runtime_error(std::string("its metrics.json's object record is not one: ") +
                              e.what());
   }
-  return {};
+  return std::string();
 }
 
 std::string metricsJson(const io::ScenarioConfig& cfg, const Metrics& m,

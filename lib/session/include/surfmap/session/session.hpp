@@ -99,9 +99,10 @@ std::string metricsJson(const io::ScenarioConfig& config, const Metrics& metrics
 // would be scored against.
 std::string objectJson(const io::ScenarioConfig& config, const scene::TriangleMesh& placed);
 // What differs between the object a run folder's metrics.json (its text) records and `placed`
-// ("1728 faces then, 12 now", ...); empty when they agree or the file records none (a folder from
-// before the fingerprint). Throws std::runtime_error when the text is not JSON.
-std::string objectDifference(const std::string& metrics_json, const scene::TriangleMesh& placed);
+// ("1728 faces then, 12 now", ...); empty when they agree, nullopt when the file records none (a
+// folder from before the fingerprint). Throws std::runtime_error when the text is not JSON.
+std::optional<std::string> objectDifference(const std::string& metrics_json,
+                                            const scene::TriangleMesh& placed);
 // The few lines `surfmap run` prints.
 std::string summary(const io::ScenarioConfig& config, const Metrics& metrics,
                     const std::optional<Metrics>& paper = std::nullopt);
