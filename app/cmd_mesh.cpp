@@ -62,12 +62,7 @@ void runMesh(const MeshOptions& opt) {
   checkMeshExtension(out);
   checkMeshOutput(out, opt.output.empty() ? "the shape's file" : "-o", {}, opt.force);
   const scene::TriangleMesh mesh = scene::makeShape(opt.shape, res);
-  const std::filesystem::path parent = std::filesystem::path(out).parent_path();
-  std::error_code ec;
-  if (!parent.empty()) std::filesystem::create_directories(parent, ec);
-  if (ec)
-    throw std::runtime_error("cannot create folder '" + parent.string() + "': " + ec.message());
-  scene::saveMesh(mesh, out);
+  writeMeshOutput(mesh, out);
 
   const Eigen::AlignedBox3d box = scene::bounds(mesh);
   std::cout << "wrote " << out << ": " << mesh.vertices.size() << " vertices, " << mesh.faces.size()

@@ -54,12 +54,7 @@ void runReconstruct(const ReconstructOptions& opt) {
   const reconstruction::ReconstructionResult r =
       reconstruction::reconstruct(oriented, method, opt.config);
   if (!r.ok) throw std::runtime_error(r.message);
-  const fs::path parent = fs::path(out).parent_path();
-  std::error_code ec;
-  if (!parent.empty()) fs::create_directories(parent, ec);
-  if (ec)
-    throw std::runtime_error("cannot create folder '" + parent.string() + "': " + ec.message());
-  scene::saveMesh(r.mesh, out);
+  writeMeshOutput(r.mesh, out);
 
   std::cout << "reconstructed " << oriented.points.size() << " points with "
             << reconstruction::methodName(method);

@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include "surfmap/scene/mesh.hpp"
+
 namespace surfmap::app {
 
 // The exit statuses, as diff and grep use them: 0 done; 1 an error in the input or the work (one
@@ -75,5 +77,11 @@ void checkOutputFile(const std::string& path, const std::string& what,
 // The same for a mesh file and what its writer puts beside it (an OBJ's .mtl, a glTF's .bin).
 void checkMeshOutput(const std::string& path, const std::string& what,
                      const std::vector<std::string>& inputs, bool force);
+
+// Writes a mesh file (scene::saveMesh, which stages it in a scratch folder beside `path`), its
+// folder made if need be: a signal that ends the process meanwhile removes the scratch folder and
+// the folders made for it, as an interrupted run's (a mesh of millions of triangles is written
+// for seconds, and SIGTERM left an empty scratch folder beside it).
+void writeMeshOutput(const scene::TriangleMesh& mesh, const std::string& path);
 
 }  // namespace surfmap::app

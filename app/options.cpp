@@ -14,7 +14,9 @@
 #include <system_error>
 
 #include "commands.hpp"
+#include "surfmap/geometry/temp_names.hpp"
 #include "surfmap/geometry/text_formats.hpp"
+#include "surfmap/io/interrupt.hpp"
 
 namespace surfmap::app {
 namespace {
@@ -193,6 +195,35 @@ void checkMeshOutput(const std::string& path, const std::string& what,
     checkOutputFile(std::filesystem::path(path).replace_extension(companion).string(),
                     what + "'s " + (ext == ".obj" ? "material file" : "buffer file"), inputs,
                     force);
+}
+
+void writeMeshOutput(const scene::TriangleMesh& mesh, const std::string& path) {
+  namespace fs = std::filesystem;
+  // The folders above it that are not there, deepest first: an interrupt removes those still
+  // empty after the scratch folder, in that order.
+  std::vector<fs::path> made;
+  for (fs::path f = fs::absolute(path).parent_path(); !fs::exists(f) && f != f.root_path();
+       f = f.parent_path())
+    made.push_back(f);
+  std::vector<int> slots;
+  for (const fs::path& f : made) slots.push_back(io::removeOnInterrupt(f.string(), false));
+  slots.push_back(io::removeOnInterrupt(tempBeside(path)));
+  const auto forget = [&] {
+    for (const int slot : slots) io::forgetOnInterrupt(slot);
+  };
+  std::error_code ec;
+  try {
+    if (!made.empty() && !fs::create_directories(made.front(), ec) && ec)
+      throw std::runtime_error("cannot create folder '" + made.front().string() +
+                               "': " + ec.message());
+    scene::saveMesh(mesh, path);
+  } catch (...) {
+    forget();
+    for (const fs::path& f : made)
+      if (!fs::remove(f, ec)) break;  // nothing is left of a mesh not written
+    throw;
+  }
+  forget();
 }
 
 }  // namespace surfmap::app

@@ -569,6 +569,37 @@ TEST(Cli, AnInterruptedRunLeavesNothing) {
   }
 }
 
+// The same for a mesh file while it is written: its scratch folder and the folders made for it go
+// (an empty scratch folder was left beside the target, one per interrupted write).
+TEST(Cli, AnInterruptedMeshWriteLeavesNothing) {
+  const fs::path parent = scratch("interrupt-mesh");
+  const fs::path out = parent / "new" / "deeper" / "big.ply";
+  const pid_t pid = ::fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    std::freopen("/dev/null", "w", stdout);
+    std::freopen("/dev/null", "w", stderr);
+    // 4e6 vertices: seconds of writing.
+    ::execl(SURFMAP_EXE, SURFMAP_EXE, "mesh", "barrel", "--segments", "4000", "--rings", "999",
+            "-o", out.c_str(), static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  bool writing = false;
+  const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  std::error_code ec;
+  while (!writing && std::chrono::steady_clock::now() < give_up) {
+    for (const auto& e : fs::directory_iterator(out.parent_path(), ec))
+      writing = writing || e.path().filename().string().rfind("big.ply.tmp-", 0) == 0;
+    if (!writing) std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  ASSERT_TRUE(writing) << "the mesh was never staged";
+  ::kill(pid, SIGTERM);
+  int status = 0;
+  ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+  ASSERT_TRUE(WIFSIGNALED(status)) << "exit status " << status;
+  EXPECT_TRUE(fs::is_empty(parent)) << fs::directory_iterator(parent)->path();
+}
+
 TEST(Cli, UnknownCommandListsTheCommandsAndVersionPrintsIt) {
   expectOneLineError("runn",
                      "surfmap: error: unknown command 'runn' (did you mean run? commands: mesh, "
