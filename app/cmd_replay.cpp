@@ -1,10 +1,12 @@
 // `surfmap replay LOG.csv`: the map, the reconstruction and the metrics of a logged session,
 // rebuilt from its measured columns.
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <memory>
 #include <optional>
 #include <set>
+#include <sstream>
 #include <stdexcept>
 
 #include "commands.hpp"
@@ -32,6 +34,41 @@ struct ReplayOptions {
 void runReplay(const ReplayOptions& o) {
   if (!fs::is_regular_file(o.log))
     throw std::runtime_error("log '" + o.log + "' does not exist or is not a file");
+  // Another kind of file given as the log, or as the config, is named as such, not as a
+  // "column" that is not a number.
+  const std::string ext = fs::path(o.log).extension().string();
+  if (hasMeshExtension(o.log))
+    throw std::runtime_error(o.log +
+                             " is a mesh, not a log: replay reads a run's log.csv (map the mesh "
+                             "with surfmap run --mesh " +
+                             o.log + ", or score against it with --truth " + o.log + ")");
+  if (ext == ".yaml" || ext == ".yml")
+    throw std::runtime_error(o.log +
+                             " is a scenario, not a log: replay reads a run's log.csv (give it "
+                             "with --config " +
+                             o.log + ", or run it with surfmap run " + o.log + ")");
+  {
+    std::ifstream in(o.log, std::ios::binary);
+    std::string header;
+    std::getline(in, header);
+    if (header.rfind("\xEF\xBB\xBF", 0) == 0) header.erase(0, 3);  // a UTF-8 byte-order mark
+    if (!header.empty() && header.back() == '\r') header.pop_back();
+    bool has_time = false;
+    std::stringstream fields(header);
+    for (std::string f; std::getline(fields, f, ',');) has_time = has_time || f == "t_s";
+    if (!has_time)
+      throw std::runtime_error(
+          "'" + o.log + "' is not a surfmap log: its first line has no t_s column" +
+          (header.find(',') == std::string::npos &&
+                   (header.find(';') != std::string::npos || header.find('\t') != std::string::npos)
+               ? " (its fields are not separated by commas)"
+               : "") +
+          "; replay reads a run's log.csv, whose header names t_s, D_m, sensor_x_m ...");
+  }
+  if (!o.config.empty() && hasMeshExtension(o.config))
+    throw std::runtime_error("--config " + o.config +
+                             " is a mesh, not a scenario: give it as --truth " + o.config +
+                             ", and the run's config.yaml as --config");
   if (!o.truth.empty() && o.no_truth)
     throw std::runtime_error("--truth and --no-truth exclude each other");
   // The settings: --config, else the run's config.yaml beside the log, else the defaults.

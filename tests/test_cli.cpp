@@ -245,8 +245,17 @@ TEST(Cli, ReplayRebuildsTheRunFromItsLog) {
   EXPECT_TRUE(fs::exists(d / "bare" / "out" / "mesh.ply"));
 
   std::ofstream(d / "cut.csv") << "t_s,D_m,sensor_x_m\n0,0.1,0\n";
+  std::ofstream(d / "semicolons.csv") << "t_s;D_m;sensor_x_m\n0;0.1;0\n";
   for (const auto& [args, needle] : std::vector<std::pair<std::string, std::string>>{
            {"'" + (d / "cut.csv").string() + "'", "beam_"},
+           // Another kind of file: named as such (it was "column ply: ... is not a number").
+           {"meshes/box.ply", "meshes/box.ply is a mesh, not a log"},
+           {"'" + (d / "run" / "config.yaml").string() + "'",
+            "config.yaml is a scenario, not a log"},
+           {"'" + (d / "semicolons.csv").string() + "'",
+            "has no t_s column (its fields are not separated by commas)"},
+           {"'" + (d / "run" / "log.csv").string() + "' --config meshes/box.ply",
+            "--config meshes/box.ply is a mesh, not a scenario: give it as --truth"},
            {"/nonexistent/log.csv", "does not exist"},
            {"'" + (d / "run" / "log.csv").string() + "' --truth /nonexistent.ply", "nonexistent"},
            {"'" + (d / "run" / "log.csv").string() + "' --set reconstruction.method=x",
@@ -269,6 +278,18 @@ TEST(Cli, ReplayRebuildsTheRunFromItsLog) {
     EXPECT_NE(bad.output.find(needle), std::string::npos) << args << "\n" << bad.output;
     EXPECT_FALSE(fs::exists(d / "bad")) << args;
   }
+  // Scored against another object than the log's, the replay says so: the log's true hits lie on
+  // its own object (the barrel here), not on the sphere.
+  const Result wrong =
+      surfmap("replay '" + (d / "run" / "log.csv").string() +
+              "' --truth meshes/sphere.ply --out '" + (d / "wrong").string() + "'");
+  ASSERT_EQ(wrong.code, 0) << wrong.output;
+  EXPECT_NE(wrong.output.find("warning: the log's true hits lie "), std::string::npos)
+      << wrong.output;
+  EXPECT_GT(jsonNumber(readText(d / "wrong" / "metrics.json"), "true_hits_median_off_truth_m"),
+            0.01);
+  EXPECT_EQ(r.output.find("warning"), std::string::npos) << r.output;
+  EXPECT_LT(jsonNumber(again, "true_hits_median_off_truth_m"), 1e-6);
   // The truth given is an input too: --force onto its folder would delete it.
   const std::string truth = (d / "run" / "replay" / "mesh.ply").string();
   ASSERT_TRUE(fs::exists(truth));

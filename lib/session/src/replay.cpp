@@ -163,6 +163,15 @@ ReplayResult replayLog(const io::CsvTable& log, const std::string& log_name,
     m.world_error_max_m = e.max_abs;
     m.map_normals = static_cast<int>(normal_error_deg.size());
     m.map_normal_rms_deg = evaluation::summarize(normal_error_deg).rms;
+    const std::vector<Eigen::Vector3d>& hits = result.swept_world;
+    if (!hits.empty()) {
+      const std::size_t stride = std::max<std::size_t>(1, hits.size() / 1000);
+      std::vector<double> off;
+      for (std::size_t i = 0; i < hits.size(); i += stride)
+        off.push_back(truth.closest(hits[i]).distance_m);
+      std::nth_element(off.begin(), off.begin() + off.size() / 2, off.end());
+      m.true_hits_median_off_m = off[off.size() / 2];
+    }
   }
   return result;
 }
@@ -193,6 +202,8 @@ std::string replayJson(const std::string& log_path, const io::ScenarioConfig& cf
     j["map"]["point_normal_rms_error_deg"] =
         m.map_normals > 0 ? nlohmann::ordered_json(m.map_normal_rms_deg) : nlohmann::ordered_json();
     j["map"]["point_normals"] = m.map_normals;
+    if (std::isfinite(m.true_hits_median_off_m))
+      j["world_points"]["true_hits_median_off_truth_m"] = m.true_hits_median_off_m;
   }
   if (products.attempted)
     j["reconstruction"] = nlohmann::ordered_json::parse(surfaceProductsJson(products, cfg));
@@ -242,7 +253,15 @@ std::string replay(const std::string& log_path, const io::ScenarioConfig& cfg,
                         1e3 * m.world_error_mean_m, 1e3 * m.world_error_max_m) +
             (m.map_normals > 0 ? fmt::format("point normals {:.2f} deg RMS", m.map_normal_rms_deg)
                                : std::string("no point normal (too few neighbours everywhere)"));
-  text += "\n" + surfaceProductsSummary(products);
+  text += "\n";
+  // 1 mm: a mesh's own hits lie on it to its float rounding (a millionth of a metre), another
+  // mesh's, or this one moved, centimetres off.
+  if (m.true_hits_median_off_m > 1e-3)
+    text += fmt::format(
+        "  warning: the log's true hits lie {:.1f} mm (median) from the truth scored against, "
+        "where a simulated run's lie on its object: is it the log's object, placed as it was?\n",
+        1e3 * m.true_hits_median_off_m);
+  text += surfaceProductsSummary(products);
   folder.commit();
   text +=
       "wrote " + folder.shownPath() + "/: config.yaml metrics.json points.ply points.pcd map.bt";

@@ -3,6 +3,7 @@
 // the same pipeline as a simulated one.
 #pragma once
 
+#include <limits>
 #include <memory>
 #include <optional>
 #include <string>
@@ -32,6 +33,10 @@ struct ReplayMetrics {
   double world_error_mean_m = 0, world_error_rms_m = 0, world_error_max_m = 0;
   double map_normal_rms_deg = 0;
   int map_normals = 0;
+  // A simulated log's true hits lie on the object it was simulated against: their median
+  // distance to the truth scored against (up to 1000 of them, evenly spread; nan without them)
+  // tells a truth that is not the log's object, or not placed as it was.
+  double true_hits_median_off_m = std::numeric_limits<double>::quiet_NaN();
 };
 
 struct ReplayResult {
