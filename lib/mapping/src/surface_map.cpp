@@ -244,6 +244,21 @@ bool SurfaceMap::spansASurface(int probes) const {
   const double spacing = spacings > 0 ? spacing_sum / spacings : 0.0;
   // Wide enough to hold a sparse scan's neighbours across its rows as well as along them.
   const double radius = std::max(m.config.normal_radius_m, 4.0 * spacing);
+  // A cloud that one neighbourhood holds whole (an object a few millimetres across) is judged
+  // whole, by its own proportions: the map's millimetre thresholds are for surfaces larger than
+  // the neighbourhood, and a 1 mm sphere read as "a line" by min_width_m. Narrower than a tenth
+  // of its length across is a curve.
+  Eigen::AlignedBox3f box;
+  for (const pcl::PointXYZ& p : *m.cloud) box.extend(p.getVector3fMap());
+  if (box.diagonal().norm() < radius) {
+    EIGEN_ALIGN16 Eigen::Matrix3f covariance;
+    Eigen::Vector4f centroid;
+    if (pcl::computeMeanAndCovarianceMatrix(*m.cloud, covariance, centroid) == 0) return false;
+    Eigen::Vector3f eigenvalues;  // ascending
+    pcl::eigen33(covariance, eigenvalues);
+    return eigenvalues[2] > 0.0f &&
+           std::sqrt(std::max(0.0f, eigenvalues[1])) >= 0.1f * std::sqrt(eigenvalues[2]);
+  }
   pcl::Indices neighbours;
   for (std::size_t i = 0; i < n; i += stride) {
     tree.radiusSearch((*m.cloud)[i], radius, neighbours, sqr_distances);
