@@ -109,6 +109,15 @@ void printTable(const evaluation::ReconstructionEvaluation& e,
         << (c.swept_local_hull ? ", spread " + fixed(c.swept_min_spread_m * 1e3, 1) + " mm)" : "")
         << " of the " << e.swept_points << (swept_true_hits ? " true hits in " : " points of ")
         << opt.swept << ", " << fixed(e.swept_truth_area_m2, 4) << " m²\n";
+  // Emptied by the rule that a region is at least one disc of the radius: said, with what to do,
+  // rather than a region of 0 m² without a reason.
+  if (sw && e.swept_below_disc_m2 > 0.0)
+    out << "note: the swept points reach " << fixed(e.swept_below_disc_m2, 4)
+        << " m² of the truth, less than one disc of the radius ("
+        << fixed(M_PI * c.swept_radius_m * c.swept_radius_m, 4)
+        << " m²), which is no region: the swept side has no completeness or recall"
+        << (opt.swept_radius_given ? "; a smaller --swept-radius gives one\n"
+                                   : " (a single scan line sweeps no area)\n");
   const auto mm = [](double m) { return fixed(m * 1e3, 3) + " mm"; };
   row(out, "", "unrestricted", "swept", sw);
   row(out, "reconstruction samples", std::to_string(a.reconstruction_samples),

@@ -998,6 +998,35 @@ TEST(Cli, EvaluateWarnsOfCoordinatesTooFarForTheirFloats) {
       << r.output;
 }
 
+// A swept region smaller than one disc of the radius is no region: said, with the way out (it
+// read "0.0000 m²" and no completeness, without a reason, for a radius as large as the patch).
+TEST(Cli, EvaluateSaysWhyTheSweptRegionIsEmpty) {
+  const fs::path d = scratch("evaluate-swept");
+  {
+    std::ofstream f(d / "patch.ply");  // 4 x 4 cm of the box's +x face, 2 mm apart
+    f << "ply\nformat ascii 1.0\nelement vertex 441\nproperty float x\nproperty float y\n"
+         "property float z\nend_header\n";
+    for (int i = 0; i <= 20; ++i)
+      for (int j = 0; j <= 20; ++j)
+        f << "0.3 " << -0.02 + 0.002 * i << " " << 0.38 + 0.002 * j << "\n";
+  }
+  const std::string base =
+      "evaluate meshes/box.ply --truth meshes/box.ply --density 2e4 --swept '" +
+      (d / "patch.ply").string() + "'";
+  const Result fits = surfmap(base);
+  ASSERT_EQ(fits.code, 0) << fits.output;
+  EXPECT_NE(fits.output.find(", 0.0016 m²\n"), std::string::npos) << fits.output;
+  EXPECT_EQ(fits.output.find("note: the swept points"), std::string::npos) << fits.output;
+  const Result wide = surfmap(base + " --swept-radius 50");
+  ASSERT_EQ(wide.code, 0) << wide.output;
+  EXPECT_NE(wide.output.find("note: the swept points reach 0.0016 m² of the truth, less than one "
+                             "disc of the radius (0.0079 m²)"),
+            std::string::npos)
+      << wide.output;
+  EXPECT_NE(wide.output.find("a smaller --swept-radius gives one"), std::string::npos)
+      << wide.output;
+}
+
 TEST(Cli, EvaluateIdenticalMeshesScoresOne) {
   const fs::path d = scratch("evaluate");
   const std::string json = (d / "m.json").string();

@@ -261,7 +261,11 @@ ReconstructionEvaluation finish(std::vector<double> d_rg, const TruthSide& truth
     // samples its recall would be 1. Expected samples in such a disc, at this sampling density:
     const double disc_samples = M_PI * config.swept_radius_m * config.swept_radius_m *
                                 static_cast<double>(truth.samples.size()) / truth.area_m2;
-    if (static_cast<double>(d_gr_swept.size()) < disc_samples) d_gr_swept.clear();
+    if (static_cast<double>(d_gr_swept.size()) < disc_samples) {
+      e.swept_below_disc_m2 = truth.area_m2 * static_cast<double>(d_gr_swept.size()) /
+                              static_cast<double>(truth.samples.size());
+      d_gr_swept.clear();
+    }
     e.swept_truth_area_m2 = truth.area_m2 * static_cast<double>(d_gr_swept.size()) /
                             static_cast<double>(truth.samples.size());
     e.swept = metricsFromDistances(d_rg, d_gr_swept, config.thresholds_m);

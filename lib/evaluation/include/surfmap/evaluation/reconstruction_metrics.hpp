@@ -77,6 +77,9 @@ struct ReconstructionEvaluation {
   bool reconstruction_is_cloud = false;
   std::size_t swept_points = 0;
   double swept_truth_area_m2 = 0.0;  // truth area in the swept region (share of samples x area)
+  // The truth area the swept points reached where that was less than one disc of the swept radius
+  // and so no region (swept_truth_area_m2 0): a scan line, or a radius as large as the region.
+  double swept_below_disc_m2 = 0.0;
   // Per-sample distances of the unrestricted comparison, for histograms.
   std::vector<double> reconstruction_to_truth_m;        // d(r, G)
   std::vector<double> truth_to_reconstruction_m;        // d(g, R)
