@@ -343,6 +343,22 @@ void runEvaluate(const EvaluateOptions& opt) {
                    "origin\n";
   }
 
+  // Files in different units (millimetres against metres) score as distances of the size of the
+  // object, without a word: said. A scan covers part of its object, so only a hundredfold says so.
+  const double size_in = scene::bounds(input).diagonal().norm(),
+               size_truth = scene::bounds(truth).diagonal().norm();
+  if (size_in > 0.0 && size_truth > 0.0 &&
+      (size_in > 100.0 * size_truth || size_truth > 100.0 * size_in)) {
+    const double ratio = std::max(size_in, size_truth) / std::min(size_in, size_truth);
+    std::cerr << "surfmap: warning: '" << (size_in > size_truth ? opt.input : opt.truth) << "' is "
+              << std::round(ratio) << " times the size of '"
+              << (size_in > size_truth ? opt.truth : opt.input) << "'"
+              << (ratio > 500.0 && ratio < 2000.0
+                      ? ": one of them in millimetres? evaluate takes both in the same units "
+                        "(metres)\n"
+                      : ": are they of the same object, in the same units?\n");
+  }
+
   const evaluation::ReconstructionEvaluation e =
       input.faces.empty() ? evaluation::evaluateReconstruction(input.vertices, truth, swept, config)
                           : evaluation::evaluateReconstruction(input, truth, swept, config);

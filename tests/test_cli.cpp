@@ -1027,6 +1027,34 @@ TEST(Cli, EvaluateSaysWhyTheSweptRegionIsEmpty) {
       << wide.output;
 }
 
+// A file in millimetres against one in metres scored as distances the size of the object, without
+// a word: warned of.
+TEST(Cli, EvaluateWarnsOfFilesInOtherUnits) {
+  const fs::path d = scratch("evaluate-units");
+  const auto square = [&](const std::string& name, double side) {
+    std::ofstream(d / name) << "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\n"
+                               "property float y\nproperty float z\nelement face 2\nproperty list "
+                               "uchar int vertex_indices\nend_header\n0 0 0\n"
+                            << side << " 0 0\n"
+                            << side << " " << side << " 0\n0 " << side << " 0\n3 0 1 2\n3 0 2 3\n";
+  };
+  square("m.ply", 0.1);
+  square("mm.ply", 100.0);
+  square("half.ply", 0.05);
+  const Result mm = surfmap("evaluate '" + (d / "mm.ply").string() + "' --truth '" +
+                            (d / "m.ply").string() + "' --density 1");
+  ASSERT_EQ(mm.code, 0) << mm.output;
+  EXPECT_NE(mm.output.find("mm.ply' is 1000 times the size of '" + (d / "m.ply").string() +
+                           "': one of them in millimetres?"),
+            std::string::npos)
+      << mm.output;
+  // Part of the object, in its units: no warning.
+  const Result part = surfmap("evaluate '" + (d / "half.ply").string() + "' --truth '" +
+                              (d / "m.ply").string() + "' --density 1e4");
+  ASSERT_EQ(part.code, 0) << part.output;
+  EXPECT_EQ(part.output.find("warning"), std::string::npos) << part.output;
+}
+
 TEST(Cli, EvaluateIdenticalMeshesScoresOne) {
   const fs::path d = scratch("evaluate");
   const std::string json = (d / "m.json").string();
