@@ -802,10 +802,39 @@ TEST_F(SurfaceMapFiles, AHeaderDeclaringMorePointsThanTheFileHoldsIsRefused) {
   const std::string two = "VERSION 0.7\n" + fields + "WIDTH 2\nHEIGHT 1\nPOINTS 2\nDATA ascii\n";
   writeText(path("two.pcd"), two + rows);
   EXPECT_EQ(SurfaceMap::load(path("two.pcd"), "", SurfaceMapConfig{}).size(), 2);
-  // What follows the declared rows is not read (PCL stops there too); single-digit values with
-  // no line end after the last are the fewest bytes a text file can hold.
-  writeText(path("trailing.pcd"), two + rows + "# made by hand\n1 2 3\n");
+  // A comment after the declared rows is not read (PCL stops there); a row of data there is a
+  // count too low, whose rest PCL would drop without a word. Single-digit values with no line end
+  // after the last are the fewest bytes a text file can hold.
+  writeText(path("trailing.pcd"), two + rows + "# made by hand\n");
   EXPECT_EQ(SurfaceMap::load(path("trailing.pcd"), "", SurfaceMapConfig{}).size(), 2);
+  writeText(path("more.pcd"), two + rows + "# made by hand\n1 2 3 0 0 1\n");
+  EXPECT_NE(loadError("more.pcd")
+                .find("its data hold 3 rows, more than the 2 points its header "
+                      "declares"),
+            std::string::npos)
+      << loadError("more.pcd");
+  writeText(path("more.ply"),
+            "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
+            "property float z\nproperty float origin_x\nproperty float origin_y\nproperty float "
+            "origin_z\nend_header\n0 0 0 0 0 1\n1 0 0 1 0 1\n");
+  EXPECT_NE(loadError("more.ply").find("its data hold 2 rows, more than the 1 its header declares"),
+            std::string::npos)
+      << loadError("more.ply");
+  {  // Binary: two points' bytes under a header of one.
+    std::string bin =
+        "ply\nformat binary_little_endian 1.0\nelement vertex 1\nproperty float x\nproperty "
+        "float y\nproperty float z\nproperty float origin_x\nproperty float origin_y\nproperty "
+        "float origin_z\nend_header\n";
+    for (const float v : {0.f, 0.f, 0.f, 0.f, 0.f, 1.f, 1.f, 0.f, 0.f, 1.f, 0.f, 1.f})
+      bin.append(reinterpret_cast<const char*>(&v), sizeof v);
+    writeText(path("more_bin.ply"), bin);
+    EXPECT_NE(loadError("more_bin.ply").find("room for 1 points more than the header's 1"),
+              std::string::npos)
+        << loadError("more_bin.ply");
+    bin.resize(bin.size() - 24);  // as declared: loads
+    writeText(path("one_bin.ply"), bin);
+    EXPECT_EQ(SurfaceMap::load(path("one_bin.ply"), "", SurfaceMapConfig{}).size(), 1);
+  }
   writeText(path("tight.ply"),
             "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\n"
             "property float z\nproperty float origin_x\nproperty float origin_y\nproperty float "

@@ -983,6 +983,21 @@ TEST(MeshIo, APlyEndingBeforeItsHeadersCountsIsRefused) {
     const float v[9] = {0, 0, 0, 1, 0, 0, 0, 1, 0};
     f.write(reinterpret_cast<const char*>(v), sizeof v);
   }
+  // More than declared: a count too low, whose rest assimp dropped (a face more, or a binary
+  // vertex more, than the header says).
+  const std::string more = (dir.path / "more.ply").string();
+  std::ofstream(more) << head << "0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n3 2 1 0\n";
+  const std::string more_bin = (dir.path / "more_bin.ply").string();
+  {
+    std::ofstream f(more_bin, std::ios::binary);
+    f << "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\n"
+         "property float y\nproperty float z\nend_header\n";
+    const float v[12] = {0, 0, 0, 1, 0, 0, 0, 1, 0, 1, 1, 0};
+    f.write(reinterpret_cast<const char*>(v), sizeof v);
+  }
+  EXPECT_EQ(loadMesh(ok).faces.size(), 1u);
+  // Blank lines after the data are none.
+  std::ofstream(ok) << head << "0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n\n  \n";
   EXPECT_EQ(loadMesh(ok).faces.size(), 1u);
   // What assimp reads is not refused: a comment naming end_header, an element of no properties
   // (however many), CRLF lines.
@@ -999,7 +1014,9 @@ TEST(MeshIo, APlyEndingBeforeItsHeadersCountsIsRefused) {
          {std::pair{cut_vertex, "ends at vertex 2 of the 3 its header declares (3 vertex, 1 face)"},
           {cut_face, "face 0 (line 13) has fewer values than the header's properties"},
           {oneline, "ends at vertex 1 of the 3 its header declares"},
-          {huge, "has room for at most 36 of the 2000000000 vertex its header declares"}}) {
+          {huge, "has room for at most 36 of the 2000000000 vertex its header declares"},
+          {more, "1 row follows the 3 vertex, 1 face its header declares: its counts are too low"},
+          {more_bin, "12 bytes follow the 3 vertex its header declares"}}) {
       const std::string message = [&, path = path] {
         try {
           load(path);

@@ -166,10 +166,20 @@ std::string pointFileProblem(const std::string& path, const std::string& ext) {
     return "its header's '" + header_line.substr(0, header_line.find_last_not_of("\r ") + 1) +
            "' gives no count of 0 or more: the header is corrupt";
   };
+  // Data beyond what the header declares (a count written too low) were read as far as the count
+  // and the rest dropped without a word: refused, where the count can be told exactly (no list
+  // property: each item a row of text, or a fixed number of bytes).
+  bool exact = true;
+  double items = 0.0, point_bytes = 0.0;
   if (ext == ".ply") {
     bool ascii = false, ended = false;
     double count = 0.0, per_item = 0.0;
-    const auto close = [&] { needed += count * per_item; };
+    bool vertex = false;
+    const auto close = [&] {
+      needed += count * per_item;
+      items += count;
+      if (vertex) point_bytes = per_item;
+    };
     while (header_bytes < (1u << 16) && std::getline(in, line)) {
       header_bytes += line.size() + 1;
       std::istringstream words(line);
@@ -183,9 +193,11 @@ std::string pointFileProblem(const std::string& path, const std::string& ext) {
         if (!(words >> a >> count) || !(count >= 0.0) || count != std::floor(count))
           return badCount(line);
         per_item = 0.0;
-        if (a == "vertex") declared = count;
+        vertex = a == "vertex";
+        if (vertex) declared = count;
       } else if (word == "property") {
         words >> a;
+        exact = exact && a != "list";
         // A list: at least its count. A value: its bytes, or two characters as text.
         const int size = plyTypeSize(a == "list" ? (words >> b, b) : a);
         per_item += ascii ? 2.0 : size;
@@ -197,6 +209,15 @@ std::string pointFileProblem(const std::string& path, const std::string& ext) {
     }
     if (!ended) return "";
     text = ascii;
+    if (ascii && exact && items <= 1e9) {
+      long rows = 0;
+      for (std::string row; std::getline(in, row);)
+        if (row.find_first_not_of(" \t\r") != std::string::npos) ++rows;
+      if (static_cast<double>(rows) > items)
+        return "its data hold " + std::to_string(rows) + " rows, more than the " +
+               std::to_string(static_cast<long long>(items)) +
+               " its header declares: the header's count is wrong, and the rest would be dropped";
+    }
   } else if (ext == ".pcd") {
     std::vector<int> sizes, counts;
     bool ended = false, ascii = false;
@@ -227,6 +248,7 @@ std::string pointFileProblem(const std::string& path, const std::string& ext) {
       values += c;
     }
     needed = declared * per_point;
+    point_bytes = per_point;
     text = ascii;
     if (ascii && needed <= 1e9) {
       // PCL reads a cell that is not a number as 0 and a short row as what it has: a corrupt
@@ -252,6 +274,16 @@ std::string pointFileProblem(const std::string& path, const std::string& ext) {
       if (static_cast<double>(row) != declared)
         return "its header declares " + std::to_string(static_cast<long long>(declared)) +
                " points and the data hold " + std::to_string(row) + ": truncated or corrupt";
+      long more = 0;  // rows of data after them; a comment is none
+      while (std::getline(in, line)) {
+        const std::size_t at = line.find_first_not_of(" \t\r");
+        if (at != std::string::npos && line[at] != '#') ++more;
+      }
+      if (more > 0)
+        return "its data hold " + std::to_string(row + more) + " rows, more than the " +
+               std::to_string(row) +
+               " points its header declares: the header's count is wrong, and the rest would be "
+               "dropped";
       return "";
     }
   }
@@ -259,7 +291,17 @@ std::string pointFileProblem(const std::string& path, const std::string& ext) {
   if (text && needed > 0.0) needed -= 1.0;
   std::error_code ec;
   const std::uintmax_t size = std::filesystem::file_size(path, ec);
-  if (ec || !(needed > static_cast<double>(size - std::min(size, header_bytes)))) return "";
+  if (ec) return "";
+  const double data = static_cast<double>(size - std::min(size, header_bytes));
+  // Binary: a whole point's bytes or more past the declared data.
+  if (!text && exact && point_bytes > 0.0 && data >= needed + point_bytes) {
+    std::ostringstream m;
+    m << "its data hold " << std::fixed << std::setprecision(0) << data << " bytes, room for "
+      << std::floor((data - needed) / point_bytes) << " points more than the header's " << declared
+      << ": the header's count is wrong, and the rest would be dropped";
+    return m.str();
+  }
+  if (!(needed > data)) return "";
   std::ostringstream m;
   m << "its header declares " << std::fixed << std::setprecision(0) << declared
     << " points, more than its " << size << " bytes can hold: truncated or corrupt";

@@ -596,6 +596,31 @@ std::string plyTruncation(const std::string& path) {
         }
     }
   }
+  // Data past the last declared element: a count written too low, whose rest assimp drops without
+  // a word (a cloud of 2000 points under "element vertex 1000" scored as 1000). As text, any row
+  // that is not blank; binary, at least one more item of the first element.
+  if (ascii) {
+    long rows = 0;
+    for (bool blank = true; p < end; ++p) {
+      if (*p == '\n') {
+        blank = true;
+      } else if (blank && !space(*p)) {
+        blank = false;
+        ++rows;
+      }
+    }
+    if (rows > 0)
+      return std::to_string(rows) + (rows == 1 ? " row follows" : " rows follow") + " the " +
+             declared() +
+             " its header declares: its counts are too low, and the rest would be dropped";
+  } else if (!elements.empty() && elements.front().count > 0) {
+    std::size_t item = 0;
+    for (const Property& prop : elements.front().properties)
+      item += prop.count_size ? prop.count_size : prop.size;
+    if (item > 0 && static_cast<std::size_t>(end - p) >= item)
+      return std::to_string(end - p) + " bytes follow the " + declared() +
+             " its header declares: its counts are too low, and the rest would be dropped";
+  }
   return "";
 }
 
