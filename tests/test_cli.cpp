@@ -1225,6 +1225,43 @@ TEST(Cli, PoissonRefusesOneScanLineUpFront) {
   }
 }
 
+// A sphere 1 mm in radius, its normals of length 1e-20 (or of 1, or 0): poisson meshes it (it was
+// "one curve", the map's millimetre thresholds judging it), a normal of any length is a direction
+// (one of 1e-20 was refused as zero), and a zero one is left out, said.
+TEST(Cli, ReconstructTakesATinyObjectAndNormalsOfAnyLength) {
+  const fs::path d = scratch("reconstruct-tiny");
+  const auto cloud = [&](const std::string& name, double normal_length, bool one_zero) {
+    std::ofstream f(d / name);
+    f << "ply\nformat ascii 1.0\nelement vertex 2000\nproperty float x\nproperty float y\n"
+         "property float z\nproperty float normal_x\nproperty float normal_y\nproperty float "
+         "normal_z\nproperty float origin_x\nproperty float origin_y\nproperty float "
+         "origin_z\nend_header\n";
+    for (int i = 0; i < 2000; ++i) {
+      const double z = -1.0 + (i + 0.5) / 1000.0, a = 2.399963 * i;
+      const double u[3] = {std::sqrt(1.0 - z * z) * std::cos(a),
+                           std::sqrt(1.0 - z * z) * std::sin(a), z};
+      const double n = one_zero && i == 0 ? 0.0 : normal_length;
+      f << 0.001 * u[0] << ' ' << 0.001 * u[1] << ' ' << 0.001 * u[2] << ' ' << n * u[0] << ' '
+        << n * u[1] << ' ' << n * u[2] << ' ' << 0.1 * u[0] << ' ' << 0.1 * u[1] << ' '
+        << 0.1 * u[2] << '\n';
+    }
+  };
+  cloud("unit.ply", 1.0, false);
+  cloud("tiny.ply", 1e-20, true);
+  const Result unit = surfmap("reconstruct '" + (d / "unit.ply").string() + "' --method poisson");
+  ASSERT_EQ(unit.code, 0) << unit.output;
+  EXPECT_NE(unit.output.find("with poisson: "), std::string::npos) << unit.output;
+  const Result tiny = surfmap("reconstruct '" + (d / "tiny.ply").string() + "' --method poisson");
+  ASSERT_EQ(tiny.code, 0) << tiny.output;
+  EXPECT_NE(tiny.output.find("(1 without a normal left out)"), std::string::npos) << tiny.output;
+  // The same directions: the same surface, but for the point left out.
+  const Result same = surfmap("evaluate '" + (d / "tiny_mesh.ply").string() + "' --truth '" +
+                              (d / "unit_mesh.ply").string() + "' --density 1e8 --json '" +
+                              (d / "same.json").string() + "'");
+  ASSERT_EQ(same.code, 0) << same.output;
+  EXPECT_LT(jsonNumber(readText(d / "same.json"), "chamfer_l1_m"), 1e-5);
+}
+
 TEST(Cli, ReconstructARunsPoints) {
   const fs::path d = scratch("reconstruct");
   // A raster in z makes the scan a band, not one line that no surface could be fitted to.

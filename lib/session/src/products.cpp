@@ -15,7 +15,9 @@ reconstruction::OrientedPoints orientedPoints(const mapping::SurfaceMap& map,
   for (std::size_t i = 0; i < points.size(); ++i)
     if (points[i].allFinite() && normals[i].allFinite() && normals[i].norm() > 0.0) {
       oriented.points.push_back(points[i]);
-      oriented.normals.push_back(normals[i]);
+      // Unit length: a file's normals may be of any length, and one of 1e-20 is still a direction
+      // (the methods refused it as zero, where a zero one was left out).
+      oriented.normals.push_back(normals[i].normalized());
     }
   dropped = points.size() - oriented.points.size();
   return oriented;
