@@ -319,11 +319,14 @@ void runEvaluate(const EvaluateOptions& opt) {
                                "object (meshes/...)");
     throw std::runtime_error(std::string("truth: ") + e.what());
   }
-  const scene::TriangleMesh input = evaluation::loadMeshOrPoints(opt.input);
+  std::size_t input_skipped = 0, swept_skipped = 0;
+  const scene::TriangleMesh input =
+      evaluation::loadMeshOrPoints(opt.input, false, nullptr, &input_skipped);
   std::vector<Eigen::Vector3d> swept;
   bool swept_true_hits = false;
   if (!opt.swept.empty())
-    swept = evaluation::loadMeshOrPoints(opt.swept, true, &swept_true_hits).vertices;
+    swept =
+        evaluation::loadMeshOrPoints(opt.swept, true, &swept_true_hits, &swept_skipped).vertices;
 
   // Far from the origin 32-bit floats (what assimp keeps, and what most PLY, STL and glTF files
   // hold) are coarse: 0.12 mm apart past 1 km, 62 mm past 500 km (a mesh in UTM coordinates).
@@ -363,6 +366,13 @@ void runEvaluate(const EvaluateOptions& opt) {
       input.faces.empty() ? evaluation::evaluateReconstruction(input.vertices, truth, swept, config)
                           : evaluation::evaluateReconstruction(input, truth, swept, config);
   printTable(e, config, opt, swept_true_hits);
+  // A CSV's rows without a point (nan: a log's dropouts) are left out: said, with how many.
+  for (const auto& [name, skipped] :
+       {std::pair{opt.input, input_skipped}, std::pair{opt.swept, swept_skipped}})
+    if (skipped > 0)
+      std::cout << "note: " << skipped << (skipped == 1 ? " row" : " rows") << " of '" << name
+                << (skipped == 1 ? "' holds" : "' hold")
+                << " no point (nan, as a log's samples without a return), left out\n";
   // The histogram first: gnuplot is what can still fail, and then the JSON is not written.
   if (!opt.histogram.empty()) writeHistogram(e, config, opt.histogram);
   if (!opt.json.empty()) writeFile(opt.json, evaluation::toJson(e, config));

@@ -1055,6 +1055,21 @@ TEST(Cli, EvaluateWarnsOfFilesInOtherUnits) {
   EXPECT_EQ(part.output.find("warning"), std::string::npos) << part.output;
 }
 
+// A CSV's rows without a point are left out, and the count said (they were dropped silently).
+TEST(Cli, EvaluateSaysHowManyRowsHeldNoPoint) {
+  const fs::path d = scratch("evaluate-rows");
+  std::ofstream(d / "points.csv") << "xs_m,ys_m,zs_m\n0.3,0,0.4\nnan,nan,nan\n0.3,0.1,0.4\n"
+                                     "nan,0,0\n";
+  const Result r = surfmap("evaluate '" + (d / "points.csv").string() +
+                           "' --truth meshes/box.ply --density 1e3");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("reconstruction samples                  2\n"), std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find("note: 2 rows of '" + (d / "points.csv").string() + "' hold no point"),
+            std::string::npos)
+      << r.output;
+}
+
 TEST(Cli, EvaluateIdenticalMeshesScoresOne) {
   const fs::path d = scratch("evaluate");
   const std::string json = (d / "m.json").string();

@@ -411,8 +411,10 @@ TEST(ReconstructionMetrics, PointFiles) {
   const auto dir = surfmap_test::scratchDir("evaluation_points");
   // log.csv style: nan rows (beam missed) are skipped.
   std::ofstream(dir / "log.csv") << "t_s,xs_m,ys_m,zs_m\n0,1,2,3\n0.1,nan,nan,nan\n0.2,4,5,6\n";
-  const TriangleMesh csv = loadMeshOrPoints((dir / "log.csv").string());
+  std::size_t skipped = 0;
+  const TriangleMesh csv = loadMeshOrPoints((dir / "log.csv").string(), false, nullptr, &skipped);
   ASSERT_EQ(csv.vertices.size(), 2u);
+  EXPECT_EQ(skipped, 1u);  // counted, for evaluate to say
   EXPECT_TRUE(csv.faces.empty());
   EXPECT_EQ(csv.vertices[1], Eigen::Vector3d(4, 5, 6));
   // A simulated log's true hits, taken first when asked (evaluate's --swept), else ignored.
@@ -429,8 +431,10 @@ TEST(ReconstructionMetrics, PointFiles) {
                                   << "0.1,1,1,2,3,1.5,2,3\n"
                                   << "nan,nan,nan,nan,nan,7,7,7\n"
                                   << "0.1,nan,1,2,3,1.5,2,3\n";
-  const TriangleMesh sampled = loadMeshOrPoints((dir / "rows.csv").string(), true);
+  const TriangleMesh sampled =
+      loadMeshOrPoints((dir / "rows.csv").string(), true, nullptr, &skipped);
   ASSERT_EQ(sampled.vertices.size(), 1u);
+  EXPECT_EQ(skipped, 2u);  // of the true hits taken: the rows that are no sample
   EXPECT_EQ(sampled.vertices[0], Eigen::Vector3d(1.5, 2, 3));
   bool used = true;
   loadMeshOrPoints((dir / "rows.csv").string(), true, &used);

@@ -302,7 +302,7 @@ std::vector<std::string> splitComma(const std::string& line) {
 // sensor holds a reading over rows without its beam (beam_x nan). The true hits are returned
 // where there are any (*used_true_hits says so), else the measured points.
 scene::TriangleMesh loadCsvPoints(const std::string& path, bool true_hits_first,
-                                  bool* used_true_hits) {
+                                  bool* used_true_hits, std::size_t* rows_skipped) {
   std::ifstream in(path);
   std::string line;
   if (!in || !std::getline(in, line))
@@ -332,6 +332,7 @@ scene::TriangleMesh loadCsvPoints(const std::string& path, bool true_hits_first,
   const int d_col = find("D_m"), beam_col = find("beam_x");
 
   scene::TriangleMesh points, hits;
+  std::size_t points_skipped = 0, hits_skipped = 0;
   int row = 1;
   while (std::getline(in, line)) {
     ++row;
@@ -373,18 +374,25 @@ scene::TriangleMesh loadCsvPoints(const std::string& path, bool true_hits_first,
     };
     if (present(measured)) {
       const Eigen::Vector3d p = point(measured);
-      if (p.allFinite()) points.vertices.push_back(p);
+      if (p.allFinite())
+        points.vertices.push_back(p);
+      else
+        ++points_skipped;
     }
     if (want_truth) {
       const double d = d_col >= 0 ? optional(d_col) : 1.0;
       const bool sample =
           std::isfinite(d) && d > 0.0 && !(beam_col >= 0 && std::isnan(optional(beam_col)));
       const Eigen::Vector3d p = point(truth);
-      if (sample && p.allFinite()) hits.vertices.push_back(p);
+      if (sample && p.allFinite())
+        hits.vertices.push_back(p);
+      else
+        ++hits_skipped;
     }
   }
   const bool use_truth = !hits.vertices.empty();
   if (used_true_hits) *used_true_hits = use_truth;
+  if (rows_skipped) *rows_skipped = use_truth ? hits_skipped : points_skipped;
   return use_truth ? hits : points;
 }
 
@@ -518,8 +526,9 @@ ReconstructionEvaluation evaluateReconstruction(const std::vector<Eigen::Vector3
 }
 
 scene::TriangleMesh loadMeshOrPoints(const std::string& path, bool true_hits_first,
-                                     bool* used_true_hits) {
+                                     bool* used_true_hits, std::size_t* rows_skipped) {
   if (used_true_hits) *used_true_hits = false;
+  if (rows_skipped) *rows_skipped = 0;
   namespace fs = std::filesystem;
   std::error_code ec;
   if (!fs::exists(path, ec)) throw std::runtime_error("file '" + path + "' does not exist");
@@ -532,7 +541,7 @@ scene::TriangleMesh loadMeshOrPoints(const std::string& path, bool true_hits_fir
 
   scene::TriangleMesh out;
   if (ext == ".csv") {
-    out = loadCsvPoints(path, true_hits_first, used_true_hits);
+    out = loadCsvPoints(path, true_hits_first, used_true_hits, rows_skipped);
   } else {
     out = scene::loadPointsOrMesh(path);
   }

@@ -127,10 +127,12 @@ ReconstructionEvaluation evaluateReconstruction(
 // rows of a sample with a return (D_m a positive number, beam_x not nan), where there are any: a
 // simulated log's true hits, the swept region free of the drift its measured points carry
 // (*used_true_hits says whether they were taken).
-// Rows with a non-finite coordinate are skipped (log.csv has nan where the beam missed).
+// Rows with a non-finite coordinate are skipped (log.csv has nan where the beam missed), and
+// counted in *rows_skipped, of the rows the points were taken from.
 // Throws std::runtime_error naming the file when it is missing, unreadable or holds no points.
 scene::TriangleMesh loadMeshOrPoints(const std::string& path, bool true_hits_first = false,
-                                     bool* used_true_hits = nullptr);
+                                     bool* used_true_hits = nullptr,
+                                     std::size_t* rows_skipped = nullptr);
 
 // The evaluation as JSON (config values, both metric sets and the sample counts).
 std::string toJson(const ReconstructionEvaluation& evaluation,
