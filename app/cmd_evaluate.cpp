@@ -322,6 +322,15 @@ void runEvaluate(const EvaluateOptions& opt) {
   std::size_t input_skipped = 0, swept_skipped = 0;
   const scene::TriangleMesh input =
       evaluation::loadMeshOrPoints(opt.input, false, nullptr, &input_skipped);
+  // A PLY or a CSV without faces is a point file by design; an OBJ, STL, OFF or glTF mesh that
+  // holds none is most likely cut short (one ending in its vertex list was scored as a cloud of
+  // its vertices, without a word). Scored so, and said.
+  const std::string in_ext = fs::path(opt.input).extension().string();
+  if (input.faces.empty() && in_ext != ".ply" && in_ext != ".PLY" && in_ext != ".csv" &&
+      in_ext != ".CSV")
+    std::cerr << "surfmap: warning: '" << opt.input << "' holds no faces: it is scored as a cloud "
+              << "of its " << input.vertices.size()
+              << " vertices; a mesh file without faces is truncated or corrupt\n";
   std::vector<Eigen::Vector3d> swept;
   bool swept_true_hits = false;
   if (!opt.swept.empty())

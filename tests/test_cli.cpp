@@ -1053,6 +1053,14 @@ TEST(Cli, EvaluateWarnsOfFilesInOtherUnits) {
                               (d / "m.ply").string() + "' --density 1e4");
   ASSERT_EQ(part.code, 0) << part.output;
   EXPECT_EQ(part.output.find("warning"), std::string::npos) << part.output;
+  // An OBJ without faces (one cut short in its vertex list) is scored as a cloud, and said to be.
+  std::ofstream(d / "cut.obj") << "mtllib cut.mtl\nv 0 0 0\nv 0.1 0 0\nv 0 0.1 0\n";
+  const Result cut = surfmap("evaluate '" + (d / "cut.obj").string() + "' --truth '" +
+                             (d / "m.ply").string() + "' --density 1e4");
+  ASSERT_EQ(cut.code, 0) << cut.output;
+  EXPECT_NE(cut.output.find("cut.obj' holds no faces: it is scored as a cloud of its 3 vertices"),
+            std::string::npos)
+      << cut.output;
 }
 
 // A CSV's rows without a point are left out, and the count said (they were dropped silently).
