@@ -813,6 +813,12 @@ TEST_F(SurfaceMapFiles, AHeaderDeclaringMorePointsThanTheFileHoldsIsRefused) {
                       "declares"),
             std::string::npos)
       << loadError("more.pcd");
+  // A grid that is not its count: PCL said "no valid header"; the numbers are named.
+  writeText(path("grid.pcd"),
+            "VERSION 0.7\n" + fields + "WIDTH 3\nHEIGHT 1\nPOINTS 2\nDATA ascii\n" + rows);
+  EXPECT_NE(loadError("grid.pcd").find("WIDTH 3 x HEIGHT 1 make 3 points, and its POINTS 2"),
+            std::string::npos)
+      << loadError("grid.pcd");
   writeText(path("more.ply"),
             "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
             "property float z\nproperty float origin_x\nproperty float origin_y\nproperty float "

@@ -220,6 +220,7 @@ std::string pointFileProblem(const std::string& path, const std::string& ext) {
     }
   } else if (ext == ".pcd") {
     std::vector<int> sizes, counts;
+    double width = -1.0, height = -1.0;
     bool ended = false, ascii = false;
     while (header_bytes < (1u << 16) && std::getline(in, line)) {
       header_bytes += line.size() + 1;
@@ -228,6 +229,10 @@ std::string pointFileProblem(const std::string& path, const std::string& ext) {
       words >> word;
       if (word == "SIZE" || word == "COUNT")
         for (int v = 0; words >> v;) (word == "SIZE" ? sizes : counts).push_back(v);
+      else if (word == "WIDTH")
+        words >> width;
+      else if (word == "HEIGHT")
+        words >> height;
       else if (word == "POINTS") {
         if (!(words >> declared) || !(declared >= 0.0) || declared != std::floor(declared))
           return badCount(line);
@@ -240,6 +245,14 @@ std::string pointFileProblem(const std::string& path, const std::string& ext) {
       }
     }
     if (!ended || !(declared >= 0.0)) return "";
+    // PCL refuses a header whose grid is not its count as "no valid header": the numbers said.
+    if (width >= 0.0 && height >= 0.0 && width * height != declared) {
+      std::ostringstream m;
+      m << "its header's WIDTH " << std::fixed << std::setprecision(0) << width << " x HEIGHT "
+        << height << " make " << width * height << " points, and its POINTS " << declared
+        << ": the header is inconsistent";
+      return m.str();
+    }
     double per_point = 0.0;
     int values = 0;
     for (std::size_t i = 0; i < sizes.size(); ++i) {
