@@ -355,19 +355,17 @@ void runEvaluate(const EvaluateOptions& opt) {
                    "origin\n";
   }
 
-  // Files in different units (millimetres against metres) score as distances of the size of the
-  // object, without a word: said. A scan covers part of its object, so only a hundredfold says so.
+  // A reconstruction in millimetres against a truth in metres scores distances of the size of
+  // the object, without a word: said. Only that way round: a short scan of a large object is far
+  // smaller than its truth (a 1 s run's points are a thousandth of the drum's size).
   const double size_in = scene::bounds(input).diagonal().norm(),
                size_truth = scene::bounds(truth).diagonal().norm();
-  if (size_in > 0.0 && size_truth > 0.0 &&
-      (size_in > 100.0 * size_truth || size_truth > 100.0 * size_in)) {
-    const double ratio = std::max(size_in, size_truth) / std::min(size_in, size_truth);
-    std::cerr << "surfmap: warning: '" << (size_in > size_truth ? opt.input : opt.truth) << "' is "
-              << std::round(ratio) << " times the size of '"
-              << (size_in > size_truth ? opt.truth : opt.input) << "'"
+  if (size_truth > 0.0 && size_in > 100.0 * size_truth) {
+    const double ratio = size_in / size_truth;
+    std::cerr << "surfmap: warning: '" << opt.input << "' is " << std::round(ratio)
+              << " times the size of its truth '" << opt.truth << "'"
               << (ratio > 500.0 && ratio < 2000.0
-                      ? ": one of them in millimetres? evaluate takes both in the same units "
-                        "(metres)\n"
+                      ? ": in millimetres? evaluate takes both files in the same units (metres)\n"
                       : ": are they of the same object, in the same units?\n");
   }
 

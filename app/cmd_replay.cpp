@@ -55,8 +55,12 @@ void runReplay(const ReplayOptions& o) {
     if (!header.empty() && header.back() == '\r') header.pop_back();
     bool has_time = false;
     std::stringstream fields(header);
-    for (std::string f; std::getline(fields, f, ',');) has_time = has_time || f == "t_s";
-    if (!has_time)
+    for (std::string f; std::getline(fields, f, ',');) {  // trimmed, as io::readCsv reads it
+      const std::size_t a = f.find_first_not_of(" \t"), b = f.find_last_not_of(" \t");
+      has_time = has_time || (a != std::string::npos && f.substr(a, b - a + 1) == "t_s");
+    }
+    // An empty file is readCsv's to name ("is empty").
+    if (!has_time && !header.empty())
       throw std::runtime_error(
           "'" + o.log + "' is not a surfmap log: its first line has no t_s column" +
           (header.find(',') == std::string::npos &&

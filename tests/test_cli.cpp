@@ -246,6 +246,18 @@ TEST(Cli, ReplayRebuildsTheRunFromItsLog) {
 
   std::ofstream(d / "cut.csv") << "t_s,D_m,sensor_x_m\n0,0.1,0\n";
   std::ofstream(d / "semicolons.csv") << "t_s;D_m;sensor_x_m\n0;0.1;0\n";
+  // Blanks around the header's names are the CSV reader's to trim, not a log that is not one.
+  {
+    std::string log = readText(d / "run" / "log.csv");
+    std::string spaced;
+    const std::size_t eol = log.find('\n');
+    for (std::size_t i = 0; i < eol; ++i)
+      spaced += log[i] == ',' ? std::string(", ") : std::string(1, log[i]);
+    std::ofstream(d / "spaced.csv") << " " << spaced << log.substr(eol);
+  }
+  const Result spaced = surfmap("replay '" + (d / "spaced.csv").string() + "' --no-truth --out '" +
+                                (d / "spaced").string() + "'");
+  EXPECT_EQ(spaced.code, 0) << spaced.output;
   for (const auto& [args, needle] : std::vector<std::pair<std::string, std::string>>{
            {"'" + (d / "cut.csv").string() + "'", "beam_"},
            // Another kind of file: named as such (it was "column ply: ... is not a number").
@@ -1041,18 +1053,21 @@ TEST(Cli, EvaluateWarnsOfFilesInOtherUnits) {
   square("m.ply", 0.1);
   square("mm.ply", 100.0);
   square("half.ply", 0.05);
+  square("speck.ply", 0.0001);  // a short scan of a large object: far smaller than its truth
   const Result mm = surfmap("evaluate '" + (d / "mm.ply").string() + "' --truth '" +
                             (d / "m.ply").string() + "' --density 1");
   ASSERT_EQ(mm.code, 0) << mm.output;
-  EXPECT_NE(mm.output.find("mm.ply' is 1000 times the size of '" + (d / "m.ply").string() +
-                           "': one of them in millimetres?"),
+  EXPECT_NE(mm.output.find("mm.ply' is 1000 times the size of its truth '" +
+                           (d / "m.ply").string() + "': in millimetres?"),
             std::string::npos)
       << mm.output;
-  // Part of the object, in its units: no warning.
-  const Result part = surfmap("evaluate '" + (d / "half.ply").string() + "' --truth '" +
-                              (d / "m.ply").string() + "' --density 1e4");
-  ASSERT_EQ(part.code, 0) << part.output;
-  EXPECT_EQ(part.output.find("warning"), std::string::npos) << part.output;
+  // Part of the object, in its units, however small a part: no warning.
+  for (const char* name : {"half.ply", "speck.ply"}) {
+    const Result part = surfmap("evaluate '" + (d / name).string() + "' --truth '" +
+                                (d / "m.ply").string() + "' --density 1e4");
+    ASSERT_EQ(part.code, 0) << part.output;
+    EXPECT_EQ(part.output.find("warning"), std::string::npos) << part.output;
+  }
   // An OBJ without faces (one cut short in its vertex list) is scored as a cloud, and said to be.
   std::ofstream(d / "cut.obj") << "mtllib cut.mtl\nv 0 0 0\nv 0.1 0 0\nv 0 0.1 0\n";
   const Result cut = surfmap("evaluate '" + (d / "cut.obj").string() + "' --truth '" +

@@ -434,7 +434,7 @@ TEST(ReconstructionMetrics, PointFiles) {
   const TriangleMesh sampled =
       loadMeshOrPoints((dir / "rows.csv").string(), true, nullptr, &skipped);
   ASSERT_EQ(sampled.vertices.size(), 1u);
-  EXPECT_EQ(skipped, 2u);  // of the true hits taken: the rows that are no sample
+  EXPECT_EQ(skipped, 1u);  // the dropout; the held reading (beam_x nan) is no sample at all
   EXPECT_EQ(sampled.vertices[0], Eigen::Vector3d(1.5, 2, 3));
   bool used = true;
   loadMeshOrPoints((dir / "rows.csv").string(), true, &used);

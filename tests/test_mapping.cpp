@@ -841,6 +841,13 @@ TEST_F(SurfaceMapFiles, AHeaderDeclaringMorePointsThanTheFileHoldsIsRefused) {
     writeText(path("one_bin.ply"), bin);
     EXPECT_EQ(SurfaceMap::load(path("one_bin.ply"), "", SurfaceMapConfig{}).size(), 1);
   }
+  {  // A binary PCD padded with zeros, as PCL's PCLPointCloud2 writer pads it to a page: loads.
+    SurfaceMap map(SurfaceMapConfig{});
+    map.insert({Eigen::Vector3d(0.0, 0.0, 0.5), Eigen::Vector3d(0.1, 0.0, 0.5), 0, 0});
+    map.savePcd(path("padded.pcd"));
+    std::ofstream(path("padded.pcd"), std::ios::binary | std::ios::app) << std::string(4000, '\0');
+    EXPECT_EQ(SurfaceMap::load(path("padded.pcd"), "", SurfaceMapConfig{}).size(), 1);
+  }
   writeText(path("tight.ply"),
             "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\n"
             "property float z\nproperty float origin_x\nproperty float origin_y\nproperty float "

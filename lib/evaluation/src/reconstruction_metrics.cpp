@@ -384,9 +384,12 @@ scene::TriangleMesh loadCsvPoints(const std::string& path, bool true_hits_first,
       const bool sample =
           std::isfinite(d) && d > 0.0 && !(beam_col >= 0 && std::isnan(optional(beam_col)));
       const Eigen::Vector3d p = point(truth);
+      // A row holding an earlier reading (beam_x nan, the distance finite) is no sample: not one
+      // without a point either.
+      const bool held = std::isfinite(d) && d > 0.0 && !sample;
       if (sample && p.allFinite())
         hits.vertices.push_back(p);
-      else
+      else if (!held)
         ++hits_skipped;
     }
   }

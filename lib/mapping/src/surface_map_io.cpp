@@ -306,8 +306,9 @@ std::string pointFileProblem(const std::string& path, const std::string& ext) {
   const std::uintmax_t size = std::filesystem::file_size(path, ec);
   if (ec) return "";
   const double data = static_cast<double>(size - std::min(size, header_bytes));
-  // Binary: a whole point's bytes or more past the declared data.
-  if (!text && exact && point_bytes > 0.0 && data >= needed + point_bytes) {
+  // Binary PLY: a whole point's bytes or more past the declared data. Not a binary PCD: PCL's
+  // own writer (the PCLPointCloud2 one) pads its file to a page with zeros.
+  if (ext == ".ply" && !text && exact && point_bytes > 0.0 && data >= needed + point_bytes) {
     std::ostringstream m;
     m << "its data hold " << std::fixed << std::setprecision(0) << data << " bytes, room for "
       << std::floor((data - needed) / point_bytes) << " points more than the header's " << declared
