@@ -131,9 +131,7 @@ void benchCommand(const BenchOptions& o) {
   // as it would hold no values for the failed ones. A failed run is an error: exit 1, not 3.
   if (result.runs_failed == 0 && !o.save_reference.empty()) {
     const fs::path parent = fs::absolute(o.save_reference).parent_path();
-    std::vector<fs::path> made;  // the folders above it that were not there, deepest first
-    for (fs::path f = parent; !fs::exists(f) && f != f.root_path(); f = f.parent_path())
-      made.push_back(f);
+    const std::vector<fs::path> made = missingFolders(o.save_reference);
     std::error_code ec;
     try {
       fs::create_directories(parent, ec);
@@ -143,8 +141,7 @@ void benchCommand(const BenchOptions& o) {
                                  "': " + ec.message());
       io::writeFileAtomic(o.save_reference, session::referenceJson(result));
     } catch (const std::exception&) {
-      for (const fs::path& f : made)
-        if (!fs::remove(f, ec)) break;  // nothing is left of a reference not written
+      removeMadeFolders(made);  // nothing is left of a reference not written
       throw;
     }
     std::cout << "wrote the reference " << o.save_reference << "\n";

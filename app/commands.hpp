@@ -4,6 +4,7 @@
 #include <CLI/CLI.hpp>
 #include <cmath>
 #include <cstdint>
+#include <filesystem>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -77,6 +78,13 @@ void checkOutputFile(const std::string& path, const std::string& what,
 // The same for a mesh file and what its writer puts beside it (an OBJ's .mtl, a glTF's .bin).
 void checkMeshOutput(const std::string& path, const std::string& what,
                      const std::vector<std::string>& inputs, bool force);
+
+// The folders above the file `path` that are not there, deepest first: what writing it makes,
+// and what a failed write removes again (removeMadeFolders). A link is there, dangling or not.
+std::vector<std::filesystem::path> missingFolders(const std::string& path);
+// Removes the folders of missingFolders that are still empty, deepest first, stopping at one that
+// is not (or cannot be removed).
+void removeMadeFolders(const std::vector<std::filesystem::path>& made) noexcept;
 
 // Writes a mesh file (scene::saveMesh, which stages it in a scratch folder beside `path`), its
 // folder made if need be: a signal that ends the process meanwhile removes the scratch folder and

@@ -197,17 +197,29 @@ void checkMeshOutput(const std::string& path, const std::string& what,
                     force);
 }
 
+std::vector<std::filesystem::path> missingFolders(const std::string& path) {
+  namespace fs = std::filesystem;
+  std::vector<fs::path> made;
+  std::error_code ec;
+  for (fs::path f = fs::absolute(path).parent_path();
+       !fs::exists(fs::symlink_status(f, ec)) && f != f.root_path(); f = f.parent_path())
+    made.push_back(f);
+  return made;
+}
+
+void removeMadeFolders(const std::vector<std::filesystem::path>& made) noexcept {
+  std::error_code ec;
+  for (const std::filesystem::path& f : made)
+    if (!std::filesystem::remove(f, ec)) break;  // not empty, or not ours to remove
+}
+
 void writeMeshOutput(const scene::TriangleMesh& mesh, const std::string& path) {
   namespace fs = std::filesystem;
-  // The folders above it that are not there, deepest first: an interrupt removes those still
-  // empty after the scratch folder, in that order.
-  std::vector<fs::path> made;
-  for (fs::path f = fs::absolute(path).parent_path(); !fs::exists(f) && f != f.root_path();
-       f = f.parent_path())
-    made.push_back(f);
-  std::vector<int> slots;
+  const std::vector<fs::path> made = missingFolders(path);
+  // The scratch folder first: slots are few (8), and it is what must not be left. Then the
+  // folders made for it, deepest first, which an interrupt removes where still empty.
+  std::vector<int> slots = {io::removeOnInterrupt(tempBeside(path))};
   for (const fs::path& f : made) slots.push_back(io::removeOnInterrupt(f.string(), false));
-  slots.push_back(io::removeOnInterrupt(tempBeside(path)));
   const auto forget = [&] {
     for (const int slot : slots) io::forgetOnInterrupt(slot);
   };
@@ -219,8 +231,7 @@ void writeMeshOutput(const scene::TriangleMesh& mesh, const std::string& path) {
     scene::saveMesh(mesh, path);
   } catch (...) {
     forget();
-    for (const fs::path& f : made)
-      if (!fs::remove(f, ec)) break;  // nothing is left of a mesh not written
+    removeMadeFolders(made);  // nothing is left of a mesh not written
     throw;
   }
   forget();

@@ -633,6 +633,16 @@ TEST(Cli, AnInterruptedMeshWriteLeavesNothing) {
   EXPECT_TRUE(fs::is_empty(parent)) << fs::directory_iterator(parent)->path();
 }
 
+// A failed write removes the folders it made, and only those: a dangling link in the path was
+// taken for a folder not there and deleted.
+TEST(Cli, AFailedMeshWriteLeavesADanglingLinkInItsPath) {
+  const fs::path d = scratch("mesh-link");
+  fs::create_symlink(d / "nowhere", d / "link");
+  const Result r = surfmap("mesh box -o '" + (d / "link" / "x.ply").string() + "'");
+  EXPECT_NE(r.code, 0) << r.output;
+  EXPECT_TRUE(fs::is_symlink(d / "link"));
+}
+
 TEST(Cli, UnknownCommandListsTheCommandsAndVersionPrintsIt) {
   expectOneLineError("runn",
                      "surfmap: error: unknown command 'runn' (did you mean run? commands: mesh, "
