@@ -89,13 +89,15 @@ bool sameMesh(const std::string& a, const std::string& b) {
 // be scored against the wrong truth and would steer the map controller. The folder holding the
 // map's points tells what they are of: its metrics.json's `object` record (the placed mesh's
 // counts, area and bounds) where it has one, which a copy of the mesh, moved or on another
-// machine, matches; else the object.* keys of its config.yaml (its other keys may be another
-// version's). A folder with neither (a map from elsewhere) is taken as it is.
+// machine, matches; else the mesh its config.yaml names (its other keys may be another
+// version's). Either way the config.yaml's placement keys must be this run's (a turn in place
+// keeps the bounds). A folder with neither (a map from elsewhere) is taken as it is.
 void checkSameObject(const fs::path& folder, const std::string& where,
                      const io::ScenarioConfig& cfg) {
   const io::ObjectConfig& b = cfg.object;
   const std::string mesh_b = io::resolvePath(cfg, b.mesh);
   const fs::path metrics = folder / "metrics.json";
+  bool recorded = false;  // the record was there and agreed
   if (fs::exists(metrics)) {
     std::ifstream in(metrics, std::ios::binary);
     const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
@@ -109,7 +111,7 @@ void checkSameObject(const fs::path& folder, const std::string& where,
       throw std::runtime_error(where + "its map is of another object than this run's " + mesh_b +
                                " as placed (" + *why +
                                "); continue a run of the same object, scaled and placed as it was");
-    if (why) return;
+    recorded = why.has_value();
   }
   const fs::path previous = folder / "config.yaml";
   if (!fs::exists(previous)) return;
@@ -120,6 +122,15 @@ void checkSameObject(const fs::path& folder, const std::string& where,
     throw std::runtime_error(where + "cannot read its config.yaml: " + e.what());
   }
   const io::ObjectConfig& a = before.object;
+  // The placement keys, whatever the record said: an object turned in place keeps its bounds.
+  const auto samePlacement = [&] {
+    if (a.scale != b.scale || a.position_m != b.position_m || a.rpy_deg != b.rpy_deg)
+      throw std::runtime_error(where +
+                               "its object was scaled or placed differently (object.scale, "
+                               "object.position_m, object.rpy_deg in its config.yaml)");
+  };
+  // The record told the mesh: a copy anywhere is the same one.
+  if (recorded) return samePlacement();
   const std::string mesh_a = io::resolvePath(before, a.mesh);
   if (!fs::exists(mesh_a)) {
     // The folder came from another checkout or machine: its mesh can only be known by name.
@@ -130,10 +141,7 @@ void checkSameObject(const fs::path& folder, const std::string& where,
     throw std::runtime_error(where + "its map is of " + mesh_a + ", not of this run's object " +
                              mesh_b + "; continue a run of the same object");
   }
-  if (a.scale != b.scale || a.position_m != b.position_m || a.rpy_deg != b.rpy_deg)
-    throw std::runtime_error(where +
-                             "its object was scaled or placed differently (object.scale, "
-                             "object.position_m, object.rpy_deg in its config.yaml)");
+  samePlacement();
 }
 
 void runCommand(const RunOptions& o) {

@@ -211,6 +211,17 @@ TEST(Cli, ReplayRebuildsTheRunFromItsLog) {
                                   "' --no-truth --out '" + (d / "unscored").string() + "'");
   ASSERT_EQ(unscored.code, 0) << unscored.output;
   EXPECT_EQ(object(readText(d / "unscored" / "metrics.json")), object(live));
+  // Nor the object of a config the log is not of: a box's log under the drum's config.yaml.
+  ASSERT_EQ(surfmap("run datasets/scenarios/box.yaml --set duration_s=2 --set "
+                    "reconstruction.enabled=false --out '" +
+                    (d / "box").string() + "'")
+                .code,
+            0);
+  const Result other = surfmap("replay '" + (d / "box" / "log.csv").string() + "' --config '" +
+                               (d / "run" / "config.yaml").string() + "' --no-truth --out '" +
+                               (d / "other").string() + "'");
+  ASSERT_EQ(other.code, 0) << other.output;
+  EXPECT_EQ(object(readText(d / "other" / "metrics.json")), "");
   // The rays are integrated in the same batches as live, so the octree is the same, byte for byte.
   EXPECT_EQ(readText(d / "run" / "replay" / "map.bt"), readText(d / "run" / "map.bt"));
   // With registration the log holds each sample as the map got it, in the corrected frame: the
@@ -912,6 +923,11 @@ TEST(Cli, MeshRunMapsTheSphereAndContinues) {
   expectRunError(a, "its map is of");
   expectRunError("--mesh meshes/sphere.ply" + a + " --set 'object.position_m=[0.1, 0, 0]'",
                  "placed differently");
+  // Turned a quarter about its axis, the sphere keeps its counts, area and bounds: its
+  // config.yaml's placement tells.
+  expectRunError("--mesh meshes/sphere.ply" + a + " --set 'object.rpy_deg=[0, 0, 90]'",
+                 "its object was scaled or placed differently (object.scale, object.position_m, "
+                 "object.rpy_deg in its config.yaml)");
   // So is the same path holding another mesh by now: its metrics.json records the mesh it was.
   fs::copy_file(fs::path(SURFMAP_SOURCE_DIR) / "meshes" / "bowl.ply", d / "copy.ply",
                 fs::copy_options::overwrite_existing);

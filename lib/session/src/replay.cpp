@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <stdexcept>
@@ -22,6 +23,25 @@ const std::vector<std::string>& replayColumns() {
       "t_s", "D_m", "sensor_x_m", "sensor_y_m", "sensor_z_m", "beam_x", "beam_y", "beam_z"};
   return columns;
 }
+
+namespace {
+
+// The median distance from up to 1000 of `hits` (evenly spread) to `mesh`; nan without hits.
+double medianOffset(const std::vector<Eigen::Vector3d>& hits, const scene::Scene& mesh) {
+  if (hits.empty()) return std::numeric_limits<double>::quiet_NaN();
+  const std::size_t stride = std::max<std::size_t>(1, hits.size() / 1000);
+  std::vector<double> off;
+  for (std::size_t i = 0; i < hits.size(); i += stride)
+    off.push_back(mesh.closest(hits[i]).distance_m);
+  std::nth_element(off.begin(), off.begin() + off.size() / 2, off.end());
+  return off[off.size() / 2];
+}
+
+// 1 mm: a mesh's own hits lie on it to its float rounding (a millionth of a metre), another
+// mesh's, or this one moved, centimetres off.
+constexpr double kHitsOffObject_m = 1e-3;
+
+}  // namespace
 
 ReplayResult replayLog(const io::CsvTable& log, const std::string& log_name,
                        const io::ScenarioConfig& cfg, const scene::TriangleMesh* truth_world) {
@@ -163,15 +183,7 @@ ReplayResult replayLog(const io::CsvTable& log, const std::string& log_name,
     m.world_error_max_m = e.max_abs;
     m.map_normals = static_cast<int>(normal_error_deg.size());
     m.map_normal_rms_deg = evaluation::summarize(normal_error_deg).rms;
-    const std::vector<Eigen::Vector3d>& hits = result.swept_world;
-    if (!hits.empty()) {
-      const std::size_t stride = std::max<std::size_t>(1, hits.size() / 1000);
-      std::vector<double> off;
-      for (std::size_t i = 0; i < hits.size(); i += stride)
-        off.push_back(truth.closest(hits[i]).distance_m);
-      std::nth_element(off.begin(), off.begin() + off.size() / 2, off.end());
-      m.true_hits_median_off_m = off[off.size() / 2];
-    }
+    m.true_hits_median_off_m = medianOffset(result.swept_world, truth);
   }
   return result;
 }
@@ -233,6 +245,10 @@ std::string replay(const std::string& log_path, const io::ScenarioConfig& cfg,
   // The object its config.yaml names, as a run records it, so that a run continuing this folder
   // can tell whether that file still holds it; a --truth of another file is not that object.
   const scene::TriangleMesh* own = truth != nullptr && truth_path.empty() ? truth : object_world;
+  // Not where the log's true hits lie off it: the log is of another object than its config names.
+  if (own != nullptr && own != truth && !r.swept_world.empty() &&
+      !(medianOffset(r.swept_world, scene::Scene(*own)) <= kHitsOffObject_m))
+    own = nullptr;
   folder.write("metrics.json",
                replayJson(log_path, cfg, m, products, own ? objectJson(cfg, *own) : ""));
   folder.write("config.yaml", io::toYaml(cfg));  // the settings the replay used
@@ -254,9 +270,7 @@ std::string replay(const std::string& log_path, const io::ScenarioConfig& cfg,
             (m.map_normals > 0 ? fmt::format("point normals {:.2f} deg RMS", m.map_normal_rms_deg)
                                : std::string("no point normal (too few neighbours everywhere)"));
   text += "\n";
-  // 1 mm: a mesh's own hits lie on it to its float rounding (a millionth of a metre), another
-  // mesh's, or this one moved, centimetres off.
-  if (m.true_hits_median_off_m > 1e-3)
+  if (m.true_hits_median_off_m > kHitsOffObject_m)
     text += fmt::format(
         "  warning: the log's true hits lie {:.1f} mm (median) from the truth scored against, "
         "where a simulated run's lie on its object: is it the log's object, placed as it was?\n",

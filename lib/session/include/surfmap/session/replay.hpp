@@ -60,7 +60,8 @@ ReplayResult replayLog(const io::CsvTable& log, const std::string& log_name,
 // truth_path names the file truth_world came from ("" for the config's object), so that the
 // output folder may not hold it. object_world is the config's object as placed, where it loaded:
 // metrics.json records it (as a run does) for a run continuing the folder to check against,
-// whatever the replay was scored with; null records none.
+// whatever the replay was scored with, unless the log's true hits lie off it (a log of another
+// object than its config names); null records none.
 std::string replay(const std::string& log_path, const io::ScenarioConfig& config,
                    const std::optional<scene::TriangleMesh>& truth_world,
                    const std::string& out_dir, bool overwrite, const std::string& truth_path = "",
