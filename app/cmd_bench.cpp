@@ -76,21 +76,14 @@ void benchCommand(const BenchOptions& o) {
     inputs.push_back(c.scenario);
     inputs.push_back(c.mesh);
     inputs.push_back(c.base);
-    // The files a case's `set` names (relative to the suite).
-    for (const std::string& a : c.set) {
-      const std::size_t eq = a.find('=');
-      const std::string key = a.substr(0, eq);
-      if (eq != std::string::npos &&
-          (key == "object.mesh" || key == "robot.urdf" || key == "map.initial_points" ||
-           key == "map.initial_octree" || key == "map.initial_swept"))
-        inputs.push_back((fs::path(c.dir) / a.substr(eq + 1)).string());
-    }
-    // And what the case's scenario names in turn: its mesh, robot and starting map. A scenario
-    // that does not load is the suite's error, said by the run that reads it.
+    // And what the case's scenario names in turn, with its `set` applied as the run applies it:
+    // its mesh, robot and starting map. A scenario that does not load is the suite's error, said
+    // by the run that reads it.
     const std::string& named = c.scenario.empty() ? c.base : c.scenario;
     if (named.empty()) continue;
     try {
-      const io::ScenarioConfig sc = io::loadScenario(named);
+      io::ScenarioConfig sc = io::loadScenario(named);
+      io::applyOverrides(sc, c.set, c.dir, "set");
       for (const std::string* p : {&sc.object.mesh, &sc.robot.urdf, &sc.map_initial_points,
                                    &sc.map_initial_octree, &sc.map_initial_swept})
         if (!p->empty()) inputs.push_back(io::resolvePath(sc, *p));

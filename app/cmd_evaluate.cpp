@@ -2,6 +2,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -325,12 +326,12 @@ void runEvaluate(const EvaluateOptions& opt) {
   // A PLY or a CSV without faces is a point file by design; an OBJ, STL, OFF or glTF mesh that
   // holds none is most likely cut short (one ending in its vertex list was scored as a cloud of
   // its vertices, without a word). Scored so, and said.
-  const std::string in_ext = fs::path(opt.input).extension().string();
-  if (input.faces.empty() && in_ext != ".ply" && in_ext != ".PLY" && in_ext != ".csv" &&
-      in_ext != ".CSV")
+  std::string in_ext = fs::path(opt.input).extension().string();
+  for (char& c : in_ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (input.faces.empty() && in_ext != ".ply" && in_ext != ".csv")
     std::cerr << "surfmap: warning: '" << opt.input << "' holds no faces: it is scored as a cloud "
               << "of its " << input.vertices.size()
-              << " vertices; a mesh file without faces is truncated or corrupt\n";
+              << " vertices; if it is a mesh, it is truncated or corrupt\n";
   std::vector<Eigen::Vector3d> swept;
   bool swept_true_hits = false;
   if (!opt.swept.empty())

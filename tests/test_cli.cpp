@@ -1099,7 +1099,8 @@ TEST(Cli, EvaluateWarnsOfFilesInOtherUnits) {
   const Result cut = surfmap("evaluate '" + (d / "cut.obj").string() + "' --truth '" +
                              (d / "m.ply").string() + "' --density 1e4");
   ASSERT_EQ(cut.code, 0) << cut.output;
-  EXPECT_NE(cut.output.find("cut.obj' holds no faces: it is scored as a cloud of its 3 vertices"),
+  EXPECT_NE(cut.output.find("cut.obj' holds no faces: it is scored as a cloud of its 3 vertices; "
+                            "if it is a mesh, it is truncated or corrupt"),
             std::string::npos)
       << cut.output;
 }
