@@ -1030,18 +1030,22 @@ TEST(SurfaceMapQuery, SpansASurfaceTellsASparsePatchFromALine) {
   EXPECT_FALSE(empty.spansASurface());
 
   // Smaller than one neighbourhood, a cloud is judged by its own proportions: a sphere 1 mm in
-  // radius is a surface (it read as a line, narrower than min_width_m), a 6 mm line is not.
+  // radius is a surface (it read as a line, narrower than min_width_m), a 6 mm line is not, nor
+  // one with 0.3 mm of scatter across it (the map's scan lines hold 0.6 mm).
   SurfaceMap tiny(SurfaceMapConfig{});
-  SurfaceMap short_line(SurfaceMapConfig{});
+  SurfaceMap short_line(SurfaceMapConfig{}), noisy_line(SurfaceMapConfig{});
   for (int i = 0; i < 400; ++i) {
     const double z = -1.0 + (i + 0.5) / 200.0, a = 2.399963 * i;  // a Fibonacci sphere
     const Eigen::Vector3d u(std::sqrt(1.0 - z * z) * std::cos(a),
                             std::sqrt(1.0 - z * z) * std::sin(a), z);
     tiny.insert({0.001 * u, 0.05 * u, 0, 0});
     short_line.insert({Eigen::Vector3d(0.0, 0.000015 * i, 0.5), side, 0, 0});
+    noisy_line.insert(
+        {Eigen::Vector3d(0.0003 * ((i % 3) - 1) * 1.2247, 0.000015 * i, 0.5), side, 0, 0});
   }
   EXPECT_TRUE(tiny.spansASurface());
   EXPECT_FALSE(short_line.spansASurface());
+  EXPECT_FALSE(noisy_line.spansASurface());
 }
 
 TEST(SurfaceMapQuery, TwoLayersThatDisagreeAreInvalid) {

@@ -246,8 +246,8 @@ bool SurfaceMap::spansASurface(int probes) const {
   const double radius = std::max(m.config.normal_radius_m, 4.0 * spacing);
   // A cloud that one neighbourhood holds whole (an object a few millimetres across) is judged
   // whole, by its own proportions: the map's millimetre thresholds are for surfaces larger than
-  // the neighbourhood, and a 1 mm sphere read as "a line" by min_width_m. Narrower than a tenth
-  // of its length across is a curve.
+  // the neighbourhood, and a 1 mm sphere read as "a line" by min_width_m. Narrower across than
+  // 0.3 of its length is a curve: a scan line 6 mm long with 0.6 mm of scatter across it is 0.17.
   Eigen::AlignedBox3f box;
   for (const pcl::PointXYZ& p : *m.cloud) box.extend(p.getVector3fMap());
   if (box.diagonal().norm() < radius) {
@@ -257,7 +257,7 @@ bool SurfaceMap::spansASurface(int probes) const {
     Eigen::Vector3f eigenvalues;  // ascending
     pcl::eigen33(covariance, eigenvalues);
     return eigenvalues[2] > 0.0f &&
-           std::sqrt(std::max(0.0f, eigenvalues[1])) >= 0.1f * std::sqrt(eigenvalues[2]);
+           std::sqrt(std::max(0.0f, eigenvalues[1])) >= 0.3f * std::sqrt(eigenvalues[2]);
   }
   pcl::Indices neighbours;
   for (std::size_t i = 0; i < n; i += stride) {

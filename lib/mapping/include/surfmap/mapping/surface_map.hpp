@@ -122,7 +122,7 @@ class SurfaceMap {
   // main direction and their plane faces the point's own ray origin within max_view_angle_deg
   // (query()'s rules for a line). Neither min_support nor max_thickness_m applies: a sparse or a
   // thick patch is still a surface. A cloud smaller than that neighbourhood is judged whole: a
-  // surface where it is at least a tenth as wide across its main direction as along it.
+  // surface where it is at least 0.3 as wide across its main direction as along it.
   bool spansASurface(int probes = 200) const;
   // The planar rigid motion (x, y and yaw about the points' centroid) that best puts `points` on
   // the surface made of the map's first `reference_count` points (in insertion order, so: the
