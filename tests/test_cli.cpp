@@ -568,6 +568,10 @@ TEST(Cli, ValuesOutOfRange) {
   expectRunError("--set trajectory.speed_mps=0.6", "platform.max_wheel_speed_mps");
   // duration_s is bounded at 36000 s, and so is the path that sets it when it is 0.
   expectRunError("--set trajectory.sweep_deg=1e6", "trajectory.sweep_deg");
+  // A path made long by its start delay names the delay, not only the sweep ("3.6e+04 s").
+  expectRunError("--set trajectory.start_delay_s=36000",
+                 "the path takes 36030 s (trajectory.sweep_deg = 120 at 0.3 m/s and 0.3 m/s², 1 "
+                 "pass(es), trajectory.start_delay_s = 36000,");
   expectRunError("--seed -3", "seed");
 }
 
@@ -1007,6 +1011,10 @@ TEST(Cli, MeshRunNamesABadValueBeforePlanning) {
                  "object.scale = 0: must be positive");
   expectRunError("--mesh meshes/sphere.ply --set map.resolution_m=-1",
                  "map.resolution_m = -1: must be positive");
+  // Voxels so fine that the octree spans centimetres: said so ("beyond the map's +-0.0 m ... a
+  // mesh in millimetres?").
+  expectRunError("--mesh meshes/sphere.ply --set map.resolution_m=1e-6",
+                 "beyond the map's +-0.0328 m at map.resolution_m = 1e-06: raise map.resolution_m");
 }
 
 TEST(Cli, MeshRunPlansForTheObjectAsPlaced) {

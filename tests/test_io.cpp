@@ -176,10 +176,30 @@ TEST(Scenario, ValuesOutOfRangeNameTheirKey) {
       {"reconstruction.afsr_max_edge_factor=1e300", "reconstruction.afsr_max_edge_factor"},
       // The value as given, not rounded to 6 digits beside its bound.
       {"sensor.max_range_m=1000.0000001", "sensor.max_range_m = 1000.0000001: must be at most"},
-      {"platform.contact_wander_m=0.5", "wheel_width_m = 0.08"}};
+      {"platform.contact_wander_m=0.5", "wheel_width_m = 0.08"},
+      // Each found by a probe of every key's extremes: PCL's octree aborted the program, a map
+      // refused every sample, a 5 s run took 3 GB, a rate of 3.3e-7 Hz passed the clock's test.
+      {"map.normal_radius_m=1e-8", "map.normal_radius_m = 1e-08: must be at least 1e-4 m"},
+      {"map.max_range_m=0.05", "map.max_range_m = 0.05: must exceed controller.D_g_m = 0.102"},
+      {"evaluation.min_samples=25000000",
+       "evaluation.min_samples = 25000000: must be from 1 to 2e6"},
+      {"sensor.rate_hz=3.3e-7", "sensor.rate_hz = 3.3e-07: must be at least 1/36000 Hz"},
+      {"rates.log_hz=1e-9", "rates.log_hz"},
+      {"name=''", "name: empty"},
+      {"reconstruction.scale_space_neighbors=2147483647",
+       "reconstruction.scale_space_neighbors = 2147483647: must be from 3 to 1e6"},
+      // The key the user set and the window, named (it named sensor.max_range_m alone).
+      {"sensor.min_range_m=1e9",
+       "sensor.min_range_m = 1000000000 must be below sensor.max_range_m = 0.25"},
+      {"sensor.max_range_m=0.1", "sensor.min_range_m = 0.03 to sensor.max_range_m = 0.1"},
+      {"evaluation.swept_radius_m=1e-9", "below half evaluation.swept_radius_m = 1e-09"},
+      {"mode=map", "map.max_z_shift_m = 0: holds the hit at one height"}};
   for (const auto& [set, key] : cases) {
     io::ScenarioConfig c;
     io::applyOverrides(c, {set});
+    // The map controller held at one height with a raster to follow.
+    if (set == "mode=map")
+      io::applyOverrides(c, {"map.max_z_shift_m=0", "coverage.raster_amplitude_m=0.01"});
     const std::string e = errorOf([&] { io::validate(c); });
     EXPECT_NE(e.find(key), std::string::npos) << set << " -> '" << e << "'";
   }

@@ -456,6 +456,9 @@ void validate(const ScenarioConfig& c) {
   if (c.mode != "paper" && c.mode != "map" && c.mode != "decoupled")
     throw std::runtime_error("mode = '" + c.mode +
                              "': unknown controller mode (available: paper, decoupled, map)");
+  // The summary, the run folder's default name and bench's table lead with it.
+  if (c.name.find_first_not_of(" \t") == std::string::npos)
+    throw std::runtime_error("name: empty; give the scenario a name (e.g. name: my_part)");
   nonNegative("duration_s", c.duration_s);
   // Upper bounds so that a typo cannot ask for hours of simulation or gigabytes of buffers.
   if (c.duration_s > 36000.0) outOfRange("duration_s", c.duration_s, "must be at most 36000 s");
@@ -526,7 +529,9 @@ void validate(const ScenarioConfig& c) {
   positive("sensor.max_range_m", c.sensor.max_range_m);
   atMost("sensor.max_range_m", c.sensor.max_range_m, 1000.0, "m");
   if (c.sensor.max_range_m <= c.sensor.min_range_m)
-    outOfRange("sensor.max_range_m", c.sensor.max_range_m, "must exceed sensor.min_range_m");
+    throw std::runtime_error(fmt::format(
+        "sensor.min_range_m = {} must be below sensor.max_range_m = {} (the range window)",
+        c.sensor.min_range_m, c.sensor.max_range_m));
   if (!(c.sensor.max_incidence_deg > 0.0 && c.sensor.max_incidence_deg <= 90.0))
     outOfRange("sensor.max_incidence_deg", c.sensor.max_incidence_deg, "must lie in (0, 90]");
   nonNegative("sensor.length_m", c.sensor.length_m);
@@ -539,7 +544,10 @@ void validate(const ScenarioConfig& c) {
   nonNegative("trajectory.end_dwell_s", c.trajectory.end_dwell_s);
   atMost("trajectory.end_dwell_s", c.trajectory.end_dwell_s, kLongest_s, "s");
   if (c.controller.D_g_m <= c.sensor.min_range_m || c.controller.D_g_m >= c.sensor.max_range_m)
-    outOfRange("controller.D_g_m", c.controller.D_g_m, "must lie inside the sensor's range window");
+    outOfRange("controller.D_g_m", c.controller.D_g_m,
+               fmt::format("must lie inside the sensor's range window, sensor.min_range_m = {} "
+                           "to sensor.max_range_m = {}",
+                           c.sensor.min_range_m, c.sensor.max_range_m));
   atMost("controller.min_spread_m", c.controller.min_spread_m, 10.0, "m");
   control::PaperControllerConfig pc = c.controller;
   pc.L_m = c.sensor.length_m;
@@ -559,7 +567,16 @@ void validate(const ScenarioConfig& c) {
   atMost("map.resolution_m", c.map.resolution_m, 1.0, "m");
   positive("map.max_range_m", c.map.max_range_m);
   atMost("map.max_range_m", c.map.max_range_m, 1000.0, "m");
-  positive("map.normal_radius_m", c.map.normal_radius_m);
+  // Below the stand-off the map refuses every sample the controller brings it.
+  if (!(c.map.max_range_m > c.controller.D_g_m))
+    outOfRange("map.max_range_m", c.map.max_range_m,
+               fmt::format("must exceed controller.D_g_m = {} (a sample farther than it is "
+                           "refused, and the sensor is held at D_g)",
+                           c.controller.D_g_m));
+  // PCL's octree asserts (and aborts) below about 1e-8 m; a tenth of a millimetre is finer than
+  // any neighbourhood the map's points could fill.
+  if (!(c.map.normal_radius_m >= 1e-4))
+    outOfRange("map.normal_radius_m", c.map.normal_radius_m, "must be at least 1e-4 m (0.1 mm)");
   atMost("map.normal_radius_m", c.map.normal_radius_m, 10.0, "m");
   nonNegative("map.min_width_m", c.map.min_width_m);
   atMost("map.min_width_m", c.map.min_width_m, 10.0, "m");
@@ -575,6 +592,15 @@ void validate(const ScenarioConfig& c) {
   atMost("map.delta_rad", c.map_control.delta_rad, surfmap::kPi, "rad (a half turn per cycle)");
   nonNegative("map.max_z_shift_m", c.map_control.max_z_shift_m);
   atMost("map.max_z_shift_m", c.map_control.max_z_shift_m, 10.0, "m");
+  // 0 holds the hit at its height: the map controller would follow one line however many passes
+  // or however wide a raster the scenario asks for.
+  if (c.mode == "map" && c.map_control.max_z_shift_m == 0.0 &&
+      ((c.coverage.passes > 1 && c.coverage.z_step_m != 0.0) ||
+       c.coverage.raster_amplitude_m > 0.0))
+    outOfRange("map.max_z_shift_m", 0.0,
+               "holds the hit at one height, so the coverage's passes or raster cannot move it: "
+               "give it a positive value (or coverage.passes=1 and "
+               "coverage.raster_amplitude_m=0)");
   positive("map.search_after_s", c.map_control.search_after_s);
   atMost("map.search_after_s", c.map_control.search_after_s, kLongest_s, "s");
   positive("map.search_depth_m", c.map_control.search_depth_m);
@@ -629,10 +655,11 @@ void validate(const ScenarioConfig& c) {
   if (c.evaluation.sample_density_per_m2 > 1e8)
     outOfRange("evaluation.sample_density_per_m2", c.evaluation.sample_density_per_m2,
                "must be at most 1e8 per m² (0.1 mm between samples)");
-  // The cap the density has: 5e7 samples hold about 3 GB with their distances and trees.
-  if (c.evaluation.min_samples < 1 || c.evaluation.min_samples > 50000000)
+  // A floor per mesh; the run scores its truth with at most 2e6 samples (measured: 2.5e7 samples
+  // took 3 GB and 79 s for a 5 s run), which a floor above it would get around.
+  if (c.evaluation.min_samples < 1 || c.evaluation.min_samples > 2000000)
     outOfRange("evaluation.min_samples", static_cast<double>(c.evaluation.min_samples),
-               "must be from 1 to 5e7");
+               "must be from 1 to 2e6 (the most a run's truth is sampled with)");
   if (c.evaluation.thresholds_m.empty())
     throw std::runtime_error("evaluation.thresholds_mm: give at least one threshold");
   for (double tau : c.evaluation.thresholds_m) {
@@ -650,8 +677,9 @@ void validate(const ScenarioConfig& c) {
   if (c.evaluation.swept_local_hull &&
       !(c.evaluation.swept_min_spread_m < 0.5 * c.evaluation.swept_radius_m))
     outOfRange("evaluation.swept_min_spread_m", c.evaluation.swept_min_spread_m,
-               "must be below half evaluation.swept_radius_m (points filling the radius spread "
-               "half of it)");
+               fmt::format("must be below half evaluation.swept_radius_m = {} (points filling the "
+                           "radius spread half of it)",
+                           c.evaluation.swept_radius_m));
   if (c.evaluation.threads > 1024)
     outOfRange("evaluation.threads", c.evaluation.threads,
                "must be at most 1024 (0 uses one per processor it may use)");
@@ -659,6 +687,19 @@ void validate(const ScenarioConfig& c) {
   positive("rates.fk_hz", c.rates.fk_hz);
   positive("rates.odometry_hz", c.rates.odometry_hz);
   positive("rates.log_hz", c.rates.log_hz);
+  // A rate that fires less than once in the longest run is a slipped exponent; below about 6e-7 Hz
+  // the clock's "divides" test could no longer tell, and its tick count overflowed an int.
+  for (const auto& [key, hz] : {std::pair<const char*, double>{"rates.clock_hz", c.rates.clock_hz},
+                                {"rates.fk_hz", c.rates.fk_hz},
+                                {"rates.odometry_hz", c.rates.odometry_hz},
+                                {"rates.log_hz", c.rates.log_hz},
+                                {"controller.rate_hz", c.controller.rate_hz},
+                                {"platform_control.rate_hz", c.platform_control.rate_hz},
+                                {"ik.rate_hz", c.ik.rate_hz},
+                                {"sensor.rate_hz", c.sensor.rate_hz}})
+    if (hz < 1.0 / kLongest_s)
+      outOfRange(key, hz,
+                 fmt::format("must be at least 1/{:.0f} Hz (once in the longest run)", kLongest_s));
 }
 
 std::string resolvePath(const ScenarioConfig& c, const std::string& path) {

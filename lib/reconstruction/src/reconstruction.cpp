@@ -21,6 +21,7 @@
 #include <cstdio>
 #include <cstring>
 #include <initializer_list>
+#include <iomanip>
 #include <numeric>
 #include <sstream>
 #include <stdexcept>
@@ -73,7 +74,7 @@ void checkConfig(const ReconstructionConfig& c) {
   auto bad = [](const std::string& field, double v, const std::string& why) {
     // As a user writes it (1e-12, not 0.000000; -1, not -1.000000).
     std::ostringstream value;
-    value << v;
+    value << std::setprecision(12) << v;
     throw std::invalid_argument("reconstruction." + field + " = " + value.str() + ": " + why);
   };
   if (!(c.time_limit_s > 0.0 && c.time_limit_s <= 1e6))
@@ -98,13 +99,15 @@ void checkConfig(const ReconstructionConfig& c) {
         "must be finite and not negative (0: twice the average spacing)");
   if (c.scale_space_iterations < 0)
     bad("scale_space_iterations", c.scale_space_iterations, "must be >= 0");
-  if (c.scale_space_neighbors < 3)
-    bad("scale_space_neighbors", c.scale_space_neighbors, "must be >= 3");
+  // Each point's neighbours are searched and held: beyond a million, memory runs out first
+  // ("cannot create std::vector larger than max_size()").
+  if (c.scale_space_neighbors < 3 || c.scale_space_neighbors > 1000000)
+    bad("scale_space_neighbors", c.scale_space_neighbors, "must be from 3 to 1e6");
   // Its grid keys are p / d as integers: below a nanometre they would overflow.
   if (!(c.merge_distance_m == 0.0 || (c.merge_distance_m >= 1e-9 && c.merge_distance_m <= 1.0)))
     bad("merge_distance_m", c.merge_distance_m, "must be 0 (off) or in [1e-9, 1] m");
   if (!std::isfinite(c.afsr_jitter_factor) || c.afsr_jitter_factor > 0.1)
-    bad("afsr_jitter_factor", c.afsr_jitter_factor, "must be at most 0.1");
+    bad("afsr_jitter_factor", c.afsr_jitter_factor, "must be at most 0.1 (0 or less: off)");
   if (!std::isfinite(c.afsr_max_edge_factor) || c.afsr_max_edge_factor > kMaxFactor)
     bad("afsr_max_edge_factor", c.afsr_max_edge_factor, "must be at most 1000 (0 or less: off)");
 }

@@ -306,11 +306,13 @@ io::ScenarioConfig planForMesh(const std::string& mesh_path, const io::ScenarioC
   const double reach = std::max(box.min().cwiseAbs().maxCoeff(), box.max().cwiseAbs().maxCoeff());
   if (reach > 2.0 * extent)
     throw std::runtime_error(fmt::format(
-        "the mesh '{}'{} reaches {:.0f} m from the world origin, beyond the map's +-{:.1f} m at "
+        "the mesh '{}'{} reaches {:.3g} m from the world origin, beyond the map's +-{:.3g} m at "
         "map.resolution_m = {}: {}",
         mesh_path, scaled(), reach, extent, c.map.resolution_m,
-        c.object.scale > 1.0 ? "lower object.scale (a mesh in metres needs none)"
-                             : "a mesh in millimetres? --set object.scale=0.001"));
+        // A voxel so fine that the octree spans less than a room, rather than a mesh far out.
+        extent < 10.0          ? "raise map.resolution_m (2 mm spans +-65 m)"
+        : c.object.scale > 1.0 ? "lower object.scale (a mesh in metres needs none)"
+                               : "a mesh in millimetres? --set object.scale=0.001"));
 
   // A mesh a few millimetres across is most likely in other units (or scaled wrong).
   if (box.diagonal().norm() < 0.01)

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <deque>
 #include <filesystem>
+#include <iomanip>
 #include <limits>
 #include <optional>
 #include <random>
@@ -282,12 +283,15 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
     std::ostringstream m;
     // Printed as a double: llround of a path beyond 9e18 s (a sweep of 1e300 deg) was negative.
     std::ostringstream takes;
-    takes.precision(3);
-    takes << plan.duration();
+    takes << (plan.duration() < 1e9 ? std::fixed : std::scientific) << std::setprecision(0)
+          << plan.duration();
     m << "the path takes " << takes.str()
       << " s (trajectory.sweep_deg = " << cfg.trajectory.sweep_deg << " at "
-      << cfg.trajectory.speed_mps << " m/s, " << cfg.coverage.passes
-      << " pass(es)), more than 36000 s: set a smaller sweep, or duration_s";
+      << cfg.trajectory.speed_mps << " m/s and " << cfg.trajectory.accel_mps2 << " m/s², "
+      << cfg.coverage.passes
+      << " pass(es), trajectory.start_delay_s = " << cfg.trajectory.start_delay_s
+      << ", trajectory.end_dwell_s = " << cfg.trajectory.end_dwell_s
+      << "), more than 36000 s: shorten one of them, or set duration_s";
     throw std::runtime_error(m.str());
   }
   checkWheelSpeeds(cfg, trajectory);
@@ -631,9 +635,10 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
   if (progress) progress(1.0);
 
   if (series.samples() == 0) {
-    throw std::runtime_error("the sensor never saw the surface: no valid range reading in " +
-                             std::to_string(duration) +
-                             " s (check object.position_m, robot.start and sensor.max_range_m)");
+    throw std::runtime_error(
+        fmt::format("the sensor never saw the surface: no valid range reading in {:g} s (check "
+                    "object.position_m, robot.start and sensor.max_range_m)",
+                    duration));
   }
   const double wall =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
