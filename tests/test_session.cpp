@@ -217,6 +217,26 @@ TEST(Session, TheSummaryWarnsOfAFarSurfacesRounding) {
       << session::summary(cfg, m);
 }
 
+// A map that refused every sample: said as such in the map's line (not "one scan line"), and its
+// reconstruction as one that could not be made (it was left out of the summary and metrics.json).
+TEST(Session, AnEmptyMapIsSaidAsSuch) {
+  const io::ScenarioConfig cfg;
+  const mapping::SurfaceMap map(cfg.map);
+  const session::SurfaceProducts p = session::makeSurfaceProducts(map, cfg, nullptr, nullptr);
+  EXPECT_TRUE(p.attempted);
+  EXPECT_FALSE(p.ok);
+  EXPECT_NE(session::surfaceProductsSummary(p).find(
+                "reconstruction (afsr) failed: the map has no points"),
+            std::string::npos)
+      << session::surfaceProductsSummary(p);
+  session::Metrics m;
+  m.samples = 100;
+  m.map_refused = 100;
+  EXPECT_NE(session::summary(cfg, m).find("map: no points (100 refused: beyond map.max_range_m"),
+            std::string::npos)
+      << session::summary(cfg, m);
+}
+
 // A share near 100 % is not rounded up to it: 3 samples of 10000 outside the band read "100 %".
 TEST(Session, TheSummarysShareWithinTheBandIsNotRoundedToAll) {
   const io::ScenarioConfig cfg;

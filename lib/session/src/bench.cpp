@@ -387,10 +387,7 @@ BenchRun runConfigured(const BenchCase& c, const io::ScenarioConfig& cfg) {
   run.reconstruction_enabled = cfg.reconstruction.enabled;
   run.reconstruction_ok = p.ok;
   if (p.sample_density_lowered) run.truth_density_lowered_per_m2 = p.sample_density_per_m2;
-  run.reconstruction_message = p.attempted ? p.message
-                               : cfg.reconstruction.enabled
-                                   ? "not attempted: the map has no points"
-                                   : "off (reconstruction.enabled is false)";
+  run.reconstruction_message = p.attempted ? p.message : "off (reconstruction.enabled is false)";
 
   const auto mm = [](double v) { return finiteOr(1e3 * v); };
   auto& out = run.metrics;

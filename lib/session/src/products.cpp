@@ -60,8 +60,13 @@ SurfaceProducts makeSurfaceProducts(const mapping::SurfaceMap& map, const io::Sc
   if (!cfg.reconstruction.enabled) return p;
   const reconstruction::OrientedPoints input = orientedPoints(map, p.points_without_normal);
   p.input_points = input.points.size();
-  if (map.size() == 0) return p;
   p.attempted = true;
+  // Said as a reconstruction that could not be made, as any other (it was left out of the
+  // summary and of metrics.json).
+  if (map.size() == 0) {
+    p.message = "the map has no points";
+    return p;
+  }
   if (input.points.empty()) {
     p.message = "no map point has a normal (too few neighbours everywhere)";
     return p;

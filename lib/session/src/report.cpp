@@ -231,6 +231,9 @@ std::string summary(const io::ScenarioConfig& cfg, const Metrics& m,
         "  map: {} points ({} refused), normal {:.2f} deg RMS off the truth; drove the arm "
         "in {} of {} cycles{}\n",
         m.map_points, m.map_refused, m.map_normal_rms_deg, m.map_cycles_used, m.cycles, searched);
+  else if (m.map_points == 0)
+    s += fmt::format("  map: no points ({} refused: beyond map.max_range_m, or not finite){}\n",
+                     m.map_refused, searched);
   else
     s += fmt::format(
         "  map: {} points ({} refused); no local plane anywhere (one scan line has no 3-D "
