@@ -282,6 +282,19 @@ TEST(Session, TheSummarySaysWhatWasNotMeasured) {
   EXPECT_GT(fast.metrics.yaw_lag_cycles, 20.0);  // ~0.14 s of 300 Hz cycles
   EXPECT_FALSE(fast.metrics.yaw_lag_at_limit);
   EXPECT_TRUE(fast.metrics.yaw_lag_measured);
+  EXPECT_TRUE(fast.metrics.yaw_followed);
+  // An arm held still by its joint speed limit has no lag behind a target it never followed (it
+  // read "4.60 cycles").
+  const auto held = session::simulate(paperBarrel(
+      {"duration_s=5", "ik.max_joint_speed_rad_s=1e-9", "reconstruction.enabled=false"}));
+  EXPECT_FALSE(held.metrics.yaw_followed);
+  EXPECT_FALSE(held.metrics.yaw_lag_measured);
+  m.yaw_lag_measured = false;
+  m.yaw_followed = false;
+  s = session::summary(cfg, m);
+  EXPECT_NE(s.find("yaw lag not measured (the arm's yaw did not follow its target)"),
+            std::string::npos)
+      << s;
 }
 
 TEST(Session, EveryRateRunsAsOftenAsItShould) {

@@ -124,6 +124,12 @@ Metrics SeriesCollector::finish(const io::ScenarioConfig& cfg, double sim_s, dou
   // A target that never turned (no line fit, a path at rest) has no lag to measure.
   const auto [lo, hi] = std::minmax_element(target.begin(), target.end());
   m.yaw_lag_measured = !target.empty() && *hi - *lo > 1e-3;
+  // Nor does an arm that never turned after it: its "lag" was whatever the search ended on.
+  if (m.yaw_lag_measured) {
+    const auto [mlo, mhi] = std::minmax_element(measured.begin(), measured.end());
+    m.yaw_followed = *mhi - *mlo >= 0.1 * (*hi - *lo);
+    m.yaw_lag_measured = m.yaw_followed;
+  }
   const std::vector<double> w = finite(world_error_);
   const ErrorStats we = summarize(w);
   m.world_error_mean_m = we.mean;

@@ -149,6 +149,7 @@ std::string metricsJson(const io::ScenarioConfig& cfg, const Metrics& m,
   j["yaw_lag_cycles"] = m.yaw_lag_cycles;
   j["yaw_lag_at_limit"] = m.yaw_lag_at_limit;
   j["yaw_lag_measured"] = m.yaw_lag_measured;
+  j["yaw_followed"] = m.yaw_followed;
   j["world_points"] = {{"mean_error_m", m.world_error_mean_m},
                        {"rms_error_m", m.world_error_rms_m},
                        {"max_error_m", m.world_error_max_m},
@@ -212,7 +213,8 @@ std::string summary(const io::ScenarioConfig& cfg, const Metrics& m,
                            : std::string("no line fit (theta_s never measured)");
   const std::string lag =
       !m.yaw_lag_measured
-          ? std::string("not measured (the target never turned)")
+          ? std::string(m.yaw_followed ? "not measured (the target never turned)"
+                                       : "not measured (the arm's yaw did not follow its target)")
           : std::string(m.yaw_lag_at_limit ? "at least " : "") +
                 fmt::format("{:.2f} cycles of {:.0f} Hz", m.yaw_lag_cycles, cfg.controller.rate_hz);
   s += fmt::format("  normal: {}; beam off the true normal {:.1f} deg RMS; yaw lag {}\n", theta,

@@ -30,6 +30,9 @@ struct Metrics {
   double yaw_lag_cycles = 0;      // measured theta_b behind theta_c + pi/2, in controller cycles
   bool yaw_lag_at_limit = false;  // the lag is at least the 0.5 s searched: a bound, not a value
   bool yaw_lag_measured = true;   // false: the target never turned (by 1 mrad), no lag to measure
+  // false: the measured yaw turned by less than a tenth of its target's turn (an arm held still,
+  // ik.max_joint_speed_rad_s=1e-9): no lag to measure either (yaw_lag_measured false).
+  bool yaw_followed = true;
   // World points (x_s, y_s, z) against the mesh.
   double world_error_mean_m = 0, world_error_rms_m = 0, world_error_max_m = 0;
   double world_error_lowfreq_rms_m = 0, world_error_highfreq_std_m = 0;
