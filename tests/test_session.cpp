@@ -237,6 +237,23 @@ TEST(Session, AnEmptyMapIsSaidAsSuch) {
       << session::summary(cfg, m);
 }
 
+// Passes a metre apart, beyond the arm's reach, were clamped while the plan echoed them: the
+// summary says which heights the beam met against those asked for.
+TEST(Session, TheSummarySaysWhereTheCoverageWasNotReached) {
+  const auto r = session::simulate(
+      paperBarrel({"coverage.passes=2", "coverage.z_step_m=1", "reconstruction.enabled=false"}));
+  EXPECT_NEAR(r.metrics.z_asked_hi_m - r.metrics.z_asked_lo_m, 1.0, 1e-9);
+  EXPECT_LT(r.metrics.z_hit_hi_m - r.metrics.z_hit_lo_m, 0.5);
+  const io::ScenarioConfig cfg;
+  const std::string s = session::summary(cfg, r.metrics);
+  EXPECT_NE(s.find("warning: the coverage asked for the beam at z "), std::string::npos) << s;
+  // Reached: no word.
+  session::Metrics m = r.metrics;
+  m.z_hit_lo_m = m.z_asked_lo_m;
+  m.z_hit_hi_m = m.z_asked_hi_m - 0.1;
+  EXPECT_EQ(session::summary(cfg, m).find("the coverage asked"), std::string::npos);
+}
+
 // A share near 100 % is not rounded up to it: 3 samples of 10000 outside the band read "100 %".
 TEST(Session, TheSummarysShareWithinTheBandIsNotRoundedToAll) {
   const io::ScenarioConfig cfg;

@@ -283,6 +283,15 @@ std::string summary(const io::ScenarioConfig& cfg, const Metrics& m,
         "points are {:.2f} mm apart: its points and their errors carry that rounding (place the "
         "object and the robot nearer the origin)\n",
         m.farthest_hit_m, 1e3 * spacing_m);
+  // Passes or a raster wider than the arm reaches (coverage.z_step_m=1) were clamped, and the
+  // plan's line still echoed them: said where the hits span under half the heights asked for.
+  const double asked = m.z_asked_hi_m - m.z_asked_lo_m, hit = m.z_hit_hi_m - m.z_hit_lo_m;
+  if (asked > 0.01 && hit >= 0.0 && hit < 0.5 * asked)
+    s += fmt::format(
+        "  warning: the coverage asked for the beam at z {:.3f} to {:.3f} m, and it met the "
+        "surface at z {:.3f} to {:.3f} m only: the arm, or the surface, does not reach the rest "
+        "(coverage.z_step_m, coverage.passes, coverage.raster_amplitude_m)\n",
+        m.z_asked_lo_m, m.z_asked_hi_m, m.z_hit_lo_m, m.z_hit_hi_m);
   return s;
 }
 

@@ -327,6 +327,7 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
   const bool decoupled = cfg.mode == "decoupled";
   const double home_z_world = cfg.robot.arm_base_height_m + cfg.robot.home_z_m;
   double z_target_now = home_z_world;
+  double z_asked_lo = std::numeric_limits<double>::infinity(), z_asked_hi = -z_asked_lo;
   map_ctl.reset(
       (toIsometry(cfg.robot.start_world) * T_platform_arm * kin.fk(home.q)).linear().col(0));
 
@@ -486,6 +487,8 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
       out = controller.update(odometry.pose());
       const double z_target = home_z_world + plan.zOffset(t);
       z_target_now = z_target;
+      z_asked_lo = std::min(z_asked_lo, z_target);
+      z_asked_hi = std::max(z_asked_hi, z_target);
       // Recent points only, of the current frame: older ones carry the odometry's drift since
       // (map.max_age_s), and those measured up to the last step are in the frame before it.
       const double max_age = cfg.map_control.max_age_s;
@@ -643,6 +646,8 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
   const double wall =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   result.metrics = series.finish(cfg, duration, wall);
+  result.metrics.z_asked_lo_m = z_asked_lo;
+  result.metrics.z_asked_hi_m = z_asked_hi;
   const mapping::MapStats stats = map.stats();
   result.metrics.map_points = static_cast<int>(map.size());
   result.metrics.map_refused = static_cast<int>(stats.refused_nonfinite + stats.refused_range);
@@ -658,9 +663,12 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
     result.metrics.registration_rms_before_m = reg_before_sum / reg_updates;
     result.metrics.registration_rms_after_m = reg_after_sum / reg_updates;
   }
-  for (const Eigen::Vector3d& p : swept)
+  for (const Eigen::Vector3d& p : swept) {
     result.metrics.farthest_hit_m =
         std::max(result.metrics.farthest_hit_m, p.cwiseAbs().maxCoeff());
+    result.metrics.z_hit_lo_m = std::min(result.metrics.z_hit_lo_m, p.z());
+    result.metrics.z_hit_hi_m = std::max(result.metrics.z_hit_hi_m, p.z());
+  }
   result.map = std::make_shared<mapping::SurfaceMap>(std::move(map));
   result.swept_world = std::move(swept);
   result.swept_measured = initial_points;

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <functional>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <string>
@@ -55,6 +56,13 @@ struct Metrics {
   // The largest |coordinate| of a surface point the beam hit: where the map's 32-bit points are
   // coarser than the sensor resolves, the summary says so (not in metrics.json).
   double farthest_hit_m = 0;
+  // The heights the coverage asked the beam for (its passes and raster) and those its true hits
+  // reached: a span asked for beyond the arm's reach (or the surface's) is clamped, and the
+  // summary says so (not in metrics.json). Lows above highs where there were none.
+  double z_asked_lo_m = std::numeric_limits<double>::infinity(),
+         z_asked_hi_m = -std::numeric_limits<double>::infinity();
+  double z_hit_lo_m = std::numeric_limits<double>::infinity(),
+         z_hit_hi_m = -std::numeric_limits<double>::infinity();
   // Samples.
   int samples = 0, dropouts = 0, normals_fitted = 0, cycles = 0;
   double simulated_s = 0, wall_s = 0, real_time_factor = 0;
