@@ -124,7 +124,7 @@ void benchCommand(const BenchOptions& o) {
   // as it would hold no values for the failed ones. A failed run is an error: exit 1, not 3.
   if (result.runs_failed == 0 && !o.save_reference.empty()) {
     const fs::path parent = fs::absolute(o.save_reference).parent_path();
-    const std::vector<fs::path> made = missingFolders(o.save_reference);
+    const std::vector<fs::path> made = io::missingFolders(o.save_reference);
     std::error_code ec;
     try {
       fs::create_directories(parent, ec);
@@ -134,7 +134,7 @@ void benchCommand(const BenchOptions& o) {
                                  "': " + ec.message());
       io::writeFileAtomic(o.save_reference, session::referenceJson(result));
     } catch (const std::exception&) {
-      removeMadeFolders(made);  // nothing is left of a reference not written
+      io::removeMadeFolders(made);  // nothing is left of a reference not written
       throw;
     }
     std::cout << "wrote the reference " << o.save_reference << "\n";

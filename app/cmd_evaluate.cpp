@@ -189,15 +189,14 @@ void writeHistogram(const evaluation::ReconstructionEvaluation& e,
   for (int i = 0; i < bins; ++i) table.addRow({(i + 0.5) * width * 1e3, hr[i], hg[i]});
   // Drawn in a hidden folder beside the image and moved into place only when drawn: a gnuplot
   // that fails leaves the files of an earlier --force run as they were, and no folder it made.
-  std::vector<fs::path> made;  // folders above the image that were not there, deepest first
-  for (fs::path f = fs::absolute(folder); !fs::exists(f); f = f.parent_path()) made.push_back(f);
+  // The folders above the image that were not there, deepest first.
+  std::vector<fs::path> made = io::missingFolders((fs::path(folder) / stem).string());
   const fs::path work = tempBeside((fs::path(folder) / stem).string(), ".histogram-");
   const int slot = io::removeOnInterrupt(work.string());
   const auto discard = [&] {
     std::error_code ec;
     fs::remove_all(work, ec);
-    for (const fs::path& f : made)
-      if (!fs::remove(f, ec)) break;
+    io::removeMadeFolders(made);
     if (slot >= 0) io::forgetOnInterrupt(slot);
   };
   try {

@@ -79,13 +79,6 @@ void checkOutputFile(const std::string& path, const std::string& what,
 void checkMeshOutput(const std::string& path, const std::string& what,
                      const std::vector<std::string>& inputs, bool force);
 
-// The folders above the file `path` that are not there, deepest first: what writing it makes,
-// and what a failed write removes again (removeMadeFolders). A link is there, dangling or not.
-std::vector<std::filesystem::path> missingFolders(const std::string& path);
-// Removes the folders of missingFolders that are still empty, deepest first, stopping at one that
-// is not (or cannot be removed).
-void removeMadeFolders(const std::vector<std::filesystem::path>& made) noexcept;
-
 // Writes a mesh file (scene::saveMesh, which stages it in a scratch folder beside `path`), its
 // folder made if need be: a signal that ends the process meanwhile removes the scratch folder and
 // the folders made for it, as an interrupted run's (a mesh of millions of triangles is written

@@ -17,6 +17,7 @@
 #include "surfmap/geometry/temp_names.hpp"
 #include "surfmap/geometry/text_formats.hpp"
 #include "surfmap/io/interrupt.hpp"
+#include "surfmap/io/run_folder.hpp"
 
 namespace surfmap::app {
 namespace {
@@ -197,25 +198,9 @@ void checkMeshOutput(const std::string& path, const std::string& what,
                     force);
 }
 
-std::vector<std::filesystem::path> missingFolders(const std::string& path) {
-  namespace fs = std::filesystem;
-  std::vector<fs::path> made;
-  std::error_code ec;
-  for (fs::path f = fs::absolute(path).parent_path();
-       !fs::exists(fs::symlink_status(f, ec)) && f != f.root_path(); f = f.parent_path())
-    made.push_back(f);
-  return made;
-}
-
-void removeMadeFolders(const std::vector<std::filesystem::path>& made) noexcept {
-  std::error_code ec;
-  for (const std::filesystem::path& f : made)
-    if (!std::filesystem::remove(f, ec)) break;  // not empty, or not ours to remove
-}
-
 void writeMeshOutput(const scene::TriangleMesh& mesh, const std::string& path) {
   namespace fs = std::filesystem;
-  const std::vector<fs::path> made = missingFolders(path);
+  const std::vector<fs::path> made = io::missingFolders(path);
   // The scratch folder first: slots are few (8), and it is what must not be left. Then the
   // folders made for it, deepest first, which an interrupt removes where still empty.
   std::vector<int> slots = {io::removeOnInterrupt(tempBeside(path))};
@@ -231,7 +216,7 @@ void writeMeshOutput(const scene::TriangleMesh& mesh, const std::string& path) {
     scene::saveMesh(mesh, path);
   } catch (...) {
     forget();
-    removeMadeFolders(made);  // nothing is left of a mesh not written
+    io::removeMadeFolders(made);  // nothing is left of a mesh not written
     throw;
   }
   forget();

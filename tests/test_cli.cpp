@@ -649,13 +649,19 @@ TEST(Cli, AnInterruptedMeshWriteLeavesNothing) {
 }
 
 // A failed write removes the folders it made, and only those: a dangling link in the path was
-// taken for a folder not there and deleted.
-TEST(Cli, AFailedMeshWriteLeavesADanglingLinkInItsPath) {
-  const fs::path d = scratch("mesh-link");
+// taken for a folder not there and deleted, by mesh, a run and evaluate's histogram.
+TEST(Cli, AFailedWriteLeavesADanglingLinkInItsPath) {
+  const fs::path d = scratch("write-link");
   fs::create_symlink(d / "nowhere", d / "link");
-  const Result r = surfmap("mesh box -o '" + (d / "link" / "x.ply").string() + "'");
-  EXPECT_NE(r.code, 0) << r.output;
-  EXPECT_TRUE(fs::is_symlink(d / "link"));
+  const std::string in = (d / "link").string();
+  for (const std::string& args :
+       {"mesh box -o '" + in + "/x.ply'", "run --set duration_s=1 --out '" + in + "/run'",
+        "evaluate meshes/box.ply --truth meshes/box.ply --density 1e3 --histogram '" + in +
+            "/h.png'"}) {
+    const Result r = surfmap(args);
+    EXPECT_NE(r.code, 0) << args << "\n" << r.output;
+    EXPECT_TRUE(fs::is_symlink(d / "link")) << args;
+  }
 }
 
 TEST(Cli, UnknownCommandListsTheCommandsAndVersionPrintsIt) {

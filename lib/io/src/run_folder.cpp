@@ -128,8 +128,7 @@ RunFolder::RunFolder(const std::string& final_path, bool overwrite,
   }
   const fs::path parent = fs::absolute(final_).parent_path();
   // The folders above it that are not there yet are made here, and go again unless committed.
-  for (fs::path p = parent; !p.empty() && !fs::exists(p) && p != p.root_path(); p = p.parent_path())
-    created_.push_back(p.string());
+  for (const fs::path& p : missingFolders(final_)) created_.push_back(p.string());
   // ".<name>.tmp-<pid>", hidden beside it.
   temp_ = tempBeside((parent / fs::path(final_).filename()).string(), ".");
   // Registered before anything is made, so that a signal from here on finds all of it (the
@@ -165,10 +164,23 @@ RunFolder::~RunFolder() {
 }
 
 void RunFolder::removeCreatedParents() noexcept {
-  // Deepest first, and only while empty: something another process put there stays.
+  removeMadeFolders({created_.begin(), created_.end()});
+}
+
+std::vector<fs::path> missingFolders(const std::string& path) {
+  std::vector<fs::path> made;
   std::error_code ec;
-  for (const std::string& p : created_)
-    if (!fs::remove(p, ec)) break;
+  for (fs::path f = fs::absolute(path).parent_path();
+       !f.empty() && !fs::exists(fs::symlink_status(f, ec)) && f != f.root_path();
+       f = f.parent_path())
+    made.push_back(f);
+  return made;
+}
+
+void removeMadeFolders(const std::vector<fs::path>& made) noexcept {
+  std::error_code ec;
+  for (const fs::path& f : made)
+    if (!fs::remove(f, ec)) break;
 }
 
 std::string RunFolder::path(const std::string& name) const {

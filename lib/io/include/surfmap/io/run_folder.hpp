@@ -3,6 +3,7 @@
 // interrupt.hpp).
 #pragma once
 
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -56,5 +57,13 @@ std::string folderName(const std::string& name, const std::string& fallback);
 
 // Writes a file through a temporary name and a rename.
 void writeFileAtomic(const std::string& path, const std::string& contents);
+
+// The folders above the file or folder `path` that are not there, deepest first: what writing it
+// makes, and what a failed write removes again (removeMadeFolders). A link is there, dangling or
+// not (a dangling one was taken for a folder not there, and deleted after a failed write).
+std::vector<std::filesystem::path> missingFolders(const std::string& path);
+// Removes the folders of missingFolders that are still empty, deepest first, stopping at one that
+// is not (something another process put there stays) or cannot be removed.
+void removeMadeFolders(const std::vector<std::filesystem::path>& made) noexcept;
 
 }  // namespace surfmap::io
