@@ -221,7 +221,20 @@ TEST(Cli, ReplayRebuildsTheRunFromItsLog) {
                                (d / "run" / "config.yaml").string() + "' --no-truth --out '" +
                                (d / "other").string() + "'");
   ASSERT_EQ(other.code, 0) << other.output;
-  EXPECT_EQ(object(readText(d / "other" / "metrics.json")), "");
+  EXPECT_NE(object(readText(d / "other" / "metrics.json"))
+                .find("\"unknown\": \"the log it was "
+                      "replayed from is of another object"),
+            std::string::npos)
+      << object(readText(d / "other" / "metrics.json"));
+  // Its map is of an object its config.yaml does not name: continued, refused (config.yaml's
+  // object, the drum, was taken).
+  expectRunError("--continue '" + (d / "other").string() + "'", "its object is not known");
+  // Scored against the config's object, the same.
+  const Result scored =
+      surfmap("replay '" + (d / "box" / "log.csv").string() + "' --config '" +
+              (d / "run" / "config.yaml").string() + "' --out '" + (d / "scored").string() + "'");
+  ASSERT_EQ(scored.code, 0) << scored.output;
+  EXPECT_NE(object(readText(d / "scored" / "metrics.json")).find("\"unknown\""), std::string::npos);
   // The rays are integrated in the same batches as live, so the octree is the same, byte for byte.
   EXPECT_EQ(readText(d / "run" / "replay" / "map.bt"), readText(d / "run" / "map.bt"));
   // With registration the log holds each sample as the map got it, in the corrected frame: the

@@ -245,12 +245,20 @@ std::string replay(const std::string& log_path, const io::ScenarioConfig& cfg,
   // The object its config.yaml names, as a run records it, so that a run continuing this folder
   // can tell whether that file still holds it; a --truth of another file is not that object.
   const scene::TriangleMesh* own = truth != nullptr && truth_path.empty() ? truth : object_world;
-  // Not where the log's true hits lie off it: the log is of another object than its config names.
-  if (own != nullptr && own != truth && !r.swept_world.empty() &&
-      !(medianOffset(r.swept_world, scene::Scene(*own)) <= kHitsOffObject_m))
-    own = nullptr;
-  folder.write("metrics.json",
-               replayJson(log_path, cfg, m, products, own ? objectJson(cfg, *own) : ""));
+  // Where the log's true hits lie off it, the log is of another object than its config names: the
+  // record says the map's object is not known, and a run continuing the folder is refused (its
+  // config.yaml would name the wrong one).
+  std::string object = own ? objectJson(cfg, *own) : "";
+  if (own != nullptr && !r.swept_world.empty()) {
+    const double off =
+        own == truth ? m.true_hits_median_off_m : medianOffset(r.swept_world, scene::Scene(*own));
+    if (!(off <= kHitsOffObject_m))
+      object = unknownObjectJson(fmt::format(
+          "the log it was replayed from is of another object: its true hits lie {:.1f} mm "
+          "(median) from its config's {}",
+          1e3 * off, io::resolvePath(cfg, cfg.object.mesh)));
+  }
+  folder.write("metrics.json", replayJson(log_path, cfg, m, products, object));
   folder.write("config.yaml", io::toYaml(cfg));  // the settings the replay used
   r.map->savePly(folder.path("points.ply"));
   r.map->savePcd(folder.path("points.pcd"));

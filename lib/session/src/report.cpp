@@ -68,6 +68,10 @@ std::string objectJson(const io::ScenarioConfig& cfg, const scene::TriangleMesh&
   return j.dump();
 }
 
+std::string unknownObjectJson(const std::string& why) {
+  return nlohmann::ordered_json({{"unknown", why}}).dump();
+}
+
 std::optional<std::string> objectDifference(const std::string& metrics_json,
                                             const scene::TriangleMesh& placed) {
   nlohmann::json j;
@@ -78,6 +82,8 @@ std::optional<std::string> objectDifference(const std::string& metrics_json,
   }
   if (!j.is_object() || !j.contains("object") || !j["object"].is_object()) return std::nullopt;
   const nlohmann::json& o = j["object"];
+  if (o.contains("unknown") && o["unknown"].is_string())
+    return "its object is not known: " + o["unknown"].get<std::string>();
   const Fingerprint now = fingerprintOf(placed);
   try {
     const auto vertices = o.at("vertices").get<std::size_t>();

@@ -109,9 +109,13 @@ std::string metricsJson(const io::ScenarioConfig& config, const Metrics& metrics
 // (objectDifference): by then the same path may hold another mesh, whose truth the old points
 // would be scored against.
 std::string objectJson(const io::ScenarioConfig& config, const scene::TriangleMesh& placed);
+// The record of a map whose object is not known (a replay of a log that is not of its config's
+// object), saying why; objectDifference gives `why` for it, whatever is compared.
+std::string unknownObjectJson(const std::string& why);
 // What differs between the object a run folder's metrics.json (its text) records and `placed`
 // ("1728 faces then, 12 now", ...); empty when they agree, nullopt when the file records none (a
-// folder from before the fingerprint). Throws std::runtime_error when the text is not JSON.
+// folder from before the fingerprint), the record's reason where its object is not known.
+// Throws std::runtime_error when the text is not JSON.
 std::optional<std::string> objectDifference(const std::string& metrics_json,
                                             const scene::TriangleMesh& placed);
 // The few lines `surfmap run` prints.
