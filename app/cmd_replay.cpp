@@ -112,7 +112,7 @@ void runReplay(const ReplayOptions& o) {
           "seed");
   }
   io::applyOverrides(cfg, o.set);
-  io::validate(cfg);
+  io::validate(cfg, io::Use::Replay);
   // The truth: --truth (world frame, as is), else the config's object as placed; without a
   // config there is no truth to assume.
   std::optional<scene::TriangleMesh> truth;

@@ -205,6 +205,20 @@ TEST(Scenario, ValuesOutOfRangeNameTheirKey) {
   }
 }
 
+// A replay runs no controller: a rule on how the controller's keys go together is not its to
+// judge (an older map-mode run's config.yaml with max_z_shift 0 and a raster could not be
+// replayed).
+TEST(Scenario, AReplayIsNotHeldToTheControllersRules) {
+  io::ScenarioConfig c;
+  io::applyOverrides(c, {"mode=map", "map.max_z_shift_m=0", "coverage.raster_amplitude_m=0.01"});
+  EXPECT_NE(errorOf([&] { io::validate(c); }).find("map.max_z_shift_m"), std::string::npos);
+  EXPECT_EQ(errorOf([&] { io::validate(c, io::Use::Replay); }), "");
+  // Its ranges still hold.
+  io::applyOverrides(c, {"map.normal_radius_m=1e-8"});
+  EXPECT_NE(errorOf([&] { io::validate(c, io::Use::Replay); }).find("map.normal_radius_m"),
+            std::string::npos);
+}
+
 TEST(Scenario, EffectiveConfigReadsBackToTheSameValues) {
   auto c = io::loadScenario(SURFMAP_SOURCE_DIR "/datasets/scenarios/paper_barrel.yaml");
   io::applyOverrides(c, {"controller.mu=0.3", "robot.start.heading_deg=12.5", "seed=77"});

@@ -452,7 +452,7 @@ void applyOverrides(ScenarioConfig& c, const std::vector<std::string>& assignmen
   }
 }
 
-void validate(const ScenarioConfig& c) {
+void validate(const ScenarioConfig& c, Use use) {
   if (c.mode != "paper" && c.mode != "map" && c.mode != "decoupled")
     throw std::runtime_error("mode = '" + c.mode +
                              "': unknown controller mode (available: paper, decoupled, map)");
@@ -594,7 +594,7 @@ void validate(const ScenarioConfig& c) {
   atMost("map.max_z_shift_m", c.map_control.max_z_shift_m, 10.0, "m");
   // 0 holds the hit at its height: the map controller would follow one line however many passes
   // or however wide a raster the scenario asks for.
-  if (c.mode == "map" && c.map_control.max_z_shift_m == 0.0 &&
+  if (use == Use::Run && c.mode == "map" && c.map_control.max_z_shift_m == 0.0 &&
       ((c.coverage.passes > 1 && c.coverage.z_step_m != 0.0) ||
        c.coverage.raster_amplitude_m > 0.0))
     outOfRange("map.max_z_shift_m", 0.0,

@@ -228,7 +228,7 @@ std::string replay(const std::string& log_path, const io::ScenarioConfig& cfg,
                    const std::optional<scene::TriangleMesh>& truth_world,
                    const std::string& out_dir, bool overwrite, const std::string& truth_path,
                    const scene::TriangleMesh* object_world) {
-  io::validate(cfg);
+  io::validate(cfg, io::Use::Replay);
   // The config.yaml written below runs again (`surfmap run`): its rates must divide the clock.
   rateDivisors(cfg);
   const io::CsvTable log = io::readCsv(log_path);

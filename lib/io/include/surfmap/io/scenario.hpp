@@ -123,8 +123,13 @@ ScenarioConfig loadObjectOnly(const std::string& path);
 void applyOverrides(ScenarioConfig& config, const std::vector<std::string>& assignments,
                     const std::string& relative_to = "", const std::string& origin = "--set");
 
+// What a configuration is checked for: a session that runs it, or a replay, which rebuilds the
+// map from a log and runs no controller (a rule on how the controller's keys go together, such as
+// map.max_z_shift_m = 0 under a coverage, is not its to judge: an older run's config.yaml holds
+// what it held).
+enum class Use { Run, Replay };
 // Checks every value's range; throws std::runtime_error naming the key.
-void validate(const ScenarioConfig& config);
+void validate(const ScenarioConfig& config, Use use = Use::Run);
 
 // The effective configuration as YAML that loadScenario reads back to the same values, with
 // paths made absolute so the file runs from anywhere.
