@@ -610,18 +610,20 @@ TEST(BenchCli, WritesTheTableAndRefusesBadInput) {
   EXPECT_CONTAINS(r.output, "is this command's input");
   EXPECT_EQ(readFile(dir / "case_box.ply"), readFile(kSource / "meshes/box.ply"));
   EXPECT_FALSE(fs::exists(dir / "meshed"));
-  // Nor one a case's `set` names (relative to the suite).
+  // Nor one a case's `set` names, read as the run reads it: relative to the suite, its value YAML
+  // (quoted here, for the space in its name).
+  fs::copy_file(kSource / "meshes/box.ply", dir / "case box.ply");
   {
     std::ofstream f(dir / "set.yaml");
     f << "name: set\ncases:\n  - {name: box, scenario: "
       << (kSource / "datasets/scenarios/paper_barrel.yaml").string()
-      << ", set: [object.mesh=case_box.ply, duration_s=1]}\n";
+      << ", set: [\"object.mesh='case box.ply'\", duration_s=1]}\n";
   }
   r = runSurfmap("bench '" + (dir / "set.yaml").string() + "' --out '" + (dir / "set").string() +
-                 "' --save-reference '" + (dir / "case_box.ply").string() + "'");
+                 "' --save-reference '" + (dir / "case box.ply").string() + "'");
   EXPECT_NE(r.code, 0);
   EXPECT_CONTAINS(r.output, "is this command's input");
-  EXPECT_EQ(readFile(dir / "case_box.ply"), readFile(kSource / "meshes/box.ply"));
+  EXPECT_EQ(readFile(dir / "case box.ply"), readFile(kSource / "meshes/box.ply"));
 
   // The same run is within its own reference; an existing folder needs --force.
   r = runSurfmap("bench '" + (dir / "tiny.yaml").string() + "' --out '" + out.string() +
