@@ -373,6 +373,18 @@ void runEvaluate(const EvaluateOptions& opt) {
       input.faces.empty() ? evaluation::evaluateReconstruction(input.vertices, truth, swept, config)
                           : evaluation::evaluateReconstruction(input, truth, swept, config);
   printTable(e, config, opt, swept_true_hits);
+  // The other way round, a truth in millimetres: a short scan of a large object is as much
+  // smaller, but lies on it; one in other units lies farther from it than its own size.
+  if (size_in > 0.0 && size_truth > 100.0 * size_in && e.unrestricted.accuracy_m > size_in) {
+    const double ratio = size_truth / size_in;
+    std::cerr << "surfmap: warning: the truth '" << opt.truth << "' is " << std::round(ratio)
+              << " times the size of '" << opt.input << "', which lies farther from it ("
+              << e.unrestricted.accuracy_m << " m on average) than its own size"
+              << (ratio > 500.0 && ratio < 2000.0
+                      ? ": the truth in millimetres? evaluate takes both files in the same units "
+                        "(metres)\n"
+                      : ": are they of the same object, in the same units?\n");
+  }
   // A CSV's rows without a point (nan: a log's dropouts) are left out: said, with how many.
   for (const auto& [name, skipped] :
        {std::pair{opt.input, input_skipped}, std::pair{opt.swept, swept_skipped}})

@@ -1096,17 +1096,21 @@ TEST(Cli, EvaluateSaysWhyTheSweptRegionIsEmpty) {
 // a word: warned of.
 TEST(Cli, EvaluateWarnsOfFilesInOtherUnits) {
   const fs::path d = scratch("evaluate-units");
-  const auto square = [&](const std::string& name, double side) {
+  const auto square = [&](const std::string& name, double side, double z = 0.0) {
     std::ofstream(d / name) << "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\n"
                                "property float y\nproperty float z\nelement face 2\nproperty list "
-                               "uchar int vertex_indices\nend_header\n0 0 0\n"
-                            << side << " 0 0\n"
-                            << side << " " << side << " 0\n0 " << side << " 0\n3 0 1 2\n3 0 2 3\n";
+                               "uchar int vertex_indices\nend_header\n0 0 "
+                            << z << "\n"
+                            << side << " 0 " << z << "\n"
+                            << side << " " << side << " " << z << "\n0 " << side << " " << z
+                            << "\n3 0 1 2\n3 0 2 3\n";
   };
   square("m.ply", 0.1);
   square("mm.ply", 100.0);
   square("half.ply", 0.05);
-  square("speck.ply", 0.0001);  // a short scan of a large object: far smaller than its truth
+  square("m_up.ply", 0.1, 0.1);       // 10 cm up, in metres
+  square("mm_up.ply", 100.0, 100.0);  // the same place, in millimetres
+  square("speck.ply", 0.0001);        // a short scan of a large object: far smaller than its truth
   const Result mm = surfmap("evaluate '" + (d / "mm.ply").string() + "' --truth '" +
                             (d / "m.ply").string() + "' --density 1");
   ASSERT_EQ(mm.code, 0) << mm.output;
@@ -1114,6 +1118,16 @@ TEST(Cli, EvaluateWarnsOfFilesInOtherUnits) {
                            (d / "m.ply").string() + "': in millimetres?"),
             std::string::npos)
       << mm.output;
+  // The truth in millimetres: far larger, and the reconstruction far from it.
+  const Result truth_mm = surfmap("evaluate '" + (d / "m_up.ply").string() + "' --truth '" +
+                                  (d / "mm_up.ply").string() + "' --density 1");
+  ASSERT_EQ(truth_mm.code, 0) << truth_mm.output;
+  EXPECT_NE(truth_mm.output.find("warning: the truth '" + (d / "mm_up.ply").string() +
+                                 "' is 1000 times the size of"),
+            std::string::npos)
+      << truth_mm.output;
+  EXPECT_NE(truth_mm.output.find(": the truth in millimetres?"), std::string::npos)
+      << truth_mm.output;
   // Part of the object, in its units, however small a part: no warning.
   for (const char* name : {"half.ply", "speck.ply"}) {
     const Result part = surfmap("evaluate '" + (d / name).string() + "' --truth '" +

@@ -155,7 +155,10 @@ std::string metricsJson(const io::ScenarioConfig& cfg, const Metrics& m,
   j["yaw_lag_cycles"] = m.yaw_lag_cycles;
   j["yaw_lag_at_limit"] = m.yaw_lag_at_limit;
   j["yaw_lag_measured"] = m.yaw_lag_measured;
-  j["yaw_followed"] = m.yaw_followed;
+  // Of a target that never turned there is nothing to have followed: null, not true.
+  j["yaw_followed"] = !m.yaw_lag_measured && m.yaw_followed
+                          ? nlohmann::ordered_json()
+                          : nlohmann::ordered_json(m.yaw_followed);
   j["world_points"] = {{"mean_error_m", m.world_error_mean_m},
                        {"rms_error_m", m.world_error_rms_m},
                        {"max_error_m", m.world_error_max_m},
