@@ -312,6 +312,9 @@ TEST(Session, TheSummarySaysWhatWasNotMeasured) {
   EXPECT_NE(s.find("yaw lag not measured (the arm's yaw did not follow its target)"),
             std::string::npos)
       << s;
+  EXPECT_EQ(nlohmann::json::parse(session::metricsJson(cfg, held.metrics))["yaw_followed"], false);
+  m.yaw_followed = true;  // a target that never turned: nothing to have followed
+  EXPECT_TRUE(nlohmann::json::parse(session::metricsJson(cfg, m))["yaw_followed"].is_null());
 }
 
 TEST(Session, EveryRateRunsAsOftenAsItShould) {
