@@ -315,6 +315,17 @@ TEST(Session, TheSummarySaysWhatWasNotMeasured) {
   EXPECT_EQ(nlohmann::json::parse(session::metricsJson(cfg, held.metrics))["yaw_followed"], false);
   m.yaw_followed = true;  // a target that never turned: nothing to have followed
   EXPECT_TRUE(nlohmann::json::parse(session::metricsJson(cfg, m))["yaw_followed"].is_null());
+  // A lag found on few shared instants (a 12 Hz log shares 2 Hz with the 10 Hz controller) says so.
+  m.yaw_lag_measured = true;
+  m.yaw_lag_at_limit = false;
+  m.yaw_lag_cycles = 1.7;
+  io::ScenarioConfig twelve = cfg;
+  twelve.rates.log_hz = 12.0;
+  EXPECT_NE(session::summary(twelve, m).find(
+                "yaw lag 1.70 cycles of 10 Hz (found on the 2 Hz of instants the 12 Hz log shares"),
+            std::string::npos)
+      << session::summary(twelve, m);
+  EXPECT_EQ(session::summary(cfg, m).find("instants the"), std::string::npos);
 }
 
 TEST(Session, EveryRateRunsAsOftenAsItShould) {

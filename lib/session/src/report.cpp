@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <nlohmann/json.hpp>
+#include <numeric>
 #include <vector>
 
 #include "session_internal.hpp"
@@ -53,6 +54,23 @@ Fingerprint fingerprintOf(const scene::TriangleMesh& mesh) {
   f.lo = box.min();
   f.hi = box.max();
   return f;
+}
+
+// The lag is found on the instants the log shares with the controller (metrics.cpp): a log rate
+// the controller's does not divide shares few (12 Hz against 10 Hz: 2 Hz, and 1.65 cycles where
+// every other rate gave 1.35), which is said.
+std::string sparseLagNote(const io::ScenarioConfig& cfg) {
+  const long log_ticks = std::lround(cfg.rates.clock_hz / cfg.rates.log_hz);
+  const long cycle_ticks =
+      std::lround(cfg.controller.rate_hz > 0.0 ? cfg.rates.clock_hz / cfg.controller.rate_hz : 0.0);
+  if (log_ticks <= 0 || cycle_ticks <= 0) return {};
+  const double shared_hz =
+      cfg.rates.clock_hz / static_cast<double>(std::lcm(log_ticks, cycle_ticks));
+  if (!(shared_hz < 0.5 * cfg.controller.rate_hz)) return {};
+  return fmt::format(
+      " (found on the {:.3g} Hz of instants the {:.3g} Hz log shares with the controller: a log "
+      "rate the controller's divides, or one it divides, gives a finer figure)",
+      shared_hz, cfg.rates.log_hz);
 }
 
 }  // namespace
@@ -225,7 +243,9 @@ std::string summary(const io::ScenarioConfig& cfg, const Metrics& m,
           ? std::string(m.yaw_followed ? "not measured (the target never turned)"
                                        : "not measured (the arm's yaw did not follow its target)")
           : std::string(m.yaw_lag_at_limit ? "at least " : "") +
-                fmt::format("{:.2f} cycles of {:.0f} Hz", m.yaw_lag_cycles, cfg.controller.rate_hz);
+                fmt::format("{:.2f} cycles of {:.0f} Hz", m.yaw_lag_cycles,
+                            cfg.controller.rate_hz) +
+                sparseLagNote(cfg);
   s += fmt::format("  normal: {}; beam off the true normal {:.1f} deg RMS; yaw lag {}\n", theta,
                    m.orientation_rms_deg, lag);
   s += fmt::format(
