@@ -2,6 +2,7 @@
 // run folder; the default run writes everything the README promises.
 #include <gtest/gtest.h>
 #include <signal.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -594,7 +595,9 @@ TEST(Cli, AnInterruptedRunLeavesNothing) {
   // Interrupted as soon as the temporary folder exists (simulating), and once the log is in it
   // (writing the products; the reconstruction runs in a child process of its own).
   for (const std::string stage : {"", "log.csv"}) {
-    for (const int sig : {SIGINT, SIGTERM}) {
+    // SIGABRT as a failed assertion ends the process (PCL's octree did, for a normal radius of
+    // 1e-8 m, and left the hidden folder behind).
+    for (const int sig : {SIGINT, SIGTERM, SIGABRT}) {
       SCOPED_TRACE(stage + " " + strsignal(sig));
       // --out two folders deep that do not exist yet: those go too.
       const fs::path parent = scratch("interrupt");
@@ -605,6 +608,8 @@ TEST(Cli, AnInterruptedRunLeavesNothing) {
         if (::chdir(SURFMAP_SOURCE_DIR) != 0) _exit(126);
         std::freopen("/dev/null", "w", stdout);
         std::freopen("/dev/null", "w", stderr);
+        const rlimit no_core{0, 0};  // an abort dumps no core into the source tree
+        ::setrlimit(RLIMIT_CORE, &no_core);
         ::execl(SURFMAP_EXE, SURFMAP_EXE, "run", "datasets/scenarios/barrel_band.yaml", "--out",
                 out.c_str(), static_cast<char*>(nullptr));
         _exit(127);

@@ -1,6 +1,7 @@
 #include "surfmap/io/interrupt.hpp"
 
 #include <fcntl.h>
+#include <pthread.h>
 #include <signal.h>
 #include <sys/syscall.h>
 #include <unistd.h>
@@ -74,9 +75,16 @@ void onSignal(int sig) {
   for (Slot& s : slots)
     if (s.armed.load() && !s.whole_tree) ::rmdir(s.path);
   errno = saved;
-  // End by the same signal: blocked while this handler runs, it is delivered as it returns.
+  // End by the same signal: blocked while this handler runs, it is delivered as it returns (a
+  // fault's instruction, run again, raises it anew under the default action).
   ::signal(sig, SIG_DFL);
   ::raise(sig);
+}
+
+// A forked child (the reconstruction's, a popen's shell) is not the process that made the
+// folders: one that crashes, or is signalled, must not remove its parent's work under it.
+void disarmInChild() {
+  for (Slot& s : slots) s.armed.store(false);
 }
 #endif
 
@@ -84,7 +92,10 @@ void onSignal(int sig) {
 
 void installInterruptCleanup() {
 #if defined(__linux__)
-  for (const int sig : {SIGINT, SIGTERM, SIGHUP}) {
+  ::pthread_atfork(nullptr, nullptr, disarmInChild);
+  // The interrupts, and the crashes (an assertion's abort, a fault): a process that ends by any
+  // of them leaves nothing half-written either.
+  for (const int sig : {SIGINT, SIGTERM, SIGHUP, SIGABRT, SIGSEGV, SIGBUS}) {
     struct sigaction old {};
     // A signal ignored when surfmap started (a job started with nohup) stays ignored.
     if (::sigaction(sig, nullptr, &old) == 0 && old.sa_handler == SIG_IGN) continue;
