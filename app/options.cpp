@@ -162,6 +162,8 @@ void checkOutputFile(const std::string& path, const std::string& what,
     if (!input.empty() && fs::equivalent(file, input, ec))
       throw std::runtime_error(named + " is this command's input '" + input +
                                "': writing it would replace it; give another file name");
+  if (const std::string link = io::danglingLinkAbove(file.string()); !link.empty())
+    throw std::runtime_error(named + ": " + link);
   const fs::path folder = file.parent_path();
   fs::path existing = folder;
   while (!fs::exists(existing, ec) && existing != existing.root_path())

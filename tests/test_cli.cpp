@@ -679,6 +679,13 @@ TEST(Cli, AFailedWriteLeavesADanglingLinkInItsPath) {
     const Result r = surfmap(args);
     EXPECT_NE(r.code, 0) << args << "\n" << r.output;
     EXPECT_TRUE(fs::is_symlink(d / "link")) << args;
+    // Said as such, not as the system's "File exists".
+    EXPECT_NE(r.output.find("'" + in + "' is a link to '" + (d / "nowhere").string() +
+                            "', which does not exist"),
+              std::string::npos)
+        << args << "\n"
+        << r.output;
+    EXPECT_EQ(lines(r.output), 1) << r.output;
   }
 }
 

@@ -117,6 +117,8 @@ RunFolder::RunFolder(const std::string& final_path, bool overwrite,
     if (!input.empty() && within(normalised(input), target))
       throw std::runtime_error("output folder '" + shown_ + "' holds this command's input '" +
                                input + "'; choose another --out");
+  if (const std::string link = danglingLinkAbove(final_); !link.empty())
+    throw std::runtime_error("cannot create the run folder '" + final_path + "': " + link);
   if (fs::exists(target) && !(fs::is_directory(target) && fs::is_empty(target))) {
     if (!overwrite)
       throw std::runtime_error("output folder '" + shown_ +
@@ -175,6 +177,16 @@ std::vector<fs::path> missingFolders(const std::string& path) {
        f = f.parent_path())
     made.push_back(f);
   return made;
+}
+
+std::string danglingLinkAbove(const std::string& path) {
+  std::error_code ec;
+  for (fs::path f = fs::absolute(path).parent_path(); !f.empty() && f != f.root_path();
+       f = f.parent_path())
+    if (fs::is_symlink(fs::symlink_status(f, ec)) && !fs::exists(f, ec))
+      return "'" + f.string() + "' is a link to '" + fs::read_symlink(f, ec).string() +
+             "', which does not exist";
+  return {};
 }
 
 void removeMadeFolders(const std::vector<fs::path>& made) noexcept {

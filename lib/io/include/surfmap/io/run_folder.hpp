@@ -65,5 +65,9 @@ std::vector<std::filesystem::path> missingFolders(const std::string& path);
 // Removes the folders of missingFolders that are still empty, deepest first, stopping at one that
 // is not (something another process put there stays) or cannot be removed.
 void removeMadeFolders(const std::vector<std::filesystem::path>& made) noexcept;
+// Where one of the folders above `path` is a link to nothing, the sentence that says so ("'x' is
+// a link to 'y', which does not exist"); empty otherwise. Writing through it would fail with the
+// system's "File exists".
+std::string danglingLinkAbove(const std::string& path);
 
 }  // namespace surfmap::io
