@@ -145,8 +145,12 @@ void checkSameObject(const fs::path& folder, const std::string& where,
 }
 
 void runCommand(const RunOptions& o) {
+  // Each key with its value in the scenario (the default, or the one given) and --set: what there
+  // is to tune, and where it stands.
   if (o.list_keys) {
-    for (const auto& k : io::scenarioKeys()) std::cout << k << "\n";
+    io::ScenarioConfig cfg = io::loadScenario(o.scenario.empty() ? defaultScenario() : o.scenario);
+    io::applyOverrides(cfg, o.set);
+    std::cout << io::describeKeys(cfg);
     return;
   }
   // The paper's robot and noise come from the scenario (default: paper_barrel); --mesh then plans

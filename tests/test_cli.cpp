@@ -14,6 +14,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -687,6 +688,40 @@ TEST(Cli, AFailedWriteLeavesADanglingLinkInItsPath) {
         << r.output;
     EXPECT_EQ(lines(r.output), 1) << r.output;
   }
+}
+
+// --list-keys gives each key with its value in the scenario and --set: what there is to tune and
+// where it stands, each line a `--set` that gives it back.
+TEST(Cli, ListKeysGivesEachKeyWithItsValue) {
+  const Result def = surfmap("run --list-keys");
+  ASSERT_EQ(def.code, 0) << def.output;
+  EXPECT_EQ(def.output.rfind("name = paper_barrel\n", 0), 0u) << def.output;
+  EXPECT_NE(def.output.find("\ncontroller.mu = 0.1\n"), std::string::npos) << def.output;
+  EXPECT_NE(def.output.find("\nobject.position_m = [0, 0, 0]\n"), std::string::npos);
+  EXPECT_NE(def.output.find("\nobject.mesh = " SURFMAP_SOURCE_DIR "/meshes/barrel.ply\n"),
+            std::string::npos)
+      << def.output;
+  EXPECT_GT(lines(def.output), 100);
+  const Result box = surfmap(
+      "run datasets/scenarios/box.yaml --set controller.mu=0.25 --set 'object.position_m=[0, 0, "
+      "0.35]' --list-keys");
+  ASSERT_EQ(box.code, 0) << box.output;
+  EXPECT_NE(box.output.find("\ncontroller.mu = 0.25\n"), std::string::npos) << box.output;
+  EXPECT_NE(box.output.find("\nobject.position_m = [0, 0, 0.35]\n"), std::string::npos);
+  EXPECT_NE(box.output.find("\nobject.mesh = " SURFMAP_SOURCE_DIR "/meshes/box.ply\n"),
+            std::string::npos);
+  expectOneLineError("run --list-keys --set foo=1", "unknown key 'foo'");
+  // Every line given back as a --set gives the same listing, over another scenario's values.
+  std::string back = "run datasets/scenarios/concave.yaml --list-keys";
+  std::istringstream listed(box.output);
+  for (std::string line; std::getline(listed, line);) {
+    const std::size_t eq = line.find(" = ");
+    ASSERT_NE(eq, std::string::npos) << line;
+    back += " --set '" + line.substr(0, eq) + "=" + line.substr(eq + 3) + "'";
+  }
+  const Result again = surfmap(back);
+  ASSERT_EQ(again.code, 0) << again.output;
+  EXPECT_EQ(again.output, box.output);
 }
 
 TEST(Cli, UnknownCommandListsTheCommandsAndVersionPrintsIt) {

@@ -732,6 +732,22 @@ std::string toYaml(const ScenarioConfig& config) {
   return std::string(out.c_str()) + "\n";
 }
 
+std::string describeKeys(const ScenarioConfig& config) {
+  // Paths as the run will read them, as toYaml writes them (the scenario's are relative to it).
+  ScenarioConfig c = config;
+  for (std::string* path : {&c.object.mesh, &c.robot.urdf, &c.map_initial_points,
+                            &c.map_initial_octree, &c.map_initial_swept})
+    if (!path->empty())
+      *path = fs::absolute(resolvePath(config, *path)).lexically_normal().string();
+  std::string out;
+  for (auto& f : fields(c)) {
+    YAML::Emitter value;
+    value << YAML::Flow << f.get();
+    out += f.key + " = " + value.c_str() + "\n";
+  }
+  return out;
+}
+
 std::vector<std::string> scenarioKeys() {
   ScenarioConfig c;
   std::vector<std::string> keys;

@@ -137,6 +137,10 @@ std::string toYaml(const ScenarioConfig& config);
 
 // All keys a scenario may set, in file order.
 std::vector<std::string> scenarioKeys();
+// Every key with its value in `config`, in the same order, as `key = value` lines with the value
+// in YAML's flow style (a list as [0, 0, 0.35]) and paths absolute, as the run reads them: what
+// `surfmap run --list-keys` prints.
+std::string describeKeys(const ScenarioConfig& config);
 
 // A relative path in the scenario resolved against the scenario file's folder.
 std::string resolvePath(const ScenarioConfig& config, const std::string& path);
