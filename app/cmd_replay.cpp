@@ -1,15 +1,15 @@
 // `surfmap replay LOG.csv`: the map, the reconstruction and the metrics of a logged session,
 // rebuilt from its measured columns.
+#include <algorithm>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
 #include <memory>
 #include <optional>
 #include <set>
-#include <sstream>
 #include <stdexcept>
 
 #include "commands.hpp"
+#include "surfmap/io/csv.hpp"
 #include "surfmap/io/run_folder.hpp"
 #include "surfmap/io/scenario.hpp"
 #include "surfmap/scene/mesh.hpp"
@@ -47,28 +47,15 @@ void runReplay(const ReplayOptions& o) {
                              " is a scenario, not a log: replay reads a run's log.csv (give it "
                              "with --config " +
                              o.log + ", or run it with surfmap run " + o.log + ")");
-  {
-    std::ifstream in(o.log, std::ios::binary);
-    std::string header;
-    std::getline(in, header);
-    if (header.rfind("\xEF\xBB\xBF", 0) == 0) header.erase(0, 3);  // a UTF-8 byte-order mark
-    if (!header.empty() && header.back() == '\r') header.pop_back();
-    bool has_time = false;
-    std::stringstream fields(header);
-    for (std::string f; std::getline(fields, f, ',');) {  // trimmed, as io::readCsv reads it
-      const std::size_t a = f.find_first_not_of(" \t"), b = f.find_last_not_of(" \t");
-      has_time = has_time || (a != std::string::npos && f.substr(a, b - a + 1) == "t_s");
-    }
-    // An empty file is readCsv's to name ("is empty").
-    if (!has_time && !header.empty())
-      throw std::runtime_error(
-          "'" + o.log + "' is not a surfmap log: its first line has no t_s column" +
-          (header.find(',') == std::string::npos &&
-                   (header.find(';') != std::string::npos || header.find('\t') != std::string::npos)
-               ? " (its fields are not separated by commas)"
-               : "") +
-          "; replay reads a run's log.csv, whose header names t_s, D_m, sensor_x_m ...");
-  }
+  // An empty file is readCsv's to name ("is empty").
+  if (const std::vector<std::string> header = io::readCsvHeader(o.log);
+      !header.empty() && std::find(header.begin(), header.end(), "t_s") == header.end())
+    throw std::runtime_error(
+        "'" + o.log + "' is not a surfmap log: its first line has no t_s column" +
+        (header.size() == 1 && header[0].find_first_of(";\t") != std::string::npos
+             ? " (its fields are not separated by commas)"
+             : "") +
+        "; replay reads a run's log.csv, whose header names t_s, D_m, sensor_x_m ...");
   if (!o.config.empty() && hasMeshExtension(o.config))
     throw std::runtime_error("--config " + o.config +
                              " is a mesh, not a scenario: give it as --truth " + o.config +

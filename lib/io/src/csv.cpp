@@ -39,25 +39,41 @@ std::vector<std::string> splitFields(const std::string& line) {
   return fields;
 }
 
-}  // namespace
-
-CsvTable readCsv(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error("cannot read '" + path + "': no such file or not readable");
-  std::string line;
-  if (!std::getline(in, line) || splitFields(line).empty() ||
-      line.find_first_not_of(" \r") == std::string::npos)
-    throw std::runtime_error("'" + path + "' is empty: a CSV needs a header row");
+// The header line's column names, as the columns are looked up by.
+std::vector<std::string> headerNames(std::string line) {
   // A spreadsheet's UTF-8 export starts with a byte order mark, which would be the first
   // column's name ("\xEF\xBB\xBFt_s", shown as "has no column t_s").
   if (line.rfind("\xEF\xBB\xBF", 0) == 0) line.erase(0, 3);
   std::vector<std::string> names = splitFields(line);
-  // Names as the columns are looked up by: without the spaces a hand-made header puts around them.
+  // Without the spaces a hand-made header puts around them.
   for (std::string& name : names) {
     const auto first = name.find_first_not_of(" \t");
     const auto last = name.find_last_not_of(" \t");
     name = first == std::string::npos ? std::string() : name.substr(first, last - first + 1);
   }
+  return names;
+}
+
+bool blankHeader(const std::string& line) {
+  return line.find_first_not_of(" \r") == std::string::npos;
+}
+
+}  // namespace
+
+std::vector<std::string> readCsvHeader(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::string line;
+  if (!in || !std::getline(in, line) || blankHeader(line)) return {};
+  return headerNames(line);
+}
+
+CsvTable readCsv(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error("cannot read '" + path + "': no such file or not readable");
+  std::string line;
+  if (!std::getline(in, line) || blankHeader(line))
+    throw std::runtime_error("'" + path + "' is empty: a CSV needs a header row");
+  std::vector<std::string> names = headerNames(line);
   for (size_t i = 0; i < names.size(); ++i)
     for (size_t j = 0; j < i; ++j)
       if (!names[i].empty() && names[i] == names[j])

@@ -29,6 +29,9 @@ class CsvTable {
 // or unreadable file, no header, a row with the wrong number of fields, or a field that is not a
 // number.
 CsvTable readCsv(const std::string& path);
+// The column names of the file's header row, as readCsv reads them (a byte order mark and the
+// blanks around each name dropped), without reading on; empty for a file without one.
+std::vector<std::string> readCsvHeader(const std::string& path);
 
 // One number as written in every surfmap CSV: up to 10 significant digits, "nan" for no value.
 std::string formatNumber(double v);
