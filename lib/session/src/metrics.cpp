@@ -29,6 +29,14 @@ std::vector<double> scaled(std::vector<double> v, double k) {
 
 }  // namespace
 
+SharedInstants sharedInstants(const io::ScenarioConfig& cfg) {
+  const long log_ticks = std::lround(cfg.rates.clock_hz / cfg.rates.log_hz);
+  const long cycle_ticks = std::lround(cfg.rates.clock_hz / cfg.controller.rate_hz);
+  const long common = std::lcm(log_ticks, cycle_ticks);
+  return {static_cast<std::size_t>(common / log_ticks), static_cast<double>(common / cycle_ticks),
+          cfg.rates.clock_hz / static_cast<double>(common)};
+}
+
 void SeriesCollector::addSample(double e, double inc, double werr, double z) {
   standoff_.push_back(e);
   incidence_.push_back(inc);
@@ -104,11 +112,9 @@ Metrics SeriesCollector::finish(const io::ScenarioConfig& cfg, double sim_s, dou
   // those at the instants the log and the controller share (every row at 10 Hz, every tenth at
   // 100 Hz, every fifth at 25 Hz, whose common instants are 5 Hz); searched up to 5 cycles in
   // steps of a twentieth of a cycle. Both rates divide the clock (the session checks).
-  const long log_ticks = std::lround(cfg.rates.clock_hz / cfg.rates.log_hz);
-  const long cycle_ticks = std::lround(cfg.rates.clock_hz / cfg.controller.rate_hz);
-  const long common = std::lcm(log_ticks, cycle_ticks);
-  const auto every = static_cast<std::size_t>(common / log_ticks);
-  const double cycles_per_sample = static_cast<double>(common / cycle_ticks);
+  const SharedInstants shared = sharedInstants(cfg);
+  const std::size_t every = shared.every;
+  const double cycles_per_sample = shared.cycles_per_sample;
   std::vector<double> target, measured;
   for (std::size_t i = 0; i < yaw_target_.size() && i < yaw_meas_.size(); i += every) {
     target.push_back(yaw_target_[i]);

@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <nlohmann/json.hpp>
-#include <numeric>
 #include <vector>
 
 #include "session_internal.hpp"
@@ -60,12 +59,7 @@ Fingerprint fingerprintOf(const scene::TriangleMesh& mesh) {
 // the controller's does not divide shares few (12 Hz against 10 Hz: 2 Hz, and 1.65 cycles where
 // every other rate gave 1.35), which is said.
 std::string sparseLagNote(const io::ScenarioConfig& cfg) {
-  const long log_ticks = std::lround(cfg.rates.clock_hz / cfg.rates.log_hz);
-  const long cycle_ticks =
-      std::lround(cfg.controller.rate_hz > 0.0 ? cfg.rates.clock_hz / cfg.controller.rate_hz : 0.0);
-  if (log_ticks <= 0 || cycle_ticks <= 0) return {};
-  const double shared_hz =
-      cfg.rates.clock_hz / static_cast<double>(std::lcm(log_ticks, cycle_ticks));
+  const double shared_hz = sharedInstants(cfg).shared_hz;
   if (!(shared_hz < 0.5 * cfg.controller.rate_hz)) return {};
   return fmt::format(
       " (found on the {:.3g} Hz of instants the {:.3g} Hz log shares with the controller: a log "

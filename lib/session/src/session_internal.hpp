@@ -13,6 +13,16 @@
 
 namespace surfmap::session {
 
+// The instants the log shares with the controller, which the yaw lag is found on: every
+// `every`-th log row, `cycles_per_sample` controller cycles apart, `shared_hz` of them a second.
+// Both rates divide the clock (io::validate and the session check).
+struct SharedInstants {
+  std::size_t every = 1;
+  double cycles_per_sample = 1.0;
+  double shared_hz = 0.0;
+};
+SharedInstants sharedInstants(const io::ScenarioConfig& cfg);
+
 // Gathers the per-sample and per-cycle series during a run and turns them into Metrics.
 class SeriesCollector {
  public:
