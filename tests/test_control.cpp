@@ -165,6 +165,26 @@ TEST(PaperController, HoldsTheNormalWhenThePointsDoNotSpread) {
   EXPECT_NEAR(o.theta_s, 0.2, 1e-12);
 }
 
+// The map mode's fall-back hands the paper's controller a normal from the map's scan line: it
+// replaces the line fit of the last M points for that cycle (eq. 8 in the platform frame), even
+// where those points would not spread, and the filters and the goal run on it as on the fit's.
+TEST(PaperController, ANormalGivenReplacesTheLineFitForThatCycle) {
+  PaperController ctl({});
+  ctl.reset(0.2);
+  for (int i = 0; i < 10; ++i) ctl.addSample({0.01 * i, {2.0, 0.0002 * i}, {1.0, 0.0}, 0.1});
+  const PaperControllerOutput o = ctl.update({0.0, 0.0, 0.5}, 0.8);  // psi 0.8, heading 0.5
+  EXPECT_TRUE(o.normal_updated);
+  EXPECT_NEAR(o.theta_s, 0.3, 1e-12);                    // eq. (8): psi - phi_p
+  EXPECT_NEAR(o.theta_g, 0.9 * 0.2 + 0.1 * 0.3, 1e-12);  // eq. (9)
+  EXPECT_NEAR(o.theta_c, 0.2, 1e-12);                    // eq. (10) on theta_g(t) = 0.2
+  // None the next cycle: the points still do not spread, so theta_s holds.
+  const PaperControllerOutput o2 = ctl.update({0.0, 0.0, 0.5});
+  EXPECT_FALSE(o2.normal_updated);
+  EXPECT_NEAR(o2.theta_s, 0.3, 1e-12);
+  // A non-finite one is no normal.
+  EXPECT_FALSE(ctl.update({0.0, 0.0, 0.5}, std::nan("")).normal_updated);
+}
+
 TEST(MapController, AimsAlongTheMapNormalIn3D) {
   MapControllerConfig c;  // mu = 1: no averaging; delta 0.05 rad per cycle
   c.delta_rad = 1.0;      // unbounded here: the goal geometry is what is checked

@@ -983,6 +983,79 @@ TEST(SurfaceMapQuery, TooFewNeighboursOrALineIsInvalid) {
   EXPECT_FALSE(q.valid);
 }
 
+// One level pass on a drum (paper_barrel's): no plane, but the normal across the track, level,
+// from the neighbours within twice the radius, taken halfway between the query point (the track's
+// newest end) and their centroid. With the hits' 0.3 mm scatter across the track, within 1.5 deg
+// of the drum's normal at the halfway point, 5 mm back (measured 0.9 deg; 1.9 from the normal at
+// the newest hit, which has turned by 1 deg more). A rising track, a smear shorter than half the
+// radius, two tracks 4 mm apart and a patch (which has its plane) give none.
+TEST(SurfaceMapQuery, AScanLinesNormalIsLevelAndAcrossTheTrack) {
+  std::mt19937 rng(7);
+  std::normal_distribution<double> across(0.0, 3e-4);
+  const double z = 0.45, step = 4.5e-4;  // the drum's hits at 100 Hz
+  auto drum = [&](double arc_m, double rise, double offset_m) {
+    const double a = arc_m / kRadius_m;
+    const Eigen::Vector3d radial(std::cos(a), std::sin(a), 0.0);
+    const Eigen::Vector3d hit =
+        (kRadius_m + offset_m + across(rng)) * radial + Eigen::Vector3d(0.0, 0.0, z + rise * arc_m);
+    return MapSample{hit, hit + 0.164 * radial, 0.0, 0};
+  };
+  auto track = [&](SurfaceMap& map, double length_m, double rise, double offset_m) {
+    for (double s = 0.0; s <= length_m + 1e-12; s += step) map.insert(drum(s, rise, offset_m));
+    return drum(length_m, rise, offset_m);  // where the newest hit lies (without its scatter)
+  };
+  {
+    SurfaceMap map(SurfaceMapConfig{});
+    const MapSample end = track(map, 0.1, 0.0, 0.0);
+    const LocalSurface q = map.query(end.point_world, end.origin_world);
+    EXPECT_FALSE(q.valid);
+    ASSERT_TRUE(q.line_valid);
+    EXPECT_EQ(q.line_normal_world.z(), 0.0);
+    // The drum's normal 5 mm back along the track, where the normal is taken.
+    const Eigen::Vector3d halfway = drum(0.1 - 0.005, 0.0, 0.0).origin_world;
+    std::cout << "scan line: " << angleDeg(q.line_normal_world, radialOf(end.point_world))
+              << " deg off the normal at the newest hit, "
+              << angleDeg(q.line_normal_world, radialOf(halfway)) << " at 5 mm back\n";
+    EXPECT_LT(angleDeg(q.line_normal_world, radialOf(halfway)), 1.5);
+    EXPECT_LT(angleDeg(q.line_normal_world, radialOf(end.point_world)), 2.5);
+    EXPECT_GT(q.line_normal_world.dot(end.origin_world - end.point_world), 0.0);
+  }
+  {
+    SurfaceMap map(SurfaceMapConfig{});
+    const MapSample end = track(map, 0.1, 1.0, 0.0);  // rising 45 deg along the drum
+    EXPECT_FALSE(map.query(end.point_world, end.origin_world).line_valid);
+  }
+  {
+    SurfaceMap map(SurfaceMapConfig{});
+    const MapSample end = track(map, 0.004, 0.0, 0.0);  // 4 mm: a robot that barely moved
+    const LocalSurface q = map.query(end.point_world, end.origin_world);
+    EXPECT_GE(q.support, 8);
+    EXPECT_FALSE(q.line_valid);
+  }
+  {
+    SurfaceMap map(SurfaceMapConfig{});
+    track(map, 0.1, 0.0, 0.0);
+    const MapSample end = track(map, 0.1, 0.0, 0.004);  // the same pass again, 4 mm out
+    EXPECT_FALSE(map.query(end.point_world, end.origin_world).line_valid);
+  }
+  {
+    // Rows stacked 2 mm apart are a patch.
+    SurfaceMap patch(SurfaceMapConfig{});
+    for (double s = 0.0; s <= 0.1; s += 0.002)
+      for (double dz = 0.0; dz <= 0.02 + 1e-12; dz += 0.002) {
+        MapSample m = drum(s, 0.0, 0.0);
+        m.point_world.z() += dz;
+        m.origin_world.z() += dz;
+        patch.insert(m);
+      }
+    const MapSample mid = drum(0.05, 0.0, 0.0);
+    const LocalSurface q = patch.query(mid.point_world + Eigen::Vector3d(0, 0, 0.01),
+                                       mid.origin_world + Eigen::Vector3d(0, 0, 0.01));
+    EXPECT_TRUE(q.valid);
+    EXPECT_FALSE(q.line_valid);
+  }
+}
+
 // A level scan line on the wall x = 0, seen from +x: one row exact, one with +-1.5 mm of scatter
 // across it, wide enough to pass as a patch (as SurfaceMapQuery.APlaneTheBeamCouldNotHaveSeen-
 // IsInvalid) but whose plane is the horizontal one through the line. The plane through either

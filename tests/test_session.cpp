@@ -602,15 +602,23 @@ TEST(MapMode, RecentPointsOnlyKeepTheDriftFromTiltingTheBandsNormal) {
   EXPECT_GT(all.standoff_rms_m, paper.standoff_rms_m);
 }
 
-// Issue 3 asks the map mode to halve paper_barrel's stand-off RMS. On one level pass the map has no
-// plane and the line fit steers; the goal aims at the cycle's mean hit along the normal, which
-// averages the arm's compliance at each hit: measured 0.28 against the paper's 0.36 mm (0.32, a
-// ratio of 0.89, when it aimed at the last hit alone). Halving is out of reach: with the true
-// surface point as the aim the stand-off is still 0.25 mm (README, "The map controller, measured").
-TEST(MapMode, TheFallBacksMeanAimLowersTheBarrelsStandoff) {
+// Issue 3 asks the map mode to halve paper_barrel's normal noise and stand-off RMS. On one level
+// pass the map has no plane, but it has the scan line's normal across the track from its
+// neighbours within 2 cm (LocalSurface::line_normal_world), which replaces the line fit of the
+// last M samples and runs through the paper's filters: measured, seed 1, the normal's
+// high-frequency scatter 1.28 against the paper's 4.03 deg (seeds 2-4: 0.32-0.37 of it), the beam
+// 0.97 against 1.24 deg off the normal. The goal aims at the cycle's mean hit along the normal,
+// which averages the arm's compliance at each hit: 0.28 against the paper's 0.36 mm (0.32 when it
+// aimed at the last hit alone). Halving the stand-off is out of reach: with the true surface
+// point as the aim it is still 0.25 mm (README, "The map controller, measured").
+TEST(MapMode, TheScanLinesNormalHalvesTheBarrelsNormalNoise) {
   const auto& map = metricsFor({"mode=map"});
   const auto& paper = metricsFor({});
-  EXPECT_EQ(map.map_cycles_used, 0);
+  EXPECT_EQ(map.map_cycles_used, map.map_line_cycles);  // no plane on one level pass
+  EXPECT_GE(map.map_line_cycles, map.cycles * 8 / 10);
+  EXPECT_LE(map.map_normal_highfreq_std_deg, paper.theta_s_highfreq_std_deg / 2.0);
+  EXPECT_LT(map.map_normal_rms_deg, paper.normal_theta_s_rms_deg / 2.0);
+  EXPECT_LT(map.orientation_rms_deg, paper.orientation_rms_deg);
   EXPECT_LT(map.standoff_rms_m, 0.85 * paper.standoff_rms_m);
 }
 

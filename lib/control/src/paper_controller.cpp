@@ -1,5 +1,6 @@
 #include "surfmap/control/paper_controller.hpp"
 
+#include <cmath>
 #include <sstream>
 #include <stdexcept>
 
@@ -47,10 +48,13 @@ void PaperController::addSample(const SurfaceSample& s) {
   latest_ = s;
 }
 
-PaperControllerOutput PaperController::update(const Pose2& odom) {
+PaperControllerOutput PaperController::update(const Pose2& odom, std::optional<double> psi) {
   PaperControllerOutput& o = state_;
   o.normal_updated = false;
-  if (latest_ && static_cast<int>(window_.size()) == config_.M) {
+  if (psi && std::isfinite(*psi)) {
+    o.theta_s = paper::normalInPlatform(*psi, odom.theta);  // eq. (8), psi from elsewhere
+    o.normal_updated = true;
+  } else if (latest_ && static_cast<int>(window_.size()) == config_.M) {
     if (const auto fit = fitSurfaceLine(window_, config_.min_spread_m, latest_->beam_world)) {
       o.theta_s = paper::normalInPlatform(fit->psi, odom.theta);  // eq. (8)
       o.normal_updated = true;

@@ -129,17 +129,14 @@ void SurfaceMap::integrate() {
 
 namespace {
 
-// The plane fitted to `neighbours` (pcl::computePointNormal's fit, spelled out because the
-// centroid and the eigenvalues are wanted too), its normal turned toward `view`; the principal
+// The plane of the neighbours' covariance and centroid (pcl::computePointNormal's fit, spelled
+// out because the centroid and the eigenvalues are wanted too), its normal turned toward `view`;
+// the principal
 // standard deviations across the main direction (width) and off the plane (thickness), and whether
 // the plane faces `view` within max_view_angle_deg. False when no plane can be fitted.
-bool fitPlane(const pcl::PointCloud<pcl::PointXYZ>& cloud, const pcl::Indices& neighbours,
+bool fitPlane(const Eigen::Matrix3f& covariance, const Eigen::Vector4f& centroid,
               const Eigen::Vector3d& view, double max_view_angle_deg, LocalSurface& out,
               double& width_m, double& thickness_m, bool& facing) {
-  EIGEN_ALIGN16 Eigen::Matrix3f covariance;
-  Eigen::Vector4f centroid;
-  if (pcl::computeMeanAndCovarianceMatrix(cloud, neighbours, covariance, centroid) < 3)
-    return false;
   Eigen::Vector4f plane;
   float curvature = 0.0f;
   pcl::solvePlaneParameters(covariance, centroid, plane, curvature);
@@ -163,20 +160,67 @@ bool fitPlane(const pcl::PointCloud<pcl::PointXYZ>& cloud, const pcl::Indices& n
   return out.normal_world.allFinite();
 }
 
+// LocalSurface's line_normal_world and line_valid from the neighbours of p (see there). The
+// track's direction in plan is the neighbours' main axis; across it, their offset is fitted as a
+// parabola of the distance along it, and the normal is taken halfway between p and the
+// neighbours' centroid. p is the track's newest end, so the centroid lies about half the
+// neighbourhood behind it, where a drum's normal has turned by a degree or two; the parabola's
+// slope at p itself is four times as noisy as the line's. paper_barrel, seed 1, the beam off the
+// normal / the normal's high-frequency scatter: at the centroid 1.8 / 0.58 deg, at p 0.49 / 2.4,
+// halfway 0.97 / 1.28 (the paper's fit of the last M points: 1.2 / 4.0). Eigen's solvers: the
+// plan's main axis is a 2-D principal axis, which no PCL call gives, and the parabola is a
+// 3-parameter least-squares fit.
+void fitScanLine(const pcl::PointCloud<pcl::PointXYZ>& cloud, const pcl::Indices& neighbours,
+                 const Eigen::Matrix3f& covariance, const Eigen::Vector4f& centroid,
+                 const Eigen::Vector3d& p, const Eigen::Vector3d& view, double radius_m,
+                 double max_thickness_m, LocalSurface& out) {
+  constexpr double kMaxRise = 0.2588;  // sin 15 deg
+  // A track from the query point that fills half the radius, uniformly: (r / 2) / sqrt(12).
+  constexpr double kMinSpread = 0.1443;
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3f> space(covariance);
+  if (space.info() != Eigen::Success || std::abs(space.eigenvectors()(2, 2)) > kMaxRise) return;
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2f> plan(covariance.topLeftCorner<2, 2>());
+  if (plan.info() != Eigen::Success) return;
+  const double along = std::sqrt(std::max(0.0f, plan.eigenvalues()(1)));
+  const double across = std::sqrt(std::max(0.0f, plan.eigenvalues()(0)));
+  if (along < kMinSpread * radius_m || across > max_thickness_m) return;
+  const Eigen::Vector2d u = plan.eigenvectors().col(1).cast<double>();
+  const Eigen::Vector2d v(-u.y(), u.x());
+  // Across = a + b along + c along^2, along and across measured from p, scaled by the radius.
+  Eigen::Matrix3d normal_eq = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
+  for (const pcl::index_t k : neighbours) {
+    const Eigen::Vector2d d =
+        (cloud[static_cast<std::size_t>(k)].getVector3fMap().cast<double>() - p).head<2>() /
+        radius_m;
+    const double a = d.dot(u);
+    const Eigen::Vector3d row(1.0, a, a * a);
+    normal_eq += row * row.transpose();
+    rhs += row * d.dot(v);
+  }
+  const Eigen::LDLT<Eigen::Matrix3d> ldlt(normal_eq);
+  if (ldlt.info() != Eigen::Success) return;
+  const Eigen::Vector3d abc = ldlt.solve(rhs);
+  const double at = 0.5 * normal_eq(0, 1) / normal_eq(0, 0);  // halfway to the centroid
+  const double slope = abc(1) + 2.0 * abc(2) * at;
+  if (!std::isfinite(slope)) return;
+  const Eigen::Vector2d n2 = (v - slope * u).normalized();
+  Eigen::Vector3d n(n2.x(), n2.y(), 0.0);
+  const Eigen::Vector3d to_view = view - centroid.head<3>().cast<double>();
+  if (n.dot(to_view) < 0.0) n = -n;
+  if (!n.allFinite()) return;
+  out.line_normal_world = n;
+  out.line_valid = true;
+}
+
 pcl::PointXYZ toPcl(const Eigen::Vector3d& p) {
   return pcl::PointXYZ(static_cast<float>(p.x()), static_cast<float>(p.y()),
                        static_cast<float>(p.z()));
 }
 
-}  // namespace
-
-LocalSurface SurfaceMap::query(const Eigen::Vector3d& p_world,
-                               const Eigen::Vector3d& view_origin_world,
-                               double newer_than_s) const {
-  const Impl& m = *impl_;
-  LocalSurface out;
-  if (m.cloud->empty() || !p_world.allFinite() || !view_origin_world.allFinite()) return out;
-  pcl::Indices neighbours;
+// The neighbours within radius_m of p_world measured at or after newer_than_s (query()'s).
+void recentNeighbours(const SurfaceMap::Impl& m, const Eigen::Vector3d& p_world, double radius_m,
+                      double newer_than_s, pcl::Indices& neighbours) {
   std::vector<float> sqr_distances;
   // At most kMaxQueryNeighbours: a robot scanning one spot for long makes every point there a
   // neighbour, and the 10 Hz query grew with the points (parked 4000 s: 40 s of simulation, the
@@ -184,7 +228,7 @@ LocalSurface SurfaceMap::query(const Eigen::Vector3d& p_world,
   // (barrel_band), far below the cap, and unchanged by it.
   constexpr unsigned kMaxQueryNeighbours = 20000;
   const std::size_t found = static_cast<std::size_t>(m.index.radiusSearch(
-      toPcl(p_world), m.config.normal_radius_m, neighbours, sqr_distances, kMaxQueryNeighbours));
+      toPcl(p_world), radius_m, neighbours, sqr_distances, kMaxQueryNeighbours));
   // A NaN bound, like the default -inf, keeps every neighbour.
   if (newer_than_s > -std::numeric_limits<double>::infinity()) {
     if (found >= kMaxQueryNeighbours && m.times_ordered) {
@@ -194,7 +238,7 @@ LocalSurface SurfaceMap::query(const Eigen::Vector3d& p_world,
       // hundred points; the octree's 20000 could all have been old ones).
       neighbours.clear();
       const Eigen::Vector3f q = p_world.cast<float>();
-      const auto r2 = static_cast<float>(m.config.normal_radius_m * m.config.normal_radius_m);
+      const auto r2 = static_cast<float>(radius_m * radius_m);
       // At most kMaxScanned points are looked at (2000 s of 100 Hz samples): a long
       // map.max_age_s may make the recent points most of a large map.
       constexpr std::size_t kMaxScanned = 200000;
@@ -212,14 +256,40 @@ LocalSurface SurfaceMap::query(const Eigen::Vector3d& p_world,
                        neighbours.end());
     }
   }
+}
+
+}  // namespace
+
+LocalSurface SurfaceMap::query(const Eigen::Vector3d& p_world,
+                               const Eigen::Vector3d& view_origin_world,
+                               double newer_than_s) const {
+  const Impl& m = *impl_;
+  LocalSurface out;
+  if (m.cloud->empty() || !p_world.allFinite() || !view_origin_world.allFinite()) return out;
+  pcl::Indices neighbours;
+  recentNeighbours(m, p_world, m.config.normal_radius_m, newer_than_s, neighbours);
   out.support = static_cast<int>(neighbours.size());
-  if (out.support < m.config.min_support) return out;
   double width_m = 0.0, thickness_m = 0.0;
   bool facing = false;
-  if (!fitPlane(*m.cloud, neighbours, view_origin_world, m.config.max_view_angle_deg, out, width_m,
-                thickness_m, facing))
-    return out;
-  out.valid = width_m >= m.config.min_width_m && thickness_m <= m.config.max_thickness_m && facing;
+  EIGEN_ALIGN16 Eigen::Matrix3f covariance;
+  Eigen::Vector4f centroid;
+  if (out.support >= m.config.min_support &&
+      pcl::computeMeanAndCovarianceMatrix(*m.cloud, neighbours, covariance, centroid) >= 3 &&
+      fitPlane(covariance, centroid, view_origin_world, m.config.max_view_angle_deg, out, width_m,
+               thickness_m, facing))
+    out.valid =
+        width_m >= m.config.min_width_m && thickness_m <= m.config.max_thickness_m && facing;
+  if (out.valid) return out;
+  // No plane: perhaps a scan line. Its neighbourhood is twice the plane's radius, since a line
+  // holds fewer points than a patch within one, and the query point is the track's newest end,
+  // so it has neighbours on one side only (paper_barrel's one pass: 22 within 1 cm, whose line
+  // scattered 1.9 deg over cycles; 45 within 2 cm, 0.75 deg).
+  const double line_radius = 2.0 * m.config.normal_radius_m;
+  recentNeighbours(m, p_world, line_radius, newer_than_s, neighbours);
+  if (static_cast<int>(neighbours.size()) >= m.config.min_support &&
+      pcl::computeMeanAndCovarianceMatrix(*m.cloud, neighbours, covariance, centroid) >= 3)
+    fitScanLine(*m.cloud, neighbours, covariance, centroid, p_world, view_origin_world, line_radius,
+                m.config.max_thickness_m, out);
   return out;
 }
 
@@ -266,7 +336,10 @@ bool SurfaceMap::spansASurface(int probes) const {
     double width_m = 0.0, thickness_m = 0.0;
     bool facing = false;
     const Eigen::Vector3d origin = m.origins[i].cast<double>();
-    if (fitPlane(*m.cloud, neighbours, origin, m.config.max_view_angle_deg, fit, width_m,
+    EIGEN_ALIGN16 Eigen::Matrix3f covariance;
+    Eigen::Vector4f centroid;
+    if (pcl::computeMeanAndCovarianceMatrix(*m.cloud, neighbours, covariance, centroid) >= 3 &&
+        fitPlane(covariance, centroid, origin, m.config.max_view_angle_deg, fit, width_m,
                  thickness_m, facing) &&
         width_m >= m.config.min_width_m && facing)
       return true;

@@ -65,7 +65,7 @@ void SeriesCollector::addCycle(const control::PaperControllerOutput& out, double
 }
 
 void SeriesCollector::addMapNormal(const Eigen::Vector3d& n, const Eigen::Vector3d& truth,
-                                   double phi, double phi_true, bool used) {
+                                   double phi, double phi_true, bool used, bool scan_line) {
   // Each in its own platform frame: the map lives in the odometry's world, the truth in the true
   // one, and the heading drift between them is not the map's error (the arm never sees it).
   const Eigen::Vector3d n_p = Eigen::AngleAxisd(-phi, Eigen::Vector3d::UnitZ()) * n;
@@ -74,6 +74,7 @@ void SeriesCollector::addMapNormal(const Eigen::Vector3d& n, const Eigen::Vector
   // The beam direction the normal asks for, as a yaw in the platform frame (like theta_s).
   map_yaw_.push_back(wrapAngle(std::atan2(-n.y(), -n.x()) - phi));
   map_used_ += used;
+  map_line_ += scan_line;
 }
 
 double SeriesCollector::meanHitHeight() const {
@@ -152,6 +153,7 @@ Metrics SeriesCollector::finish(const io::ScenarioConfig& cfg, double sim_s, dou
   m.map_normal_highfreq_std_deg = highFrequencyStd(scaled(map_yaw_, deg), cycles_per_s);
   m.map_answers = static_cast<int>(map_err_.size());
   m.map_cycles_used = map_used_;
+  m.map_line_cycles = map_line_;
   m.samples = static_cast<int>(standoff_.size());
   m.dropouts = dropouts_;
   m.normals_fitted = normals_;

@@ -190,6 +190,7 @@ std::string metricsJson(const io::ScenarioConfig& cfg, const Metrics& m,
                                       : nlohmann::ordered_json(nullptr)},
       {"cycles_answered", m.map_answers},
       {"cycles_driving_the_arm", m.map_cycles_used},
+      {"cycles_scan_line", m.map_line_cycles},
       {"cycles_searching", m.map_search_cycles}};
   if (cfg.registration.enabled)
     j["map"]["registration"] = {{"updates", m.registration_updates},
@@ -251,11 +252,16 @@ std::string summary(const io::ScenarioConfig& cfg, const Metrics& m,
       m.map_search_cycles > 0
           ? fmt::format("; searched for a lost surface in {} cycles", m.map_search_cycles)
           : std::string();
+  const std::string through_line =
+      m.map_line_cycles > 0
+          ? fmt::format(" ({} of them by its level normal across the scan line)", m.map_line_cycles)
+          : std::string();
   if (m.map_answers > 0)
     s += fmt::format(
         "  map: {} points ({} refused), normal {:.2f} deg RMS off the truth; drove the arm "
-        "in {} of {} cycles{}\n",
-        m.map_points, m.map_refused, m.map_normal_rms_deg, m.map_cycles_used, m.cycles, searched);
+        "in {} of {} cycles{}{}\n",
+        m.map_points, m.map_refused, m.map_normal_rms_deg, m.map_cycles_used, m.cycles,
+        through_line, searched);
   else if (m.map_points == 0)
     s += fmt::format("  map: no points ({} refused: beyond map.max_range_m, or not finite){}\n",
                      m.map_refused, searched);

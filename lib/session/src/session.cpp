@@ -60,6 +60,10 @@ constexpr double kSourceHold = 0.0;     // no new normal: the paper's filters ho
 constexpr double kSourceLineFit = 1.0;  // the paper's line fit of the last M points
 constexpr double kSourceMap = 2.0;      // the live map's normal
 constexpr double kSourceSearch = 3.0;   // no return for map.search_after_s: searching
+// The map mode's fall-back on a level scan line: the map's normal across the line (its
+// neighbourhood in space) in place of the line fit of the last M points, through the paper's
+// filters.
+constexpr double kSourceMapLine = 4.0;
 
 // Error sources switched off are zeroed here, once, so every module sees plain magnitudes.
 io::ScenarioConfig effective(const io::ScenarioConfig& in) {
@@ -484,7 +488,6 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
           }
         }
       }
-      out = controller.update(odometry.pose());
       const double z_target = home_z_world + plan.zOffset(t);
       z_target_now = z_target;
       z_asked_lo = std::min(z_asked_lo, z_target);
@@ -510,14 +513,26 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
           local.centroid_world = *step * local.centroid_world;
           local.plane << local.normal_world, -local.normal_world.dot(local.centroid_world);
         }
+        local.line_normal_world = step->linear() * local.line_normal_world;
       }
-      source = out.normal_updated ? kSourceLineFit : kSourceHold;
-      // The arm seen from the map frame (the odometry frame when registration is off).
-      const Eigen::Isometry3d T_arm_W =
-          (T_map_odom * toIsometry(odometry.pose()) * T_platform_arm).inverse();
       yaw_map_odom = std::atan2(T_map_odom.linear()(1, 0), T_map_odom.linear()(0, 0));
       const bool lost = map_mode && point_W && t > last_return_t &&
                         t - last_return_t >= cfg.map_control.search_after_s - 1e-9;
+      // Where the map has no plane but a level scan line (one pass at one height), its normal
+      // across the line replaces the paper's fit of the last M samples: it is fitted to the
+      // neighbours within twice map.normal_radius_m in space, which on paper_barrel hold 40-140
+      // hits against the fit's 10, and the hits' scatter from the arm's compliance averages out
+      // (the normal's high-frequency scatter 4.0 -> 1.3 deg). The paper's filters and goal then
+      // run on it.
+      const bool scan_line = map_mode && !lost && !local.valid && local.line_valid;
+      std::optional<double> psi;
+      if (scan_line)
+        psi = std::atan2(-local.line_normal_world.y(), -local.line_normal_world.x()) - yaw_map_odom;
+      out = controller.update(odometry.pose(), psi);
+      source = !out.normal_updated ? kSourceHold : scan_line ? kSourceMapLine : kSourceLineFit;
+      // The arm seen from the map frame (the odometry frame when registration is off).
+      const Eigen::Isometry3d T_arm_W =
+          (T_map_odom * toIsometry(odometry.pose()) * T_platform_arm).inverse();
       if (!lost) search_hand_arm.reset();
       if (map_mode && !lost && cycle_returns > 0)
         map_ctl.observeStandoff(cycle_error_sum / cycle_returns);
@@ -625,6 +640,9 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
       if (local.valid && reading.true_hit)
         series.addMapNormal(local.normal_world, reading.true_hit->normal_world,
                             odo.theta + yaw_map_odom, truth.theta, source == kSourceMap);
+      else if (source == kSourceMapLine && reading.true_hit)
+        series.addMapNormal(local.line_normal_world, reading.true_hit->normal_world,
+                            odo.theta + yaw_map_odom, truth.theta, true, true);
     }
     if (control::Clock::due(n, div_ik))
       setpoint = ik.step(drive.encoderJoints(), T_goal, div_ik * dt);

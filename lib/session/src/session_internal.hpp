@@ -28,9 +28,10 @@ class SeriesCollector {
  public:
   void addSample(double standoff_m, double incidence_rad, double world_error_m, double hit_z_m);
   void addDropout() { ++dropouts_; }
-  // The map's normal and the true one (both towards the sensor) at a 10 Hz cycle.
+  // The map's normal and the true one (both towards the sensor) at a 10 Hz cycle; scan_line:
+  // the map's level normal across a scan line (LocalSurface::line_normal_world), not a plane's.
   void addMapNormal(const Eigen::Vector3d& map_normal, const Eigen::Vector3d& true_normal,
-                    double phi_odometry, double phi_true, bool used);
+                    double phi_odometry, double phi_true, bool used, bool scan_line = false);
   // theta_b_goal: the yaw the arm was sent (theta_c + pi/2 in the paper's mode).
   void addCycle(const control::PaperControllerOutput& out, double true_theta_s, double theta_b_goal,
                 double theta_b_measured, const Pose2& truth, const Pose2& odometry);
@@ -43,7 +44,7 @@ class SeriesCollector {
   std::vector<double> theta_s_err_, theta_c_err_, theta_s_, theta_c_, yaw_target_, yaw_meas_;
   std::vector<double> drift_, drift_heading_;
   std::vector<double> map_err_, map_yaw_;
-  int dropouts_ = 0, normals_ = 0, map_used_ = 0;
+  int dropouts_ = 0, normals_ = 0, map_used_ = 0, map_line_ = 0;
 };
 
 // Largest distance from the arm base the hand reaches (sampled over the joint space).

@@ -46,8 +46,12 @@ class PaperController {
   void reset(double theta_start);
   // A new surface point (100 Hz).
   void addSample(const SurfaceSample& sample);
-  // One 10 Hz cycle with the latest odometry pose (x_p, y_p, phi_p).
-  PaperControllerOutput update(const Pose2& odometry_world);
+  // One 10 Hz cycle with the latest odometry pose (x_p, y_p, phi_p). A psi_world given (the
+  // world-frame normal angle, along the beam as eq. (8)'s psi) replaces this cycle's line fit of
+  // the last M points: the `map` mode's fall-back gives the map's scan-line normal here, and the
+  // filters (9)-(10) and the goal (11)-(12) are the paper's.
+  PaperControllerOutput update(const Pose2& odometry_world,
+                               std::optional<double> psi_world = std::nullopt);
 
   const PaperControllerConfig& config() const { return config_; }
   // The world points the next line fit will use, oldest first.

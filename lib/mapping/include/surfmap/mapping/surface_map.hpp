@@ -49,6 +49,18 @@ struct LocalSurface {
   Eigen::Vector4d plane{0.0, 0.0, 0.0, 0.0};      // n.x + d = 0 with n = normal_world
   int support = 0;                                // neighbours within normal_radius_m
   double curvature = 0.0;  // lambda_min / (lambda_0 + lambda_1 + lambda_2), 0 for a plane
+  // Where there is no plane (valid false), the normal across a level scan line: one pass at one
+  // height, whose plane is undetermined. Level, perpendicular in plan to the track through the
+  // neighbours within 2 x normal_radius_m, taken halfway between the query point and their
+  // centroid (fitScanLine), towards the view origin. This is the paper's assumption of a surface
+  // that does not vary in z, applied to the map's neighbourhood in space rather than to the last
+  // M samples in time. line_valid where those neighbours are at least min_support, their main
+  // direction rises less than 15 deg, and in plan they spread along it with a standard deviation
+  // of at least 0.144 of that radius (a track filling half of it: a robot at rest or turning
+  // back leaves a short smear whose direction is its noise) and across it by at most
+  // max_thickness_m (one track, not two that odometry drifted apart). Not computed where valid.
+  bool line_valid = false;
+  Eigen::Vector3d line_normal_world{0.0, 0.0, 0.0};
 };
 
 struct MapStats {
@@ -113,7 +125,8 @@ class SurfaceMap {
   // loaded map's points (load()) are older than any bound. A platform's odometry drifts, so a
   // point measured long ago sits off the surface by the drift since then: the live controller
   // asks for recent points only (the scenario key map.max_age_s). At most 20000 neighbours are
-  // fitted; where a spot holds more, a bounded query takes the newest of them.
+  // fitted; where a spot holds more, a bounded query takes the newest of them. Where no plane is
+  // valid, the same points within twice the radius give the scan line's normal (line_valid).
   LocalSurface query(const Eigen::Vector3d& p_world, const Eigen::Vector3d& view_origin_world,
                      double newer_than_s = -std::numeric_limits<double>::infinity()) const;
   // Whether the points are a surface somewhere rather than only curves (one scan line, whose

@@ -40,10 +40,11 @@ struct Metrics {
   // Platform: true pose against odometry.
   double drift_final_m = 0, drift_max_m = 0, drift_heading_final_deg = 0;
   // The map: its normal against the true normal at the hit (10 Hz, where it answers), the
-  // high-frequency part of its yaw in the platform frame, how often it drove the arm, and how
+  // high-frequency part of its yaw in the platform frame, how often it drove the arm (of which
+  // map_line_cycles by its level normal across a scan line, through the paper's filters), and how
   // often the map mode searched for a surface it had lost (map.search_after_s).
   double map_normal_rms_deg = 0, map_normal_highfreq_std_deg = 0;
-  int map_answers = 0, map_cycles_used = 0, map_points = 0, map_refused = 0;
+  int map_answers = 0, map_cycles_used = 0, map_line_cycles = 0, map_points = 0, map_refused = 0;
   int map_search_cycles = 0;
   // Scan-to-map registration (map.register): the corrections applied, how far the map frame
   // sits from odometry at the end (the shift at the robot's final position, and the turn), and
