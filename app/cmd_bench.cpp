@@ -73,22 +73,8 @@ void benchCommand(const BenchOptions& o) {
   // a --save-reference naming one of them.
   std::vector<std::string> inputs = {suite.path, o.reference};
   for (const session::BenchCase& c : suite.cases) {
-    inputs.push_back(c.scenario);
-    inputs.push_back(c.mesh);
-    inputs.push_back(c.base);
-    // And what the case's scenario names in turn, with its `set` applied as the run applies it:
-    // its mesh, robot and starting map. A scenario that does not load is the suite's error, said
-    // by the run that reads it.
-    const std::string& named = c.scenario.empty() ? c.base : c.scenario;
-    if (named.empty()) continue;
-    try {
-      io::ScenarioConfig sc = io::loadScenario(named);
-      io::applyOverrides(sc, c.set, c.dir, "set");
-      for (const std::string* p : {&sc.object.mesh, &sc.robot.urdf, &sc.map_initial_points,
-                                   &sc.map_initial_octree, &sc.map_initial_swept})
-        if (!p->empty()) inputs.push_back(io::resolvePath(sc, *p));
-    } catch (const std::exception&) {
-    }
+    const std::vector<std::string> read = session::caseInputs(c);
+    inputs.insert(inputs.end(), read.begin(), read.end());
   }
   io::RunFolder folder(
       o.out.empty() ? io::uniqueFolder("runs/bench-" + io::folderName(suite.name, "suite")) : o.out,

@@ -301,6 +301,32 @@ BenchSuite loadSuite(const std::string& path) {
   return parseSuite(text.str(), path);
 }
 
+namespace {
+
+// The case's scenario as named (its own, or the mesh's base) with its `set` applied.
+io::ScenarioConfig namedWithSet(const BenchCase& c) {
+  io::ScenarioConfig cfg = io::loadScenario(c.mesh.empty() ? c.scenario : c.base);
+  io::applyOverrides(cfg, c.set, c.dir, "set");
+  return cfg;
+}
+
+}  // namespace
+
+std::vector<std::string> caseInputs(const BenchCase& c) {
+  std::vector<std::string> inputs;
+  for (const std::string* p : {&c.scenario, &c.mesh, &c.base})
+    if (!p->empty()) inputs.push_back(*p);
+  if ((c.mesh.empty() ? c.scenario : c.base).empty()) return inputs;
+  try {
+    const io::ScenarioConfig sc = namedWithSet(c);
+    for (const std::string* p : {&sc.object.mesh, &sc.robot.urdf, &sc.map_initial_points,
+                                 &sc.map_initial_octree, &sc.map_initial_swept})
+      if (!p->empty()) inputs.push_back(io::resolvePath(sc, *p));
+  } catch (const std::exception&) {
+  }
+  return inputs;
+}
+
 io::ScenarioConfig caseConfig(const BenchCase& c, const std::string& mode,
                               std::optional<std::uint64_t> seed) {
   try {
@@ -309,8 +335,7 @@ io::ScenarioConfig caseConfig(const BenchCase& c, const std::string& mode,
       cfg = io::loadScenario(c.scenario);
     } else {
       // As `surfmap run --mesh`: the overrides place the object before the plan, and win after.
-      cfg = io::loadScenario(c.base);
-      io::applyOverrides(cfg, c.set, c.dir, "set");
+      cfg = namedWithSet(c);
       io::validate(cfg);  // a bad value named, not planned with
       cfg = planForMesh(c.mesh, cfg);
     }

@@ -65,6 +65,12 @@ BenchSuite parseSuite(const std::string& yaml, const std::string& path);
 // Throws std::runtime_error prefixed with the case's name.
 io::ScenarioConfig caseConfig(const BenchCase& c, const std::string& mode,
                               std::optional<std::uint64_t> seed);
+// The files a case reads, which its outputs must not replace: its scenario, mesh and base, and
+// what the scenario names in turn with the case's `set` applied as caseConfig applies it (the
+// mesh, the robot, a starting map). Not planned: a scenario that does not load gives only the
+// case's own paths, its error left to the run that reads it. Paths as the suite and the scenario
+// resolve them; empty ones left out.
+std::vector<std::string> caseInputs(const BenchCase& c);
 
 // Every metric key a run reports (and a target may name), in table order; lengths in mm, angles
 // in degrees. Reconstruction metrics are those of the swept region.
