@@ -172,15 +172,17 @@ TEST(PaperController, ANormalGivenReplacesTheLineFitForThatCycle) {
   PaperController ctl({});
   ctl.reset(0.2);
   for (int i = 0; i < 10; ++i) ctl.addSample({0.01 * i, {2.0, 0.0002 * i}, {1.0, 0.0}, 0.1});
-  const PaperControllerOutput o = ctl.update({0.0, 0.0, 0.5}, 0.8);  // psi 0.8, heading 0.5
+  const PaperControllerOutput o = ctl.update({0.0, 0.0, 0.5}, 0.75);  // psi 0.75, heading 0.5
   EXPECT_TRUE(o.normal_updated);
-  EXPECT_NEAR(o.theta_s, 0.3, 1e-12);                    // eq. (8): psi - phi_p
-  EXPECT_NEAR(o.theta_g, 0.9 * 0.2 + 0.1 * 0.3, 1e-12);  // eq. (9)
-  EXPECT_NEAR(o.theta_c, 0.2, 1e-12);                    // eq. (10) on theta_g(t) = 0.2
-  // None the next cycle: the points still do not spread, so theta_s holds.
+  EXPECT_NEAR(o.theta_s, 0.25, 1e-12);                    // eq. (8): psi - phi_p
+  EXPECT_NEAR(o.theta_g, 0.9 * 0.2 + 0.1 * 0.25, 1e-12);  // eq. (9)
+  EXPECT_NEAR(o.theta_c, 0.2, 1e-12);                     // eq. (10) on theta_g(t) = 0.2
+  // None the next cycle: the points still do not spread, so theta_s holds, and theta_c turns
+  // towards the theta_g that the given normal moved (by delta at most).
   const PaperControllerOutput o2 = ctl.update({0.0, 0.0, 0.5});
   EXPECT_FALSE(o2.normal_updated);
-  EXPECT_NEAR(o2.theta_s, 0.3, 1e-12);
+  EXPECT_NEAR(o2.theta_s, 0.25, 1e-12);
+  EXPECT_NEAR(o2.theta_c, 0.205, 1e-12);  // theta_g(t) = 0.205, within delta of 0.2
   // A non-finite one is no normal.
   EXPECT_FALSE(ctl.update({0.0, 0.0, 0.5}, std::nan("")).normal_updated);
 }

@@ -987,37 +987,57 @@ TEST(SurfaceMapQuery, TooFewNeighboursOrALineIsInvalid) {
 // from the neighbours within twice the radius, taken halfway between the query point (the track's
 // newest end) and their centroid. With the hits' 0.3 mm scatter across the track, within 1.5 deg
 // of the drum's normal at the halfway point, 5 mm back (measured 0.9 deg; 1.9 from the normal at
-// the newest hit, which has turned by 1 deg more). A rising track, a smear shorter than half the
-// radius, two tracks 4 mm apart and a patch (which has its plane) give none.
+// the newest hit, which has turned by 1 deg more); without the scatter, within 0.1 deg of it and
+// more than 0.7 deg from the hit's and the centroid's. A rising track, a smear shorter than half
+// the radius, two tracks 4 mm apart and a patch (which has its plane) give none.
 TEST(SurfaceMapQuery, AScanLinesNormalIsLevelAndAcrossTheTrack) {
   std::mt19937 rng(7);
   std::normal_distribution<double> across(0.0, 3e-4);
+  bool scatter = true;
   const double z = 0.45, step = 4.5e-4;  // the drum's hits at 100 Hz
   auto drum = [&](double arc_m, double rise, double offset_m) {
     const double a = arc_m / kRadius_m;
     const Eigen::Vector3d radial(std::cos(a), std::sin(a), 0.0);
-    const Eigen::Vector3d hit =
-        (kRadius_m + offset_m + across(rng)) * radial + Eigen::Vector3d(0.0, 0.0, z + rise * arc_m);
+    const Eigen::Vector3d hit = (kRadius_m + offset_m + (scatter ? across(rng) : 0.0)) * radial +
+                                Eigen::Vector3d(0.0, 0.0, z + rise * arc_m);
     return MapSample{hit, hit + 0.164 * radial, 0.0, 0};
   };
   auto track = [&](SurfaceMap& map, double length_m, double rise, double offset_m) {
     for (double s = 0.0; s <= length_m + 1e-12; s += step) map.insert(drum(s, rise, offset_m));
-    return drum(length_m, rise, offset_m);  // where the newest hit lies (without its scatter)
+    return drum(length_m, rise, offset_m);  // a sample at the newest hit's place
+  };
+  // The drum's normal at the newest hit and 5 and 10 mm back along the track (the neighbours
+  // within 2 cm lie behind the hit, their centroid 1 cm back).
+  const double length = 0.1;
+  const auto radialBack = [&](double back_m) {
+    const double a = (length - back_m) / kRadius_m;
+    return Eigen::Vector3d(std::cos(a), std::sin(a), 0.0);
   };
   {
+    // Without scatter the normal is the drum's halfway between the hit and the centroid: a line
+    // through the neighbours would give the centroid's, the parabola's slope at the hit the hit's.
+    scatter = false;
     SurfaceMap map(SurfaceMapConfig{});
-    const MapSample end = track(map, 0.1, 0.0, 0.0);
+    const MapSample end = track(map, length, 0.0, 0.0);
+    scatter = true;
     const LocalSurface q = map.query(end.point_world, end.origin_world);
     EXPECT_FALSE(q.valid);
     ASSERT_TRUE(q.line_valid);
-    EXPECT_EQ(q.line_normal_world.z(), 0.0);
-    // The drum's normal 5 mm back along the track, where the normal is taken.
-    const Eigen::Vector3d halfway = drum(0.1 - 0.005, 0.0, 0.0).origin_world;
-    std::cout << "scan line: " << angleDeg(q.line_normal_world, radialOf(end.point_world))
+    EXPECT_LT(angleDeg(q.line_normal_world, radialBack(0.005)), 0.1);
+    EXPECT_GT(angleDeg(q.line_normal_world, radialBack(0.0)), 0.7);
+    EXPECT_GT(angleDeg(q.line_normal_world, radialBack(0.01)), 0.7);
+  }
+  {
+    SurfaceMap map(SurfaceMapConfig{});
+    const MapSample end = track(map, length, 0.0, 0.0);
+    const LocalSurface q = map.query(end.point_world, end.origin_world);
+    EXPECT_FALSE(q.valid);
+    ASSERT_TRUE(q.line_valid);
+    std::cout << "scan line: " << angleDeg(q.line_normal_world, radialBack(0.0))
               << " deg off the normal at the newest hit, "
-              << angleDeg(q.line_normal_world, radialOf(halfway)) << " at 5 mm back\n";
-    EXPECT_LT(angleDeg(q.line_normal_world, radialOf(halfway)), 1.5);
-    EXPECT_LT(angleDeg(q.line_normal_world, radialOf(end.point_world)), 2.5);
+              << angleDeg(q.line_normal_world, radialBack(0.005)) << " at 5 mm back\n";
+    EXPECT_LT(angleDeg(q.line_normal_world, radialBack(0.005)), 1.5);
+    EXPECT_LT(angleDeg(q.line_normal_world, radialBack(0.0)), 2.5);
     EXPECT_GT(q.line_normal_world.dot(end.origin_world - end.point_world), 0.0);
   }
   {

@@ -207,7 +207,7 @@ void fitScanLine(const pcl::PointCloud<pcl::PointXYZ>& cloud, const pcl::Indices
   const Eigen::Vector2d n2 = (v - slope * u).normalized();
   Eigen::Vector3d n(n2.x(), n2.y(), 0.0);
   const Eigen::Vector3d to_view = view - centroid.head<3>().cast<double>();
-  if (n.dot(to_view) < 0.0) n = -n;
+  if (n.dot(to_view) < 0.0) n.head<2>() = -n.head<2>();  // z stays +0, not -0 in the log
   if (!n.allFinite()) return;
   out.line_normal_world = n;
   out.line_valid = true;

@@ -520,9 +520,9 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
                         t - last_return_t >= cfg.map_control.search_after_s - 1e-9;
       // Where the map has no plane but a level scan line (one pass at one height), its normal
       // across the line replaces the paper's fit of the last M samples: it is fitted to the
-      // neighbours within twice map.normal_radius_m in space, which on paper_barrel hold 40-140
-      // hits against the fit's 10, and the hits' scatter from the arm's compliance averages out
-      // (the normal's high-frequency scatter 4.0 -> 1.3 deg). The paper's filters and goal then
+      // neighbours within twice map.normal_radius_m in space, which on paper_barrel hold 45 hits
+      // as it drives against the fit's 10, and the hits' scatter from the arm's compliance averages
+      // out (the normal's high-frequency scatter 4.0 -> 1.3 deg). The paper's filters and goal then
       // run on it.
       const bool scan_line = map_mode && !lost && !local.valid && local.line_valid;
       std::optional<double> psi;
@@ -588,6 +588,12 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
       const bool sensed = fresh && control::Clock::due(n, div_sensor);
       const Eigen::Vector3d beam_dir =
           sensed ? Eigen::Vector3d((*point_W - *origin_W).normalized()) : Eigen::Vector3d::Zero();
+      // The map's plane normal, or on a scan line's cycle the normal across the line that fed
+      // the filters; nan where the map gave neither.
+      const Eigen::Vector3d map_normal = local.valid ? local.normal_world
+                                         : source == kSourceMapLine
+                                             ? local.line_normal_world
+                                             : Eigen::Vector3d::Constant(kNaN);
       result.log.addRow({t,
                          ref.pose_world.x,
                          ref.pose_world.y,
@@ -621,9 +627,9 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
                          reading.true_hit ? reading.true_hit->point_world.z() : kNaN,
                          cfg.robot.arm_base_height_m + T_goal.translation().z(),
                          robot::ArmKinematics::planar(T_goal).theta,
-                         local.valid ? local.normal_world.x() : kNaN,
-                         local.valid ? local.normal_world.y() : kNaN,
-                         local.valid ? local.normal_world.z() : kNaN,
+                         map_normal.x(),
+                         map_normal.y(),
+                         map_normal.z(),
                          static_cast<double>(local.support),
                          source,
                          static_cast<double>(plan.pass(t)),
