@@ -161,9 +161,11 @@ void addBenchCommand(CLI::App& app) {
       "bench", "Run a benchmark suite (scenarios/meshes x modes x seeds) into one table");
   cmd->add_option("suite", o->suite, "Suite YAML (default: datasets/bench/suite.yaml)")
       ->check(nonEmpty());
-  cmd->add_option("--out", o->out, "Output folder (default: runs/bench-<suite>, made unique)")
-      ->check(nonEmpty());
-  cmd->add_flag("--force", o->force, "Replace an existing --out folder");
+  CLI::Option* out =
+      cmd->add_option("--out", o->out, "Output folder (default: runs/bench-<suite>, made unique)")
+          ->check(nonEmpty());
+  // Without --out the folder is a new one, and there is nothing to replace.
+  cmd->add_flag("--force", o->force, "Replace an existing --out folder")->needs(out);
   cmd->add_option("--reference", o->reference,
                   "Compare with a reference result (e.g. datasets/bench/short_reference.json); "
                   "exit 3 when a value is outside its tolerance")

@@ -146,9 +146,11 @@ void addReplayCommand(CLI::App& app) {
       ->expected(1)
       ->allow_extra_args(false)  // one value each: a scenario after it is not another --set
       ->take_all();
-  cmd->add_option("--out", o->out, "Output folder (default: replay/ beside the log, made unique)")
-      ->check(nonEmpty());
-  cmd->add_flag("--force", o->force, "Replace an existing --out folder");
+  CLI::Option* out = cmd->add_option("--out", o->out,
+                                     "Output folder (default: replay/ beside the log, made unique)")
+                         ->check(nonEmpty());
+  // Without --out the folder is a new one, and there is nothing to replace.
+  cmd->add_flag("--force", o->force, "Replace an existing --out folder")->needs(out);
   cmd->callback([o] { runReplay(*o); });
 }
 

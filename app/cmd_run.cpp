@@ -147,12 +147,8 @@ void checkSameObject(const fs::path& folder, const std::string& where,
 void runCommand(const RunOptions& o) {
   // Each key with its value in the scenario (the default, or the one given) and --set: what there
   // is to tune, and where it stands.
-  if (o.list_keys) {
-    io::ScenarioConfig cfg = io::loadScenario(o.scenario.empty() ? defaultScenario() : o.scenario);
-    io::applyOverrides(cfg, o.set);
-    std::cout << io::describeKeys(cfg);
-    return;
-  }
+  // --list-keys shows them as the run would take them: after --mesh's plan, --continue, --set and
+  // --seed (not validated: listing the keys is how a bad value is found).
   // The paper's robot and noise come from the scenario (default: paper_barrel); --mesh then plans
   // the path for the mesh, and --set has the last word.
   io::ScenarioConfig cfg = io::loadScenario(o.scenario.empty() ? defaultScenario() : o.scenario);
@@ -172,6 +168,11 @@ void runCommand(const RunOptions& o) {
     cfg = session::planForMesh(o.mesh, cfg, &plan_notes);
   }
   if (!o.resume.empty()) {
+    // --continue names the starting map: another map.initial_* would mix two runs' files.
+    for (const std::string& a : o.set)
+      if (a.rfind("map.initial_", 0) == 0)
+        throw std::runtime_error("--continue and --set '" + a +
+                                 "' both name the starting map: give it once, with --continue");
     if (!fs::is_directory(o.resume))
       throw std::runtime_error(
           "--continue " + o.resume +
@@ -184,6 +185,10 @@ void runCommand(const RunOptions& o) {
   }
   io::applyOverrides(cfg, o.set);
   if (o.seed) cfg.seed = *o.seed;
+  if (o.list_keys) {
+    std::cout << io::describeKeys(cfg);
+    return;
+  }
   io::validate(cfg);
   // Whether by --continue, a scenario's or --set's map.initial_points.
   if (!cfg.map_initial_points.empty()) {
@@ -218,8 +223,9 @@ void addRunCommand(CLI::App& app) {
       ->expected(1)
       ->allow_extra_args(false)  // one value each: a scenario after it is not another --set
       ->take_all();
-  cmd->add_option("--out", o->out, "Run folder (default: runs/<name>-seed<N>, made unique)")
-      ->check(nonEmpty());
+  CLI::Option* out =
+      cmd->add_option("--out", o->out, "Run folder (default: runs/<name>-seed<N>, made unique)")
+          ->check(nonEmpty());
   cmd->add_option(
          "--mesh", o->mesh,
          "Map any mesh (OBJ, STL, PLY, OFF, glTF): plans a circle about a closed object or an arc "
@@ -230,7 +236,8 @@ void addRunCommand(CLI::App& app) {
       ->check(nonEmpty());
   cmd->add_option("--seed", o->seed, "Random seed (overrides the scenario's)")
       ->check(wholeNumber(0, UINT64_MAX));
-  cmd->add_flag("--force", o->force, "Replace an existing --out folder");
+  // Without --out the folder is a new one, and there is nothing to replace.
+  cmd->add_flag("--force", o->force, "Replace an existing --out folder")->needs(out);
   cmd->add_flag("--list-keys", o->list_keys, "List every scenario key and exit");
   cmd->callback([o] {
     // A mesh named as the scenario would fail as YAML: say what the user meant instead.

@@ -711,6 +711,11 @@ TEST(Cli, ListKeysGivesEachKeyWithItsValue) {
   EXPECT_NE(box.output.find("\nobject.mesh = " SURFMAP_SOURCE_DIR "/meshes/box.ply\n"),
             std::string::npos);
   expectOneLineError("run --list-keys --set foo=1", "unknown key 'foo'");
+  // As the run takes them: with --seed, and after --continue (a folder not there is an error).
+  const Result seeded = surfmap("run --list-keys --seed 7");
+  ASSERT_EQ(seeded.code, 0) << seeded.output;
+  EXPECT_NE(seeded.output.find("\nseed = 7\n"), std::string::npos);
+  expectOneLineError("run --list-keys --continue /nonexistent-run", "no such run folder");
   // Every line given back as a --set gives the same listing, over another scenario's values.
   std::string back = "run datasets/scenarios/concave.yaml --list-keys";
   std::istringstream listed(box.output);
@@ -722,6 +727,17 @@ TEST(Cli, ListKeysGivesEachKeyWithItsValue) {
   const Result again = surfmap(back);
   ASSERT_EQ(again.code, 0) << again.output;
   EXPECT_EQ(again.output, box.output);
+}
+
+// Options that were taken without effect: --force without --out (a new folder replaces nothing),
+// --continue with a --set of another starting map (the two runs' files were mixed).
+TEST(Cli, OptionsWithoutEffectAreRefused) {
+  for (const std::string command : {"run", "replay runs/x/log.csv", "bench"})
+    expectOneLineError(command + " --force", "--force requires --out");
+  const std::string dir = surfmap_test::scratchDir("continue_mix").string();
+  expectOneLineError("run --continue " + dir + " --set map.initial_points=" + dir + "/points.pcd",
+                     "--continue and --set 'map.initial_points=" + dir +
+                         "/points.pcd' both name the starting map");
 }
 
 TEST(Cli, UnknownCommandListsTheCommandsAndVersionPrintsIt) {

@@ -94,6 +94,52 @@ TEST(Scenario, WrongTypeAndBadYaml) {
       std::string::npos);
 }
 
+// Found by probing the scenario's parsing: each was taken, or failed late, without a word.
+TEST(Scenario, ValuesThatWerePassedOrCutSilentlyAreRefusedByName) {
+  const fs::path d = scratch("silent");
+  const auto loadError = [&](const std::string& name, const std::string& text) {
+    const std::string f = writeFile(d / name, text);
+    return errorOf([&] { io::loadScenario(f); });
+  };
+  const auto setError = [](const std::string& assignment) {
+    io::ScenarioConfig c;
+    return errorOf([&] { io::applyOverrides(c, {assignment}); });
+  };
+  // An empty mapping: an unknown key's, a value's; an empty section sets nothing.
+  EXPECT_NE(loadError("bogus.yaml", "bogus: {}\n").find("unknown key 'bogus'"), std::string::npos);
+  EXPECT_NE(loadError("slip.yaml", "noise:\n  slip: {}\n")
+                .find("noise.slip: expected true or false, got a mapping"),
+            std::string::npos);
+  EXPECT_EQ(loadError("empty.yaml", "noise: {}\nseed: 3\n"), "");
+  // An angle of 1e308 degrees was infinite in radians, and the run died of SIGFPE.
+  EXPECT_NE(setError("robot.start.heading_deg=1e308")
+                .find("expected an angle in degrees from -1e+06 to 1e+06"),
+            std::string::npos);
+  EXPECT_EQ(setError("robot.start.heading_deg=-720"), "");
+  // Text that is not UTF-8 failed after the whole run, writing metrics.json.
+  EXPECT_NE(setError("name=caf\xe9").find("is not UTF-8 text"), std::string::npos);
+  EXPECT_NE(loadError("latin1.yaml", "name: caf\xe9\n").find("name: 'caf\xe9' is not UTF-8"),
+            std::string::npos);
+  EXPECT_EQ(setError("name=caf\xc3\xa9"), "");
+  // " #" in a --set value began a YAML comment, and the value was cut there.
+  EXPECT_NE(setError("name=a #b").find("quote the value to keep it"), std::string::npos);
+  io::ScenarioConfig c;
+  io::applyOverrides(c, {"name=\"a #b\"", "object.mesh=x#y.ply"});
+  EXPECT_EQ(c.name, "a #b");
+  EXPECT_NE(c.object.mesh.find("x#y.ply"), std::string::npos);
+  // A whole number beyond the key's type is out of range, not "expected an integer".
+  EXPECT_NE(setError("controller.M=99999999999999999999999")
+                .find("expected an integer from -2147483648 to 2147483647"),
+            std::string::npos);
+  EXPECT_NE(setError("seed=18446744073709551616").find("from 0 to 18446744073709551615"),
+            std::string::npos);
+  // A tab in the indentation is named as such, wherever it is.
+  EXPECT_NE(loadError("tab.yaml", "controller:\n\tM: 10\n").find("line 2 is indented with a tab"),
+            std::string::npos);
+  // The empty value's hint is a whole sentence.
+  EXPECT_EQ(setError("mode=").find("..."), std::string::npos);
+}
+
 TEST(Scenario, OverridesAreCheckedLikeTheFile) {
   io::ScenarioConfig c;
   io::applyOverrides(c, {"controller.mu=0.25", "noise.slip=false", "trajectory.center_m=[1, 2]"});
@@ -469,6 +515,35 @@ TEST(RunFolder, ForceSparesForeignFilesAndTheCommandsInputs) {
   EXPECT_TRUE(fs::exists(log));
   // An input beside the folder, or in a folder whose name merely starts the same, is no input.
   EXPECT_EQ(message((d / "run").string(), true, {(d / "run-notes.txt").string()}), "");
+}
+
+// --force is offered only where it would help: a file, or a folder of other files, it never
+// replaces (the user was sent to a second refusal).
+TEST(RunFolder, ForceIsOfferedOnlyWhereItWouldReplace) {
+  const fs::path d = scratch("offer");
+  auto message = [](const fs::path& path, bool force) {
+    try {
+      io::RunFolder f(path.string(), force, {});
+    } catch (const std::runtime_error& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  std::ofstream(d / "afile") << "x";
+  fs::create_directories(d / "proj");
+  std::ofstream(d / "proj" / "main.py") << "x";
+  fs::create_directories(d / "run");
+  for (const char* f : {"config.yaml", "metrics.json"}) std::ofstream(d / "run" / f) << "x";
+  for (const bool force : {false, true}) {
+    EXPECT_NE(message(d / "afile", force).find("is a file, not a folder; choose another --out"),
+              std::string::npos);
+    const std::string proj = message(d / "proj", force);
+    EXPECT_NE(proj.find("it holds 'main.py'"), std::string::npos) << proj;
+    EXPECT_EQ(proj.find("pass --force"), std::string::npos) << proj;
+  }
+  EXPECT_NE(message(d / "run", false).find("already exists; choose another --out or pass --force"),
+            std::string::npos);
+  EXPECT_EQ(message(d / "run", true), "");
 }
 
 TEST(RunFolder, FoldersItMadeAboveGoUnlessCommitted) {

@@ -936,6 +936,77 @@ TEST(MeshIo, AGltfFaceIndexingAMissingVertexIsRefused) {
 
 // assimp's OFF reader allocates for the header's counts before reading them (3 GB for a 100-byte
 // file declaring 2e8 faces) and reads missing lines as zeros: a file that ends early is refused.
+// A concave polygon in OBJ, OFF and ASCII PLY (read by assimp), listed from each of its corners:
+// assimp's own triangulation split the L-shaped hexagon from some of them across its notch
+// (0.16 m^2 instead of 0.12, a Hausdorff distance of 65 mm between two listings of one face).
+TEST(MeshIo, AConcavePolygonIsTriangulatedInsideFromAnyCorner) {
+  const TempDir dir;
+  const double ell[6][2] = {{0, 0}, {0.4, 0}, {0.4, 0.2}, {0.2, 0.2}, {0.2, 0.4}, {0, 0.4}};
+  for (int start = 0; start < 6; ++start) {
+    SCOPED_TRACE(start);
+    const std::string obj = (dir.path / ("ell" + std::to_string(start) + ".obj")).string();
+    const std::string off = (dir.path / ("ell" + std::to_string(start) + ".off")).string();
+    const std::string ply = (dir.path / ("ell" + std::to_string(start) + ".ply")).string();
+    std::ostringstream corners, face;
+    for (int k = 0; k < 6; ++k)
+      corners << ell[(start + k) % 6][0] << ' ' << ell[(start + k) % 6][1] << " 0\n";
+    std::ofstream o(obj), f(off), p(ply);
+    std::istringstream lines(corners.str());
+    for (std::string line; std::getline(lines, line);) o << "v " << line << "\n";
+    o << "f 1 2 3 4 5 6\n";
+    f << "OFF\n6 1 0\n" << corners.str() << "6 0 1 2 3 4 5\n";
+    p << "ply\nformat ascii 1.0\nelement vertex 6\nproperty float x\nproperty float y\n"
+         "property float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n"
+      << corners.str() << "6 0 1 2 3 4 5\n";
+    o.close();
+    f.close();
+    p.close();
+    for (const std::string& path : {obj, off, ply}) {
+      const TriangleMesh m = loadMesh(path);
+      EXPECT_NEAR(area(m), 0.12, 1e-6) << path;
+      for (const Eigen::Vector3i& t : m.faces)
+        EXPECT_GT(
+            (m.vertices[t[1]] - m.vertices[t[0]]).cross(m.vertices[t[2]] - m.vertices[t[0]]).z(),
+            0.0)
+            << path;
+    }
+  }
+}
+
+// An OFF holding more faces than its header declares: the reader dropped the rest (a box's six
+// faces declared as four lost two, without a word). Refused, naming the line; a comment or blank
+// line after the faces is not a face, and declared edges may follow them.
+TEST(MeshIo, AnOffWithMoreFacesThanItsHeaderDeclaresIsRefused) {
+  const TempDir dir;
+  const std::string more = (dir.path / "more.off").string();
+  const std::string fine = (dir.path / "fine.off").string();
+  const std::string body = "0 0 0\n1 0 0\n0 1 0\n0 0 1\n";
+  std::ofstream(more) << "OFF\n4 2 0\n" << body << "3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n";
+  std::ofstream(fine) << "OFF\n4 4 0\n"
+                      << body << "3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n\n# the end\n";
+  for (const auto load : {&loadMesh, &loadPointsOrMesh}) {
+    const std::string message = errorOf(more, load);
+    EXPECT_NE(message.find("line 9: a line after the 2 faces the header declares"),
+              std::string::npos)
+        << message;
+    EXPECT_EQ(load(fine).faces.size(), 4u);
+  }
+}
+
+// glTF's KHR_mesh_quantization was read as garbage (a point 1e-33 mm across, scored as lying on
+// the truth): refused, naming the extension, before assimp reads it.
+TEST(MeshIo, AQuantizedGltfIsRefused) {
+  const TempDir dir;
+  const std::string path = (dir.path / "q.gltf").string();
+  std::ofstream(path)
+      << R"({"asset": {"version": "2.0"}, "extensionsUsed": ["KHR_mesh_quantization"],
+    "extensionsRequired": ["KHR_mesh_quantization"], "meshes": []})";
+  for (const auto load : {&loadMesh, &loadPointsOrMesh}) {
+    const std::string message = errorOf(path, load);
+    EXPECT_NE(message.find("KHR_mesh_quantization"), std::string::npos) << message;
+  }
+}
+
 TEST(MeshIo, AnOffEndingBeforeItsHeadersCountsIsRefused) {
   const TempDir dir;
   const std::string faces = (dir.path / "faces.off").string();

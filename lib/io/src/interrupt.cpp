@@ -95,7 +95,7 @@ void installInterruptCleanup() {
   ::pthread_atfork(nullptr, nullptr, disarmInChild);
   // The interrupts, and the crashes (an assertion's abort, a fault): a process that ends by any
   // of them leaves nothing half-written either.
-  for (const int sig : {SIGINT, SIGTERM, SIGHUP, SIGABRT, SIGSEGV, SIGBUS}) {
+  for (const int sig : {SIGINT, SIGTERM, SIGHUP, SIGABRT, SIGSEGV, SIGBUS, SIGFPE}) {
     struct sigaction old {};
     // A signal ignored when surfmap started (a job started with nohup) stays ignored.
     if (::sigaction(sig, nullptr, &old) == 0 && old.sa_handler == SIG_IGN) continue;

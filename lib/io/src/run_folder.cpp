@@ -120,13 +120,19 @@ RunFolder::RunFolder(const std::string& final_path, bool overwrite,
   if (const std::string link = danglingLinkAbove(final_); !link.empty())
     throw std::runtime_error("cannot create the run folder '" + final_path + "': " + link);
   if (fs::exists(target) && !(fs::is_directory(target) && fs::is_empty(target))) {
+    // --force is offered only where it would replace the folder: a file, or a folder of other
+    // files, it never replaces, and "pass --force" sent the user to a second refusal.
+    if (!fs::is_directory(target))
+      throw std::runtime_error("output folder '" + shown_ +
+                               "' is a file, not a folder; choose another --out");
+    const std::string why = notARunFolder(target);
+    if (!why.empty())
+      throw std::runtime_error("output folder '" + shown_ + "' exists and is not a surfmap run " +
+                               "folder (" + why + "); choose another --out" +
+                               (overwrite ? " (--force replaces only run folders)" : ""));
     if (!overwrite)
       throw std::runtime_error("output folder '" + shown_ +
                                "' already exists; choose another --out or pass --force");
-    const std::string why = notARunFolder(target);
-    if (!why.empty())
-      throw std::runtime_error("output folder '" + shown_ + "' is not a surfmap run folder (" +
-                               why + "); --force replaces only those");
   }
   const fs::path parent = fs::absolute(final_).parent_path();
   // The folders above it that are not there yet are made here, and go again unless committed.

@@ -35,7 +35,8 @@ T scalar(const YAML::Node& n, const char* expected) {
     const std::string got = n.IsSequence() ? "a list"
                             : n.IsMap()    ? "a mapping"
                             : std::string(expected) == "a string"
-                                ? "no value (quote text that YAML reads as empty, such as ...)"
+                                ? "no value (YAML reads nothing, ~ and null as none: quote "
+                                  "text that it would, e.g. name: \"null\")"
                                 : "no value";
     throw std::runtime_error(std::string("expected ") + expected + ", got " + got);
   }
@@ -50,6 +51,16 @@ T scalar(const YAML::Node& n, const char* expected) {
   try {
     return n.as<T>();
   } catch (const YAML::Exception&) {
+    // A whole number too large for the key is out of range, not of the wrong kind.
+    if constexpr (std::is_integral_v<T> && !std::is_same_v<T, bool>) {
+      const std::string& t = n.Scalar();
+      const std::size_t digits = t.find_first_not_of("+-") == 0 ? 0 : 1;
+      if (t.size() > digits && t.find_first_not_of("0123456789", digits) == std::string::npos)
+        throw std::runtime_error(std::string("expected ") + expected + " from " +
+                                 std::to_string(std::numeric_limits<T>::min()) + " to " +
+                                 std::to_string(std::numeric_limits<T>::max()) + ", got '" + t +
+                                 "'");
+    }
     throw std::runtime_error(std::string("expected ") + expected + ", got '" + n.Scalar() + "'");
   }
 }
@@ -80,18 +91,70 @@ Field num(std::string key, double& f) {
 Field integer(std::string key, int& f) {
   return {std::move(key),
           [&f](const YAML::Node& n) {
-            const long long v = scalar<long long>(n, "an integer");
+            const auto range = [&n] {
+              return std::runtime_error("expected an integer from " +
+                                        std::to_string(std::numeric_limits<int>::min()) + " to " +
+                                        std::to_string(std::numeric_limits<int>::max()) +
+                                        ", got '" + n.Scalar() + "'");
+            };
+            long long v = 0;
+            try {
+              v = scalar<long long>(n, "an integer");
+            } catch (const std::runtime_error& e) {
+              // Beyond a long long too: the int's range is the one to name.
+              if (std::string(e.what()).find(" from ") != std::string::npos) throw range();
+              throw;
+            }
             if (v < std::numeric_limits<int>::min() || v > std::numeric_limits<int>::max())
-              throw std::runtime_error("expected an integer from " +
-                                       std::to_string(std::numeric_limits<int>::min()) + " to " +
-                                       std::to_string(std::numeric_limits<int>::max()) + ", got '" +
-                                       n.Scalar() + "'");
+              throw range();
             f = static_cast<int>(v);
           },
           [&f] { return YAML::Node(f); }};
 }
 Field flag(std::string key, bool& f) { return bindScalar(std::move(key), f, "true or false"); }
-Field text(std::string key, std::string& f) { return bindScalar(std::move(key), f, "a string"); }
+// Whether `t` is well-formed UTF-8 (no overlong forms or surrogates): the run's config.yaml and
+// metrics.json are UTF-8, and a name or path that is not failed only when they were written, after
+// the whole run, with the JSON library's message.
+bool isUtf8(const std::string& t) {
+  const auto* p = reinterpret_cast<const unsigned char*>(t.data());
+  const auto* end = p + t.size();
+  while (p < end) {
+    const unsigned char c = *p++;
+    if (c < 0x80) continue;
+    int more = 0;
+    unsigned long cp = 0;
+    if ((c & 0xE0) == 0xC0)
+      more = 1, cp = c & 0x1F;
+    else if ((c & 0xF0) == 0xE0)
+      more = 2, cp = c & 0x0F;
+    else if ((c & 0xF8) == 0xF0)
+      more = 3, cp = c & 0x07;
+    else
+      return false;
+    if (end - p < more) return false;
+    for (int k = 0; k < more; ++k, ++p) {
+      if ((*p & 0xC0) != 0x80) return false;
+      cp = (cp << 6) | (*p & 0x3F);
+    }
+    static const unsigned long least[] = {0, 0x80, 0x800, 0x10000};
+    if (cp < least[more] || cp > 0x10FFFF || (cp >= 0xD800 && cp <= 0xDFFF)) return false;
+  }
+  return true;
+}
+
+std::string utf8Text(const YAML::Node& n) {
+  std::string t = scalar<std::string>(n, "a string");
+  if (!isUtf8(t))
+    throw std::runtime_error("'" + t +
+                             "' is not UTF-8 text, which config.yaml and metrics.json "
+                             "hold: rename the file, or give the text in UTF-8");
+  return t;
+}
+
+Field text(std::string key, std::string& f) {
+  return {std::move(key), [&f](const YAML::Node& n) { f = utf8Text(n); },
+          [&f] { return YAML::Node(f); }};
+}
 
 // Angles are stored in radians and written in degrees where the key says _deg.
 // The degrees written must read back to the same radians, bit for bit, or a replayed run would
@@ -104,8 +167,19 @@ YAML::Node degreesFor(double rad) {
   return YAML::Node(fmt::format("{:.17g}", rad2deg(rad)));
 }
 
+// At most a million degrees either way (2778 turns): 1e308 became an infinite angle in radians,
+// and the run died of a floating-point exception without a word.
+constexpr double kMaxDegrees = 1e6;
 Field degrees(std::string key, double& rad) {
-  return {std::move(key), [&rad](const YAML::Node& n) { rad = deg2rad(finiteNumber(n)); },
+  return {std::move(key),
+          [&rad](const YAML::Node& n) {
+            const double d = finiteNumber(n);
+            if (std::abs(d) > kMaxDegrees)
+              throw std::runtime_error(
+                  fmt::format("expected an angle in degrees from -{0:g} to {0:g}, got '{1}'",
+                              kMaxDegrees, n.Scalar()));
+            rad = deg2rad(d);
+          },
           [&rad] { return degreesFor(rad); }};
 }
 
@@ -296,7 +370,9 @@ void flatten(const YAML::Node& node, const std::string& prefix,
                                                : "in " + prefix.substr(0, prefix.size() - 1)) +
                                " is a list or a mapping, not a name");
     const std::string key = prefix + kv.first.as<std::string>();
-    if (kv.second.IsMap())
+    // An empty mapping ({}) is a value like any other: a key's, refused as one, or an unknown
+    // key's, refused by name. Without this it held nothing to set, and `bogus: {}` passed.
+    if (kv.second.IsMap() && kv.second.size() > 0)
       flatten(kv.second, key + ".", out);
     else
       out.emplace_back(key, kv.second);
@@ -318,6 +394,7 @@ void setKey(ScenarioConfig& c, const std::string& where, const std::string& key,
   std::vector<std::string> inside;
   for (const std::string& k : scenarioKeys())
     if (k.rfind(key + ".", 0) == 0) inside.push_back(k);
+  if (!inside.empty() && value.IsMap() && value.size() == 0) return;  // `noise: {}` sets nothing
   if (!inside.empty())
     throw std::runtime_error(where + ": " + key + " is a section, not a value: give its keys (" +
                              inside.front() + (inside.size() > 1 ? ", ..." : "") +
@@ -336,7 +413,21 @@ YAML::Node loadOneDocument(const std::string& path) {
   try {
     documents = YAML::LoadAllFromFile(path);
   } catch (const YAML::Exception& e) {
-    throw std::runtime_error(path + ": not valid YAML: " + e.what());
+    // yaml-cpp names a tab in the indentation only before a top-level key ("illegal tab"); deeper
+    // it says "illegal map value" or "end of map not found", which do not tell the fix.
+    std::ifstream in(path);
+    int number = 0, tab_line = 0;
+    for (std::string line; tab_line == 0 && std::getline(in, line);) {
+      ++number;
+      const std::size_t text = line.find_first_not_of(" \t");
+      if (text != std::string::npos && line[text] != '#' && line.find('\t') < text)
+        tab_line = number;
+    }
+    throw std::runtime_error(path + ": not valid YAML: " + e.what() +
+                             (tab_line > 0
+                                  ? " (line " + std::to_string(tab_line) +
+                                        " is indented with a tab: YAML indents with spaces only)"
+                                  : std::string()));
   }
   // An empty one (a trailing ---) holds nothing to ignore.
   documents.erase(std::remove_if(documents.begin(), documents.end(),
@@ -439,11 +530,21 @@ void applyOverrides(ScenarioConfig& c, const std::vector<std::string>& assignmen
     if (eq == std::string::npos || eq == 0)
       throw std::runtime_error(origin + " '" + a + "': expected key=value");
     YAML::Node value;
+    const std::string text = a.substr(eq + 1);
     try {
-      value = YAML::Load(a.substr(eq + 1));
+      value = YAML::Load(text);
     } catch (const YAML::Exception& e) {
       throw std::runtime_error(origin + " '" + a + "': value is not valid YAML");
     }
+    // YAML reads " #" (or a leading "#") as the start of a comment, and the value was cut there
+    // without a word (`name=a #b` ran as `a`). Quoted, the # is the value's.
+    for (std::size_t h = text.find('#'); h != std::string::npos; h = text.find('#', h + 1))
+      if ((h == 0 || text[h - 1] == ' ' || text[h - 1] == '\t') &&
+          !(value.IsScalar() && value.Scalar().find('#') != std::string::npos))
+        throw std::runtime_error(origin + " '" + a +
+                                 "': YAML reads the ' #' on as a comment: quote the value to keep "
+                                 "it, e.g. --set '" +
+                                 a.substr(0, eq) + "=\"" + text + "\"'");
     const std::string key = a.substr(0, eq);
     setKey(c, origin, key, value);
     for (const auto& [name, path] : paths)

@@ -368,7 +368,7 @@ std::string offIndexError(const std::string& path, bool require_magic = false) {
   skipBlank();
   const unsigned long long faces = number(c);
   skipBlank();
-  number(c);
+  const unsigned long long edges = number(c);
   skipBlank();
 
   // Then one line per vertex and one per face. A line is at most 4096 characters (assimp's
@@ -425,6 +425,18 @@ std::string offIndexError(const std::string& path, bool require_magic = false) {
       if (index >= vertices)
         return where() + "vertex index " + std::to_string(index) + " is out of range (" +
                std::to_string(vertices) + " vertices, 0 to " + std::to_string(vertices - 1) + ")";
+    }
+  }
+  // More lines than the counts declare, and no edges declared that they could be: the reader
+  // stops at the count and drops the rest (a box's 6 faces declared as 4: 2 lost, without a word).
+  if (edges == 0) {
+    while (*c != '\0') {
+      const auto [begin, end] = nextLine();
+      const char* p = begin;
+      while (p < end && space(*p)) ++p;
+      if (p == end || *p == '#') continue;
+      return lineOf(begin) + "a line after the " + std::to_string(faces) +
+             " faces the header declares, which the reader would drop: correct the face count";
     }
   }
   return "";
@@ -860,11 +872,64 @@ void requireTriangles(const TriangleMesh& mesh, const std::string& path) {
                            " has no triangle of non-zero area (every face is degenerate)");
 }
 
+// Appends a polygon's triangles to `mesh` (corners: its outline's positions, ids: their vertex
+// numbers in `mesh`); fewer than 3 corners give none. A convex outline (every corner turning with
+// the Newell normal), as most are, is a fan; CGAL triangulates the rest, since a fan folds a
+// concave one over itself (an L-shaped hexagon: 4 m^2 instead of 3), and so did assimp's own
+// triangulation for some (the same L listed from another corner: 0.16 m^2 instead of 0.12). The
+// triangles are turned to face as the outline does.
+void appendPolygon(TriangleMesh& mesh, const std::vector<Eigen::Vector3d>& corners,
+                   const std::vector<int>& ids) {
+  using Point = CGAL::Simple_cartesian<double>::Point_3;
+  const std::size_t n = corners.size();
+  if (n < 3) return;
+  if (n == 3) {
+    mesh.faces.emplace_back(ids[0], ids[1], ids[2]);
+    return;
+  }
+  Eigen::Vector3d newell = Eigen::Vector3d::Zero();
+  for (std::size_t k = 0; k < n; ++k) newell += corners[k].cross(corners[(k + 1) % n]);
+  bool convex = true;
+  for (std::size_t k = 0; k < n && convex; ++k) {
+    const Eigen::Vector3d& b = corners[(k + 1) % n];
+    convex = (b - corners[k]).cross(corners[(k + 2) % n] - b).dot(newell) >= 0.0;
+  }
+  std::vector<CGAL::Triple<int, int, int>> triangles;
+  if (!convex) {
+    std::vector<Point> outline;
+    for (const Eigen::Vector3d& c : corners) outline.emplace_back(c.x(), c.y(), c.z());
+    CGAL::Polygon_mesh_processing::triangulate_hole_polyline(outline,
+                                                             std::back_inserter(triangles));
+  }
+  if (triangles.empty()) {  // convex, or an outline CGAL cannot triangulate: the fan
+    for (std::size_t k = 2; k < n; ++k) mesh.faces.emplace_back(ids[0], ids[k - 1], ids[k]);
+    return;
+  }
+  for (const auto& t : triangles) {
+    int i = t.first, j = t.second, k = t.third;
+    if ((corners[j] - corners[i]).cross(corners[k] - corners[i]).dot(newell) < 0.0) std::swap(j, k);
+    mesh.faces.emplace_back(ids[i], ids[j], ids[k]);
+  }
+}
+
+// glTF's KHR_mesh_quantization (integer positions with a node scale, as gltfpack writes by
+// default): assimp 5.2 reads the integers as floats, and the mesh becomes a point 1e-33 mm across
+// or degenerate faces. The extension's name appears in the JSON (a .glb's first chunk), which
+// lies at the file's start: its first 4 MB are looked through.
+std::string unsupportedGltf(const std::string& path) {
+  if (!isGltf(path)) return "";
+  std::ifstream in(path, std::ios::binary);
+  std::string head(4u << 20, '\0');
+  in.read(head.data(), static_cast<std::streamsize>(head.size()));
+  head.resize(static_cast<std::size_t>(in.gcount()));
+  if (head.find("KHR_mesh_quantization") == std::string::npos) return "";
+  return "it uses the glTF extension KHR_mesh_quantization (integer positions), which the reader "
+         "misreads: export it without quantization (gltfpack -noq), or as PLY or OBJ";
+}
+
 // A PLY that assimp misreads (see assimpMisreadsPly) through CGAL. As assimp gives it: with faces,
 // the vertices the faces use (a vertex no face names would move the mesh's bounds, and so the
-// plan), each polygon as a fan of triangles (assimp splits a concave one correctly; such faces in
-// a PLY that starts with a line feed are the cost of reading it at all); without faces, every
-// vertex, as a cloud.
+// plan), each polygon triangulated by appendPolygon; without faces, every vertex, as a cloud.
 TriangleMesh readWithCgal(const std::string& path) {
   using Point = CGAL::Simple_cartesian<double>::Point_3;
   std::vector<Point> points;
@@ -903,43 +968,20 @@ TriangleMesh readWithCgal(const std::string& path) {
     return Eigen::Vector3d(points[i].x(), points[i].y(), points[i].z());
   };
   for (const std::vector<std::size_t>& poly : polygons) {
-    const std::size_t n = poly.size();
-    if (n < 3) continue;
-    // A polygon as assimp's triangulation gives it: a concave one too, which a fan folds over
-    // itself (an L-shaped hexagon: 4 m^2 instead of 3). A convex outline (every corner turning
-    // with the Newell normal), as most are, is a fan; CGAL triangulates the rest (a 2-D
-    // constrained Delaunay triangulation where the outline is planar), and its triangles are
-    // turned to face as the outline does.
-    Eigen::Vector3d newell = Eigen::Vector3d::Zero();
-    for (std::size_t k = 0; k < n; ++k) newell += at(poly[k]).cross(at(poly[(k + 1) % n]));
-    bool convex = true;
-    for (std::size_t k = 0; k < n && convex; ++k) {
-      const Eigen::Vector3d b = at(poly[(k + 1) % n]);
-      convex = (b - at(poly[k])).cross(at(poly[(k + 2) % n]) - b).dot(newell) >= 0.0;
+    std::vector<Eigen::Vector3d> corners;
+    std::vector<int> ids;
+    for (const std::size_t k : poly) {
+      corners.push_back(at(k));
+      ids.push_back(number[k]);
     }
-    std::vector<CGAL::Triple<int, int, int>> triangles;
-    if (!convex) {
-      std::vector<Point> outline;
-      for (const std::size_t i : poly) outline.push_back(points[i]);
-      CGAL::Polygon_mesh_processing::triangulate_hole_polyline(outline,
-                                                               std::back_inserter(triangles));
-    }
-    if (triangles.empty()) {  // convex, or an outline CGAL cannot triangulate: the fan
-      for (std::size_t k = 2; k < n; ++k)
-        mesh.faces.emplace_back(number[poly[0]], number[poly[k - 1]], number[poly[k]]);
-      continue;
-    }
-    for (const auto& t : triangles) {
-      std::size_t i = poly[t.first], j = poly[t.second], k = poly[t.third];
-      if ((at(j) - at(i)).cross(at(k) - at(i)).dot(newell) < 0.0) std::swap(j, k);
-      mesh.faces.emplace_back(number[i], number[j], number[k]);
-    }
+    appendPolygon(mesh, corners, ids);
   }
   return mesh;
 }
 
-// Every mesh of the scene in one TriangleMesh, a glTF's turned to +z up (isGltf); points and
-// lines (which survive triangulation) keep their vertices but give no faces.
+// Every mesh of the scene in one TriangleMesh, a glTF's turned to +z up (isGltf), its polygons
+// triangulated here (appendPolygon), not by assimp; points and lines keep their vertices but give
+// no faces.
 TriangleMesh merged(const aiScene* scene, const std::string& path) {
   TriangleMesh mesh;
   for (unsigned int i = 0; i < scene->mNumMeshes; ++i) {
@@ -949,12 +991,18 @@ TriangleMesh merged(const aiScene* scene, const std::string& path) {
     const int offset = static_cast<int>(mesh.vertices.size());
     for (unsigned int v = 0; v < m->mNumVertices; ++v)
       mesh.vertices.emplace_back(m->mVertices[v].x, m->mVertices[v].y, m->mVertices[v].z);
+    std::vector<Eigen::Vector3d> corners;
+    std::vector<int> ids;
     for (unsigned int f = 0; f < m->mNumFaces; ++f) {
       const aiFace& face = m->mFaces[f];
-      if (face.mNumIndices != 3) continue;
-      mesh.faces.emplace_back(offset + static_cast<int>(face.mIndices[0]),
-                              offset + static_cast<int>(face.mIndices[1]),
-                              offset + static_cast<int>(face.mIndices[2]));
+      corners.clear();
+      ids.clear();
+      for (unsigned int k = 0; k < face.mNumIndices; ++k) {
+        const aiVector3D& v = m->mVertices[face.mIndices[k]];
+        corners.emplace_back(v.x, v.y, v.z);
+        ids.push_back(offset + static_cast<int>(face.mIndices[k]));
+      }
+      appendPolygon(mesh, corners, ids);  // points and lines give no faces
     }
   }
   if (isGltf(path))
@@ -972,7 +1020,8 @@ TriangleMesh loadMesh(const std::string& path) {
     throw std::runtime_error("mesh file " + quoted(path) + " is empty");
   if (fs::is_directory(path, ec))
     throw std::runtime_error("mesh file " + quoted(path) + " is a folder; give a mesh file");
-  if (const std::string cut = plyTruncation(path) + stlTruncation(path) + offIndexError(path, true);
+  if (const std::string cut = plyTruncation(path) + stlTruncation(path) +
+                              offIndexError(path, true) + unsupportedGltf(path);
       !cut.empty())
     throw std::runtime_error("cannot read mesh " + quoted(path) + ": " + cut);
   if (assimpMisreadsPly(path)) {
@@ -1008,7 +1057,7 @@ TriangleMesh loadMesh(const std::string& path) {
   if (const std::string bad = nonFiniteVertex(scene); !bad.empty())
     throw std::runtime_error("cannot read mesh " + quoted(path) + ": " + bad);
   applyNodeTransforms(ownScene(importer));
-  scene = importer.ApplyPostProcessing(aiProcess_PreTransformVertices | aiProcess_Triangulate |
+  scene = importer.ApplyPostProcessing(aiProcess_PreTransformVertices |
                                        aiProcess_JoinIdenticalVertices);
   if (!scene) throw fail();
 
@@ -1024,7 +1073,8 @@ TriangleMesh loadPointsOrMesh(const std::string& path) {
     throw std::runtime_error("file " + quoted(path) + " is empty");
   if (fs::is_directory(path, ec))
     throw std::runtime_error("file " + quoted(path) + " is a folder; give a mesh or cloud file");
-  if (const std::string cut = plyTruncation(path) + stlTruncation(path) + offIndexError(path, true);
+  if (const std::string cut = plyTruncation(path) + stlTruncation(path) +
+                              offIndexError(path, true) + unsupportedGltf(path);
       !cut.empty())
     throw std::runtime_error("cannot read " + quoted(path) + ": " + cut);
   if (assimpMisreadsPly(path)) return readWithCgal(path);
@@ -1053,7 +1103,7 @@ TriangleMesh loadPointsOrMesh(const std::string& path) {
     scene = importer.ApplyPostProcessing(aiProcess_ValidateDataStructure);
     if (!scene) throw fail();
     applyNodeTransforms(ownScene(importer));  // see loadMesh
-    scene = importer.ApplyPostProcessing(aiProcess_PreTransformVertices | aiProcess_Triangulate);
+    scene = importer.ApplyPostProcessing(aiProcess_PreTransformVertices);
     if (!scene) throw fail();
   }
   return merged(scene, path);

@@ -220,8 +220,11 @@ std::string summary(const io::ScenarioConfig& cfg, const Metrics& m,
                     const std::optional<Metrics>& paper) {
   const double Dg = cfg.controller.D_g_m;
   std::string s;
-  s += fmt::format("{} (mode {}, seed {}): {:.1f} s simulated in {:.2f} s ({:.0f}x real time)\n",
-                   cfg.name, cfg.mode, cfg.seed, m.simulated_s, m.wall_s, m.real_time_factor);
+  // Whole above 10x; below, two digits (a run slower than real time read "0x").
+  const double rtf = m.real_time_factor;
+  s += fmt::format("{} (mode {}, seed {}): {:.1f} s simulated in {:.2f} s ({}x real time)\n",
+                   cfg.name, cfg.mode, cfg.seed, m.simulated_s, m.wall_s,
+                   rtf >= 10.0 ? fmt::format("{:.0f}", rtf) : fmt::format("{:.2g}", rtf));
   s += fmt::format(
       "  standoff D - D_g: RMS {:.1f} mm, peak {:.1f} mm ({:.0f} % of D_g), low-frequency peak "
       "{:.1f} mm; {} % within +/-20 %\n",

@@ -1,8 +1,8 @@
 // Ctrl-C (SIGINT), SIGTERM and SIGHUP while a command writes, or a crash (SIGABRT from a failed
-// assertion, SIGSEGV, SIGBUS): the folders it is still building are removed before the process
-// ends, so that an interrupted run leaves nothing half-written, as a failed one does. The process
-// then ends by the same signal, as it would have without surfmap's handler (a shell sees 130 for
-// Ctrl-C). A forked child removes nothing: the registrations are disarmed in it.
+// assertion, SIGSEGV, SIGBUS, SIGFPE): the folders it is still building are removed before the
+// process ends, so that an interrupted run leaves nothing half-written, as a failed one does. The
+// process then ends by the same signal, as it would have without surfmap's handler (a shell sees
+// 130 for Ctrl-C). A forked child removes nothing: the registrations are disarmed in it.
 #pragma once
 
 #include <string>
