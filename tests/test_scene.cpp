@@ -1007,6 +1007,42 @@ TEST(MeshIo, AQuantizedGltfIsRefused) {
   }
 }
 
+// What assimp's OBJ reader took wrong: a byte order mark lost the first vertex, a vertex of two
+// numbers or with a typo was read as 0 (both then "vertex index out of range"), a weight w divided
+// the position, and a comment after a face was "Invalid face index". Each is named with its line;
+// a vertex colour (six numbers) and w = 1 are fine.
+TEST(MeshIo, WhatTheObjReaderWouldMisreadIsNamedWithItsLine) {
+  const TempDir dir;
+  const std::string tetra = "v 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 3 4\nf 1 4 2\nf 2 4 3\n";
+  const auto file = [&](const std::string& name, const std::string& text) {
+    const std::string path = (dir.path / name).string();
+    std::ofstream(path, std::ios::binary) << text;
+    return path;
+  };
+  const std::pair<std::string, std::string> bad[] = {
+      {"\xEF\xBB\xBFv 0 0 0\n" + tetra,
+       "OBJ: line 1: the file starts with a UTF-8 byte order mark"},
+      {"v 0 0\n" + tetra, "OBJ: line 1: a vertex with 2 numbers (x y z are needed)"},
+      {"v 0 0 O.6\n" + tetra, "OBJ: line 1: 'O.6' where a vertex's number goes"},
+      {"v 0 0 0 0.5\n" + tetra, "OBJ: line 1: a vertex weight w = 0.5, by which the reader"},
+      {"v 0 0 0\n" + tetra + "f 1 2 3 # the last\n",
+       "OBJ: line 9: a comment after a face's indices"}};
+  int k = 0;
+  for (const auto& [text, what] : bad) {
+    const std::string path = file("bad" + std::to_string(k++) + ".obj", text);
+    for (const auto load : {&loadMesh, &loadPointsOrMesh}) {
+      const std::string message = errorOf(path, load);
+      EXPECT_NE(message.find(what), std::string::npos) << message;
+    }
+  }
+  EXPECT_EQ(loadMesh(file("colour.obj", "v 0 0 0 1 0 0\n" + tetra)).faces.size(), 4u);
+  EXPECT_EQ(loadMesh(file("w1.obj", "v 0 0 0 1\n# a comment\n" + tetra)).faces.size(), 4u);
+  // A glTF that no reader takes is said to be read as glTF, with what to check.
+  const std::string broken = file("broken.gltf", "{\"asset\": {\"version\": \"2.0\"");
+  EXPECT_NE(errorOf(broken).find("read as glTF 2.0: is its JSON valid"), std::string::npos)
+      << errorOf(broken);
+}
+
 TEST(MeshIo, AnOffEndingBeforeItsHeadersCountsIsRefused) {
   const TempDir dir;
   const std::string faces = (dir.path / "faces.off").string();

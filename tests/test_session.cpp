@@ -161,6 +161,29 @@ TEST(Session, TheSummaryWarnsWhenMostSamplesSawNoSurface) {
       << session::summary(cfg, m);
 }
 
+// A mesh file far out, placed back at the origin: its 32-bit coordinates were read coarse (a
+// 0.4 m box exported 500 km out, 0.375 m wide), and the run said nothing, its map's points lying
+// near the origin. The run records the file's farthest coordinate and the summary says so.
+TEST(Session, TheSummaryWarnsOfAMeshFileReadCoarse) {
+  scene::TriangleMesh box = scene::makeBox(0.4, 0.4, 0.6);
+  for (Eigen::Vector3d& v : box.vertices) v += Eigen::Vector3d(1e5, 0.0, 0.0);
+  const std::string path = (surfmap_test::scratchDir("far_file") / "far.ply").string();
+  scene::saveMesh(box, path);
+  io::ScenarioConfig cfg = paperBarrel({"duration_s=0.5"});
+  cfg.object.mesh = path;
+  cfg.object.position_m = Eigen::Vector3d(-1e5, 0.0, 0.0);
+  const session::Metrics m = session::simulate(cfg).metrics;
+  EXPECT_NEAR(m.mesh_file_farthest_m, 1e5 + 0.2, 0.01);
+  const std::string text = session::summary(cfg, m);
+  EXPECT_NE(text.find("warning: the mesh file's coordinates reach 100000 m, where the reader's "
+                      "32-bit floats are 7.81 mm apart"),
+            std::string::npos)
+      << text;
+  // The committed drum: none.
+  EXPECT_EQ(session::summary(paperBarrel(), metricsFor({})).find("mesh file's coordinates"),
+            std::string::npos);
+}
+
 // The map controller counts its search and trims its stand-off in the scenario's controller
 // cycles: at 300 Hz the sweep's second is 300 cycles and the trim's gain a thirtieth a cycle.
 TEST(Session, TheMapControllerWorksInTheControllersCycles) {
@@ -620,6 +643,23 @@ TEST(MapMode, TheScanLinesNormalHalvesTheBarrelsNormalNoise) {
   EXPECT_LT(map.map_normal_rms_deg, paper.normal_theta_s_rms_deg / 2.0);
   EXPECT_LT(map.orientation_rms_deg, paper.orientation_rms_deg);
   EXPECT_LT(map.standoff_rms_m, 0.85 * paper.standoff_rms_m);
+}
+
+// A 0.4 m box 2 km out was told "a mesh in millimetres? --set object.scale=0.001", which would
+// make it 0.4 mm: an object of a size the map holds is to be moved, not shrunk.
+TEST(Planner, AnObjectFarOutIsToldToBeMovedNotShrunk) {
+  scene::TriangleMesh box = scene::makeBox(0.4, 0.4, 0.6);
+  for (Eigen::Vector3d& v : box.vertices) v += Eigen::Vector3d(2000.0, 0.0, 0.0);
+  const std::string path = (surfmap_test::scratchDir("far_box") / "far.ply").string();
+  scene::saveMesh(box, path);
+  try {
+    session::planForMesh(path, paperBarrel());
+    FAIL() << "planned";
+  } catch (const std::runtime_error& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("place it near the origin with object.position_m"), std::string::npos) << m;
+    EXPECT_EQ(m.find("object.scale=0.001"), std::string::npos) << m;
+  }
 }
 
 TEST(Planner, PutsTheSensorAtTheDesiredDistanceAndKeepsTheWheelsWithinTheirLimit) {

@@ -762,6 +762,11 @@ std::string errorHint(const std::string& path, const std::string& assimp_error) 
            (ext.empty() ? std::string("a file without an extension") : "a " + ext + " file") +
            ": surfmap reads meshes and clouds as OBJ, STL, PLY, OFF or glTF/GLB)";
   if (assimp_error.rfind("Validation failed", 0) == 0) return " (truncated or corrupt?)";
+  // A glTF assimp cannot parse at all (its JSON broken, a byte order mark before it, a text glTF
+  // named .glb) is answered by whichever reader tried last.
+  if (isGltf(path) && assimp_error.find("No suitable reader found") != std::string::npos)
+    return std::string(" (read as glTF 2.0: is its JSON valid, without a byte order mark") +
+           (ext == ".glb" ? ", and the file binary glTF? A text glTF is named .gltf)" : "?)");
   // assimp's STL messages say what its reader found, not what is wrong with the file.
   if (assimp_error.find("Failed to determine STL storage representation") != std::string::npos)
     return " (a binary STL whose size is not the 84 + 50 bytes a triangle its header counts: cut "
@@ -927,6 +932,63 @@ std::string unsupportedGltf(const std::string& path) {
          "misreads: export it without quantization (gltfpack -noq), or as PLY or OBJ";
 }
 
+// What assimp's OBJ reader would take wrong in an .obj, said with its line; "" when nothing is:
+// - a UTF-8 byte order mark, which it reads into the first line (its vertex is lost, and a face
+//   then indexes a vertex "out of range");
+// - a vertex with fewer than 3 numbers, or a word where one goes (v 0.2 0.2 O.6), which it reads
+//   as 0 or drops, with the same "out of range" later;
+// - a vertex weight w other than 1 (v x y z w), by which it divides the position: OBJ's weights
+//   are for rational curves and surfaces, and a polygon mesh takes none (6 or 7 numbers are a
+//   vertex colour, which is fine);
+// - a comment after a face's indices, which it takes for an index ("Invalid face index").
+std::string objProblem(const std::string& path) {
+  if (extensionOf(path) != ".obj") return "";
+  std::ifstream in(path, std::ios::binary);
+  std::string line;
+  for (long number = 1; std::getline(in, line); ++number) {
+    const auto where = [&number] { return "OBJ: line " + std::to_string(number) + ": "; };
+    if (number == 1 && line.rfind("\xEF\xBB\xBF", 0) == 0)
+      return where() + "the file starts with a UTF-8 byte order mark, which the reader takes " +
+             "for part of the line: save it without one";
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (!line.empty() && line.back() == '\\') {  // continued: judged by assimp
+      while (!line.empty() && line.back() == '\\' && std::getline(in, line)) ++number;
+      continue;
+    }
+    std::size_t at = line.find_first_not_of(" \t");
+    if (at == std::string::npos || line.size() < at + 2 ||
+        !(line[at + 1] == ' ' || line[at + 1] == '\t'))
+      continue;
+    if (line[at] == 'f' && line.find('#', at) != std::string::npos)
+      return where() + "a comment after a face's indices, which the reader takes for an index: " +
+             "put it on a line of its own";
+    if (line[at] != 'v') continue;
+    std::vector<double> values;
+    const char* c = line.c_str() + at + 1;
+    while (true) {
+      while (*c == ' ' || *c == '\t') ++c;
+      if (*c == '\0' || *c == '#') break;
+      char* end = nullptr;
+      const double v = std::strtod(c, &end);
+      if (end == c || !(*end == '\0' || *end == ' ' || *end == '\t' || *end == '#')) {
+        const char* word_end = c;
+        while (*word_end != '\0' && *word_end != ' ' && *word_end != '\t') ++word_end;
+        return where() + "'" + std::string(c, word_end) + "' where a vertex's number goes";
+      }
+      values.push_back(v);
+      c = end;
+    }
+    if (values.size() < 3)
+      return where() + "a vertex with " + std::to_string(values.size()) +
+             (values.size() == 1 ? " number" : " numbers") + " (x y z are needed)";
+    if (values.size() == 4 && values[3] != 1.0)
+      return where() + "a vertex weight w = " + (std::ostringstream() << values[3]).str() +
+             ", by which the reader would divide the position (a polygon mesh takes none): " +
+             "remove it";
+  }
+  return "";
+}
+
 // A PLY that assimp misreads (see assimpMisreadsPly) through CGAL. As assimp gives it: with faces,
 // the vertices the faces use (a vertex no face names would move the mesh's bounds, and so the
 // plan), each polygon triangulated by appendPolygon; without faces, every vertex, as a cloud.
@@ -1021,7 +1083,7 @@ TriangleMesh loadMesh(const std::string& path) {
   if (fs::is_directory(path, ec))
     throw std::runtime_error("mesh file " + quoted(path) + " is a folder; give a mesh file");
   if (const std::string cut = plyTruncation(path) + stlTruncation(path) +
-                              offIndexError(path, true) + unsupportedGltf(path);
+                              offIndexError(path, true) + unsupportedGltf(path) + objProblem(path);
       !cut.empty())
     throw std::runtime_error("cannot read mesh " + quoted(path) + ": " + cut);
   if (assimpMisreadsPly(path)) {
@@ -1074,7 +1136,7 @@ TriangleMesh loadPointsOrMesh(const std::string& path) {
   if (fs::is_directory(path, ec))
     throw std::runtime_error("file " + quoted(path) + " is a folder; give a mesh or cloud file");
   if (const std::string cut = plyTruncation(path) + stlTruncation(path) +
-                              offIndexError(path, true) + unsupportedGltf(path);
+                              offIndexError(path, true) + unsupportedGltf(path) + objProblem(path);
       !cut.empty())
     throw std::runtime_error("cannot read " + quoted(path) + ": " + cut);
   if (assimpMisreadsPly(path)) return readWithCgal(path);

@@ -310,7 +310,12 @@ io::ScenarioConfig planForMesh(const std::string& mesh_path, const io::ScenarioC
         "map.resolution_m = {}: {}",
         mesh_path, scaled(), reach, extent, c.map.resolution_m,
         // A voxel so fine that the octree spans less than a room, rather than a mesh far out.
-        extent < 10.0          ? "raise map.resolution_m (2 mm spans +-65 m)"
+        extent < 10.0 ? "raise map.resolution_m (2 mm spans +-65 m)"
+        // An object of a size the map holds, placed far out (a 0.4 m box at 2 km): moved, not
+        // shrunk, or object.scale=0.001 would make it 0.4 mm.
+        : box.diagonal().norm() < extent
+            ? fmt::format("it is {:.3g} m across: place it near the origin with object.position_m",
+                          box.diagonal().norm())
         : c.object.scale > 1.0 ? "lower object.scale (a mesh in metres needs none)"
                                : "a mesh in millimetres? --set object.scale=0.001"));
 

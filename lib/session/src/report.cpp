@@ -315,6 +315,16 @@ std::string summary(const io::ScenarioConfig& cfg, const Metrics& m,
         "points are {:.2f} mm apart: its points and their errors carry that rounding (place the "
         "object and the robot nearer the origin)\n",
         m.farthest_hit_m, 1e3 * spacing_m);
+  // The mesh file's own coordinates far out (a mesh in UTM, placed back at the origin with
+  // object.position_m): read as 32-bit floats, its shape is that coarse (a 0.4 m box exported
+  // 500 km out was read 0.375 m wide), whatever the placement.
+  const double file_spacing_m = float32Spacing(m.mesh_file_farthest_m);
+  if (file_spacing_m > 1e-4)
+    s += fmt::format(
+        "  warning: the mesh file's coordinates reach {:.0f} m, where the reader's 32-bit floats "
+        "are {:.2f} mm apart: the object's shape is that coarse (export it nearer its own "
+        "origin)\n",
+        m.mesh_file_farthest_m, 1e3 * file_spacing_m);
   // Passes or a raster wider than the arm reaches (coverage.z_step_m=1) were clamped, and the
   // plan's line still echoed them: said where the hits span under half the heights asked for.
   const double asked = m.z_asked_hi_m - m.z_asked_lo_m, hit = m.z_hit_hi_m - m.z_hit_lo_m;

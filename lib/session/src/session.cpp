@@ -200,7 +200,14 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
   const io::ScenarioConfig cfg = effective(scenario);
 
   // --- the world
-  const scene::TriangleMesh mesh = truthMesh(cfg);
+  // The file's own coordinates, before the placement: assimp keeps 32-bit floats, so a mesh
+  // exported 500 km out (UTM) is read 6 cm coarse, and placed at the origin it looks clean.
+  const scene::TriangleMesh file_mesh = scene::loadMesh(io::resolvePath(cfg, cfg.object.mesh));
+  double file_farthest = 0.0;
+  for (const Eigen::Vector3d& v : file_mesh.vertices)
+    file_farthest = std::max(file_farthest, v.cwiseAbs().maxCoeff());
+  const scene::TriangleMesh mesh =
+      scene::transformed(file_mesh, cfg.object.scale, objectPose(cfg.object));
   const scene::Scene world(mesh);
 
   // --- the clock and its rates
@@ -687,6 +694,7 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
     result.metrics.registration_rms_before_m = reg_before_sum / reg_updates;
     result.metrics.registration_rms_after_m = reg_after_sum / reg_updates;
   }
+  result.metrics.mesh_file_farthest_m = file_farthest;
   for (const Eigen::Vector3d& p : swept) {
     result.metrics.farthest_hit_m =
         std::max(result.metrics.farthest_hit_m, p.cwiseAbs().maxCoeff());

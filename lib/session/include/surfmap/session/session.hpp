@@ -57,6 +57,9 @@ struct Metrics {
   // The largest |coordinate| of a surface point the beam hit: where the map's 32-bit points are
   // coarser than the sensor resolves, the summary says so (not in metrics.json).
   double farthest_hit_m = 0;
+  // The largest |coordinate| in the object's mesh file, before object.scale and the placement: the
+  // file's 32-bit coordinates are read that coarse (summary only).
+  double mesh_file_farthest_m = 0;
   // The heights the coverage asked the beam for (its passes and raster) and those its true hits
   // reached: a span asked for beyond the arm's reach (or the surface's) is clamped, and the
   // summary says so (not in metrics.json). Lows above highs where there were none.
