@@ -1215,6 +1215,34 @@ TEST(MeshIo, ATruncatedStlOrObjIsSaidToBeTruncated) {
   saveMesh(makeBox(1, 1, 1), extra);
   std::ofstream(extra, std::ios::app | std::ios::binary) << "xyz";
   EXPECT_NE(errorOf(extra).find("bytes after its data"), std::string::npos) << errorOf(extra);
+  // The same after a header starting "solid": the reader took it for ASCII ("no vertices").
+  const std::string solid_extra = (dir.path / "solid_extra.stl").string();
+  fs::copy_file(solid, solid_extra);
+  fs::resize_file(solid_extra, 84 + 50 * 12);
+  std::ofstream(solid_extra, std::ios::app | std::ios::binary) << std::string(100, '\x01');
+  EXPECT_NE(
+      errorOf(solid_extra).find("holding 100 bytes after the 12 triangles its header declares"),
+      std::string::npos)
+      << errorOf(solid_extra);
+  // An ASCII STL that does not start with "solid" in lower case was taken for binary ("ends at
+  // triangle 5 of the 1886351212"); spaces before it are fine.
+  const std::string facets =
+      "facet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 "
+      "0\nendloop\nendfacet\n"
+      "facet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 0 1 0\nvertex 0 0 "
+      "1\nendloop\nendfacet\n"
+      "facet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 0 0 1\nvertex 1 0 "
+      "0\nendloop\nendfacet\n";
+  for (const std::string& start : {std::string("SOLID t\n"), std::string("\n\nsolid t\n")}) {
+    const std::string path = (dir.path / "start.stl").string();
+    std::ofstream(path) << start << facets << "endsolid t\n";
+    EXPECT_NE(errorOf(path).find("an ASCII STL, which the reader takes for binary"),
+              std::string::npos)
+        << errorOf(path);
+  }
+  const std::string spaced = (dir.path / "spaced.stl").string();
+  std::ofstream(spaced) << "   solid t\n" << facets << "endsolid t\n";
+  EXPECT_EQ(loadMesh(spaced).faces.size(), 3u);
   const std::string ascii = (dir.path / "cut_ascii.stl").string();
   std::ofstream(ascii) << "solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\n"
                           "vertex 0 1 0\nendloop\nendfacet\nfacet normal 0 0 1\nouter loop\n";

@@ -653,26 +653,46 @@ std::string stlTruncation(const std::string& path) {
   // holds (NUL, other control bytes, or above 127 in the floats), where an ASCII STL's do not.
   std::string_view start(head, sizeof head);
   if (start.substr(0, 3) == "\xEF\xBB\xBF") start.remove_prefix(3);
-  while (!start.empty() && std::isspace(static_cast<unsigned char>(start.front())))
-    start.remove_prefix(1);
-  if (start.substr(0, 5) == "solid") {
-    std::ifstream again(path, std::ios::binary);
-    char text[500] = {};
-    again.read(text, sizeof text);
-    const auto n = static_cast<std::size_t>(again.gcount());
-    const bool binary = std::any_of(text + 84, text + std::max<std::size_t>(n, 84), [](char c) {
-      const auto u = static_cast<unsigned char>(c);
-      return u > 127 || (u < 32 && u != '\t' && u != '\n' && u != '\r');
-    });
-    if (!binary) return "";
+  // assimp takes spaces before "solid", not line breaks, and "solid" in lower case only.
+  std::string_view word = start;
+  while (!word.empty() && (word.front() == ' ' || word.front() == '\t')) word.remove_prefix(1);
+  const bool ascii_start = word.substr(0, 5) == "solid";
+  while (!word.empty() && std::isspace(static_cast<unsigned char>(word.front())))
+    word.remove_prefix(1);
+  std::string first(word.substr(0, 5));
+  std::transform(first.begin(), first.end(), first.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  std::ifstream again(path, std::ios::binary);
+  char text[500] = {};
+  again.read(text, sizeof text);
+  const auto n = static_cast<std::size_t>(again.gcount());
+  const bool binary = std::any_of(text + 84, text + std::max<std::size_t>(n, 84), [](char c) {
+    const auto u = static_cast<unsigned char>(c);
+    return u > 127 || (u < 32 && u != '\t' && u != '\n' && u != '\r');
+  });
+  if (!binary && first == "solid") {
+    if (ascii_start) return "";
+    // Text the reader would take for binary: "the file ends at triangle 5 of the 1886351212".
+    return "an ASCII STL, which the reader takes for binary: it reads ASCII only where the file "
+           "starts with 'solid' in lower case (spaces before it, but no line breaks): edit its "
+           "start";
   }
   std::uint32_t triangles = 0;
   std::memcpy(&triangles, head + 80, 4);  // little-endian, as the format and assimp read it
   std::error_code ec;
   const auto size = fs::file_size(path, ec);
-  if (ec || size >= 84 + 50ull * triangles) return "";
-  return "the file ends at triangle " + std::to_string((size - 84) / 50) + " of the " +
-         std::to_string(triangles) + " its header declares: truncated or corrupt";
+  if (ec) return "";
+  if (size < 84 + 50ull * triangles)
+    return "the file ends at triangle " + std::to_string((size - 84) / 50) + " of the " +
+           std::to_string(triangles) + " its header declares: truncated or corrupt";
+  // More data than counted, in a binary STL whose header starts "solid": the reader then takes
+  // it for ASCII, and says it "contains no vertices".
+  if (ascii_start && size > 84 + 50ull * triangles)
+    return "a binary STL (its header starts with 'solid') holding " +
+           std::to_string(size - 84 - 50ull * triangles) + " bytes after the " +
+           std::to_string(triangles) +
+           " triangles its header declares: the count is wrong, or data follow the triangles";
+  return "";
 }
 
 // assimp picks its reader by the file's extension, so a file named for another format fails with
