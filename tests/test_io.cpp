@@ -136,6 +136,12 @@ TEST(Scenario, ValuesThatWerePassedOrCutSilentlyAreRefusedByName) {
   // A tab in the indentation is named as such, wherever it is.
   EXPECT_NE(loadError("tab.yaml", "controller:\n\tM: 10\n").find("line 2 is indented with a tab"),
             std::string::npos);
+  // A key given without its section is pointed to the keys it ends.
+  EXPECT_NE(setError("slip=false").find("unknown key 'slip' (did you mean noise.slip?"),
+            std::string::npos)
+      << setError("slip=false");
+  EXPECT_NE(setError("mu=0.2").find("did you mean controller.mu or map.mu?"), std::string::npos)
+      << setError("mu=0.2");
   // The empty value's hint is a whole sentence.
   EXPECT_EQ(setError("mode=").find("..."), std::string::npos);
 }

@@ -1037,10 +1037,42 @@ TEST(MeshIo, WhatTheObjReaderWouldMisreadIsNamedWithItsLine) {
   }
   EXPECT_EQ(loadMesh(file("colour.obj", "v 0 0 0 1 0 0\n" + tetra)).faces.size(), 4u);
   EXPECT_EQ(loadMesh(file("w1.obj", "v 0 0 0 1\n# a comment\n" + tetra)).faces.size(), 4u);
+  // Vertices alone are no mesh, rather than "truncated or corrupt?".
+  const std::string cloud = file("cloud.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\n");
+  EXPECT_NE(errorOf(cloud).find("it holds vertices but no faces"), std::string::npos)
+      << errorOf(cloud);
   // A glTF that no reader takes is said to be read as glTF, with what to check.
   const std::string broken = file("broken.gltf", "{\"asset\": {\"version\": \"2.0\"");
   EXPECT_NE(errorOf(broken).find("read as glTF 2.0: is its JSON valid"), std::string::npos)
       << errorOf(broken);
+}
+
+// A PLY header the reader would misread: a face list under another name ("no faces"), and a
+// format PLY does not have ("mFaces[0]::mIndices[0] is out of range"). Another list beside
+// vertex_indices (texture coordinates) is fine.
+TEST(MeshIo, APlyHeaderTheReaderWouldMisreadIsNamed) {
+  const TempDir dir;
+  const auto ply = [&](const std::string& name, const std::string& format,
+                       const std::string& face_props) {
+    const std::string path = (dir.path / name).string();
+    std::ofstream(path) << "ply\nformat " << format
+                        << " 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+                           "property float z\nelement face 1\n"
+                        << face_props << "end_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2"
+                        << (face_props.find("texcoord") != std::string::npos ? " 0" : "") << "\n";
+    return path;
+  };
+  const std::string list = "property list uchar int ";
+  EXPECT_NE(errorOf(ply("indices.ply", "ascii", list + "indices\n"))
+                .find("its face element lists 'indices', which the reader does not take"),
+            std::string::npos);
+  EXPECT_NE(errorOf(ply("middle.ply", "binary_middle_endian", list + "vertex_indices\n"))
+                .find("its header's format 'binary_middle_endian' is none of PLY's"),
+            std::string::npos);
+  EXPECT_EQ(loadMesh(ply("tex.ply", "ascii",
+                         list + "vertex_indices\nproperty list uchar float texcoord\n"))
+                .faces.size(),
+            1u);
 }
 
 TEST(MeshIo, AnOffEndingBeforeItsHeadersCountsIsRefused) {

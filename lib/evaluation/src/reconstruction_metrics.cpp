@@ -417,8 +417,8 @@ std::size_t sampleCount(double area_m2, const ReconstructionMetricsConfig& confi
     m << "the sample density " << config.sample_density_per_m2 << " per m² asks for " << n
       << " samples on " << area_m2
       << " m², more than 5e7: lower the density (evaluation.sample_density_per_m2, evaluate's "
-         "--density) or, for a mesh in millimetres, give it in metres (a scenario's "
-         "object.scale=0.001)";
+         "--density) or, for a mesh in millimetres, give it in metres (evaluate reads files in "
+         "metres; a run scales its object with object.scale=0.001)";
     throw std::invalid_argument(m.str());
   }
   return std::max(config.min_samples, static_cast<std::size_t>(n));

@@ -399,9 +399,15 @@ void setKey(ScenarioConfig& c, const std::string& where, const std::string& key,
     throw std::runtime_error(where + ": " + key + " is a section, not a value: give its keys (" +
                              inside.front() + (inside.size() > 1 ? ", ..." : "") +
                              "; see `surfmap run --list-keys`)");
-  // A typo gets the nearest keys: a quarter of the key's letters, at least 2, may differ.
-  const std::string near =
-      nearestNames(key, scenarioKeys(), std::max<std::size_t>(2, key.size() / 4));
+  // A key given without its section (`slip`) gets the keys it ends (noise.slip); a typo the
+  // nearest keys: a quarter of the key's letters, at least 2, may differ.
+  std::string near;
+  for (const std::string& k : scenarioKeys())
+    if (k.size() > key.size() + 1 && k.compare(k.size() - key.size(), key.size(), key) == 0 &&
+        k[k.size() - key.size() - 1] == '.')
+      near += (near.empty() ? "" : " or ") + k;
+  if (near.empty())
+    near = nearestNames(key, scenarioKeys(), std::max<std::size_t>(2, key.size() / 4));
   throw std::runtime_error(where + ": unknown key '" + key + "' (" +
                            (near.empty() ? "" : "did you mean " + near + "? ") +
                            "see `surfmap run --list-keys`)");

@@ -483,6 +483,7 @@ std::string plyTruncation(const std::string& path) {
     std::vector<Property> properties;
   };
   std::vector<Element> elements;
+  std::vector<std::string> face_lists;  // the names of the face element's list properties
   std::string format;
   std::istringstream header(text.substr(0, end_header));
   for (std::string line; std::getline(header, line);) {
@@ -510,11 +511,12 @@ std::string plyTruncation(const std::string& path) {
       words >> type;
       Property prop;
       if (type == "list") {
-        std::string count_type, item_type;
-        words >> count_type >> item_type;
+        std::string count_type, item_type, name;
+        words >> count_type >> item_type >> name;
         prop.count_size = plyTypeSize(count_type);
         prop.size = plyTypeSize(item_type);
         if (prop.count_size == 0) return "";
+        if (elements.back().name == "face") face_lists.push_back(name);
       } else {
         prop.size = plyTypeSize(type);
       }
@@ -522,9 +524,19 @@ std::string plyTruncation(const std::string& path) {
       elements.back().properties.push_back(prop);
     }
   }
+  // A face's vertices under another name are not read, and the mesh had "no faces".
+  if (!face_lists.empty() &&
+      std::none_of(face_lists.begin(), face_lists.end(), [](const std::string& n) {
+        return n == "vertex_indices" || n == "vertex_index";
+      }))
+    return "its face element lists '" + face_lists.front() +
+           "', which the reader does not take for a face's vertices: name the list "
+           "vertex_indices";
   const bool ascii = format == "ascii";
   const bool little = format == "binary_little_endian";
-  if (!ascii && !little && format != "binary_big_endian") return "";
+  if (!ascii && !little && format != "binary_big_endian")
+    return "its header's format '" + format +
+           "' is none of PLY's (ascii, binary_little_endian, binary_big_endian)";
 
   const char* p = text.data() + data;
   const char* const end = text.data() + text.size();
@@ -781,6 +793,9 @@ std::string errorHint(const std::string& path, const std::string& assimp_error) 
     return " (" +
            (ext.empty() ? std::string("a file without an extension") : "a " + ext + " file") +
            ": surfmap reads meshes and clouds as OBJ, STL, PLY, OFF or glTF/GLB)";
+  // Vertices alone (a cloud exported as OBJ) are no mesh: not a corrupt file.
+  if (assimp_error.find("contains no faces") != std::string::npos)
+    return " (it holds vertices but no faces: a mesh is needed here)";
   if (assimp_error.rfind("Validation failed", 0) == 0) return " (truncated or corrupt?)";
   // A glTF assimp cannot parse at all (its JSON broken, a byte order mark before it, a text glTF
   // named .glb) is answered by whichever reader tried last.
