@@ -127,6 +127,19 @@ TEST(Scenario, ValuesThatWerePassedOrCutSilentlyAreRefusedByName) {
   io::applyOverrides(c, {"name=\"a #b\"", "object.mesh=x#y.ply"});
   EXPECT_EQ(c.name, "a #b");
   EXPECT_NE(c.object.mesh.find("x#y.ply"), std::string::npos);
+  // A # kept before it does not let a comment after it pass; the fix offered is single quotes,
+  // which take a Windows path's backslashes as they are.
+  EXPECT_NE(setError("object.mesh=a#b.ply #c").find("quote the value"), std::string::npos);
+  const std::string windows = setError("name=C:\\scans #2\\x.ply");
+  EXPECT_NE(windows.find("--set \"name='C:\\scans #2\\x.ply'\""), std::string::npos) << windows;
+  io::applyOverrides(c, {"name='C:\\scans #2\\x.ply'"});
+  EXPECT_EQ(c.name, "C:\\scans #2\\x.ply");
+  // Angles kept in degrees are bounded as those read into radians.
+  for (const std::string& angle : {"object.rpy_deg=[0, 0, 1e308]", "trajectory.sweep_deg=1e308"}) {
+    io::ScenarioConfig a;
+    io::applyOverrides(a, {angle});
+    EXPECT_NE(errorOf([&] { io::validate(a); }).find("degrees"), std::string::npos) << angle;
+  }
   // A whole number beyond the key's type is out of range, not "expected an integer".
   EXPECT_NE(setError("controller.M=99999999999999999999999")
                 .find("expected an integer from -2147483648 to 2147483647"),

@@ -984,26 +984,59 @@ TEST(MeshIo, AnOffWithMoreFacesThanItsHeaderDeclaresIsRefused) {
   std::ofstream(more) << "OFF\n4 2 0\n" << body << "3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n";
   std::ofstream(fine) << "OFF\n4 4 0\n"
                       << body << "3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n\n# the end\n";
+  // A line of spaces among the faces is one to the reader, which then drops the last face (with
+  // any edge count); among the vertices, one vertex. A DOS end-of-file byte after the faces is
+  // nothing.
+  const std::string spaces = (dir.path / "spaces.off").string();
+  std::ofstream(spaces) << "OFF\n4 4 12\n" << body << "3 0 2 1\n   \n3 0 1 3\n3 0 3 2\n3 1 2 3\n";
+  const std::string spaced_vertex = (dir.path / "spaced_vertex.off").string();
+  std::ofstream(spaced_vertex) << "OFF\n4 4 0\n0 0 0\n  \n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n";
+  const std::string ctrl_z = (dir.path / "ctrl_z.off").string();
+  std::ofstream(ctrl_z, std::ios::binary) << "OFF\n4 4 0\n"
+                                          << body << "3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n\x1a";
   for (const auto load : {&loadMesh, &loadPointsOrMesh}) {
     const std::string message = errorOf(more, load);
     EXPECT_NE(message.find("line 9: a line after the 2 faces the header declares"),
               std::string::npos)
         << message;
     EXPECT_EQ(load(fine).faces.size(), 4u);
+    EXPECT_NE(errorOf(spaces, load).find("line 8: a line of spaces among the faces"),
+              std::string::npos)
+        << errorOf(spaces, load);
+    EXPECT_NE(errorOf(spaced_vertex, load).find("line 4: a line of spaces among the vertices"),
+              std::string::npos)
+        << errorOf(spaced_vertex, load);
+    EXPECT_EQ(load(ctrl_z).faces.size(), 4u);
   }
 }
 
 // glTF's KHR_mesh_quantization was read as garbage (a point 1e-33 mm across, scored as lying on
-// the truth): refused, naming the extension, before assimp reads it.
-TEST(MeshIo, AQuantizedGltfIsRefused) {
+// the truth) where it quantizes the positions: refused, naming it, before assimp reads it. The
+// extension named with float positions (normals quantized, or only listed) reads right.
+TEST(MeshIo, AGltfWithQuantizedPositionsIsRefused) {
   const TempDir dir;
-  const std::string path = (dir.path / "q.gltf").string();
-  std::ofstream(path)
-      << R"({"asset": {"version": "2.0"}, "extensionsUsed": ["KHR_mesh_quantization"],
-    "extensionsRequired": ["KHR_mesh_quantization"], "meshes": []})";
+  // A 2 m x 2 m grid of 8 triangles at y = 0 (4 m^2), its positions FLOAT (5126).
+  const std::string grid =
+      R"({"asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0]}], "nodes": [{"mesh": 0}],
+      "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1, "mode": 4}]}],
+      "accessors": [{"bufferView": 0, "componentType": 5126, "count": 9, "type": "VEC3",
+      "min": [0.0, 0.0, 0.0], "max": [2.0, 0.0, 2.0]}, {"bufferView": 1, "componentType": 5123,
+      "count": 24, "type": "SCALAR"}], "bufferViews": [{"buffer": 0, "byteOffset": 0,
+      "byteLength": 108}, {"buffer": 0, "byteOffset": 108, "byteLength": 48}], "buffers":
+      [{"byteLength": 156, "uri": "data:application/octet-stream;base64,AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAQAAAAAAAAAAAAAAAAAAAAAAAAIA/AACAPwAAAAAAAIA/AAAAQAAAAAAAAIA/AAAAAAAAAAAAAABAAACAPwAAAAAAAABAAAAAQAAAAAAAAABAAAADAAEAAQADAAQAAQAEAAIAAgAEAAUAAwAGAAQABAAGAAcABAAHAAUABQAHAAgA"}],
+      "extensionsUsed": ["KHR_mesh_quantization"]})";
+  const std::string listed = (dir.path / "listed.gltf").string();
+  std::ofstream(listed) << grid;
+  EXPECT_NEAR(area(loadMesh(listed)), 4.0, 1e-6);
+  std::string shorts = grid;
+  const std::string floats = "\"componentType\": 5126";
+  shorts.replace(shorts.find(floats), floats.size(), "\"componentType\": 5122");  // SHORT
+  const std::string quantized = (dir.path / "quantized.gltf").string();
+  std::ofstream(quantized) << shorts;
   for (const auto load : {&loadMesh, &loadPointsOrMesh}) {
-    const std::string message = errorOf(path, load);
-    EXPECT_NE(message.find("KHR_mesh_quantization"), std::string::npos) << message;
+    const std::string message = errorOf(quantized, load);
+    EXPECT_NE(message.find("its positions are quantized (KHR_mesh_quantization"), std::string::npos)
+        << message;
   }
 }
 
@@ -1037,6 +1070,13 @@ TEST(MeshIo, WhatTheObjReaderWouldMisreadIsNamedWithItsLine) {
   }
   EXPECT_EQ(loadMesh(file("colour.obj", "v 0 0 0 1 0 0\n" + tetra)).faces.size(), 4u);
   EXPECT_EQ(loadMesh(file("w1.obj", "v 0 0 0 1\n# a comment\n" + tetra)).faces.size(), 4u);
+  // The mark before a comment loses nothing; lines ending in \r alone (an old Mac's) are lines.
+  EXPECT_EQ(loadMesh(file("bom_comment.obj", "\xEF\xBB\xBF# made by hand\nv 0 0 0\n" + tetra))
+                .faces.size(),
+            4u);
+  std::string cr = "v 0 0 0\n" + tetra;
+  std::replace(cr.begin(), cr.end(), '\n', '\r');
+  EXPECT_EQ(loadMesh(file("cr.obj", cr)).faces.size(), 4u);
   // Vertices alone are no mesh, rather than "truncated or corrupt?".
   const std::string cloud = file("cloud.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\n");
   EXPECT_NE(errorOf(cloud).find("it holds vertices but no faces"), std::string::npos)
@@ -1069,6 +1109,13 @@ TEST(MeshIo, APlyHeaderTheReaderWouldMisreadIsNamed) {
   EXPECT_NE(errorOf(ply("middle.ply", "binary_middle_endian", list + "vertex_indices\n"))
                 .find("its header's format 'binary_middle_endian' is none of PLY's"),
             std::string::npos);
+  {
+    const std::string cloud = (dir.path / "cloud.ply").string();
+    std::ofstream(cloud) << "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\n"
+                            "property float y\nproperty float z\nelement face 0\n"
+                         << list << "indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n";
+    EXPECT_EQ(loadPointsOrMesh(cloud).vertices.size(), 3u);
+  }
   EXPECT_EQ(loadMesh(ply("tex.ply", "ascii",
                          list + "vertex_indices\nproperty list uchar float texcoord\n"))
                 .faces.size(),
@@ -1272,6 +1319,17 @@ TEST(MeshIo, ATruncatedStlOrObjIsSaidToBeTruncated) {
               std::string::npos)
         << errorOf(path);
   }
+  // A UTF-8 name is text, not binary data ("ends at triangle 0 of the 1695166496").
+  const std::string named = (dir.path / "named.stl").string();
+  std::ofstream(named) << "solid W\xC3\xBCrfel\n" << facets << "endsolid W\xC3\xBCrfel\n";
+  EXPECT_EQ(loadMesh(named).faces.size(), 3u);
+  // An empty binary STL with an upper-case header is binary (assimp: "file is empty").
+  const std::string empty_binary = (dir.path / "empty_binary.stl").string();
+  {
+    std::ofstream f(empty_binary, std::ios::binary);
+    f << "SOLID empty" << std::string(69, ' ') << std::string(4, '\0');
+  }
+  EXPECT_EQ(errorOf(empty_binary).find("an ASCII STL"), std::string::npos) << errorOf(empty_binary);
   const std::string spaced = (dir.path / "spaced.stl").string();
   std::ofstream(spaced) << "   solid t\n" << facets << "endsolid t\n";
   EXPECT_EQ(loadMesh(spaced).faces.size(), 3u);

@@ -544,13 +544,22 @@ void applyOverrides(ScenarioConfig& c, const std::vector<std::string>& assignmen
     }
     // YAML reads " #" (or a leading "#") as the start of a comment, and the value was cut there
     // without a word (`name=a #b` ran as `a`). Quoted, the # is the value's.
-    for (std::size_t h = text.find('#'); h != std::string::npos; h = text.find('#', h + 1))
-      if ((h == 0 || text[h - 1] == ' ' || text[h - 1] == '\t') &&
-          !(value.IsScalar() && value.Scalar().find('#') != std::string::npos))
-        throw std::runtime_error(origin + " '" + a +
-                                 "': YAML reads the ' #' on as a comment: quote the value to keep "
-                                 "it, e.g. --set '" +
-                                 a.substr(0, eq) + "=\"" + text + "\"'");
+    for (std::size_t h = text.find('#'); h != std::string::npos; h = text.find('#', h + 1)) {
+      if (!(h == 0 || text[h - 1] == ' ' || text[h - 1] == '\t')) continue;
+      // Kept where the value holds the text from the # on (a quoted value: less its quote).
+      std::string rest = text.substr(h);
+      while (!rest.empty() && (rest.back() == '\'' || rest.back() == '"' || rest.back() == ' '))
+        rest.pop_back();
+      if (value.IsScalar() && value.Scalar().find(rest) != std::string::npos) continue;
+      // YAML's single quotes take every character as it is (a Windows path's \ too); a quote
+      // inside is doubled.
+      std::string quoted;
+      for (const char ch : text) quoted += ch == '\'' ? std::string("''") : std::string(1, ch);
+      throw std::runtime_error(origin + " '" + a +
+                               "': YAML reads the ' #' on as a comment: quote the value to keep "
+                               "it, e.g. --set \"" +
+                               a.substr(0, eq) + "='" + quoted + "'\"");
+    }
     const std::string key = a.substr(0, eq);
     setKey(c, origin, key, value);
     for (const auto& [name, path] : paths)
@@ -567,6 +576,14 @@ void validate(const ScenarioConfig& c, Use use) {
   if (c.name.find_first_not_of(" \t") == std::string::npos)
     throw std::runtime_error("name: empty; give the scenario a name (e.g. name: my_part)");
   nonNegative("duration_s", c.duration_s);
+  // The angles kept in degrees, bounded as those read into radians are (kMaxDegrees).
+  for (int k = 0; k < 3; ++k)
+    if (std::abs(c.object.rpy_deg[k]) > kMaxDegrees)
+      outOfRange("object.rpy_deg", c.object.rpy_deg[k],
+                 fmt::format("each angle must lie within +-{:g} degrees", kMaxDegrees));
+  if (std::abs(c.trajectory.sweep_deg) > kMaxDegrees)
+    outOfRange("trajectory.sweep_deg", c.trajectory.sweep_deg,
+               fmt::format("must lie within +-{:g} degrees", kMaxDegrees));
   // Upper bounds so that a typo cannot ask for hours of simulation or gigabytes of buffers.
   if (c.duration_s > 36000.0) outOfRange("duration_s", c.duration_s, "must be at most 36000 s");
   if (c.coverage.passes > 1000)

@@ -26,6 +26,7 @@
 #include <iterator>
 #include <limits>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <stdexcept>
 #include <string_view>
@@ -394,10 +395,15 @@ std::string offIndexError(const std::string& path, bool require_magic = false) {
            ", the file ends after " + std::to_string(found) + ": truncated or corrupt";
   };
   unsigned long long read = 0;
-  for (; read < vertices && *c != '\0'; ++read)
-    if (const char* line = nextLine().first; comment(line))
+  for (; read < vertices && *c != '\0'; ++read) {
+    const auto [line, line_end] = nextLine();
+    if (comment(line))
       return lineOf(line) +
              "a comment among the vertices, which the reader would take for one: remove it";
+    if (std::all_of(line, line_end, space))
+      return lineOf(line) +
+             "a line of spaces among the vertices, which the reader would take for one: remove it";
+  }
   if (read < vertices) return cut(read, vertices, "vertices");
   for (unsigned long long i = 0; i < faces; ++i) {
     if (*c == '\0') return cut(i, faces, "faces");
@@ -407,6 +413,11 @@ std::string offIndexError(const std::string& path, bool require_magic = false) {
       return where() + "a comment among the faces, which the reader would take for one: remove it";
     const char* p = begin;
     while (space(*p)) ++p;
+    // A line of spaces is a face to the reader, with no vertices: the last face is then lost.
+    if (p == end)
+      return where() +
+             "a line of spaces among the faces, which the reader takes for one (and "
+             "so drops the last face): remove it";
     const unsigned long long count = number(p);
     if (count > 9)
       return where() + "a face of " + std::to_string(count) +
@@ -433,7 +444,7 @@ std::string offIndexError(const std::string& path, bool require_magic = false) {
     while (*c != '\0') {
       const auto [begin, end] = nextLine();
       const char* p = begin;
-      while (p < end && space(*p)) ++p;
+      while (p < end && (space(*p) || *p == '\x1a')) ++p;  // and a DOS end-of-file byte
       if (p == end || *p == '#') continue;
       return lineOf(begin) + "a line after the " + std::to_string(faces) +
              " faces the header declares, which the reader would drop: correct the face count";
@@ -524,8 +535,12 @@ std::string plyTruncation(const std::string& path) {
       elements.back().properties.push_back(prop);
     }
   }
-  // A face's vertices under another name are not read, and the mesh had "no faces".
-  if (!face_lists.empty() &&
+  // A face's vertices under another name are not read, and the mesh had "no faces" (a cloud's
+  // empty face element has none to lose).
+  const bool faces_declared = std::any_of(elements.begin(), elements.end(), [](const Element& e) {
+    return e.name == "face" && e.count > 0;
+  });
+  if (faces_declared && !face_lists.empty() &&
       std::none_of(face_lists.begin(), face_lists.end(), [](const std::string& n) {
         return n == "vertex_indices" || n == "vertex_index";
       }))
@@ -678,22 +693,26 @@ std::string stlTruncation(const std::string& path) {
   char text[500] = {};
   again.read(text, sizeof text);
   const auto n = static_cast<std::size_t>(again.gcount());
+  // Control bytes (a float's zero bytes) mark binary data; bytes above 127 do not, as an ASCII
+  // STL may name its solid in UTF-8 ("solid Würfel").
   const bool binary = std::any_of(text + 84, text + std::max<std::size_t>(n, 84), [](char c) {
     const auto u = static_cast<unsigned char>(c);
-    return u > 127 || (u < 32 && u != '\t' && u != '\n' && u != '\r');
+    return u < 32 && u != '\t' && u != '\n' && u != '\r' && u != '\f';
   });
-  if (!binary && first == "solid") {
+  std::uint32_t triangles = 0;
+  std::memcpy(&triangles, head + 80, 4);  // little-endian, as the format and assimp read it
+  std::error_code ec;
+  const auto size = fs::file_size(path, ec);
+  if (ec) return "";
+  // A size that fits its count is a binary STL to the reader, whatever its header says.
+  const bool fits = size == 84 + 50ull * triangles;
+  if (!binary && !fits && first == "solid") {
     if (ascii_start) return "";
     // Text the reader would take for binary: "the file ends at triangle 5 of the 1886351212".
     return "an ASCII STL, which the reader takes for binary: it reads ASCII only where the file "
            "starts with 'solid' in lower case (spaces before it, but no line breaks): edit its "
            "start";
   }
-  std::uint32_t triangles = 0;
-  std::memcpy(&triangles, head + 80, 4);  // little-endian, as the format and assimp read it
-  std::error_code ec;
-  const auto size = fs::file_size(path, ec);
-  if (ec) return "";
   if (size < 84 + 50ull * triangles)
     return "the file ends at triangle " + std::to_string((size - 84) / 50) + " of the " +
            std::to_string(triangles) + " its header declares: truncated or corrupt";
@@ -953,18 +972,40 @@ void appendPolygon(TriangleMesh& mesh, const std::vector<Eigen::Vector3d>& corne
 }
 
 // glTF's KHR_mesh_quantization (integer positions with a node scale, as gltfpack writes by
-// default): assimp 5.2 reads the integers as floats, and the mesh becomes a point 1e-33 mm across
-// or degenerate faces. The extension's name appears in the JSON (a .glb's first chunk), which
-// lies at the file's start: its first 4 MB are looked through.
+// default): assimp 5.2 reads integer positions as floats, and the mesh becomes a point 1e-33 mm
+// across or degenerate faces. Refused where a primitive's POSITION accessor is not FLOAT (5126);
+// the extension named with float positions (quantized normals only) reads right. The JSON is
+// the .gltf itself, or a .glb's first chunk; one that does not parse is left to assimp.
 std::string unsupportedGltf(const std::string& path) {
   if (!isGltf(path)) return "";
   std::ifstream in(path, std::ios::binary);
-  std::string head(4u << 20, '\0');
-  in.read(head.data(), static_cast<std::streamsize>(head.size()));
-  head.resize(static_cast<std::size_t>(in.gcount()));
-  if (head.find("KHR_mesh_quantization") == std::string::npos) return "";
-  return "it uses the glTF extension KHR_mesh_quantization (integer positions), which the reader "
-         "misreads: export it without quantization (gltfpack -noq), or as PLY or OBJ";
+  std::string text((std::istreambuf_iterator<char>(in)), {});
+  if (text.find("KHR_mesh_quantization") == std::string::npos) return "";
+  if (text.rfind("glTF", 0) == 0) {  // binary: a 12-byte header, then the JSON chunk
+    std::uint32_t length = 0;
+    if (text.size() < 20) return "";
+    std::memcpy(&length, text.data() + 12, 4);
+    if (text.size() < 20ull + length) return "";
+    text = text.substr(20, length);
+  }
+  const nlohmann::json j = nlohmann::json::parse(text, nullptr, false);
+  if (j.is_discarded() || !j.contains("meshes") || !j.contains("accessors")) return "";
+  const nlohmann::json& accessors = j["accessors"];
+  for (const nlohmann::json& mesh : j["meshes"]) {
+    if (!mesh.contains("primitives")) continue;
+    for (const nlohmann::json& primitive : mesh["primitives"]) {
+      const auto attributes = primitive.find("attributes");
+      if (attributes == primitive.end() || !attributes->contains("POSITION")) continue;
+      const nlohmann::json& index = (*attributes)["POSITION"];
+      if (!index.is_number_unsigned() || index.get<std::size_t>() >= accessors.size()) continue;
+      const nlohmann::json& accessor = accessors[index.get<std::size_t>()];
+      if (accessor.value("componentType", 5126) != 5126)
+        return "its positions are quantized (KHR_mesh_quantization: integer positions), which "
+               "the reader misreads: export it without quantization (gltfpack -noq), or as PLY "
+               "or OBJ";
+    }
+  }
+  return "";
 }
 
 // What assimp's OBJ reader would take wrong in an .obj, said with its line; "" when nothing is:
@@ -979,25 +1020,44 @@ std::string unsupportedGltf(const std::string& path) {
 std::string objProblem(const std::string& path) {
   if (extensionOf(path) != ".obj") return "";
   std::ifstream in(path, std::ios::binary);
-  std::string line;
-  for (long number = 1; std::getline(in, line); ++number) {
+  const std::string text((std::istreambuf_iterator<char>(in)), {});
+  const bool bom = text.rfind("\xEF\xBB\xBF", 0) == 0;
+  // Lines end at \n, \r or \f, as assimp's reader splits them (a file of \r alone, from an old
+  // Mac, is lines too); an empty piece between \r and \n is no line.
+  std::size_t at_line = bom ? 3 : 0;
+  long number = 0;
+  bool continued = false;
+  while (at_line < text.size()) {
+    const std::size_t stop = text.find_first_of("\n\r\f", at_line);
+    std::string line =
+        text.substr(at_line, stop == std::string::npos ? std::string::npos : stop - at_line);
+    at_line = stop == std::string::npos ? text.size() : stop + 1;
+    if (line.empty() && stop != std::string::npos && stop > 0 && text[stop - 1] == '\r' &&
+        text[stop] == '\n')
+      continue;  // the \n of a \r\n
+    ++number;
     const auto where = [&number] { return "OBJ: line " + std::to_string(number) + ": "; };
-    if (number == 1 && line.rfind("\xEF\xBB\xBF", 0) == 0)
-      return where() + "the file starts with a UTF-8 byte order mark, which the reader takes " +
-             "for part of the line: save it without one";
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    if (!line.empty() && line.back() == '\\') {  // continued: judged by assimp
-      while (!line.empty() && line.back() == '\\' && std::getline(in, line)) ++number;
+    // A continued line (ending in \) is judged by assimp, with the lines it continues into.
+    const bool continues = !line.empty() && line.back() == '\\';
+    if (continued || continues) {
+      continued = continues;
       continue;
     }
-    std::size_t at = line.find_first_not_of(" \t");
-    if (at == std::string::npos || line.size() < at + 2 ||
-        !(line[at + 1] == ' ' || line[at + 1] == '\t'))
+    const std::size_t at = line.find_first_not_of(" \t");
+    const bool data = at != std::string::npos && line.size() >= at + 2 &&
+                      (line[at + 1] == ' ' || line[at + 1] == '\t') &&
+                      (line[at] == 'v' || line[at] == 'f');
+    // The mark spoils the first line only: a comment or a material there loses nothing.
+    if (number == 1 && bom && data)
+      return where() + "the file starts with a UTF-8 byte order mark, which the reader takes " +
+             "for part of this line (and so loses it): save the file without one";
+    if (!data) continue;
+    if (line[at] == 'f') {
+      if (line.find('#', at) != std::string::npos)
+        return where() + "a comment after a face's indices, which the reader takes for an " +
+               "index: put it on a line of its own";
       continue;
-    if (line[at] == 'f' && line.find('#', at) != std::string::npos)
-      return where() + "a comment after a face's indices, which the reader takes for an index: " +
-             "put it on a line of its own";
-    if (line[at] != 'v') continue;
+    }
     std::vector<double> values;
     const char* c = line.c_str() + at + 1;
     while (true) {
