@@ -609,10 +609,10 @@ session::Metrics band(const std::vector<std::string>& overrides) {
 
 // barrel_band: 8 stacked passes 3 mm apart over 248 s, with 11 cm of slip drift. Each pass lies
 // off the earlier ones by the drift in between, and a plane fitted across them tilts. Measured,
-// seed 1, fitted to every point (map.max_age_s = 0): the map's normal 43.3 deg off the drum's,
-// the beam 24.5 deg, the stand-off 1.69 mm RMS against the paper mode's 0.45 mm. Fitted to the
-// last 5 s (the default): 4.1 deg, 8.5 deg and 0.32 mm; the map answers where the recent track is
-// a patch (the turns) and the fall-back steers the rest.
+// seed 1, fitted to every point (map.max_age_s = 0): the map's normal 36.0 deg off the drum's,
+// the beam 25.0 deg, the stand-off 1.79 mm RMS against the paper mode's 0.45 mm. Fitted to the
+// last 5 s (the default): 2.0 deg, 8.3 deg and 0.31 mm; the map's plane answers where the recent
+// track is a patch (the turns) and its scan line's normal steers most of the rest.
 TEST(MapMode, RecentPointsOnlyKeepTheDriftFromTiltingTheBandsNormal) {
   const auto recent = band({});
   const auto all = band({"map.max_age_s=0"});
