@@ -190,14 +190,48 @@ void runCommand(const RunOptions& o) {
     return;
   }
   io::validate(cfg);
-  // Whether by --continue, a scenario's or --set's map.initial_points.
-  if (!cfg.map_initial_points.empty()) {
-    const std::string points = io::resolvePath(cfg, cfg.map_initial_points);
-    checkSameObject(fs::path(points).parent_path(),
-                    o.resume.empty() ? "map.initial_points " + cfg.map_initial_points + ": "
-                                     : "--continue " + o.resume + ": ",
-                    cfg);
+  // Whether by --continue, a scenario's or --set's map.initial_points; and the octree's folder
+  // too, where it is another (a barrel's map.bt under a sphere's points was taken).
+  std::string seed_note;
+  if (!cfg.map_initial_points.empty() || !cfg.map_initial_octree.empty()) {
+    const std::string points = cfg.map_initial_points.empty()
+                                   ? std::string()
+                                   : io::resolvePath(cfg, cfg.map_initial_points);
+    const std::string octree = cfg.map_initial_octree.empty()
+                                   ? std::string()
+                                   : io::resolvePath(cfg, cfg.map_initial_octree);
+    const std::string where = !o.resume.empty() ? "--continue " + o.resume + ": "
+                              : !points.empty()
+                                  ? "map.initial_points " + cfg.map_initial_points + ": "
+                                  : "map.initial_octree " + cfg.map_initial_octree + ": ";
+    const fs::path folder = fs::path(points.empty() ? octree : points).parent_path();
+    checkSameObject(folder, where, cfg);
+    if (!points.empty() && !octree.empty() && fs::path(octree).parent_path() != folder)
+      checkSameObject(fs::path(octree).parent_path(),
+                      "map.initial_octree " + cfg.map_initial_octree + ": ", cfg);
+    // The same scenario with the same seed repeats the run it continues sample for sample: the
+    // map got every point twice, bit for bit (the README's own --continue example). The seed
+    // moves on by one unless --seed chose it; the run's config.yaml records the one it used.
+    std::optional<std::uint64_t> before;
+    try {
+      if (fs::exists(folder / "config.yaml"))
+        before = io::loadScenario((folder / "config.yaml").string()).seed;
+    } catch (const std::exception&) {
+    }
+    if (before && *before == cfg.seed) {
+      if (o.seed) {
+        seed_note = "warning: --seed " + std::to_string(cfg.seed) +
+                    " is the seed the continued map was made with: where the path is the same, "
+                    "its samples repeat point for point\n";
+      } else {
+        cfg.seed = *before + 1;
+        seed_note = "seed " + std::to_string(cfg.seed) + ": the continued map was made with seed " +
+                    std::to_string(*before) +
+                    ", which would repeat its samples point for point (--seed chooses one)\n";
+      }
+    }
   }
+
   // Flushed: with stdout in a file, the plan shows before a run of minutes, not after it.
   if (!o.mesh.empty()) std::cout << session::describePlan(cfg) << plan_notes << std::endl;
   const std::string stem = io::folderName(cfg.name, "run");
@@ -208,7 +242,8 @@ void runCommand(const RunOptions& o) {
       cfg, out, o.force, [bar](double f) { (*bar)(f); },
       [bar](const std::string& what) { bar->stage(what); });
   bar.reset();
-  std::cout << text;
+  // After the run, which may still refuse the map's files: a failed one says only why.
+  std::cout << seed_note << text;
 }
 
 }  // namespace

@@ -968,6 +968,22 @@ TEST(Cli, MeshRunMapsTheSphereAndContinues) {
                             " --set duration_s=5 --out '" + (d / "b").string() + "'");
   ASSERT_EQ(r2.code, 0) << r2.output;
   EXPECT_GT(fs::file_size(d / "b" / "points.pcd"), fs::file_size(d / "a" / "points.pcd"));
+  // The same seed would repeat the first session's samples point for point (every point twice):
+  // the seed moved on, said, and recorded; a --seed that repeats it is warned of.
+  EXPECT_NE(r2.output.find("seed 2: the continued map was made with seed 1, which would repeat"),
+            std::string::npos)
+      << r2.output;
+  EXPECT_NE(readText(d / "b" / "config.yaml").find("\nseed: 2\n"), std::string::npos);
+  const Result same = surfmap("run --mesh meshes/sphere.ply" + a +
+                              " --seed 1 --set duration_s=1 --out '" + (d / "same").string() + "'");
+  ASSERT_EQ(same.code, 0) << same.output;
+  EXPECT_NE(same.output.find("warning: --seed 1 is the seed the continued map was made with"),
+            std::string::npos)
+      << same.output;
+  // Another object's octree beside this map's points is checked as the points are.
+  expectOneLineError("run datasets/scenarios/box.yaml --set map.initial_octree='" +
+                         (d / "a" / "map.bt").string() + "'",
+                     "map.initial_octree");
   // The swept region is marked by true hits throughout: the first run's own, and the second's
   // after the first's, from its swept.ply (one per map point).
   EXPECT_NE(readText(d / "a" / "metrics.json").find("\"swept_by\": \"true_hits\""),

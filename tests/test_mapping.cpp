@@ -762,6 +762,98 @@ TEST_F(SurfaceMapFiles, DoubleFieldsAreReadAndOtherTypesRefused) {
       << loadError("int.pcd");
 }
 
+// Found by probing the map's files: a compressed PCD's count edited up crashed or allocated 24 GB,
+// edited down scrambled the fields; a binary PCD's count edited down dropped 16 KB of points; a
+// corrupt .bt of 100000 levels overflowed the stack (a crash that left the run's hidden folder),
+// one deeper than 16 levels was taken, bytes after the tree were ignored; a .ot was "not a
+// readable .bt". Each is refused before PCL or OctoMap reads it.
+TEST_F(SurfaceMapFiles, CountsAndTreesTheReadersWouldTrustAreChecked) {
+  SurfaceMap map(SurfaceMapConfig{});
+  for (int i = 0; i < 200; ++i)
+    map.insert({Eigen::Vector3d(0.001 * (i % 20), 0.001 * (i / 20), 0.0),
+                Eigen::Vector3d(0.0, 0.0, 0.1), 0.0, 0});
+  map.integrate();
+  map.savePcd(path("map.pcd"));
+  map.saveOctree(path("map.bt"));
+  const auto readAll = [](const std::string& p) {
+    std::ifstream in(p, std::ios::binary);
+    return std::string((std::istreambuf_iterator<char>(in)), {});
+  };
+  const auto edit = [&](const std::string& text, const std::string& from, const std::string& to) {
+    std::string t = text;
+    for (std::size_t at = t.find(from); at != std::string::npos; at = t.find(from, at + to.size()))
+      t.replace(at, from.size(), to);
+    return t;
+  };
+  const auto loadWith = [&](const std::string& points, const std::string& octree) {
+    try {
+      SurfaceMap::load(points.empty() ? "" : path(points), octree.empty() ? "" : path(octree),
+                       SurfaceMapConfig{});
+    } catch (const std::runtime_error& e) {
+      return std::string(e.what());
+    }
+    return std::string("loaded");
+  };
+  // The saved files load.
+  EXPECT_EQ(loadWith("map.pcd", "map.bt"), "loaded");
+  // A compressed PCD as PCL lays it out: each field's values together, then LZF (here as literal
+  // runs of at most 32 bytes, which LZF decodes as they are).
+  std::string columns;
+  for (int field = 0; field < 6; ++field)
+    for (int i = 0; i < 200; ++i) {
+      const float v = field == 0   ? 0.001f * (i % 20)
+                      : field == 1 ? 0.001f * (i / 20)
+                      : field == 5 ? 0.1f
+                                   : 0.0f;
+      columns.append(reinterpret_cast<const char*>(&v), sizeof v);
+    }
+  std::string lzf;
+  for (std::size_t at = 0; at < columns.size(); at += 32) {
+    const std::size_t n = std::min<std::size_t>(32, columns.size() - at);
+    lzf += static_cast<char>(n - 1);
+    lzf += columns.substr(at, n);
+  }
+  const std::uint32_t sizes[2] = {static_cast<std::uint32_t>(lzf.size()),
+                                  static_cast<std::uint32_t>(columns.size())};
+  const std::string comp =
+      "VERSION 0.7\nFIELDS x y z origin_x origin_y origin_z\nSIZE 4 4 4 4 4 4\nTYPE F F F F F F\n"
+      "COUNT 1 1 1 1 1 1\nWIDTH 200\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 200\n"
+      "DATA binary_compressed\n" +
+      std::string(reinterpret_cast<const char*>(sizes), sizeof sizes) + lzf;
+  std::ofstream(path("comp.pcd"), std::ios::binary) << comp;
+  EXPECT_EQ(loadWith("comp.pcd", ""), "loaded");
+  for (const std::string& n : {"100000", "150"}) {
+    std::ofstream(path("comp_" + n + ".pcd"), std::ios::binary)
+        << edit(edit(comp, "WIDTH 200", "WIDTH " + n), "POINTS 200", "POINTS " + n);
+    EXPECT_NE(loadWith("comp_" + n + ".pcd", "").find("its header declares " + n + " points"),
+              std::string::npos)
+        << loadWith("comp_" + n + ".pcd", "");
+  }
+  const std::string binary = readAll(path("map.pcd"));
+  ASSERT_NE(binary.find("DATA binary\n"), std::string::npos);
+  std::ofstream(path("short.pcd"), std::ios::binary)
+      << edit(edit(binary, "WIDTH 200", "WIDTH 100"), "POINTS 200", "POINTS 100");
+  EXPECT_NE(loadWith("short.pcd", "").find("room for 100 points more than the header's 100"),
+            std::string::npos)
+      << loadWith("short.pcd", "");
+  // The octree: deeper than 16 levels, with bytes after it, cut short, and a .ot.
+  const std::string bt = readAll(path("map.bt"));
+  const std::size_t data = bt.find("\ndata\n") + 6;
+  std::ofstream(path("deep.bt"), std::ios::binary)
+      << bt.substr(0, data) + std::string(200000, '\xFF');
+  EXPECT_NE(loadWith("", "deep.bt").find("deeper than an OcTree's 16 levels"), std::string::npos)
+      << loadWith("", "deep.bt");
+  std::ofstream(path("trail.bt"), std::ios::binary) << bt + "extra";
+  EXPECT_NE(loadWith("", "trail.bt").find("holds 5 bytes after its tree"), std::string::npos)
+      << loadWith("", "trail.bt");
+  std::ofstream(path("cut.bt"), std::ios::binary) << bt.substr(0, bt.size() - 3);
+  EXPECT_NE(loadWith("", "cut.bt").find("its tree ends inside node data"), std::string::npos)
+      << loadWith("", "cut.bt");
+  std::ofstream(path("full.ot")) << "# Octomap OcTree file\nid OcTree\nsize 1\nres 0.002\ndata\n";
+  EXPECT_NE(loadWith("", "full.ot").find("a full OcTree file (.ot)"), std::string::npos)
+      << loadWith("", "full.ot");
+}
+
 TEST_F(SurfaceMapFiles, AHeaderDeclaringMorePointsThanTheFileHoldsIsRefused) {
   const std::string fields =
       "FIELDS x y z origin_x origin_y origin_z\nSIZE 4 4 4 4 4 4\nTYPE F F F F F F\n"

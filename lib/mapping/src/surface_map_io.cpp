@@ -221,7 +221,7 @@ std::string pointFileProblem(const std::string& path, const std::string& ext) {
   } else if (ext == ".pcd") {
     std::vector<int> sizes, counts;
     double width = -1.0, height = -1.0;
-    bool ended = false, ascii = false;
+    bool ended = false, ascii = false, compressed = false;
     while (header_bytes < (1u << 16) && std::getline(in, line)) {
       header_bytes += line.size() + 1;
       std::istringstream words(line);
@@ -238,7 +238,7 @@ std::string pointFileProblem(const std::string& path, const std::string& ext) {
           return badCount(line);
       } else if (word == "DATA") {
         words >> word;
-        if (word == "binary_compressed") return "";
+        compressed = word == "binary_compressed";
         ascii = word == "ascii";
         ended = true;
         break;
@@ -263,6 +263,30 @@ std::string pointFileProblem(const std::string& path, const std::string& ext) {
     needed = declared * per_point;
     point_bytes = per_point;
     text = ascii;
+    // Compressed data: two 32-bit sizes (compressed, uncompressed), then the LZF block. PCL
+    // trusts the header's count beside them: a count edited up read past the block (a crash,
+    // or 24 GB allocated), one edited down scrambled the fields (each field's column is laid
+    // out for the count). The uncompressed size must be the declared points' bytes exactly,
+    // and the block must lie within the file.
+    if (compressed) {
+      std::uint32_t sizes_word[2] = {0, 0};
+      in.read(reinterpret_cast<char*>(sizes_word), sizeof sizes_word);
+      if (in.gcount() != static_cast<std::streamsize>(sizeof sizes_word))
+        return "its compressed data end before their sizes: truncated or corrupt";
+      std::error_code size_ec;
+      const std::uintmax_t file = std::filesystem::file_size(path, size_ec);
+      if (!size_ec && header_bytes + 8 + static_cast<std::uintmax_t>(sizes_word[0]) > file)
+        return "its compressed block of " + std::to_string(sizes_word[0]) +
+               " bytes runs past the file's end: truncated or corrupt";
+      if (static_cast<double>(sizes_word[1]) != needed) {
+        std::ostringstream m;
+        m << "its header declares " << std::fixed << std::setprecision(0) << declared << " points ("
+          << needed << " bytes), and its compressed data hold " << sizes_word[1]
+          << " bytes: the header's count is wrong, or the file is corrupt";
+        return m.str();
+      }
+      return "";
+    }
     if (ascii && needed <= 1e9) {
       // PCL reads a cell that is not a number as 0 and a short row as what it has: a corrupt
       // text file loaded as other points. Each row must hold its fields' values, as numbers
@@ -306,8 +330,25 @@ std::string pointFileProblem(const std::string& path, const std::string& ext) {
   const std::uintmax_t size = std::filesystem::file_size(path, ec);
   if (ec) return "";
   const double data = static_cast<double>(size - std::min(size, header_bytes));
-  // Binary PLY: a whole point's bytes or more past the declared data. Not a binary PCD: PCL's
-  // own writer (the PCLPointCloud2 one) pads its file to a page with zeros.
+  // Binary PLY: a whole point's bytes or more past the declared data. A binary PCD may have a
+  // page of zeros more (PCL's PCLPointCloud2 writer pads its file to one): past a page, or
+  // anything but zeros, is data the count leaves out (a count edited from 801 to 400 dropped
+  // 16 KB of points).
+  if (ext == ".pcd" && !text && point_bytes > 0.0 && data >= needed + point_bytes) {
+    bool zeros = data - needed <= 4096.0;
+    if (zeros) {
+      std::ifstream tail(path, std::ios::binary);
+      tail.seekg(static_cast<std::streamoff>(header_bytes + static_cast<std::uintmax_t>(needed)));
+      for (int c; zeros && (c = tail.get()) != EOF;) zeros = c == 0;
+    }
+    if (!zeros) {
+      std::ostringstream m;
+      m << "its data hold " << std::fixed << std::setprecision(0) << data << " bytes, room for "
+        << std::floor((data - needed) / point_bytes) << " points more than the header's "
+        << declared << ": the header's count is wrong, and the rest would be dropped";
+      return m.str();
+    }
+  }
   if (ext == ".ply" && !text && exact && point_bytes > 0.0 && data >= needed + point_bytes) {
     std::ostringstream m;
     m << "its data hold " << std::fixed << std::setprecision(0) << data << " bytes, room for "
@@ -450,8 +491,62 @@ std::string shortNumber(double v) {
   return s.str();
 }
 
+// What OctoMap's .bt reader would take wrong, before it reads: "" when the tree is whole. Its
+// reader recurses once a level and trusts the data: a corrupt tree of 100000 inner levels
+// overflowed the stack (a crash no handler can clean up after), trees deeper than the 16 levels
+// an OcTree has were taken and written back, and bytes after the tree were ignored. The tree is
+// walked here without recursion: each node is two bytes, two bits a child (11: a child with
+// children, read next, depth first). A full OcTree (.ot) is named as such.
+std::string octreeProblem(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::string line;
+  if (!std::getline(in, line)) return "";
+  if (line.rfind("# Octomap OcTree file", 0) == 0)
+    return "a full OcTree file (.ot), which surfmap does not read: save the map as a binary "
+           ".bt (octomap's convert_octree, or OcTree::writeBinary)";
+  if (line.rfind("# Octomap OcTree binary file", 0) != 0) return "";  // OctoMap says why
+  // The header's lines up to "data".
+  while (std::getline(in, line) && line != "data")
+    if (in.tellg() > (1 << 16)) return "";
+  if (line != "data") return "";
+  const std::string data((std::istreambuf_iterator<char>(in)), {});
+  if (data.empty()) return "";  // an empty tree: no root written
+  constexpr int kDepth = 16;                 // an OcTree's levels below its root
+  std::vector<std::pair<int, int>> pending;  // (inner children still to read, their depth)
+  std::size_t at = 0;
+  int depth = 0;
+  while (true) {
+    if (at + 2 > data.size())
+      return "its tree ends inside node data at byte " + std::to_string(at) +
+             ": truncated or corrupt";
+    int inner = 0, children = 0;
+    for (int b = 0; b < 2; ++b) {
+      const auto bits = static_cast<unsigned char>(data[at + b]);
+      for (int i = 0; i < 4; ++i) {
+        const int pair = (bits >> (2 * i)) & 3;
+        children += pair != 0;
+        inner += pair == 3;
+      }
+    }
+    at += 2;
+    if (children > 0 && depth >= kDepth)
+      return "its tree is deeper than an OcTree's " + std::to_string(kDepth) + " levels: corrupt";
+    if (inner > 0) pending.emplace_back(inner, depth + 1);
+    // The next node to read: the next inner child of the deepest node that has one left.
+    while (!pending.empty() && pending.back().first == 0) pending.pop_back();
+    if (pending.empty()) break;
+    --pending.back().first;
+    depth = pending.back().second;
+  }
+  if (at != data.size())
+    return "it holds " + std::to_string(data.size() - at) +
+           " bytes after its tree: corrupt, or another file appended";
+  return "";
+}
+
 void loadOctree(const std::string& path, SurfaceMap::Impl& m) {
   requireExists(path);
+  if (const std::string why = octreeProblem(path); !why.empty()) fail(path, why);
   bool ok = false;
   {
     const QuietStderr quiet;
