@@ -135,7 +135,7 @@ TEST(Scenario, ValuesThatWerePassedOrCutSilentlyAreRefusedByName) {
   io::applyOverrides(c, {"name='C:\\scans #2\\x.ply'"});
   EXPECT_EQ(c.name, "C:\\scans #2\\x.ply");
   // Angles kept in degrees are bounded as those read into radians.
-  for (const std::string& angle : {"object.rpy_deg=[0, 0, 1e308]", "trajectory.sweep_deg=1e308"}) {
+  for (const std::string angle : {"object.rpy_deg=[0, 0, 1e308]", "trajectory.sweep_deg=1e308"}) {
     io::ScenarioConfig a;
     io::applyOverrides(a, {angle});
     EXPECT_NE(errorOf([&] { io::validate(a); }).find("degrees"), std::string::npos) << angle;

@@ -822,7 +822,7 @@ TEST_F(SurfaceMapFiles, CountsAndTreesTheReadersWouldTrustAreChecked) {
       std::string(reinterpret_cast<const char*>(sizes), sizeof sizes) + lzf;
   std::ofstream(path("comp.pcd"), std::ios::binary) << comp;
   EXPECT_EQ(loadWith("comp.pcd", ""), "loaded");
-  for (const std::string& n : {"100000", "150"}) {
+  for (const std::string n : {"100000", "150"}) {
     std::ofstream(path("comp_" + n + ".pcd"), std::ios::binary)
         << edit(edit(comp, "WIDTH 200", "WIDTH " + n), "POINTS 200", "POINTS " + n);
     EXPECT_NE(loadWith("comp_" + n + ".pcd", "").find("its header declares " + n + " points"),
