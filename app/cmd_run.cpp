@@ -185,30 +185,12 @@ void runCommand(const RunOptions& o) {
   }
   io::applyOverrides(cfg, o.set);
   if (o.seed) cfg.seed = *o.seed;
-  if (o.list_keys) {
-    std::cout << io::describeKeys(cfg);
-    return;
-  }
-  io::validate(cfg);
-  // Whether by --continue, a scenario's or --set's map.initial_points; and the octree's folder
-  // too, where it is another (a barrel's map.bt under a sphere's points was taken).
+  // The map started from: its folder (the points', else the octree's).
+  const std::string start =
+      !cfg.map_initial_points.empty() ? cfg.map_initial_points : cfg.map_initial_octree;
   std::string seed_note;
-  if (!cfg.map_initial_points.empty() || !cfg.map_initial_octree.empty()) {
-    const std::string points = cfg.map_initial_points.empty()
-                                   ? std::string()
-                                   : io::resolvePath(cfg, cfg.map_initial_points);
-    const std::string octree = cfg.map_initial_octree.empty()
-                                   ? std::string()
-                                   : io::resolvePath(cfg, cfg.map_initial_octree);
-    const std::string where = !o.resume.empty() ? "--continue " + o.resume + ": "
-                              : !points.empty()
-                                  ? "map.initial_points " + cfg.map_initial_points + ": "
-                                  : "map.initial_octree " + cfg.map_initial_octree + ": ";
-    const fs::path folder = fs::path(points.empty() ? octree : points).parent_path();
-    checkSameObject(folder, where, cfg);
-    if (!points.empty() && !octree.empty() && fs::path(octree).parent_path() != folder)
-      checkSameObject(fs::path(octree).parent_path(),
-                      "map.initial_octree " + cfg.map_initial_octree + ": ", cfg);
+  if (!start.empty()) {
+    const fs::path folder = fs::path(io::resolvePath(cfg, start)).parent_path();
     // The same scenario with the same seed repeats the run it continues sample for sample: the
     // map got every point twice, bit for bit (the README's own --continue example). The seed
     // moves on by one unless --seed chose it; the run's config.yaml records the one it used.
@@ -230,6 +212,30 @@ void runCommand(const RunOptions& o) {
                     ", which would repeat its samples point for point (--seed chooses one)\n";
       }
     }
+  }
+  if (o.list_keys) {
+    std::cout << io::describeKeys(cfg);
+    return;
+  }
+  io::validate(cfg);
+  // Whether by --continue, a scenario's or --set's map.initial_points; and the octree's folder
+  // too, where it is another (a barrel's map.bt under a sphere's points was taken).
+  if (!cfg.map_initial_points.empty() || !cfg.map_initial_octree.empty()) {
+    const std::string points = cfg.map_initial_points.empty()
+                                   ? std::string()
+                                   : io::resolvePath(cfg, cfg.map_initial_points);
+    const std::string octree = cfg.map_initial_octree.empty()
+                                   ? std::string()
+                                   : io::resolvePath(cfg, cfg.map_initial_octree);
+    const std::string where = !o.resume.empty() ? "--continue " + o.resume + ": "
+                              : !points.empty()
+                                  ? "map.initial_points " + cfg.map_initial_points + ": "
+                                  : "map.initial_octree " + cfg.map_initial_octree + ": ";
+    const fs::path folder = fs::path(points.empty() ? octree : points).parent_path();
+    checkSameObject(folder, where, cfg);
+    if (!points.empty() && !octree.empty() && fs::path(octree).parent_path() != folder)
+      checkSameObject(fs::path(octree).parent_path(),
+                      "map.initial_octree " + cfg.map_initial_octree + ": ", cfg);
   }
 
   // Flushed: with stdout in a file, the plan shows before a run of minutes, not after it.

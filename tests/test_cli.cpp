@@ -974,6 +974,8 @@ TEST(Cli, MeshRunMapsTheSphereAndContinues) {
             std::string::npos)
       << r2.output;
   EXPECT_NE(readText(d / "b" / "config.yaml").find("\nseed: 2\n"), std::string::npos);
+  const Result listed = surfmap("run --mesh meshes/sphere.ply" + a + " --list-keys");
+  EXPECT_NE(listed.output.find("\nseed = 2\n"), std::string::npos) << listed.output;
   const Result same = surfmap("run --mesh meshes/sphere.ply" + a +
                               " --seed 1 --set duration_s=1 --out '" + (d / "same").string() + "'");
   ASSERT_EQ(same.code, 0) << same.output;
