@@ -854,6 +854,20 @@ TEST_F(SurfaceMapFiles, CountsAndTreesTheReadersWouldTrustAreChecked) {
       << loadWith("", "full.ot");
 }
 
+// Normals named nx ny nz in a PCD (as PLY names them) loaded as none: read as normals.
+TEST_F(SurfaceMapFiles, NormalsNamedNxNyNzAreRead) {
+  writeText(path("nx.pcd"),
+            "VERSION 0.7\nFIELDS x y z nx ny nz origin_x origin_y origin_z\n"
+            "SIZE 4 4 4 4 4 4 4 4 4\nTYPE F F F F F F F F F\nCOUNT 1 1 1 1 1 1 1 1 1\n"
+            "WIDTH 2\nHEIGHT 1\nPOINTS 2\nDATA ascii\n"
+            "0 0 0 0 0 1 0 0 0.1\n0.001 0 0 0 0.6 0.8 0 0 0.1\n");
+  const std::vector<Eigen::Vector3d> n =
+      SurfaceMap::load(path("nx.pcd"), "", SurfaceMapConfig{}).normals();
+  ASSERT_EQ(n.size(), 2u);
+  EXPECT_LT((n[0] - Eigen::Vector3d(0, 0, 1)).norm(), 1e-6);
+  EXPECT_LT((n[1] - Eigen::Vector3d(0, 0.6, 0.8)).norm(), 1e-6);
+}
+
 TEST_F(SurfaceMapFiles, AHeaderDeclaringMorePointsThanTheFileHoldsIsRefused) {
   const std::string fields =
       "FIELDS x y z origin_x origin_y origin_z\nSIZE 4 4 4 4 4 4\nTYPE F F F F F F\n"

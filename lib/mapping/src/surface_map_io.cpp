@@ -448,6 +448,12 @@ void loadPoints(const std::string& path, SurfaceMap::Impl& m) {
     fail(path, std::string("not a readable ") + ext + " file: " + e.what());
   }
   if (rc < 0) fail(path, "not a readable " + ext + " file");
+  // Normals named nx ny nz (as PLY names them, and some PCD writers too) are read as normals:
+  // a PCD so named loaded without them, and reconstruct then said it had "no point with a normal".
+  if (pcl::getFieldIndex(blob, "normal_x") < 0 && pcl::getFieldIndex(blob, "nx") >= 0 &&
+      pcl::getFieldIndex(blob, "ny") >= 0 && pcl::getFieldIndex(blob, "nz") >= 0)
+    for (pcl::PCLPointField& f : blob.fields)
+      if (f.name == "nx" || f.name == "ny" || f.name == "nz") f.name = "normal_" + f.name.substr(1);
   for (const char* field : {"x", "y", "z", "origin_x", "origin_y", "origin_z"})
     if (pcl::getFieldIndex(blob, field) < 0)
       fail(path, std::string("no '") + field + "' field: not a surfmap cloud");
@@ -510,7 +516,7 @@ std::string octreeProblem(const std::string& path) {
     if (in.tellg() > (1 << 16)) return "";
   if (line != "data") return "";
   const std::string data((std::istreambuf_iterator<char>(in)), {});
-  if (data.empty()) return "";  // an empty tree: no root written
+  if (data.empty()) return "";               // an empty tree: no root written
   constexpr int kDepth = 16;                 // an OcTree's levels below its root
   std::vector<std::pair<int, int>> pending;  // (inner children still to read, their depth)
   std::size_t at = 0;
