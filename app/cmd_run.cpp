@@ -185,12 +185,15 @@ void runCommand(const RunOptions& o) {
   }
   io::applyOverrides(cfg, o.set);
   if (o.seed) cfg.seed = *o.seed;
-  // The map started from: its folder (the points', else the octree's).
-  const std::string start =
-      !cfg.map_initial_points.empty() ? cfg.map_initial_points : cfg.map_initial_octree;
+  // The map started from, if any: its points and octree, and the folder of the points (else of
+  // the octree), which its seed and its object are read from.
+  const std::string points =
+      cfg.map_initial_points.empty() ? std::string() : io::resolvePath(cfg, cfg.map_initial_points);
+  const std::string octree =
+      cfg.map_initial_octree.empty() ? std::string() : io::resolvePath(cfg, cfg.map_initial_octree);
+  const fs::path folder = fs::path(points.empty() ? octree : points).parent_path();
   std::string seed_note;
-  if (!start.empty()) {
-    const fs::path folder = fs::path(io::resolvePath(cfg, start)).parent_path();
+  if (!points.empty() || !octree.empty()) {
     // The same scenario with the same seed repeats the run it continues sample for sample: the
     // map got every point twice, bit for bit (the README's own --continue example). The seed
     // moves on by one unless --seed chose it; the run's config.yaml records the one it used.
@@ -220,18 +223,11 @@ void runCommand(const RunOptions& o) {
   io::validate(cfg);
   // Whether by --continue, a scenario's or --set's map.initial_points; and the octree's folder
   // too, where it is another (a barrel's map.bt under a sphere's points was taken).
-  if (!cfg.map_initial_points.empty() || !cfg.map_initial_octree.empty()) {
-    const std::string points = cfg.map_initial_points.empty()
-                                   ? std::string()
-                                   : io::resolvePath(cfg, cfg.map_initial_points);
-    const std::string octree = cfg.map_initial_octree.empty()
-                                   ? std::string()
-                                   : io::resolvePath(cfg, cfg.map_initial_octree);
+  if (!points.empty() || !octree.empty()) {
     const std::string where = !o.resume.empty() ? "--continue " + o.resume + ": "
                               : !points.empty()
                                   ? "map.initial_points " + cfg.map_initial_points + ": "
                                   : "map.initial_octree " + cfg.map_initial_octree + ": ";
-    const fs::path folder = fs::path(points.empty() ? octree : points).parent_path();
     checkSameObject(folder, where, cfg);
     if (!points.empty() && !octree.empty() && fs::path(octree).parent_path() != folder)
       checkSameObject(fs::path(octree).parent_path(),

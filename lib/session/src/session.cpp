@@ -189,9 +189,17 @@ control::MapControllerConfig mapControllerConfig(const io::ScenarioConfig& c) {
   return m;
 }
 
+namespace {
+
+// The object's mesh file as the scenario scales and places it.
+scene::TriangleMesh placed(const scene::TriangleMesh& file_mesh, const io::ScenarioConfig& cfg) {
+  return scene::transformed(file_mesh, cfg.object.scale, objectPose(cfg.object));
+}
+
+}  // namespace
+
 scene::TriangleMesh truthMesh(const io::ScenarioConfig& cfg) {
-  return scene::transformed(scene::loadMesh(io::resolvePath(cfg, cfg.object.mesh)),
-                            cfg.object.scale, objectPose(cfg.object));
+  return placed(scene::loadMesh(io::resolvePath(cfg, cfg.object.mesh)), cfg);
 }
 
 RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress) {
@@ -203,11 +211,10 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
   // The file's own coordinates, before the placement: assimp keeps 32-bit floats, so a mesh
   // exported 500 km out (UTM) is read 6 cm coarse, and placed at the origin it looks clean.
   const scene::TriangleMesh file_mesh = scene::loadMesh(io::resolvePath(cfg, cfg.object.mesh));
-  double file_farthest = 0.0;
-  for (const Eigen::Vector3d& v : file_mesh.vertices)
-    file_farthest = std::max(file_farthest, v.cwiseAbs().maxCoeff());
-  const scene::TriangleMesh mesh =
-      scene::transformed(file_mesh, cfg.object.scale, objectPose(cfg.object));
+  const Eigen::AlignedBox3d file_box = scene::bounds(file_mesh);
+  const double file_farthest =
+      std::max(file_box.min().cwiseAbs().maxCoeff(), file_box.max().cwiseAbs().maxCoeff());
+  const scene::TriangleMesh mesh = placed(file_mesh, cfg);
   const scene::Scene world(mesh);
 
   // --- the clock and its rates
