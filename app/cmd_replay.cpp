@@ -82,6 +82,7 @@ void runReplay(const ReplayOptions& o) {
                                                           "map.search_after_s",
                                                           "map.search_depth_m",
                                                           "map.search_sweep_m",
+                                                          "map.edge_turn_rad",
                                                           "map.max_age_s",
                                                           "map.range_gain"};
     const bool used = (key.rfind("map.", 0) == 0 && key.rfind("map.initial_", 0) != 0 &&

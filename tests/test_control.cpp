@@ -187,6 +187,38 @@ TEST(PaperController, ANormalGivenReplacesTheLineFitForThatCycle) {
   EXPECT_FALSE(ctl.update({0.0, 0.0, 0.5}, std::nan("")).normal_updated);
 }
 
+// The map mode passes its own rate bound with the map's normal (map.delta_rad): eq. (10) turns
+// theta_c by that bound for the cycle, and by the paper's delta on the next without one.
+TEST(PaperController, ARateBoundGivenReplacesDeltaForThatCycle) {
+  PaperControllerConfig c;
+  c.mu = 1.0;  // theta_g = theta_s: the bound alone is seen
+  PaperController ctl(c);
+  ctl.reset(0.0);
+  for (int i = 0; i < 10; ++i) ctl.addSample({0.01 * i, {2.0, 0.0002 * i}, {1.0, 0.0}, 0.1});
+  ctl.update({0.0, 0.0, 0.0}, 0.5, 0.05);  // theta_g 0.5; theta_c follows the previous theta_g
+  EXPECT_NEAR(ctl.update({0.0, 0.0, 0.0}, 0.5, 0.05).theta_c, 0.05, 1e-12);
+  EXPECT_NEAR(ctl.update({0.0, 0.0, 0.0}, 0.5, 0.05).theta_c, 0.10, 1e-12);
+  EXPECT_NEAR(ctl.update({0.0, 0.0, 0.0}, 0.5).theta_c, 0.11, 1e-12);  // the paper's 0.01
+}
+
+// align() moves the filters to where the map mode's beam points, keeping the window and theta_s:
+// the next line fit still sees the last M points, and theta_c turns from the aligned heading.
+TEST(PaperController, AlignedFiltersTurnFromTheGivenHeading) {
+  PaperController ctl({});
+  ctl.reset(0.0);
+  // A wall along y at x = 2: psi = 0 (along the beam), so theta_s = -phi_p.
+  for (int i = 0; i < 10; ++i) ctl.addSample({0.01 * i, {2.0, 0.01 * i}, {1.0, 0.0}, 0.1});
+  EXPECT_NEAR(ctl.update({0.0, 0.0, 0.0}).theta_s, 0.0, 1e-9);
+  ctl.align(0.3);
+  const PaperControllerOutput o = ctl.update({0.0, 0.0, 0.0});
+  EXPECT_TRUE(o.normal_updated);  // the window was kept
+  EXPECT_NEAR(o.theta_s, 0.0, 1e-9);
+  EXPECT_NEAR(o.theta_g, 0.9 * 0.3, 1e-9);  // eq. (9) from the aligned 0.3
+  EXPECT_NEAR(o.theta_c, 0.3, 1e-9);        // eq. (10) on the previous theta_g, the aligned 0.3
+  EXPECT_NEAR(ctl.update({0.0, 0.0, 0.0}).theta_c, 0.29, 1e-9);  // then one delta towards 0.27
+  EXPECT_EQ(ctl.window().size(), 10u);
+}
+
 TEST(MapController, AimsAlongTheMapNormalIn3D) {
   MapControllerConfig c;  // mu = 1: no averaging; delta 0.05 rad per cycle
   c.delta_rad = 1.0;      // unbounded here: the goal geometry is what is checked
@@ -350,6 +382,97 @@ TEST(MapController, SearchAimsBehindTheLastHitAndTheFiltersRestartFromIt) {
 // The stand-off trim: each cycle adds range_gain times the measured D - D_g, bounded, and the goal
 // puts the hand that much nearer along the beam; an error beyond range_skip_m is left out, and a
 // search starts the next surface from none.
+// The turn about an edge. A track along +y on the face x = 1 (normal -x) whose beam ran off at
+// (1, 0, 0.5): the beam turns by edge_turn_rad a cycle about the point edge_depth_m behind the last
+// hit, towards -y (to look back at the face beyond), from where the measured hand sees that point,
+// with the hand D_g + L + edge_depth_m out.
+namespace {
+
+MapController trackedToAnEdge(const MapControllerConfig& c) {
+  MapController ctl(c);
+  ctl.reset({1.0, 0.0, 0.0});
+  for (int k = 2; k >= 0; --k) {
+    SurfaceEstimate e = faceAt(Eigen::Vector3d(-1.0, 0.0, 0.0));
+    e.point_world.y() = -0.03 * k;  // the hit moves along +y, 3 cm a cycle, up to (1, 0, 0.5)
+    ctl.update(e, 0.5);
+  }
+  return ctl;
+}
+
+}  // namespace
+
+TEST(MapController, TurnsTheBeamAboutAnEdgeItRanOff) {
+  MapControllerConfig c;
+  const MapController untouched = trackedToAnEdge(c);
+  MapController ctl = untouched;
+  ASSERT_TRUE(ctl.startEdgeTurn());
+  const Eigen::Vector3d aim(1.01, 0.0, 0.5);  // 1 cm behind the last hit
+  const double reach = c.D_g_m + c.L_m + c.edge_depth_m;
+  // The hand where the last goal put it: the beam turns 0.1 rad from -normal towards -y.
+  Eigen::Vector3d hand = aim - reach * Eigen::Vector3d::UnitX();
+  MapGoal g = ctl.edgeTurn(hand);
+  EXPECT_NEAR(g.beam_world.x(), std::cos(0.1), 1e-9);
+  EXPECT_NEAR(g.beam_world.y(), -std::sin(0.1), 1e-9);
+  EXPECT_NEAR(g.beam_world.z(), 0.0, 1e-12);
+  EXPECT_NEAR((g.hand_world - (aim - reach * g.beam_world)).norm(), 0.0, 1e-12);
+  EXPECT_FALSE(ctl.edgeTurned());
+  // The arm lags: the hand measured still where it was, so the next turn starts from its view of
+  // the aim again, not from the goal's beam.
+  g = ctl.edgeTurn(hand);
+  EXPECT_NEAR(std::atan2(-g.beam_world.y(), g.beam_world.x()), 0.1, 1e-9);
+  // Served, turn after turn: at most a right angle, then it holds, looking back along the track.
+  for (int k = 0; k < 20; ++k) g = ctl.edgeTurn(g.hand_world);
+  EXPECT_NEAR((g.beam_world - Eigen::Vector3d(0.0, -1.0, 0.0)).norm(), 0.0, 1e-9);
+  EXPECT_TRUE(ctl.edgeTurned());
+
+  // No turn where edge_turn_rad is 0, before the track has a direction, or with the beam far off
+  // the normal (a grazing dropout, not an edge).
+  MapControllerConfig off = c;
+  off.edge_turn_rad = 0.0;
+  EXPECT_FALSE(trackedToAnEdge(off).startEdgeTurn());
+  MapController fresh(c);
+  fresh.reset({1.0, 0.0, 0.0});
+  fresh.update(faceAt(Eigen::Vector3d(-1.0, 0.0, 0.0)), 0.5);
+  EXPECT_FALSE(fresh.startEdgeTurn());
+  MapControllerConfig slow = c;
+  slow.delta_rad = 0.05;
+  MapController askew(slow);
+  askew.reset(Eigen::Vector3d(1.0, 1.0, 0.0).normalized());  // 45 deg off, turning 0.05 a cycle
+  for (int k = 2; k >= 0; --k) {
+    SurfaceEstimate e = faceAt(Eigen::Vector3d(-1.0, 0.0, 0.0));
+    e.point_world.y() = -0.03 * k;
+    askew.update(e, 0.5);
+  }
+  EXPECT_FALSE(askew.startEdgeTurn());  // still 0.64 rad off: beyond edge_max_off_rad 0.35
+  EXPECT_THROW(
+      [] {
+        MapControllerConfig bad;
+        bad.edge_turn_rad = -0.1;
+        MapController{bad};
+      }(),
+      std::invalid_argument);
+}
+
+// The turn ends at a return from the face beyond once the map sees that face (or the beam has
+// turned all the way), and at once where a return shows the face went on (no edge) or the track
+// came back along it.
+TEST(MapController, AnEdgeTurnEndsOnTheFaceBeyondOrWhereThereWasNoEdge) {
+  MapControllerConfig c;
+  MapController ctl = trackedToAnEdge(c);
+  ASSERT_TRUE(ctl.startEdgeTurn());
+  ctl.edgeTurn(Eigen::Vector3d(0.836, 0.0, 0.5));
+  const Eigen::Vector3d beyond(1.02, 0.002, 0.5);  // 2 cm behind the face left: the next face
+  const Eigen::Vector3d next_normal(0.0, 1.0, 0.0);
+  const Eigen::Vector3d old_normal(-1.0, 0.0, 0.0);
+  EXPECT_FALSE(ctl.edgeTurnOver({}, &next_normal));       // no return yet
+  EXPECT_FALSE(ctl.edgeTurnOver({beyond}, nullptr));      // the map has no answer
+  EXPECT_FALSE(ctl.edgeTurnOver({beyond}, &old_normal));  // it still sees the old
+  EXPECT_TRUE(ctl.edgeTurnOver({beyond}, &next_normal));  // it sees the next face
+  EXPECT_TRUE(ctl.edgeTurnOver({Eigen::Vector3d(1.0, 0.01, 0.5)}, nullptr));     // the face goes on
+  EXPECT_TRUE(ctl.edgeTurnOver({Eigen::Vector3d(1.0, -0.02, 0.5)}, nullptr));    // came back
+  EXPECT_FALSE(ctl.edgeTurnOver({Eigen::Vector3d(1.0, -0.005, 0.5)}, nullptr));  // near the edge
+}
+
 TEST(MapController, StandoffTrimIntegratesTheMeasuredErrorAndTheSearchClearsIt) {
   MapControllerConfig c;
   c.delta_rad = 1.0;  // the beam goes straight to the normal

@@ -405,40 +405,55 @@ TEST(Following, WavyWallIsFollowedAlongItsFaceWithTheBeamOnTheNormal) {
 }
 
 // The box by --mesh: a full circle past four vertical edges on each of three passes. Where the beam
-// runs off an edge the map mode searches (the hand rides with the platform, the beam aims behind
-// the last hit) and finds the next face. Measured (seed 1): 12298 of 13158 samples valid, the
-// paper mode 12991; without the search (map.search_after_s beyond the run) 8914. The stand-off
-// RMS is 12.0 mm against the paper's 4.8 mm: the first returns after a search come 5-15 cm out.
-// The runs are chaotic at the edges (one rounding moved seed 1's RMS by 30 %): hence margins.
-TEST(Following, BoxEdgesAreFoundAgainByTheMapsSearch) {
+// runs off an edge the map mode turns it about the edge at once (MapController::edgeTurn); where
+// nothing returns for map.search_after_s it searches (the hand rides with the platform, the beam
+// aims behind the last hit). Either alone keeps the box; without both the beam is lost. Measured,
+// seeds 1-6, the share of samples valid: the default 0.94-0.96, the turn alone
+// (map.search_after_s=1000) 0.94-0.96, the search alone (map.edge_turn_rad=0) 0.91-0.92, neither
+// 0.11-0.22, the paper mode 0.99. Stand-off RMS 8.6-11.7 mm (seeds 1-12: mean 10.2 mm, 13.2 with
+// the search alone), the paper's 4.8-5.2 mm. The runs are chaotic at the edges (one rounding moved
+// seed 1's RMS by 30 %): hence margins.
+TEST(Following, BoxEdgesAreTurnedAboutOrFoundAgainByTheSearch) {
   const auto& map = run("box", true, "map");
   const auto& paper = run("box", true, "paper");
-  const auto& held = run("box", true, "map", {"map.search_after_s=1000"});
-  // Seeds 1-6 keep 90-94 %, the paper mode 99 %.
-  EXPECT_GE(returnShare(map), 0.85);
+  const auto& turn_only = run("box", true, "map", {"map.search_after_s=1000"});
+  const auto& search_only = run("box", true, "map", {"map.edge_turn_rad=0"});
+  const auto& neither = run("box", true, "map", {"map.search_after_s=1000", "map.edge_turn_rad=0"});
+  EXPECT_GE(returnShare(map), 0.9);
+  EXPECT_GE(returnShare(turn_only), 0.9);
+  EXPECT_GE(returnShare(search_only), 0.85);
+  EXPECT_LT(returnShare(neither), 0.4);
   EXPECT_GE(returnShare(paper), 0.98);
-  EXPECT_LT(returnShare(held), 0.75);  // seeds 1-6: 12-68 %
-  EXPECT_GT(map.map_search_cycles, 0);
-  EXPECT_EQ(held.map_search_cycles, 0);
+  EXPECT_GT(map.map_edge_turn_cycles, 0);
+  EXPECT_EQ(turn_only.map_search_cycles, 0);
+  EXPECT_EQ(search_only.map_edge_turn_cycles, 0);
+  EXPECT_GT(search_only.map_search_cycles, 0);
+  EXPECT_EQ(neither.map_search_cycles + neither.map_edge_turn_cycles, 0);
   EXPECT_LT(map.orientation_rms_deg, paper.orientation_rms_deg);
-  EXPECT_LT(map.standoff_rms_m, 0.02);  // seeds 1-6: 10.6-16.9 mm
+  EXPECT_LT(map.standoff_rms_m, 0.015);
 }
 
-// A small object: the sphere scaled to 3 cm radius on a stand. Circling it turns the platform's
+// A small object: the sphere scaled to 1.5 cm radius on a stand. Circling it turns the platform's
 // frame rigidly about it, so a beam the odometry's drift has moved off it stays off while the
-// search aims at the same point; the search's sweep crosses it. Measured (seed 3): 9750 of 11494
-// samples valid, the search 122 cycles; without the sweep 5155 and 594 (lost at 57 s, never found
-// again). Seeds 1-3 of this sphere and of one of 1.5 cm radius: 56462 samples against 48432.
+// search aims at the same point; the search's sweep crosses it. Measured, seeds 1-6: 58 % of the
+// samples valid with the sweep (50-70 % a seed), 42 % without (26-53 %); searching 2194 cycles
+// against 3273. One seed shows little (seed 4 of the 3 cm sphere: 97 % either way): the sum does.
 TEST(Following, ASmallObjectLostIsFoundAgainByTheSweep) {
-  const std::vector<std::string> small = {"object.scale=0.1", "object.position_m=[0, 0, 0.35]",
-                                          "seed=3"};
-  std::vector<std::string> still = small;
-  still.push_back("map.search_sweep_m=0");
-  const auto& swept = run("sphere", true, "map", small);
-  const auto& held = run("sphere", true, "map", still);
-  EXPECT_GE(returnShare(swept), 0.8);
-  EXPECT_LT(returnShare(held), 0.6);
-  EXPECT_LT(swept.map_search_cycles, held.map_search_cycles / 3);
+  long swept_valid = 0, held_valid = 0, swept_search = 0, held_search = 0;
+  for (int seed = 1; seed <= 6; ++seed) {
+    const std::vector<std::string> small = {"object.scale=0.05", "object.position_m=[0, 0, 0.35]",
+                                            "seed=" + std::to_string(seed)};
+    std::vector<std::string> still = small;
+    still.push_back("map.search_sweep_m=0");
+    const auto& swept = run("sphere", true, "map", small);
+    const auto& held = run("sphere", true, "map", still);
+    swept_valid += swept.samples;
+    held_valid += held.samples;
+    swept_search += swept.map_search_cycles;
+    held_search += held.map_search_cycles;
+  }
+  EXPECT_GT(static_cast<double>(swept_valid), 1.2 * static_cast<double>(held_valid));
+  EXPECT_LT(static_cast<double>(swept_search), 0.8 * static_cast<double>(held_search));
 }
 
 // A surface 2 km out: the run says that the map's 32-bit points there are 0.12 mm apart.

@@ -38,6 +38,8 @@ MapController::MapController(const MapControllerConfig& c) : config_(c) {
     bad("search_sweep_after_s", c.search_sweep_after_s, "must not be negative");
   if (!(c.search_sweep_period_s > 0.0))
     bad("search_sweep_period_s", c.search_sweep_period_s, "must be positive");
+  if (!(c.edge_turn_rad >= 0.0 && c.edge_turn_rad <= M_PI / 2.0))
+    bad("edge_turn_rad", c.edge_turn_rad, "must lie in [0, pi/2] (0: no turn at edges)");
   if (!(c.search_sweep_pitch_m > 0.0))
     bad("search_sweep_pitch_m", c.search_sweep_pitch_m, "must be positive");
   if (!(c.cycle_s > 0.0)) bad("cycle_s", c.cycle_s, "must be positive");
@@ -196,6 +198,62 @@ MapGoal MapController::search(const Eigen::Vector3d& hand) {
   return {hand, beam_c_};
 }
 
+bool MapController::startEdgeTurn() {
+  if (!(config_.edge_turn_rad > 0.0) || track_count_ < 2) return false;
+  const Eigen::Vector3d n = normal_.normalized();
+  if (beam_c_.dot(-n) < std::cos(config_.edge_max_off_rad)) return false;
+  Eigen::Vector3d dir = track_[0] - track_[track_count_ - 1];
+  dir -= dir.dot(n) * n;
+  if (dir.norm() < config_.track_min_chord_m) return false;
+  // Level where the track is mostly level: its rise is the z raster's, and a turn towards it would
+  // tilt the beam by the raster's slope (24 deg on the box) instead of turning it about the edge.
+  Eigen::Vector3d level(dir.x(), dir.y(), 0.0);
+  level -= level.dot(n) * n;
+  if (level.norm() > 0.5 * dir.norm()) dir = level;
+  edge_point_ = track_[0];
+  edge_normal_ = n;
+  edge_dir_ = -dir.normalized();
+  // The face beyond is a new surface: the track's chords would span the edge.
+  track_count_ = 0;
+  chords_.setZero();
+  range_trim_m_ = 0.0;
+  return true;
+}
+
+MapGoal MapController::edgeTurn(const Eigen::Vector3d& hand) {
+  // The beam turns on from where the measured hand sees the point behind the edge, not from the
+  // last goal's beam: the arm lags its goals by a few centimetres while the platform drives on,
+  // and a turn counted from the goals ran ahead of the hand (box, seeds 1-12: stand-off RMS
+  // 11.0 -> 10.3 mm).
+  const Eigen::Vector3d aim = edge_point_ - config_.edge_depth_m * edge_normal_;
+  const Eigen::Vector3d from =
+      (aim - hand).norm() > 1e-6 ? Eigen::Vector3d((aim - hand).normalized()) : beam_c_;
+  beam_g_ = beam_c_ = rotateTowards(from, edge_dir_, config_.edge_turn_rad);
+  normal_ = -beam_c_;
+  return {aim - (config_.D_g_m + config_.L_m + config_.edge_depth_m) * beam_c_, beam_c_};
+}
+
+bool MapController::edgeTurnOver(const std::vector<Eigen::Vector3d>& points,
+                                 const Eigen::Vector3d* map_normal) const {
+  bool past = false;
+  for (const Eigen::Vector3d& q : points) {
+    const double behind = -(q - edge_point_).dot(edge_normal_);
+    // On the face, farther along the track than the last hit before the edge (the face goes on,
+    // and the cycle without a return was not its edge), or back from it (the platform turned
+    // back): a beam turning about the edge meets the face beyond it, not this one.
+    const double along = (q - edge_point_).dot(-edge_dir_);
+    if (behind < config_.edge_past_m &&
+        (along > config_.edge_past_m || along < -config_.edge_back_m))
+      return true;
+    past = past || behind >= config_.edge_past_m;
+  }
+  if (!past) return false;
+  // On the face beyond: over once the map sees it as another face (until then its normal is the
+  // face left behind, which would turn the beam back off the edge), or the turn is complete.
+  return edgeTurned() ||
+         (map_normal && map_normal->dot(edge_normal_) < std::cos(config_.edge_new_face_rad));
+}
+
 void MapController::observeStandoff(double mean_error_m) {
   if (std::abs(mean_error_m) > config_.range_skip_m) return;
   range_trim_m_ = std::clamp(range_trim_m_ + config_.range_gain * mean_error_m,
@@ -205,6 +263,9 @@ void MapController::observeStandoff(double mean_error_m) {
 void MapController::correctFrame(const Eigen::Isometry3d& correction) {
   for (int k = 0; k < track_count_; ++k) track_[k] = correction * track_[k];
   search_target_ = correction * search_target_;
+  edge_point_ = correction * edge_point_;
+  edge_normal_ = correction.linear() * edge_normal_;
+  edge_dir_ = correction.linear() * edge_dir_;
 }
 
 MapGoal MapController::goalFrom(Eigen::Vector3d aim, const Eigen::Vector3d& n,

@@ -42,13 +42,16 @@ void PaperController::reset(double theta_start) {
   state_.theta_s = state_.theta_g = state_.theta_c = theta_start;
 }
 
+void PaperController::align(double theta) { state_.theta_g = state_.theta_c = theta; }
+
 void PaperController::addSample(const SurfaceSample& s) {
   if (static_cast<int>(window_.size()) == config_.M) window_.erase(window_.begin());
   window_.push_back(s.p_world);
   latest_ = s;
 }
 
-PaperControllerOutput PaperController::update(const Pose2& odom, std::optional<double> psi) {
+PaperControllerOutput PaperController::update(const Pose2& odom, std::optional<double> psi,
+                                              std::optional<double> delta) {
   PaperControllerOutput& o = state_;
   o.normal_updated = false;
   if (psi && std::isfinite(*psi)) {
@@ -62,8 +65,8 @@ PaperControllerOutput PaperController::update(const Pose2& odom, std::optional<d
   }
   // The filters run every cycle on the latest theta_s, as in the paper's 10 Hz loop.
   const double theta_g_prev = o.theta_g;
-  o.theta_g = paper::runningAverage(o.theta_g, o.theta_s, config_.mu);       // eq. (9)
-  o.theta_c = paper::rateLimit(o.theta_c, theta_g_prev, config_.delta_rad);  // eq. (10)
+  o.theta_g = paper::runningAverage(o.theta_g, o.theta_s, config_.mu);  // eq. (9)
+  o.theta_c = paper::rateLimit(o.theta_c, theta_g_prev, delta.value_or(config_.delta_rad));  // (10)
   if (latest_) {
     // The latest world-frame surface point, re-expressed with the latest odometry (DESIGN §1).
     const Eigen::Vector2d p_d = inverseTransformPoint(odom, latest_->p_world);

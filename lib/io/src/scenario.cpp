@@ -308,6 +308,7 @@ std::vector<Field> fields(ScenarioConfig& c) {
       num("map.search_after_s", c.map_control.search_after_s),
       num("map.search_depth_m", c.map_control.search_depth_m),
       num("map.search_sweep_m", c.map_control.search_sweep_m),
+      num("map.edge_turn_rad", c.map_control.edge_turn_rad),
       num("map.max_age_s", c.map_control.max_age_s),
       num("map.range_gain", c.map_control.range_gain),
       text("map.initial_points", c.map_initial_points),
@@ -730,6 +731,8 @@ void validate(const ScenarioConfig& c, Use use) {
   positive("map.search_depth_m", c.map_control.search_depth_m);
   atMost("map.search_depth_m", c.map_control.search_depth_m, 10.0, "m");
   nonNegative("map.search_sweep_m", c.map_control.search_sweep_m);
+  nonNegative("map.edge_turn_rad", c.map_control.edge_turn_rad);
+  atMost("map.edge_turn_rad", c.map_control.edge_turn_rad, M_PI / 2.0, "rad a cycle (0: no turn)");
   atMost("map.search_sweep_m", c.map_control.search_sweep_m, 1.0, "m");
   nonNegative("map.max_age_s", c.map_control.max_age_s);
   atMost("map.max_age_s", c.map_control.max_age_s, kLongest_s, "s (0 takes every point)");

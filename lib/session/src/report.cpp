@@ -191,6 +191,7 @@ std::string metricsJson(const io::ScenarioConfig& cfg, const Metrics& m,
       {"cycles_answered", m.map_answers},
       {"cycles_driving_the_arm", m.map_cycles_used},
       {"cycles_scan_line", m.map_line_cycles},
+      {"cycles_turning_at_edges", m.map_edge_turn_cycles},
       {"cycles_searching", m.map_search_cycles}};
   if (cfg.registration.enabled)
     j["map"]["registration"] = {{"updates", m.registration_updates},
@@ -251,10 +252,12 @@ std::string summary(const io::ScenarioConfig& cfg, const Metrics& m,
       "(max {:.1f} mm)\n",
       1e3 * m.world_error_mean_m, 1e3 * m.world_error_max_m, 1e3 * m.drift_final_m,
       1e3 * m.drift_max_m);
-  const std::string searched =
-      m.map_search_cycles > 0
-          ? fmt::format("; searched for a lost surface in {} cycles", m.map_search_cycles)
+  std::string searched =
+      m.map_edge_turn_cycles > 0
+          ? fmt::format("; turned about an edge in {} cycles", m.map_edge_turn_cycles)
           : std::string();
+  if (m.map_search_cycles > 0)
+    searched += fmt::format("; searched for a lost surface in {} cycles", m.map_search_cycles);
   const std::string through_line =
       m.map_line_cycles > 0
           ? fmt::format(" ({} of them by its level normal across the scan line)", m.map_line_cycles)

@@ -64,6 +64,8 @@ constexpr double kSourceSearch = 3.0;   // no return for map.search_after_s: sea
 // neighbourhood in space) in place of the line fit of the last M points, through the paper's
 // filters.
 constexpr double kSourceMapLine = 4.0;
+// The map mode's turn about a convex edge the beam ran off (MapController::edgeTurn).
+constexpr double kSourceEdgeTurn = 5.0;
 
 // Error sources switched off are zeroed here, once, so every module sees plain magnitudes.
 io::ScenarioConfig effective(const io::ScenarioConfig& in) {
@@ -393,7 +395,8 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
   // (arm frame) the search holds.
   double last_return_t = 0.0;
   std::optional<Eigen::Vector3d> search_hand_arm;
-  int search_cycles = 0;
+  int search_cycles = 0, edge_turn_cycles = 0;
+  bool turning_at_edge = false;  // turning about an edge (MapController::edgeTurn)
   // This control cycle's returns, for the map controller's stand-off trim.
   double cycle_error_sum = 0.0;
   int cycle_returns = 0;
@@ -542,12 +545,37 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
       std::optional<double> psi;
       if (scan_line)
         psi = std::atan2(-local.line_normal_world.y(), -local.line_normal_world.x()) - yaw_map_odom;
-      out = controller.update(odometry.pose(), psi);
+      // Through the paper's mu, but the map's rate bound: the map's normal may turn as fast as the
+      // map mode's own cycles turn the beam. With the paper's 0.01 rad a cycle it could not follow
+      // a flat face as the platform turns about the object (the face's normal turns 0.015 rad a
+      // cycle in the platform's frame, where the paper's filters run): on the box the beam fell
+      // 20 deg behind the map's normal along each face and left it at a grazing angle.
+      out = controller.update(
+          odometry.pose(), psi,
+          scan_line ? std::optional<double>(cfg.map_control.delta_rad) : std::nullopt);
+      const double last_source = source;
       source = !out.normal_updated ? kSourceHold : scan_line ? kSourceMapLine : kSourceLineFit;
       // The arm seen from the map frame (the odometry frame when registration is off).
       const Eigen::Isometry3d T_arm_W =
           (T_map_odom * toIsometry(odometry.pose()) * T_platform_arm).inverse();
       if (!lost) search_hand_arm.reset();
+      // The beam's heading in the platform frame, where the paper's filters run.
+      const auto heading = [&](const Eigen::Vector3d& beam_world) {
+        const Eigen::Vector3d b = T_map_odom.linear().transpose() * beam_world;
+        return wrapAngle(std::atan2(b.y(), b.x()) - odometry.pose().theta);
+      };
+      // A cycle without a return, after cycles that followed the surface, may be the beam run off
+      // a convex edge: the map controller turns it about the edge (MapController::startEdgeTurn)
+      // at once, instead of searching after map.search_after_s from the hand the platform has
+      // carried on. The turn ends with a return from the face beyond, or in the search.
+      const Eigen::Vector3d* map_n = local.valid        ? &local.normal_world
+                                     : local.line_valid ? &local.line_normal_world
+                                                        : nullptr;
+      if (turning_at_edge && (lost || map_ctl.edgeTurnOver(cycle_points, map_n)))
+        turning_at_edge = false;
+      if (map_mode && !lost && !turning_at_edge && cycle_returns == 0 && point_W &&
+          last_source != kSourceSearch && last_source != kSourceEdgeTurn)
+        turning_at_edge = map_ctl.startEdgeTurn();
       if (map_mode && !lost && cycle_returns > 0)
         map_ctl.observeStandoff(cycle_error_sum / cycle_returns);
       cycle_error_sum = 0.0;
@@ -564,13 +592,24 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
         source = kSourceSearch;
         // The paper's filters, which give the fall-back its yaw when returns resume, restart from
         // the search's beam (platform frame) instead of turning back towards the face it left.
-        const Eigen::Vector3d beam_odo = T_map_odom.linear().transpose() * g.beam_world;
-        controller.reset(wrapAngle(std::atan2(beam_odo.y(), beam_odo.x()) - odometry.pose().theta));
+        controller.reset(heading(g.beam_world));
+      } else if (turning_at_edge) {
+        // The goal in the world, like the map's: the turn is about a point on the object.
+        const control::MapGoal g =
+            map_ctl.edgeTurn(T_arm_W.inverse() * T_arm_hand_meas.translation());
+        T_goal = handGoalFrame(T_arm_W * g.hand_world, T_arm_W.linear() * g.beam_world);
+        source = kSourceEdgeTurn;
+        controller.reset(heading(g.beam_world));
       } else if (map_mode && local.valid) {
         // The map knows the surface around the point: aim along its normal, in 3-D.
         const control::MapGoal g = map_ctl.update(mapEstimate(local, *ctl_point), z_target);
         T_goal = handGoalFrame(T_arm_W * g.hand_world, T_arm_W.linear() * g.beam_world);
         source = kSourceMap;
+        // A fall-back cycle after this one turns from where the beam points: the paper's filters,
+        // left to themselves, lag a flat face's normal as the platform turns (see the scan line's
+        // rate bound above) and pulled the beam 20 deg back off the box's faces whenever the map
+        // had no plane for a cycle (box, seeds 1-12: stand-off RMS 13.2 -> 12.5 mm).
+        controller.align(heading(g.beam_world));
       } else if (map_mode && point_W && out.has_goal) {
         // The map cannot answer here yet: the paper's line fit steers the yaw (logged as such).
         const control::MapGoal g = map_ctl.fallBack(
@@ -657,6 +696,7 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
       const double goal_theta_b = robot::ArmKinematics::planar(T_goal).theta;
       series.addCycle(out, true_theta_s, goal_theta_b, hand_meas.theta, truth, odo);
       if (source == kSourceSearch) ++search_cycles;
+      if (source == kSourceEdgeTurn) ++edge_turn_cycles;
       if (local.valid && reading.true_hit)
         series.addMapNormal(local.normal_world, reading.true_hit->normal_world,
                             odo.theta + yaw_map_odom, truth.theta, source == kSourceMap);
@@ -692,6 +732,7 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
   result.metrics.registration_updates = reg_updates;
   result.metrics.registration_attempts = reg_attempts;
   result.metrics.map_search_cycles = search_cycles;
+  result.metrics.map_edge_turn_cycles = edge_turn_cycles;
   if (reg_updates > 0) {
     // Where the robot ends: how far the map frame has moved from odometry there.
     const Eigen::Vector3d robot = toIsometry(odometry.pose()).translation();

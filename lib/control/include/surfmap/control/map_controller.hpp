@@ -29,6 +29,20 @@ struct MapControllerConfig {
   double search_sweep_m = 0.05;
   double search_sweep_period_s = 2.0;
   double search_sweep_pitch_m = 0.01;
+  // The turn about a convex edge (see edgeTurn()). A cycle without a return, with the beam within
+  // edge_max_off_rad of the normal and a track that has a direction, is the beam run off an edge
+  // ahead of the hit (a grazing dropout comes with the beam far off the normal). The beam then
+  // turns by edge_turn_rad a cycle (0: no turn, the search alone) about the point edge_depth_m
+  // behind the last hit. The turn is over at a return more than edge_past_m behind the face it
+  // left once the map's normal there is edge_new_face_rad off that face's, or the beam has turned
+  // all the way; at a return on the face it left, farther along the track than the last hit or a
+  // centimetre back from it (edge_back_m), there was no edge. Only edge_turn_rad is a scenario key.
+  double edge_turn_rad = 0.1;
+  double edge_max_off_rad = 0.35;
+  double edge_depth_m = 0.01;
+  double edge_past_m = 0.003;
+  double edge_back_m = 0.01;
+  double edge_new_face_rad = 0.35;
   double cycle_s = 0.1;  // the controller's cycle, which search() counts in
   // The map's answer is fitted to the points measured in the last max_age_s only (0: all). Each
   // point sits off the surface by the odometry's drift since it was measured, so neighbours from
@@ -102,6 +116,22 @@ class MapController {
   // without a return the aim spirals about that point (search_sweep_m). Call only after
   // update() or fallBack().
   MapGoal search(const Eigen::Vector3d& hand_world);
+  // After a cycle without a return: whether the beam ran off a convex edge (edge_max_off_rad) and
+  // the turn about it starts; false where edge_turn_rad is 0, the track has no direction or the
+  // beam was off the normal. Call only after update() or fallBack().
+  bool startEdgeTurn();
+  // One cycle of the turn about the edge. Past a convex edge the face beyond faces along the
+  // track, so the beam turns to look back along it (for a right angle, onto that face's normal)
+  // about the point edge_depth_m behind the last hit, starting from where the measured hand
+  // (hand_world) sees that point; the hand is placed D_g + L + edge_depth_m from it, so the beam
+  // meets the face beyond at about D_g. The filters and the track restart from this beam.
+  MapGoal edgeTurn(const Eigen::Vector3d& hand_world);
+  // Whether the beam has turned all the way (to look back along the track).
+  bool edgeTurned() const { return beam_c_.dot(edge_dir_) > 1.0 - 1e-9; }
+  // Whether the turn is over, from this cycle's returns (`points`) and the map's normal at the
+  // latest (null: none); see edge_past_m.
+  bool edgeTurnOver(const std::vector<Eigen::Vector3d>& points,
+                    const Eigen::Vector3d* map_normal) const;
   // The cycle's mean measured D - D_g, before update() or fallBack() of a cycle with returns: the
   // trim (see range_gain) that their goal applies; an error beyond range_skip_m is left out.
   // search() clears it, for the surface found next.
@@ -131,6 +161,9 @@ class MapController {
   Eigen::Vector3d search_u_{0, 1, 0};       // the sweep's first axis across the beam
   double range_trim_m_ = 0.0;               // subtracted from D_g + L in the goal
   Eigen::Vector3d search_target_{0, 0, 0};  // what search() aims at, fixed when it starts
+  // The turn about an edge: the last hit before it, that face's normal, and the direction the beam
+  // turns towards (the track's, reversed).
+  Eigen::Vector3d edge_point_{0, 0, 0}, edge_normal_{0, 0, 1}, edge_dir_{1, 0, 0};
 };
 
 // Turns unit vector `from` towards unit vector `to` by at most max_angle_rad.

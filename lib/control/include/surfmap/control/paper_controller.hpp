@@ -44,14 +44,20 @@ class PaperController {
   explicit PaperController(const PaperControllerConfig& config);
   // theta_h of the hand at the start: the filters start from where the arm points.
   void reset(double theta_start);
+  // The filters (9)-(10) continue from theta (platform frame), the window and theta_s kept: the
+  // `map` mode's cycles steered by the map's plane, so that a fall-back cycle after them turns
+  // from where the beam points instead of from the filters' own lagging state.
+  void align(double theta);
   // A new surface point (100 Hz).
   void addSample(const SurfaceSample& sample);
   // One 10 Hz cycle with the latest odometry pose (x_p, y_p, phi_p). A psi_world given (the
   // world-frame normal angle, along the beam as eq. (8)'s psi) replaces this cycle's line fit of
   // the last M points: the `map` mode's fall-back gives the map's scan-line normal here, and the
-  // filters (9)-(10) and the goal (11)-(12) are the paper's.
+  // filters (9)-(10) and the goal (11)-(12) are the paper's. A delta_rad given replaces eq. (10)'s
+  // bound for this cycle (the `map` mode gives its map.delta_rad with its own normal).
   PaperControllerOutput update(const Pose2& odometry_world,
-                               std::optional<double> psi_world = std::nullopt);
+                               std::optional<double> psi_world = std::nullopt,
+                               std::optional<double> delta_rad = std::nullopt);
 
   const PaperControllerConfig& config() const { return config_; }
   // The world points the next line fit will use, oldest first.

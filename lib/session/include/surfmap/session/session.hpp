@@ -46,6 +46,7 @@ struct Metrics {
   double map_normal_rms_deg = 0, map_normal_highfreq_std_deg = 0;
   int map_answers = 0, map_cycles_used = 0, map_line_cycles = 0, map_points = 0, map_refused = 0;
   int map_search_cycles = 0;
+  int map_edge_turn_cycles = 0;  // cycles turning the beam about an edge it ran off
   // Scan-to-map registration (map.register): the corrections applied, how far the map frame
   // sits from odometry at the end (the shift at the robot's final position, and the turn), and
   // the matched points' point-to-plane RMS before and after each correction (mean, over the
