@@ -454,23 +454,44 @@ TEST(MapController, TurnsTheBeamAboutAnEdgeItRanOff) {
 }
 
 // The turn ends at a return from the face beyond once the map sees that face (or the beam has
-// turned all the way), and at once where a return shows the face went on (no edge) or the track
-// came back along it.
+// turned all the way), the track and the trim then restarting; and at returns on the face left,
+// which show there was no edge, with the track and the trim kept.
 TEST(MapController, AnEdgeTurnEndsOnTheFaceBeyondOrWhereThereWasNoEdge) {
   MapControllerConfig c;
-  MapController ctl = trackedToAnEdge(c);
-  ASSERT_TRUE(ctl.startEdgeTurn());
-  ctl.edgeTurn(Eigen::Vector3d(0.836, 0.0, 0.5));
   const Eigen::Vector3d beyond(1.02, 0.002, 0.5);  // 2 cm behind the face left: the next face
   const Eigen::Vector3d next_normal(0.0, 1.0, 0.0);
   const Eigen::Vector3d old_normal(-1.0, 0.0, 0.0);
-  EXPECT_FALSE(ctl.edgeTurnOver({}, &next_normal));       // no return yet
-  EXPECT_FALSE(ctl.edgeTurnOver({beyond}, nullptr));      // the map has no answer
-  EXPECT_FALSE(ctl.edgeTurnOver({beyond}, &old_normal));  // it still sees the old
-  EXPECT_TRUE(ctl.edgeTurnOver({beyond}, &next_normal));  // it sees the next face
-  EXPECT_TRUE(ctl.edgeTurnOver({Eigen::Vector3d(1.0, 0.01, 0.5)}, nullptr));     // the face goes on
-  EXPECT_TRUE(ctl.edgeTurnOver({Eigen::Vector3d(1.0, -0.02, 0.5)}, nullptr));    // came back
-  EXPECT_FALSE(ctl.edgeTurnOver({Eigen::Vector3d(1.0, -0.005, 0.5)}, nullptr));  // near the edge
+  const Eigen::Vector3d hand(0.836, 0.0, 0.5);
+  {
+    MapController ctl = trackedToAnEdge(c);
+    ctl.observeStandoff(0.002);  // a trim of 0.2 mm
+    ASSERT_TRUE(ctl.startEdgeTurn());
+    ctl.edgeTurn(hand);
+    EXPECT_FALSE(ctl.finishEdgeTurn({}, &next_normal));       // no return yet
+    EXPECT_FALSE(ctl.finishEdgeTurn({beyond}, nullptr));      // the map has no answer
+    EXPECT_FALSE(ctl.finishEdgeTurn({beyond}, &old_normal));  // it still sees the old face
+    EXPECT_NEAR(ctl.rangeTrim(), 0.0002, 1e-12);              // kept while it turns
+    EXPECT_TRUE(ctl.finishEdgeTurn({beyond}, &next_normal));  // it sees the next face
+    EXPECT_EQ(ctl.rangeTrim(), 0.0);                          // the old face's trim is gone
+  }
+  for (const Eigen::Vector3d& on_the_face :
+       {Eigen::Vector3d(1.0, 0.01, 0.5), Eigen::Vector3d(1.0, -0.02, 0.5),
+        Eigen::Vector3d(1.0, -0.005, 0.5)}) {
+    MapController ctl = trackedToAnEdge(c);
+    ctl.observeStandoff(0.002);
+    ASSERT_TRUE(ctl.startEdgeTurn());
+    ctl.edgeTurn(hand);
+    // Ahead along the face, back along it, or at the edge with nothing beyond: no edge. A return
+    // ahead ends it even beside one beyond.
+    EXPECT_TRUE(ctl.finishEdgeTurn({on_the_face}, nullptr)) << on_the_face.transpose();
+    EXPECT_NEAR(ctl.rangeTrim(), 0.0002, 1e-12);
+    EXPECT_NEAR((ctl.normalEstimate() - old_normal).norm(), 0.0, 1e-12);
+  }
+  MapController ctl = trackedToAnEdge(c);
+  ASSERT_TRUE(ctl.startEdgeTurn());
+  ctl.edgeTurn(hand);
+  EXPECT_TRUE(ctl.finishEdgeTurn({beyond, Eigen::Vector3d(1.0, 0.01, 0.5)}, &next_normal));
+  EXPECT_NEAR((ctl.normalEstimate() - old_normal).norm(), 0.0, 1e-12);
 }
 
 TEST(MapController, StandoffTrimIntegratesTheMeasuredErrorAndTheSearchClearsIt) {

@@ -408,11 +408,11 @@ TEST(Following, WavyWallIsFollowedAlongItsFaceWithTheBeamOnTheNormal) {
 // runs off an edge the map mode turns it about the edge at once (MapController::edgeTurn); where
 // nothing returns for map.search_after_s it searches (the hand rides with the platform, the beam
 // aims behind the last hit). Either alone keeps the box; without both the beam is lost. Measured,
-// seeds 1-6, the share of samples valid: the default 0.94-0.96, the turn alone
-// (map.search_after_s=1000) 0.94-0.96, the search alone (map.edge_turn_rad=0) 0.91-0.92, neither
-// 0.11-0.22, the paper mode 0.99. Stand-off RMS 8.6-11.7 mm (seeds 1-12: mean 10.2 mm, 13.2 with
-// the search alone), the paper's 4.8-5.2 mm. The runs are chaotic at the edges (one rounding moved
-// seed 1's RMS by 30 %): hence margins.
+// seeds 1-6, the share of samples valid: the default 0.92-0.96, the turn alone
+// (map.search_after_s=1000) 0.93-0.96, the search alone (map.edge_turn_rad=0) 0.91-0.92, neither
+// 0.11-0.22, the paper mode 0.99. Stand-off RMS 9.1-13.2 mm (seeds 1-12: mean 11.2 mm; 13.2 before
+// the turn, the scan line's rate bound and the aligned filters), the paper's 4.8-5.2 mm. The runs
+// are chaotic at the edges (one rounding moved seed 1's RMS by 30 %): hence margins.
 TEST(Following, BoxEdgesAreTurnedAboutOrFoundAgainByTheSearch) {
   const auto& map = run("box", true, "map");
   const auto& paper = run("box", true, "paper");
@@ -435,9 +435,9 @@ TEST(Following, BoxEdgesAreTurnedAboutOrFoundAgainByTheSearch) {
 
 // A small object: the sphere scaled to 1.5 cm radius on a stand. Circling it turns the platform's
 // frame rigidly about it, so a beam the odometry's drift has moved off it stays off while the
-// search aims at the same point; the search's sweep crosses it. Measured, seeds 1-6: 58 % of the
-// samples valid with the sweep (50-70 % a seed), 42 % without (26-53 %); searching 2194 cycles
-// against 3273. One seed shows little (seed 4 of the 3 cm sphere: 97 % either way): the sum does.
+// search aims at the same point; the search's sweep crosses it. Measured, seeds 1-6: 61 % of the
+// samples valid with the sweep (53-67 % a seed), 37 % without (20-52 %); searching 1859 cycles
+// against 3749. One seed may show little (seed 3: 55 against 52 %): the sum does.
 TEST(Following, ASmallObjectLostIsFoundAgainByTheSweep) {
   long swept_valid = 0, held_valid = 0, swept_search = 0, held_search = 0;
   for (int seed = 1; seed <= 6; ++seed) {
@@ -467,13 +467,17 @@ TEST(Following, AFarSurfaceIsSaidToCarryTheMapsRounding) {
   EXPECT_LT(run("barrel", true, "map", {"duration_s=5"}).farthest_hit_m, 1.0);
 }
 
-// The concave wall by --mesh: its outer (convex) face, followed about its axis.
+// The concave wall by --mesh: its outer (convex) face, followed about its axis. Its ends lie at
+// the arc's ends, where the platform slows and turns back: the beam is not turned about them
+// (that needs the platform driving on), and the search holds it on the end for the way back.
+// Measured, seeds 1-6: 0.41-0.54 mm RMS, 97-99 % of the samples valid (those lost near the ends,
+// where the slip drift eats into the 3 cm the plan keeps clear), no edge turn. Turned about the
+// ends (before the plan was consulted): seed 1 0.88 mm, the beam meeting the end faces.
 TEST(Following, ConcaveWallByMeshKeepsItsDistance) {
   const auto& map = run("concave_wall", true, "map");
-  // Measured: 0.72 mm RMS; 267 of 10192 samples lost near the ends, where 8 cm of slip drift
-  // eats into the 3 cm the plan keeps clear.
-  EXPECT_LT(map.standoff_rms_m, 2e-3);
+  EXPECT_LT(map.standoff_rms_m, 0.7e-3);
   EXPECT_GE(returnShare(map), 0.95);
+  EXPECT_EQ(map.map_edge_turn_cycles, 0);
 }
 
 // map.search_after_s may be tiny: with the 1e-9 tolerance, 1e-9 s made the cycle of a return

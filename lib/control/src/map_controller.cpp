@@ -213,10 +213,6 @@ bool MapController::startEdgeTurn() {
   edge_point_ = track_[0];
   edge_normal_ = n;
   edge_dir_ = -dir.normalized();
-  // The face beyond is a new surface: the track's chords would span the edge.
-  track_count_ = 0;
-  chords_.setZero();
-  range_trim_m_ = 0.0;
   return true;
 }
 
@@ -233,25 +229,41 @@ MapGoal MapController::edgeTurn(const Eigen::Vector3d& hand) {
   return {aim - (config_.D_g_m + config_.L_m + config_.edge_depth_m) * beam_c_, beam_c_};
 }
 
-bool MapController::edgeTurnOver(const std::vector<Eigen::Vector3d>& points,
-                                 const Eigen::Vector3d* map_normal) const {
+bool MapController::finishEdgeTurn(const std::vector<Eigen::Vector3d>& points,
+                                   const Eigen::Vector3d* map_normal) {
+  if (points.empty()) return false;
   bool past = false;
   for (const Eigen::Vector3d& q : points) {
     const double behind = -(q - edge_point_).dot(edge_normal_);
-    // On the face, farther along the track than the last hit before the edge (the face goes on,
-    // and the cycle without a return was not its edge), or back from it (the platform turned
-    // back): a beam turning about the edge meets the face beyond it, not this one.
+    // On the face, farther along the track than the last hit before the edge (the face goes on),
+    // or back from it (the platform turned back): a beam turning about the edge meets the face
+    // beyond it, not this one.
     const double along = (q - edge_point_).dot(-edge_dir_);
     if (behind < config_.edge_past_m &&
-        (along > config_.edge_past_m || along < -config_.edge_back_m))
-      return true;
+        (along > config_.edge_past_m || along < -config_.edge_back_m)) {
+      past = false;
+      break;
+    }
     past = past || behind >= config_.edge_past_m;
   }
-  if (!past) return false;
+  if (!past) {
+    // No return beyond the edge: there was none (a dropout on the face; on the concave wall,
+    // ending the turn only at returns ahead or back along the face left it at 0.71 mm RMS against
+    // 0.42). The controller goes on as before the turn, its track and trim kept; only the beam has
+    // turned, by a cycle or two, which the next goals turn back.
+    normal_ = edge_normal_;
+    return true;
+  }
   // On the face beyond: over once the map sees it as another face (until then its normal is the
   // face left behind, which would turn the beam back off the edge), or the turn is complete.
-  return edgeTurned() ||
-         (map_normal && map_normal->dot(edge_normal_) < std::cos(config_.edge_new_face_rad));
+  if (!edgeTurned() &&
+      !(map_normal && map_normal->dot(edge_normal_) < std::cos(config_.edge_new_face_rad)))
+    return false;
+  // A new surface: the track's chords would span the edge, and the trim was the last face's.
+  track_count_ = 0;
+  chords_.setZero();
+  range_trim_m_ = 0.0;
+  return true;
 }
 
 void MapController::observeStandoff(double mean_error_m) {

@@ -571,9 +571,20 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
       const Eigen::Vector3d* map_n = local.valid        ? &local.normal_world
                                      : local.line_valid ? &local.line_normal_world
                                                         : nullptr;
-      if (turning_at_edge && (lost || map_ctl.edgeTurnOver(cycle_points, map_n)))
+      if (turning_at_edge && (lost || map_ctl.finishEdgeTurn(cycle_points, map_n)))
         turning_at_edge = false;
-      if (map_mode && !lost && !turning_at_edge && cycle_returns == 0 && point_W &&
+      // Only where the platform's plan drives on at speed through the next second, the time a
+      // turn takes, since its motion carries the hand round the edge: at an arc's end it slows,
+      // stops and turns back, and there the search's aim holds the beam on a wall's end for the
+      // way back (turned about the concave wall's ends, the beam met their end faces and was 2 cm
+      // off D_g when the platform came back: stand-off RMS 0.41 -> 0.88 mm). The plan is sampled
+      // every 0.25 s: a turnaround keeps the speed below half for longer.
+      bool driving = true;
+      for (double ahead = 0.0; ahead <= 1.0 + 1e-9; ahead += 0.25) {
+        const Twist2 v = plan.at(t + ahead).twist_body;
+        driving = driving && std::hypot(v.vx, v.vy) >= 0.5 * cfg.trajectory.speed_mps;
+      }
+      if (map_mode && !lost && !turning_at_edge && cycle_returns == 0 && point_W && driving &&
           last_source != kSourceSearch && last_source != kSourceEdgeTurn)
         turning_at_edge = map_ctl.startEdgeTurn();
       if (map_mode && !lost && cycle_returns > 0)

@@ -129,9 +129,11 @@ class MapController {
   // Whether the beam has turned all the way (to look back along the track).
   bool edgeTurned() const { return beam_c_.dot(edge_dir_) > 1.0 - 1e-9; }
   // Whether the turn is over, from this cycle's returns (`points`) and the map's normal at the
-  // latest (null: none); see edge_past_m.
-  bool edgeTurnOver(const std::vector<Eigen::Vector3d>& points,
-                    const Eigen::Vector3d* map_normal) const;
+  // latest (null: none). Over where the returns show no edge (all on the face left), and where
+  // one lies beyond it once the map sees the face there or the beam has turned all the way (the
+  // track and the trim then restart, for the new face). Not over without a return.
+  bool finishEdgeTurn(const std::vector<Eigen::Vector3d>& points,
+                      const Eigen::Vector3d* map_normal);
   // The cycle's mean measured D - D_g, before update() or fallBack() of a cycle with returns: the
   // trim (see range_gain) that their goal applies; an error beyond range_skip_m is left out.
   // search() clears it, for the surface found next.
