@@ -40,7 +40,14 @@ void runReconstruct(const ReconstructOptions& opt) {
                               : opt.output;
   checkMeshExtension(out);
 
-  const mapping::SurfaceMap map = mapping::SurfaceMap::load(opt.points, "", {});
+  // A cloud from elsewhere may come without ray origins: its normals are what a mesh needs.
+  mapping::SurfaceMap::LoadOptions from_elsewhere;
+  from_elsewhere.origins_optional = true;
+  const mapping::SurfaceMap map = mapping::SurfaceMap::load(opt.points, "", {}, from_elsewhere);
+  const long not_finite = map.stats().refused_nonfinite;
+  if (map.size() == 0 && not_finite > 0)
+    throw std::runtime_error("'" + opt.points + "' holds no finite point (" +
+                             std::to_string(not_finite) + " placeholders, not a number)");
   std::size_t dropped = 0;
   if (const auto why = session::cannotReconstruct(map, method))
     throw std::runtime_error("'" + opt.points + "': " + *why + "; --method afsr meshes its ribbon");
@@ -59,6 +66,7 @@ void runReconstruct(const ReconstructOptions& opt) {
   std::cout << "reconstructed " << oriented.points.size() << " points with "
             << reconstruction::methodName(method);
   if (dropped > 0) std::cout << " (" << dropped << " without a normal left out)";
+  if (not_finite > 0) std::cout << " (" << not_finite << " not finite, placeholders, left out)";
   std::cout << ": " << r.mesh.vertices.size() << " vertices, " << r.mesh.faces.size() << " faces, "
             << r.removed_degenerate_faces << " degenerate faces removed, "
             << std::round(r.seconds * 1000.0) / 1000.0 << " s\n";

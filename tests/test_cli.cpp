@@ -1449,6 +1449,77 @@ TEST(Cli, ReconstructTakesATinyObjectAndNormalsOfAnyLength) {
   EXPECT_LT(jsonNumber(readText(d / "same.json"), "chamfer_l1_m"), 1e-5);
 }
 
+// A cloud from elsewhere: MeshLab's and CloudCompare's x y z nx ny nz, without the ray origins a
+// session writes, and an organised PCD whose placeholders for no return are NaN. reconstruct
+// meshes them from their normals and says what it left out; a cloud with neither normals nor
+// origins, one of placeholders alone, and a foreign cloud as a session's starting map are refused.
+TEST(Cli, ReconstructTakesACloudFromElsewhere) {
+  const fs::path d = scratch("reconstruct-foreign");
+  const auto write = [&](const std::string& name, bool normals, int placeholders) {
+    std::ofstream f(d / name);
+    const int n = 2000;
+    const bool pcd = name.size() > 4 && name.substr(name.size() - 4) == ".pcd";
+    if (pcd) {
+      f << "# .PCD v0.7\nVERSION 0.7\nFIELDS x y z normal_x normal_y normal_z\nSIZE 4 4 4 4 4 4\n"
+           "TYPE F F F F F F\nCOUNT 1 1 1 1 1 1\nWIDTH "
+        << n + placeholders << "\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS " << n + placeholders
+        << "\nDATA ascii\n";
+    } else {
+      f << "ply\nformat ascii 1.0\nelement vertex " << n
+        << "\nproperty float x\nproperty float y\nproperty float z\n"
+        << (normals ? "property float nx\nproperty float ny\nproperty float nz\n" : "")
+        << "end_header\n";
+    }
+    // A cap of a 0.2 m sphere, its normals outwards.
+    for (int i = 0; i < n; ++i) {
+      const double z = 1.0 - 0.3 * (i + 0.5) / n, a = 2.399963 * i;
+      const double u[3] = {std::sqrt(1.0 - z * z) * std::cos(a),
+                           std::sqrt(1.0 - z * z) * std::sin(a), z};
+      f << 0.2 * u[0] << ' ' << 0.2 * u[1] << ' ' << 0.2 * u[2];
+      if (normals) f << ' ' << u[0] << ' ' << u[1] << ' ' << u[2];
+      f << '\n';
+    }
+    for (int i = 0; i < placeholders; ++i) f << "nan nan nan nan nan nan\n";
+  };
+  write("meshlab.ply", true, 0);
+  write("organised.pcd", true, 300);
+  write("bare.ply", false, 0);
+  const Result meshlab = surfmap("reconstruct '" + (d / "meshlab.ply").string() + "'");
+  ASSERT_EQ(meshlab.code, 0) << meshlab.output;
+  EXPECT_NE(meshlab.output.find("reconstructed 2000 points with afsr"), std::string::npos)
+      << meshlab.output;
+  const Result organised = surfmap("reconstruct '" + (d / "organised.pcd").string() + "'");
+  ASSERT_EQ(organised.code, 0) << organised.output;
+  EXPECT_NE(organised.output.find("reconstructed 2000 points with afsr (300 not finite, "
+                                  "placeholders, left out)"),
+            std::string::npos)
+      << organised.output;
+  // The same points and normals: the same mesh, whichever file they came in.
+  EXPECT_EQ(readText(d / "meshlab_mesh.ply"), readText(d / "organised_mesh.ply"));
+  // Poisson too, which first asks whether the points span a surface, a test that faces each
+  // neighbourhood's plane towards the points' ray origins: here the ones the normals stand in for.
+  const Result poisson = surfmap("reconstruct '" + (d / "meshlab.ply").string() +
+                                 "' --method poisson -o '" + (d / "poisson.ply").string() + "'");
+  ASSERT_EQ(poisson.code, 0) << poisson.output;
+  expectOneLineError("reconstruct '" + (d / "bare.ply").string() + "'",
+                     "has neither normals (nx ny nz, or normal_x normal_y normal_z) nor ray "
+                     "origins");
+  {
+    std::ofstream f(d / "void.pcd");
+    f << "# .PCD v0.7\nVERSION 0.7\nFIELDS x y z normal_x normal_y normal_z\nSIZE 4 4 4 4 4 4\n"
+         "TYPE F F F F F F\nCOUNT 1 1 1 1 1 1\nWIDTH 3\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\n"
+         "POINTS 3\nDATA ascii\nnan nan nan nan nan nan\nnan nan nan nan nan nan\n"
+         "nan nan nan nan nan nan\n";
+  }
+  expectOneLineError("reconstruct '" + (d / "void.pcd").string() + "'",
+                     "holds no finite point (3 placeholders, not a number)");
+  expectOneLineError("run --set 'map.initial_points=" + (d / "meshlab.ply").string() + "' --out '" +
+                         (d / "run").string() + "'",
+                     "no 'origin_x' field: not a surfmap cloud (a session's map needs each "
+                     "point's ray)");
+  EXPECT_FALSE(fs::exists(d / "run"));
+}
+
 TEST(Cli, ReconstructARunsPoints) {
   const fs::path d = scratch("reconstruct");
   // A raster in z makes the scan a band, not one line that no surface could be fitted to.

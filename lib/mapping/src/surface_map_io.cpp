@@ -424,7 +424,8 @@ void narrowToFloat(const std::string& path, pcl::PCLPointCloud2& blob) {
   blob = std::move(narrow);
 }
 
-void loadPoints(const std::string& path, SurfaceMap::Impl& m) {
+void loadPoints(const std::string& path, SurfaceMap::Impl& m,
+                const SurfaceMap::LoadOptions& options) {
   requireExists(path);
   const std::string ext = lowerExtension(path);
   if (const std::string why = pointFileProblem(path, ext); !why.empty()) fail(path, why);
@@ -454,20 +455,45 @@ void loadPoints(const std::string& path, SurfaceMap::Impl& m) {
       pcl::getFieldIndex(blob, "ny") >= 0 && pcl::getFieldIndex(blob, "nz") >= 0)
     for (pcl::PCLPointField& f : blob.fields)
       if (f.name == "nx" || f.name == "ny" || f.name == "nz") f.name = "normal_" + f.name.substr(1);
-  for (const char* field : {"x", "y", "z", "origin_x", "origin_y", "origin_z"})
-    if (pcl::getFieldIndex(blob, field) < 0)
-      fail(path, std::string("no '") + field + "' field: not a surfmap cloud");
   const bool has_normals = pcl::getFieldIndex(blob, "normal_x") >= 0 &&
                            pcl::getFieldIndex(blob, "normal_y") >= 0 &&
                            pcl::getFieldIndex(blob, "normal_z") >= 0;
+  const bool has_origins = pcl::getFieldIndex(blob, "origin_x") >= 0 &&
+                           pcl::getFieldIndex(blob, "origin_y") >= 0 &&
+                           pcl::getFieldIndex(blob, "origin_z") >= 0;
+  for (const char* field : {"x", "y", "z"})
+    if (pcl::getFieldIndex(blob, field) < 0)
+      fail(path, std::string("no '") + field + "' field: not a point cloud");
+  const bool stand_in_origins = options.origins_optional && !has_origins;
+  if (stand_in_origins && !has_normals)
+    fail(path,
+         "has neither normals (nx ny nz, or normal_x normal_y normal_z) nor ray origins "
+         "(origin_x origin_y origin_z): nothing orients a surface through its points (estimate "
+         "normals first, e.g. in CloudCompare or MeshLab)");
+  if (!stand_in_origins)
+    for (const char* field : {"origin_x", "origin_y", "origin_z"})
+      if (pcl::getFieldIndex(blob, field) < 0)
+        fail(path, std::string("no '") + field +
+                       "' field: not a surfmap cloud (a session's map needs each point's ray)");
   narrowToFloat(path, blob);
   pcl::PointCloud<MapPoint> cloud;
   pcl::fromPCLPointCloud2(blob, cloud);
   const bool has_curvature = pcl::getFieldIndex(blob, "curvature") >= 0;
   const float nan = std::numeric_limits<float>::quiet_NaN();
+  long skipped = 0;
   for (std::size_t i = 0; i < cloud.size(); ++i) {
     const MapPoint& q = cloud[i];
-    const Eigen::Vector3f origin(q.origin_x, q.origin_y, q.origin_z);
+    Eigen::Vector3f origin = q.getVector3fMap();
+    if (stand_in_origins) {
+      if (!q.getVector3fMap().allFinite()) {
+        ++skipped;  // an organised cloud's placeholder: no point there
+        continue;
+      }
+      const Eigen::Vector3f n(q.normal_x, q.normal_y, q.normal_z);
+      if (n.allFinite() && n.norm() > 0.0f) origin += 0.1f * n.normalized();
+    } else {
+      origin = Eigen::Vector3f(q.origin_x, q.origin_y, q.origin_z);
+    }
     if (!q.getVector3fMap().allFinite() || !origin.allFinite())
       fail(path, "point " + std::to_string(i) + " or its origin is not finite");
     // The cloud keeps 32-bit floats, a millimetre apart 8 km out: beyond 10 km a point is not
@@ -487,7 +513,8 @@ void loadPoints(const std::string& path, SurfaceMap::Impl& m) {
                         has_normals ? q.normal_z : nan, has_curvature ? q.curvature : nan);
     m.addPoint(pcl::PointXYZ(q.x, q.y, q.z), origin, n, -std::numeric_limits<double>::infinity());
   }
-  m.stats.inserted += static_cast<long>(cloud.size());
+  m.stats.inserted += static_cast<long>(cloud.size()) - skipped;
+  m.stats.refused_nonfinite += skipped;
 }
 
 // A length as a user writes it: 0.002, not 0.002000.
@@ -636,11 +663,16 @@ void SurfaceMap::saveOctree(const std::string& path) {
 
 SurfaceMap SurfaceMap::load(const std::string& points_path, const std::string& octree_path,
                             const SurfaceMapConfig& config) {
+  return load(points_path, octree_path, config, LoadOptions{});
+}
+
+SurfaceMap SurfaceMap::load(const std::string& points_path, const std::string& octree_path,
+                            const SurfaceMapConfig& config, const LoadOptions& options) {
   // Errors come back as one exception naming the file; PCL's own console lines would repeat
   // them in its words, several lines long.
   pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS);
   SurfaceMap map(config);
-  if (!points_path.empty()) loadPoints(points_path, *map.impl_);
+  if (!points_path.empty()) loadPoints(points_path, *map.impl_, options);
   if (!octree_path.empty()) loadOctree(octree_path, *map.impl_);
   return map;
 }

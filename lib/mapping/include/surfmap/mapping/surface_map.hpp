@@ -170,11 +170,23 @@ class SurfaceMap {
   void savePcd(const std::string& path) const;
   // OctoMap binary (.bt); integrates the queued rays first so the file holds every ray.
   void saveOctree(const std::string& path);
+  // How load() takes a point file.
+  struct LoadOptions {
+    // A cloud from elsewhere with normals but no ray origins (MeshLab's and CloudCompare's x y z
+    // nx ny nz): each point's ray is taken to come in along its normal, the origin 0.1 m out (a
+    // point without a usable normal gets its own position), and points that are not finite (an
+    // organised cloud's placeholders for no return) are left out, counted in
+    // stats().refused_nonfinite. For `surfmap reconstruct`, which needs the normals alone; a
+    // session's map (`--continue`) needs the measured rays, and refuses both.
+    bool origins_optional = false;
+  };
   // A map from a .pcd/.ply written by savePcd/savePly and a .bt from saveOctree; either path may
   // be empty. The octree is not rebuilt from the points' rays. Throws std::runtime_error naming
   // the file when it is missing, unreadable or of the wrong format (or resolution).
   static SurfaceMap load(const std::string& points_path, const std::string& octree_path,
                          const SurfaceMapConfig& config);
+  static SurfaceMap load(const std::string& points_path, const std::string& octree_path,
+                         const SurfaceMapConfig& config, const LoadOptions& options);
 
   struct Impl;  // opaque: PCL and OctoMap state, defined in src/
 
