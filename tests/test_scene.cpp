@@ -1304,7 +1304,8 @@ TEST(MeshIo, ATruncatedStlOrObjIsSaidToBeTruncated) {
       std::string::npos)
       << errorOf(solid_extra);
   // An ASCII STL that does not start with "solid" in lower case was taken for binary ("ends at
-  // triangle 5 of the 1886351212"); spaces before it are fine.
+  // triangle 5 of the 1886351212"), and one with its keywords in upper case (as some CAD
+  // exporters write them) held "no points": each is read, as spaces before "solid" always were.
   const std::string facets =
       "facet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 "
       "0\nendloop\nendfacet\n"
@@ -1312,12 +1313,17 @@ TEST(MeshIo, ATruncatedStlOrObjIsSaidToBeTruncated) {
       "1\nendloop\nendfacet\n"
       "facet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 0 0 1\nvertex 1 0 "
       "0\nendloop\nendfacet\n";
-  for (const std::string& start : {std::string("SOLID t\n"), std::string("\n\nsolid t\n")}) {
+  std::string upper = facets;
+  std::transform(upper.begin(), upper.end(), upper.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::toupper(c)); });
+  for (const std::string& text :
+       {"SOLID t\n" + facets + "endsolid t\n", "\n\nsolid t\n" + facets + "endsolid t\n",
+        "SOLID T\n" + upper + "ENDSOLID T\n", "Solid t\n" + upper + "EndSolid t\n"}) {
     const std::string path = (dir.path / "start.stl").string();
-    std::ofstream(path) << start << facets << "endsolid t\n";
-    EXPECT_NE(errorOf(path).find("an ASCII STL, which the reader takes for binary"),
-              std::string::npos)
-        << errorOf(path);
+    std::ofstream(path) << text;
+    const TriangleMesh m = loadMesh(path);
+    EXPECT_EQ(m.faces.size(), 3u) << text.substr(0, 20);
+    EXPECT_EQ(m.vertices.size(), 4u) << text.substr(0, 20);
   }
   // A UTF-8 name is text, not binary data ("ends at triangle 0 of the 1695166496").
   const std::string named = (dir.path / "named.stl").string();

@@ -27,6 +27,7 @@
 #include <limits>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 #include <string_view>
@@ -706,13 +707,9 @@ std::string stlTruncation(const std::string& path) {
   if (ec) return "";
   // A size that fits its count is a binary STL to the reader, whatever its header says.
   const bool fits = size == 84 + 50ull * triangles;
-  if (!binary && !fits && first == "solid") {
-    if (ascii_start) return "";
-    // Text the reader would take for binary: "the file ends at triangle 5 of the 1886351212".
-    return "an ASCII STL, which the reader takes for binary: it reads ASCII only where the file "
-           "starts with 'solid' in lower case (spaces before it, but no line breaks): edit its "
-           "start";
-  }
+  // Text the reader would take for binary ("the file ends at triangle 5 of the 1886351212"):
+  // readScene() hands it over as lowerCaseStl() writes it.
+  if (!binary && !fits && first == "solid") return "";
   if (size < 84 + 50ull * triangles)
     return "the file ends at triangle " + std::to_string((size - 84) / 50) + " of the " +
            std::to_string(triangles) + " its header declares: truncated or corrupt";
@@ -1169,6 +1166,76 @@ TriangleMesh merged(const aiScene* scene, const std::string& path) {
 
 }  // namespace
 
+namespace {
+
+// An ASCII STL whose keywords are not all in lower case ("SOLID", "FACET NORMAL", "Vertex": some
+// CAD exporters write them so, and readers commonly take them), or which has line breaks before
+// "solid": assimp's reader takes the first for binary and finds no facets in the second. Returns
+// the text with its start trimmed to "solid" and every keyword in lower case, or nothing where the
+// file is read as it is (binary, another format, or keywords already in lower case). Written here
+// because assimp has no option for it; the keywords are the format's nine.
+std::optional<std::string> lowerCaseStl(const std::string& path) {
+  if (extensionOf(path) != ".stl" || !contentHint(path).empty()) return std::nullopt;
+  std::ifstream in(path, std::ios::binary);
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::size_t start = text.compare(0, 3, "\xEF\xBB\xBF") == 0 ? 3 : 0;
+  while (start < text.size() && std::isspace(static_cast<unsigned char>(text[start]))) ++start;
+  const auto lower = [](std::string w) {
+    std::transform(w.begin(), w.end(), w.begin(),
+                   [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+    return w;
+  };
+  if (lower(text.substr(start, 5)) != "solid") return std::nullopt;
+  // A binary STL may start its header "solid": its data hold control bytes no text holds, and a
+  // size that fits its count is binary to the reader, whatever its header says.
+  if (text.size() >= 84) {
+    std::uint32_t triangles = 0;
+    std::memcpy(&triangles, text.data() + 80, 4);
+    if (text.size() == 84 + 50ull * triangles) return std::nullopt;
+  }
+  const std::size_t probe = std::min<std::size_t>(text.size(), 500);
+  if (std::any_of(text.begin() + static_cast<std::ptrdiff_t>(std::min<std::size_t>(probe, 84)),
+                  text.begin() + static_cast<std::ptrdiff_t>(probe), [](char c) {
+                    const auto u = static_cast<unsigned char>(c);
+                    return u < 32 && u != '\t' && u != '\n' && u != '\r' && u != '\f';
+                  }))
+    return std::nullopt;
+  static const std::string kKeywords[] = {"solid",  "facet",   "normal",   "outer",   "loop",
+                                          "vertex", "endloop", "endfacet", "endsolid"};
+  bool changed = start > 0;
+  std::string out = text.substr(start);
+  for (std::size_t i = 0; i < out.size();) {
+    if (std::isspace(static_cast<unsigned char>(out[i]))) {
+      ++i;
+      continue;
+    }
+    std::size_t j = i;
+    while (j < out.size() && !std::isspace(static_cast<unsigned char>(out[j]))) ++j;
+    const std::string word = out.substr(i, j - i);
+    const std::string low = lower(word);
+    if (low != word &&
+        std::find(std::begin(kKeywords), std::end(kKeywords), low) != std::end(kKeywords)) {
+      out.replace(i, j - i, low);
+      changed = true;
+    }
+    i = j;
+  }
+  if (!changed) return std::nullopt;
+  return out;
+}
+
+// importer.ReadFile, or ReadFileFromMemory for an STL that lowerCaseStl() rewrites.
+const aiScene* readScene(Assimp::Importer& importer, const std::string& path, unsigned flags,
+                         std::string& buffer) {
+  if (std::optional<std::string> text = lowerCaseStl(path)) {
+    buffer = std::move(*text);
+    return importer.ReadFileFromMemory(buffer.data(), buffer.size(), flags, "stl");
+  }
+  return importer.ReadFile(path, flags);
+}
+
+}  // namespace
+
 TriangleMesh loadMesh(const std::string& path) {
   std::error_code ec;
   if (!fs::exists(path, ec))
@@ -1203,8 +1270,9 @@ TriangleMesh loadMesh(const std::string& path) {
                               errorHint(path, importer.GetErrorString()));
   };
   const AssimpWarnings warnings;
-  const aiScene* scene =
-      importer.ReadFile(path, aiProcess_ValidateDataStructure | aiProcess_RemoveComponent);
+  std::string buffer;
+  const aiScene* scene = readScene(
+      importer, path, aiProcess_ValidateDataStructure | aiProcess_RemoveComponent, buffer);
   if (!scene) throw fail();
   if (const std::string lost = isGltf(path) ? warnings.dropped() : ""; !lost.empty())
     throw std::runtime_error("cannot read mesh " + quoted(path) + ": " + lost +
@@ -1239,7 +1307,8 @@ TriangleMesh loadPointsOrMesh(const std::string& path) {
   // Validation rejects a mesh without faces, i.e. every point cloud, so it runs only where there
   // are faces. No JoinIdenticalVertices: in a cloud every point is a sample of its own.
   const AssimpWarnings warnings;
-  const aiScene* scene = importer.ReadFile(path, 0);
+  std::string buffer;
+  const aiScene* scene = readScene(importer, path, 0, buffer);
   const auto fail = [&] {
     return std::runtime_error("cannot read " + quoted(path) + ": " +
                               oneLine(importer.GetErrorString()) +
