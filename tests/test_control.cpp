@@ -199,6 +199,7 @@ TEST(PaperController, ARateBoundGivenReplacesDeltaForThatCycle) {
   EXPECT_NEAR(ctl.update({0.0, 0.0, 0.0}, 0.5, 0.05).theta_c, 0.05, 1e-12);
   EXPECT_NEAR(ctl.update({0.0, 0.0, 0.0}, 0.5, 0.05).theta_c, 0.10, 1e-12);
   EXPECT_NEAR(ctl.update({0.0, 0.0, 0.0}, 0.5).theta_c, 0.11, 1e-12);  // the paper's 0.01
+  EXPECT_THROW(ctl.update({0.0, 0.0, 0.0}, 0.5, 0.0), std::invalid_argument);
 }
 
 // align() moves the filters to where the map mode's beam points, keeping the window and theta_s:
@@ -379,13 +380,10 @@ TEST(MapController, SearchAimsBehindTheLastHitAndTheFiltersRestartFromIt) {
       std::invalid_argument);
 }
 
-// The stand-off trim: each cycle adds range_gain times the measured D - D_g, bounded, and the goal
-// puts the hand that much nearer along the beam; an error beyond range_skip_m is left out, and a
-// search starts the next surface from none.
 // The turn about an edge. A track along +y on the face x = 1 (normal -x) whose beam ran off at
 // (1, 0, 0.5): the beam turns by edge_turn_rad a cycle about the point edge_depth_m behind the last
 // hit, towards -y (to look back at the face beyond), from where the measured hand sees that point,
-// with the hand D_g + L + edge_depth_m out.
+// with the hand D_g + L out from it and edge_depth_m more along the face left's normal.
 namespace {
 
 MapController trackedToAnEdge(const MapControllerConfig& c) {
@@ -399,51 +397,50 @@ MapController trackedToAnEdge(const MapControllerConfig& c) {
   return ctl;
 }
 
+const Eigen::Vector3d kAlongTheNormal(1.0, 0.0, 0.0);  // the last measured beam, on the normal
+
 }  // namespace
 
 TEST(MapController, TurnsTheBeamAboutAnEdgeItRanOff) {
   MapControllerConfig c;
-  const MapController untouched = trackedToAnEdge(c);
-  MapController ctl = untouched;
-  ASSERT_TRUE(ctl.startEdgeTurn());
+  MapController ctl = trackedToAnEdge(c);
+  ASSERT_TRUE(ctl.startEdgeTurn(kAlongTheNormal));
   const Eigen::Vector3d aim(1.01, 0.0, 0.5);  // 1 cm behind the last hit
-  const double reach = c.D_g_m + c.L_m + c.edge_depth_m;
-  // The hand where the last goal put it: the beam turns 0.1 rad from -normal towards -y.
-  Eigen::Vector3d hand = aim - reach * Eigen::Vector3d::UnitX();
+  const double reach = c.D_g_m + c.L_m;
+  // The hand where the last goal put it: the beam turns 0.1 rad from -normal towards -y, the hand
+  // D_g + L + 1 cm x cos(0.1) out.
+  Eigen::Vector3d hand = aim - (reach + c.edge_depth_m) * Eigen::Vector3d::UnitX();
   MapGoal g = ctl.edgeTurn(hand);
   EXPECT_NEAR(g.beam_world.x(), std::cos(0.1), 1e-9);
   EXPECT_NEAR(g.beam_world.y(), -std::sin(0.1), 1e-9);
   EXPECT_NEAR(g.beam_world.z(), 0.0, 1e-12);
-  EXPECT_NEAR((g.hand_world - (aim - reach * g.beam_world)).norm(), 0.0, 1e-12);
+  EXPECT_NEAR(
+      (g.hand_world - (aim - (reach + c.edge_depth_m * std::cos(0.1)) * g.beam_world)).norm(), 0.0,
+      1e-12);
   EXPECT_FALSE(ctl.edgeTurned());
   // The arm lags: the hand measured still where it was, so the next turn starts from its view of
   // the aim again, not from the goal's beam.
   g = ctl.edgeTurn(hand);
   EXPECT_NEAR(std::atan2(-g.beam_world.y(), g.beam_world.x()), 0.1, 1e-9);
-  // Served, turn after turn: at most a right angle, then it holds, looking back along the track.
+  // Served, turn after turn: at most a right angle, then it holds, looking back along the track,
+  // the hand D_g + L from the aim.
   for (int k = 0; k < 20; ++k) g = ctl.edgeTurn(g.hand_world);
   EXPECT_NEAR((g.beam_world - Eigen::Vector3d(0.0, -1.0, 0.0)).norm(), 0.0, 1e-9);
+  EXPECT_NEAR((g.hand_world - (aim - reach * g.beam_world)).norm(), 0.0, 1e-9);
   EXPECT_TRUE(ctl.edgeTurned());
 
-  // No turn where edge_turn_rad is 0, before the track has a direction, or with the beam far off
-  // the normal (a grazing dropout, not an edge).
+  // No turn where edge_turn_rad is 0, before the track has a direction, or with the last measured
+  // beam far off the normal (a grazing dropout, not an edge).
   MapControllerConfig off = c;
   off.edge_turn_rad = 0.0;
-  EXPECT_FALSE(trackedToAnEdge(off).startEdgeTurn());
+  EXPECT_FALSE(trackedToAnEdge(off).startEdgeTurn(kAlongTheNormal));
   MapController fresh(c);
   fresh.reset({1.0, 0.0, 0.0});
   fresh.update(faceAt(Eigen::Vector3d(-1.0, 0.0, 0.0)), 0.5);
-  EXPECT_FALSE(fresh.startEdgeTurn());
-  MapControllerConfig slow = c;
-  slow.delta_rad = 0.05;
-  MapController askew(slow);
-  askew.reset(Eigen::Vector3d(1.0, 1.0, 0.0).normalized());  // 45 deg off, turning 0.05 a cycle
-  for (int k = 2; k >= 0; --k) {
-    SurfaceEstimate e = faceAt(Eigen::Vector3d(-1.0, 0.0, 0.0));
-    e.point_world.y() = -0.03 * k;
-    askew.update(e, 0.5);
-  }
-  EXPECT_FALSE(askew.startEdgeTurn());  // still 0.64 rad off: beyond edge_max_off_rad 0.35
+  EXPECT_FALSE(fresh.startEdgeTurn(kAlongTheNormal));
+  MapController grazing = trackedToAnEdge(c);
+  EXPECT_FALSE(grazing.startEdgeTurn(Eigen::Vector3d(1.0, 1.0, 0.0).normalized()));  // 45 deg
+  EXPECT_TRUE(grazing.startEdgeTurn(Eigen::Vector3d(1.0, 0.3, 0.0).normalized()));   // 17 deg
   EXPECT_THROW(
       [] {
         MapControllerConfig bad;
@@ -454,46 +451,86 @@ TEST(MapController, TurnsTheBeamAboutAnEdgeItRanOff) {
 }
 
 // The turn ends at a return from the face beyond once the map sees that face (or the beam has
-// turned all the way), the track and the trim then restarting; and at returns on the face left,
-// which show there was no edge, with the track and the trim kept.
+// turned all the way), the track and the trim then restarting; and at returns that show there was
+// no edge, the beam, its normal, the track and the trim then as before the turn.
 TEST(MapController, AnEdgeTurnEndsOnTheFaceBeyondOrWhereThereWasNoEdge) {
   MapControllerConfig c;
-  const Eigen::Vector3d beyond(1.02, 0.002, 0.5);  // 2 cm behind the face left: the next face
+  const Eigen::Vector3d beyond(1.02, 0.002, 0.5);     // 2 cm behind the face left: the next face
+  const Eigen::Vector3d near_edge(1.0, -0.005, 0.5);  // on the face left, 5 mm before the edge
   const Eigen::Vector3d next_normal(0.0, 1.0, 0.0);
   const Eigen::Vector3d old_normal(-1.0, 0.0, 0.0);
   const Eigen::Vector3d hand(0.836, 0.0, 0.5);
-  {
+  const auto turning = [&] {
     MapController ctl = trackedToAnEdge(c);
     ctl.observeStandoff(0.002);  // a trim of 0.2 mm
-    ASSERT_TRUE(ctl.startEdgeTurn());
+    EXPECT_TRUE(ctl.startEdgeTurn(kAlongTheNormal));
     ctl.edgeTurn(hand);
-    EXPECT_FALSE(ctl.finishEdgeTurn({}, &next_normal));       // no return yet
-    EXPECT_FALSE(ctl.finishEdgeTurn({beyond}, nullptr));      // the map has no answer
-    EXPECT_FALSE(ctl.finishEdgeTurn({beyond}, &old_normal));  // it still sees the old face
-    EXPECT_NEAR(ctl.rangeTrim(), 0.0002, 1e-12);              // kept while it turns
-    EXPECT_TRUE(ctl.finishEdgeTurn({beyond}, &next_normal));  // it sees the next face
-    EXPECT_EQ(ctl.rangeTrim(), 0.0);                          // the old face's trim is gone
+    return ctl;
+  };
+  {
+    MapController ctl = turning();
+    EXPECT_EQ(ctl.finishEdgeTurn({}, &next_normal, nullptr), EdgeTurnEnd::Turning);   // no return
+    EXPECT_EQ(ctl.finishEdgeTurn({beyond}, nullptr, nullptr), EdgeTurnEnd::Turning);  // no answer
+    EXPECT_EQ(ctl.finishEdgeTurn({beyond}, &old_normal, nullptr), EdgeTurnEnd::Turning);
+    // A return near the edge on the face left beside one beyond: the arm lags the turn.
+    EXPECT_EQ(ctl.finishEdgeTurn({near_edge, beyond}, &old_normal, nullptr), EdgeTurnEnd::Turning);
+    EXPECT_NEAR(ctl.rangeTrim(), 0.0002, 1e-12);  // kept while it turns
+    EXPECT_EQ(ctl.finishEdgeTurn({near_edge, beyond}, &next_normal, nullptr),
+              EdgeTurnEnd::FaceBeyond);
+    EXPECT_EQ(ctl.rangeTrim(), 0.0);  // the old face's trim is gone
   }
-  for (const Eigen::Vector3d& on_the_face :
-       {Eigen::Vector3d(1.0, 0.01, 0.5), Eigen::Vector3d(1.0, -0.02, 0.5),
-        Eigen::Vector3d(1.0, -0.005, 0.5)}) {
-    MapController ctl = trackedToAnEdge(c);
-    ctl.observeStandoff(0.002);
-    ASSERT_TRUE(ctl.startEdgeTurn());
-    ctl.edgeTurn(hand);
-    // Ahead along the face, back along it, or at the edge with nothing beyond: no edge. A return
-    // ahead ends it even beside one beyond.
-    EXPECT_TRUE(ctl.finishEdgeTurn({on_the_face}, nullptr)) << on_the_face.transpose();
+  {
+    // The scan line's level normal is compared in plan: level on the next face sees it, and on the
+    // face left tilted up by 30 deg (its plan part the same) it does not.
+    MapController ctl = turning();
+    const Eigen::Vector3d tilted(-std::cos(0.52), 0.0, std::sin(0.52));
+    EXPECT_EQ(ctl.finishEdgeTurn({beyond}, nullptr, &old_normal), EdgeTurnEnd::Turning);
+    EXPECT_EQ(ctl.finishEdgeTurn({beyond}, nullptr, &next_normal), EdgeTurnEnd::FaceBeyond);
+    MapControllerConfig c2 = c;
+    MapController up(c2);
+    up.reset(-tilted);
+    for (int k = 2; k >= 0; --k) {
+      SurfaceEstimate e = faceAt(tilted);
+      e.point_world.y() = -0.03 * k;
+      up.update(e, 0.5);
+    }
+    ASSERT_TRUE(up.startEdgeTurn(-tilted));
+    up.edgeTurn(Eigen::Vector3d(0.85, 0.0, 0.58));
+    const Eigen::Vector3d behind_tilted = Eigen::Vector3d(1.0, 0.002, 0.5) - 0.02 * tilted;
+    EXPECT_EQ(up.finishEdgeTurn({behind_tilted}, nullptr, &old_normal), EdgeTurnEnd::Turning);
+  }
+  {
+    // Turned all the way, a return beyond ends it without the map's word.
+    MapController ctl = turning();
+    MapGoal g = ctl.edgeTurn(hand);
+    for (int k = 0; k < 20; ++k) g = ctl.edgeTurn(g.hand_world);
+    ASSERT_TRUE(ctl.edgeTurned());
+    EXPECT_EQ(ctl.finishEdgeTurn({beyond}, nullptr, nullptr), EdgeTurnEnd::FaceBeyond);
+  }
+  for (const std::vector<Eigen::Vector3d>& no_edge :
+       {std::vector<Eigen::Vector3d>{Eigen::Vector3d(1.0, 0.01, 0.5)},   // the face goes on
+        std::vector<Eigen::Vector3d>{Eigen::Vector3d(1.0, -0.02, 0.5)},  // back along it
+        std::vector<Eigen::Vector3d>{near_edge},                         // nothing beyond
+        std::vector<Eigen::Vector3d>{beyond, Eigen::Vector3d(1.0, 0.01, 0.5)}}) {
+    MapController ctl = turning();
+    EXPECT_EQ(ctl.finishEdgeTurn(no_edge, &next_normal, nullptr), EdgeTurnEnd::NoEdge)
+        << no_edge[0].transpose();
     EXPECT_NEAR(ctl.rangeTrim(), 0.0002, 1e-12);
     EXPECT_NEAR((ctl.normalEstimate() - old_normal).norm(), 0.0, 1e-12);
+    EXPECT_NEAR((ctl.beamTarget() - Eigen::Vector3d(1.0, 0.0, 0.0)).norm(), 0.0, 1e-12);
   }
-  MapController ctl = trackedToAnEdge(c);
-  ASSERT_TRUE(ctl.startEdgeTurn());
-  ctl.edgeTurn(hand);
-  EXPECT_TRUE(ctl.finishEdgeTurn({beyond, Eigen::Vector3d(1.0, 0.01, 0.5)}, &next_normal));
+  // Given up for the search, which aims along the face's normal, not the turned beam.
+  MapController ctl = turning();
+  ctl.abandonEdgeTurn();
   EXPECT_NEAR((ctl.normalEstimate() - old_normal).norm(), 0.0, 1e-12);
+  EXPECT_NEAR(
+      (ctl.search(hand).beam_world - (Eigen::Vector3d(1.03, 0.0, 0.5) - hand).normalized()).norm(),
+      0.0, 1e-12);
 }
 
+// The stand-off trim: each cycle adds range_gain times the measured D - D_g, bounded, and the goal
+// puts the hand that much nearer along the beam; an error beyond range_skip_m is left out, and a
+// search starts the next surface from none.
 TEST(MapController, StandoffTrimIntegratesTheMeasuredErrorAndTheSearchClearsIt) {
   MapControllerConfig c;
   c.delta_rad = 1.0;  // the beam goes straight to the normal

@@ -211,6 +211,8 @@ TEST(Scenario, ValuesOutOfRangeNameTheirKey) {
       {"map.search_depth_m=-0.01", "map.search_depth_m"},
       {"map.search_sweep_m=-0.01", "map.search_sweep_m"},
       {"map.search_sweep_m=2", "map.search_sweep_m"},
+      {"map.edge_turn_rad=-0.1", "map.edge_turn_rad"},
+      {"map.edge_turn_rad=2", "map.edge_turn_rad"},
       {"map.max_age_s=-1", "map.max_age_s"},
       {"object.scale=1e300", "object.scale"},
       {"evaluation.thresholds_mm=[2, 1, 2]", "evaluation.thresholds_mm"},

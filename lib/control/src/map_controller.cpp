@@ -38,8 +38,8 @@ MapController::MapController(const MapControllerConfig& c) : config_(c) {
     bad("search_sweep_after_s", c.search_sweep_after_s, "must not be negative");
   if (!(c.search_sweep_period_s > 0.0))
     bad("search_sweep_period_s", c.search_sweep_period_s, "must be positive");
-  if (!(c.edge_turn_rad >= 0.0 && c.edge_turn_rad <= M_PI / 2.0))
-    bad("edge_turn_rad", c.edge_turn_rad, "must lie in [0, pi/2] (0: no turn at edges)");
+  if (!(c.edge_turn_rad >= 0.0 && std::isfinite(c.edge_turn_rad)))
+    bad("edge_turn_rad", c.edge_turn_rad, "must not be negative (0: no turn at edges)");
   if (!(c.search_sweep_pitch_m > 0.0))
     bad("search_sweep_pitch_m", c.search_sweep_pitch_m, "must be positive");
   if (!(c.cycle_s > 0.0)) bad("cycle_s", c.cycle_s, "must be positive");
@@ -198,10 +198,11 @@ MapGoal MapController::search(const Eigen::Vector3d& hand) {
   return {hand, beam_c_};
 }
 
-bool MapController::startEdgeTurn() {
+bool MapController::startEdgeTurn(const Eigen::Vector3d& measured_beam) {
   if (!(config_.edge_turn_rad > 0.0) || track_count_ < 2) return false;
   const Eigen::Vector3d n = normal_.normalized();
-  if (beam_c_.dot(-n) < std::cos(config_.edge_max_off_rad)) return false;
+  if (measured_beam.dot(-n) < std::cos(config_.edge_max_off_rad) * measured_beam.norm())
+    return false;
   Eigen::Vector3d dir = track_[0] - track_[track_count_ - 1];
   dir -= dir.dot(n) * n;
   if (dir.norm() < config_.track_min_chord_m) return false;
@@ -213,6 +214,7 @@ bool MapController::startEdgeTurn() {
   edge_point_ = track_[0];
   edge_normal_ = n;
   edge_dir_ = -dir.normalized();
+  edge_beam_ = beam_c_;
   return true;
 }
 
@@ -226,12 +228,20 @@ MapGoal MapController::edgeTurn(const Eigen::Vector3d& hand) {
       (aim - hand).norm() > 1e-6 ? Eigen::Vector3d((aim - hand).normalized()) : beam_c_;
   beam_g_ = beam_c_ = rotateTowards(from, edge_dir_, config_.edge_turn_rad);
   normal_ = -beam_c_;
-  return {aim - (config_.D_g_m + config_.L_m + config_.edge_depth_m) * beam_c_, beam_c_};
+  const double depth = config_.edge_depth_m * std::max(0.0, -beam_c_.dot(edge_normal_));
+  return {aim - (config_.D_g_m + config_.L_m + depth) * beam_c_, beam_c_};
 }
 
-bool MapController::finishEdgeTurn(const std::vector<Eigen::Vector3d>& points,
-                                   const Eigen::Vector3d* map_normal) {
-  if (points.empty()) return false;
+EdgeTurnEnd MapController::finishEdgeTurn(const std::vector<Eigen::Vector3d>& points,
+                                          const Eigen::Vector3d* plane_normal,
+                                          const Eigen::Vector3d* line_normal) {
+  if (points.empty()) return EdgeTurnEnd::Turning;
+  const auto noEdge = [&] {
+    // The controller goes on as before the turn, its track and trim kept.
+    beam_g_ = beam_c_ = edge_beam_;
+    normal_ = edge_normal_;
+    return EdgeTurnEnd::NoEdge;
+  };
   bool past = false;
   for (const Eigen::Vector3d& q : points) {
     const double behind = -(q - edge_point_).dot(edge_normal_);
@@ -240,30 +250,29 @@ bool MapController::finishEdgeTurn(const std::vector<Eigen::Vector3d>& points,
     // beyond it, not this one.
     const double along = (q - edge_point_).dot(-edge_dir_);
     if (behind < config_.edge_past_m &&
-        (along > config_.edge_past_m || along < -config_.edge_back_m)) {
-      past = false;
-      break;
-    }
+        (along > config_.edge_past_m || along < -config_.edge_back_m))
+      return noEdge();
     past = past || behind >= config_.edge_past_m;
   }
-  if (!past) {
-    // No return beyond the edge: there was none (a dropout on the face; on the concave wall,
-    // ending the turn only at returns ahead or back along the face left it at 0.71 mm RMS against
-    // 0.42). The controller goes on as before the turn, its track and trim kept; only the beam has
-    // turned, by a cycle or two, which the next goals turn back.
-    normal_ = edge_normal_;
-    return true;
-  }
+  // Every return on the face left, near the edge: there was none (a dropout on the face; on the
+  // concave wall, turning on at such returns left it at 0.71 mm RMS against 0.42).
+  if (!past) return noEdge();
   // On the face beyond: over once the map sees it as another face (until then its normal is the
-  // face left behind, which would turn the beam back off the edge), or the turn is complete.
-  if (!edgeTurned() &&
-      !(map_normal && map_normal->dot(edge_normal_) < std::cos(config_.edge_new_face_rad)))
-    return false;
+  // face left behind, which would turn the beam back off the edge), or the turn is complete. The
+  // scan line's normal is level: it is compared in plan, so that a tilted face left is not taken
+  // for another face.
+  const double cos_new = std::cos(config_.edge_new_face_rad);
+  bool seen = plane_normal && plane_normal->dot(edge_normal_) < cos_new * plane_normal->norm();
+  if (line_normal && !seen) {
+    const Eigen::Vector2d a = line_normal->head<2>(), b = edge_normal_.head<2>();
+    seen = a.norm() > 0.0 && b.norm() > 1e-6 && a.dot(b) < cos_new * a.norm() * b.norm();
+  }
+  if (!edgeTurned() && !seen) return EdgeTurnEnd::Turning;
   // A new surface: the track's chords would span the edge, and the trim was the last face's.
   track_count_ = 0;
   chords_.setZero();
   range_trim_m_ = 0.0;
-  return true;
+  return EdgeTurnEnd::FaceBeyond;
 }
 
 void MapController::observeStandoff(double mean_error_m) {

@@ -52,6 +52,8 @@ void PaperController::addSample(const SurfaceSample& s) {
 
 PaperControllerOutput PaperController::update(const Pose2& odom, std::optional<double> psi,
                                               std::optional<double> delta) {
+  if (delta && !(*delta > 0.0))
+    throw std::invalid_argument("PaperController::update: a rate bound must be positive");
   PaperControllerOutput& o = state_;
   o.normal_updated = false;
   if (psi && std::isfinite(*psi)) {

@@ -732,7 +732,8 @@ void validate(const ScenarioConfig& c, Use use) {
   atMost("map.search_depth_m", c.map_control.search_depth_m, 10.0, "m");
   nonNegative("map.search_sweep_m", c.map_control.search_sweep_m);
   nonNegative("map.edge_turn_rad", c.map_control.edge_turn_rad);
-  atMost("map.edge_turn_rad", c.map_control.edge_turn_rad, M_PI / 2.0, "rad a cycle (0: no turn)");
+  atMost("map.edge_turn_rad", c.map_control.edge_turn_rad, M_PI / 2.0,
+         "rad per 0.1 s (0: no turn)");
   atMost("map.search_sweep_m", c.map_control.search_sweep_m, 1.0, "m");
   nonNegative("map.max_age_s", c.map_control.max_age_s);
   atMost("map.max_age_s", c.map_control.max_age_s, kLongest_s, "s (0 takes every point)");

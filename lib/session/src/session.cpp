@@ -66,6 +66,9 @@ constexpr double kSourceSearch = 3.0;   // no return for map.search_after_s: sea
 constexpr double kSourceMapLine = 4.0;
 // The map mode's turn about a convex edge the beam ran off (MapController::edgeTurn).
 constexpr double kSourceEdgeTurn = 5.0;
+// The time without a return that may start a turn about an edge: a cycle of the paper's 10 Hz,
+// ten sensor samples.
+constexpr double kEdgeGap_s = 0.1;
 
 // Error sources switched off are zeroed here, once, so every module sees plain magnitudes.
 io::ScenarioConfig effective(const io::ScenarioConfig& in) {
@@ -187,6 +190,10 @@ control::MapControllerConfig mapControllerConfig(const io::ScenarioConfig& c) {
   // 30 times as fast as the arm could answer, wound up to -14 mm on the sphere and froze there
   // (errors beyond map.range_skip_m are skipped): 14 mm RMS instead of 0.5.
   m.range_gain = std::min(1.0, c.map_control.range_gain * 10.0 / c.controller.rate_hz);
+  // map.edge_turn_rad is a turn per 0.1 s, as the range gain: a faster controller turns less a
+  // cycle, so the arm's lag weighs the same (at 50 Hz, taken per cycle, the box's stand-off RMS
+  // went to 17.5 mm against 12.0 without the turn).
+  m.edge_turn_rad = c.map_control.edge_turn_rad * 10.0 / c.controller.rate_hz;
   m.cycle_s = 1.0 / c.controller.rate_hz;
   return m;
 }
@@ -397,6 +404,7 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
   std::optional<Eigen::Vector3d> search_hand_arm;
   int search_cycles = 0, edge_turn_cycles = 0;
   bool turning_at_edge = false;  // turning about an edge (MapController::edgeTurn)
+  double last_gap_s = 0.0;       // the time without a return at the last control cycle
   // This control cycle's returns, for the map controller's stand-off trim.
   double cycle_error_sum = 0.0;
   int cycle_returns = 0;
@@ -535,6 +543,44 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
       yaw_map_odom = std::atan2(T_map_odom.linear()(1, 0), T_map_odom.linear()(0, 0));
       const bool lost = map_mode && point_W && t > last_return_t &&
                         t - last_return_t >= cfg.map_control.search_after_s - 1e-9;
+      // The beam's heading in the platform frame, where the paper's filters run.
+      const auto heading = [&](const Eigen::Vector3d& beam_world) {
+        const Eigen::Vector3d b = T_map_odom.linear().transpose() * beam_world;
+        return wrapAngle(std::atan2(b.y(), b.x()) - odometry.pose().theta);
+      };
+      // No return for 0.1 s (a cycle of the paper's 10 Hz), where the last cycle had one, may be
+      // the beam run off a convex edge: the map controller turns it about the edge
+      // (MapController::startEdgeTurn) at once, instead of searching after map.search_after_s from
+      // the hand the platform has carried on. The turn ends with returns from the face beyond, or
+      // from the face left (there was no edge), or in the search. It is decided before the
+      // paper's filters run, so that they start from the beam the cycle keeps.
+      const double gap_s = t - last_return_t;
+      const bool gap_starts = gap_s >= kEdgeGap_s - 1e-9 && last_gap_s < kEdgeGap_s - 1e-9;
+      last_gap_s = gap_s;
+      if (turning_at_edge && lost) {
+        map_ctl.abandonEdgeTurn();
+        turning_at_edge = false;
+      } else if (turning_at_edge) {
+        const control::EdgeTurnEnd end = map_ctl.finishEdgeTurn(
+            cycle_points, local.valid ? &local.normal_world : nullptr,
+            !local.valid && local.line_valid ? &local.line_normal_world : nullptr);
+        turning_at_edge = end == control::EdgeTurnEnd::Turning;
+        if (end == control::EdgeTurnEnd::NoEdge) controller.align(heading(map_ctl.beamTarget()));
+      }
+      // Only where the platform's plan drives on at speed through the next second, the time a
+      // turn takes, since its motion carries the hand round the edge: at an arc's end it slows,
+      // stops and turns back, and there the search's aim holds the beam on a wall's end for the
+      // way back (turned about the concave wall's ends, the beam met their end faces and was 2 cm
+      // off D_g when the platform came back: stand-off RMS 0.41 -> 0.88 mm). The plan is sampled
+      // every 0.25 s: a turnaround keeps the speed below half for longer.
+      if (map_mode && !lost && !turning_at_edge && gap_starts && point_W && origin_W) {
+        bool driving = true;
+        for (double ahead = 0.0; ahead <= 1.0 + 1e-9; ahead += 0.25) {
+          const Twist2 v = plan.at(t + ahead).twist_body;
+          driving = driving && std::hypot(v.vx, v.vy) >= 0.5 * cfg.trajectory.speed_mps;
+        }
+        if (driving) turning_at_edge = map_ctl.startEdgeTurn((*point_W - *origin_W).normalized());
+      }
       // Where the map has no plane but a level scan line (one pass at one height), its normal
       // across the line replaces the paper's fit of the last M samples: it is fitted to the
       // neighbours within twice map.normal_radius_m in space, which on paper_barrel hold 45 hits
@@ -553,40 +599,11 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
       out = controller.update(
           odometry.pose(), psi,
           scan_line ? std::optional<double>(cfg.map_control.delta_rad) : std::nullopt);
-      const double last_source = source;
       source = !out.normal_updated ? kSourceHold : scan_line ? kSourceMapLine : kSourceLineFit;
       // The arm seen from the map frame (the odometry frame when registration is off).
       const Eigen::Isometry3d T_arm_W =
           (T_map_odom * toIsometry(odometry.pose()) * T_platform_arm).inverse();
       if (!lost) search_hand_arm.reset();
-      // The beam's heading in the platform frame, where the paper's filters run.
-      const auto heading = [&](const Eigen::Vector3d& beam_world) {
-        const Eigen::Vector3d b = T_map_odom.linear().transpose() * beam_world;
-        return wrapAngle(std::atan2(b.y(), b.x()) - odometry.pose().theta);
-      };
-      // A cycle without a return, after cycles that followed the surface, may be the beam run off
-      // a convex edge: the map controller turns it about the edge (MapController::startEdgeTurn)
-      // at once, instead of searching after map.search_after_s from the hand the platform has
-      // carried on. The turn ends with a return from the face beyond, or in the search.
-      const Eigen::Vector3d* map_n = local.valid        ? &local.normal_world
-                                     : local.line_valid ? &local.line_normal_world
-                                                        : nullptr;
-      if (turning_at_edge && (lost || map_ctl.finishEdgeTurn(cycle_points, map_n)))
-        turning_at_edge = false;
-      // Only where the platform's plan drives on at speed through the next second, the time a
-      // turn takes, since its motion carries the hand round the edge: at an arc's end it slows,
-      // stops and turns back, and there the search's aim holds the beam on a wall's end for the
-      // way back (turned about the concave wall's ends, the beam met their end faces and was 2 cm
-      // off D_g when the platform came back: stand-off RMS 0.41 -> 0.88 mm). The plan is sampled
-      // every 0.25 s: a turnaround keeps the speed below half for longer.
-      bool driving = true;
-      for (double ahead = 0.0; ahead <= 1.0 + 1e-9; ahead += 0.25) {
-        const Twist2 v = plan.at(t + ahead).twist_body;
-        driving = driving && std::hypot(v.vx, v.vy) >= 0.5 * cfg.trajectory.speed_mps;
-      }
-      if (map_mode && !lost && !turning_at_edge && cycle_returns == 0 && point_W && driving &&
-          last_source != kSourceSearch && last_source != kSourceEdgeTurn)
-        turning_at_edge = map_ctl.startEdgeTurn();
       if (map_mode && !lost && cycle_returns > 0)
         map_ctl.observeStandoff(cycle_error_sum / cycle_returns);
       cycle_error_sum = 0.0;

@@ -29,14 +29,12 @@ struct MapControllerConfig {
   double search_sweep_m = 0.05;
   double search_sweep_period_s = 2.0;
   double search_sweep_pitch_m = 0.01;
-  // The turn about a convex edge (see edgeTurn()). A cycle without a return, with the beam within
-  // edge_max_off_rad of the normal and a track that has a direction, is the beam run off an edge
-  // ahead of the hit (a grazing dropout comes with the beam far off the normal). The beam then
-  // turns by edge_turn_rad a cycle (0: no turn, the search alone) about the point edge_depth_m
-  // behind the last hit. The turn is over at a return more than edge_past_m behind the face it
-  // left once the map's normal there is edge_new_face_rad off that face's, or the beam has turned
-  // all the way; at a return on the face it left, farther along the track than the last hit or a
-  // centimetre back from it (edge_back_m), there was no edge. Only edge_turn_rad is a scenario key.
+  // The turn about a convex edge (startEdgeTurn(), edgeTurn(), finishEdgeTurn()). A cycle without
+  // a return, with the last measured beam within edge_max_off_rad of the normal and a track that
+  // has a direction, is the beam run off an edge ahead of the hit (a grazing dropout comes with
+  // the beam far off the normal). The beam then turns by edge_turn_rad a cycle (0: no turn, the
+  // search alone; the session scales map.edge_turn_rad, a turn per 0.1 s, to its cycle) about the
+  // point edge_depth_m behind the last hit. Only edge_turn_rad is a scenario key.
   double edge_turn_rad = 0.1;
   double edge_max_off_rad = 0.35;
   double edge_depth_m = 0.01;
@@ -82,6 +80,9 @@ struct SurfaceEstimate {
   int support = 0;
 };
 
+// How a turn about an edge stands after a cycle (MapController::finishEdgeTurn).
+enum class EdgeTurnEnd { Turning, NoEdge, FaceBeyond };
+
 struct MapGoal {
   Eigen::Vector3d hand_world{0, 0, 0};
   Eigen::Vector3d beam_world{1, 0, 0};  // unit, from the hand into the surface
@@ -116,24 +117,37 @@ class MapController {
   // without a return the aim spirals about that point (search_sweep_m). Call only after
   // update() or fallBack().
   MapGoal search(const Eigen::Vector3d& hand_world);
-  // After a cycle without a return: whether the beam ran off a convex edge (edge_max_off_rad) and
-  // the turn about it starts; false where edge_turn_rad is 0, the track has no direction or the
-  // beam was off the normal. Call only after update() or fallBack().
-  bool startEdgeTurn();
+  // After a cycle without a return: whether the beam ran off a convex edge and the turn about it
+  // starts; false where edge_turn_rad is 0, the track has no direction, or the last return's
+  // measured beam (unit, from the sensor into the surface) was more than edge_max_off_rad off the
+  // normal the controller last steered by (a grazing dropout, not an edge). Call only after
+  // update() or fallBack().
+  bool startEdgeTurn(const Eigen::Vector3d& measured_beam_world);
   // One cycle of the turn about the edge. Past a convex edge the face beyond faces along the
   // track, so the beam turns to look back along it (for a right angle, onto that face's normal)
   // about the point edge_depth_m behind the last hit, starting from where the measured hand
-  // (hand_world) sees that point; the hand is placed D_g + L + edge_depth_m from it, so the beam
-  // meets the face beyond at about D_g. The filters and the track restart from this beam.
+  // (hand_world) sees that point. The hand is placed D_g + L from that point and further by
+  // edge_depth_m times the beam's share along the face left's normal: D_g from that face at the
+  // start, about D_g from a face at a right angle to it at the end.
   MapGoal edgeTurn(const Eigen::Vector3d& hand_world);
   // Whether the beam has turned all the way (to look back along the track).
   bool edgeTurned() const { return beam_c_.dot(edge_dir_) > 1.0 - 1e-9; }
-  // Whether the turn is over, from this cycle's returns (`points`) and the map's normal at the
-  // latest (null: none). Over where the returns show no edge (all on the face left), and where
-  // one lies beyond it once the map sees the face there or the beam has turned all the way (the
-  // track and the trim then restart, for the new face). Not over without a return.
-  bool finishEdgeTurn(const std::vector<Eigen::Vector3d>& points,
-                      const Eigen::Vector3d* map_normal);
+  // Whether the turn goes on, from this cycle's returns (`points`) and the map's normal at the
+  // latest: its plane's (plane_normal) or, where it has none, the level normal across a scan line
+  // (line_normal, compared in plan); null where the map gives neither.
+  // - NoEdge where the returns show there was none: one on the face left, farther along the track
+  //   than the last hit before the edge or edge_back_m back from it, or all of them on that face.
+  //   The beam, its normal and the track are as before the turn.
+  // - FaceBeyond where one lies beyond the face left by more than edge_past_m and the map sees a
+  //   face there edge_new_face_rad or more off it, or the beam has turned all the way. The track
+  //   and the trim restart, for the new face.
+  // - Turning otherwise, and without a return.
+  EdgeTurnEnd finishEdgeTurn(const std::vector<Eigen::Vector3d>& points,
+                             const Eigen::Vector3d* plane_normal,
+                             const Eigen::Vector3d* line_normal);
+  // The turn is given up for the search: the search aims behind the last hit along the face's
+  // normal, not along the turned beam.
+  void abandonEdgeTurn() { normal_ = edge_normal_; }
   // The cycle's mean measured D - D_g, before update() or fallBack() of a cycle with returns: the
   // trim (see range_gain) that their goal applies; an error beyond range_skip_m is left out.
   // search() clears it, for the surface found next.
@@ -166,6 +180,7 @@ class MapController {
   // The turn about an edge: the last hit before it, that face's normal, and the direction the beam
   // turns towards (the track's, reversed).
   Eigen::Vector3d edge_point_{0, 0, 0}, edge_normal_{0, 0, 1}, edge_dir_{1, 0, 0};
+  Eigen::Vector3d edge_beam_{1, 0, 0};  // the beam target before the turn
 };
 
 // Turns unit vector `from` towards unit vector `to` by at most max_angle_rad.
