@@ -40,6 +40,10 @@ CLI::Validator wholeNumber(std::uint64_t min, std::uint64_t max) {
         double ignored = 0.0;
         if (!parseDecimal(s, ignored)) return "'" + s + "' is not a number";
         const std::string want = "must be a whole number " + rule + ", got " + s;
+        // "+3" is 3, as a scenario's `seed: +3` reads (YAML's integers take the sign).
+        if (s.size() > 1 && s[0] == '+' &&
+            s.find_first_not_of("0123456789", 1) == std::string::npos)
+          s.erase(0, 1);
         if (s.find_first_not_of("0123456789") != std::string::npos) return want;
         // CLI11 converts "010" as octal (seed 8), as YAML does in a scenario or a bench suite.
         if (s.size() > 1 && s[0] == '0')

@@ -810,6 +810,11 @@ TEST(Cli, NumericOptionsSayTheRuleInOneShortLine) {
     const Result r = expectOneLineError(args, message);
     EXPECT_LT(r.output.size(), 120u) << args << "\n" << r.output;
   }
+  // A sign is taken, as a scenario's `seed: +3` is: the seed is 3 (--list-keys shows it).
+  const Result plus = surfmap("run --seed +3 --list-keys");
+  ASSERT_EQ(plus.code, 0) << plus.output;
+  EXPECT_NE(plus.output.find("\nseed = 3\n"), std::string::npos) << plus.output;
+  expectOneLineError("run --seed +-3", "--seed: '+-3' is not a number");
 }
 
 TEST(Cli, ReconstructAndEvaluateOptionsAreCheckedBeforeTheWork) {
