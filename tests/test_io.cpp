@@ -272,6 +272,35 @@ TEST(Scenario, ValuesOutOfRangeNameTheirKey) {
   }
 }
 
+// A value out of range is said with where its key was set: the file it was read from, a --set, a
+// bench case's set, or the plan --mesh made; one left at its default, with nothing.
+TEST(Scenario, AnErrorSaysWhereItsKeyWasSet) {
+  const std::string path = (fs::temp_directory_path() / "surfmap_origin.yaml").string();
+  std::ofstream(path) << "name: origin\ncontroller:\n  mu: 3\n";
+  io::ScenarioConfig c = io::loadScenario(path);
+  EXPECT_EQ(errorOf([&] { io::validate(c); }),
+            "controller.mu = 3: must lie in (0, 1] (in " + path + ")");
+  io::applyOverrides(c, {"controller.mu=4"});
+  EXPECT_EQ(errorOf([&] { io::validate(c); }),
+            "controller.mu = 4: must lie in (0, 1] (from --set)");
+  io::applyOverrides(c, {"controller.mu=5"}, "", "set");
+  EXPECT_EQ(errorOf([&] { io::validate(c); }),
+            "controller.mu = 5: must lie in (0, 1] (from its set)");
+  // A rule on two keys is said where the key it names was set.
+  io::ScenarioConfig d = io::loadScenario(path);
+  io::applyOverrides(d, {"controller.mu=0.5", "mode=map", "coverage.raster_amplitude_m=0.01"});
+  io::ScenarioConfig planned = d;
+  planned.map_control.max_z_shift_m = 0.0;
+  io::noteChanges(d, planned, "planned for it");
+  EXPECT_NE(errorOf([&] { io::validate(planned); }).find("(planned for it)"), std::string::npos)
+      << errorOf([&] { io::validate(planned); });
+  // Left at its default: nothing to point to.
+  io::ScenarioConfig e;
+  e.controller.mu = 2.0;
+  EXPECT_EQ(errorOf([&] { io::validate(e); }), "controller.mu = 2: must lie in (0, 1]");
+  fs::remove(path);
+}
+
 // A replay runs no controller: a rule on how the controller's keys go together is not its to
 // judge (an older map-mode run's config.yaml with max_z_shift 0 and a raster could not be
 // replayed).

@@ -505,7 +505,10 @@ ScenarioConfig loadScenario(const std::string& path) {
   for (const auto& [key, value] : leaves)
     if (!seen.insert(key).second)
       throw std::runtime_error(path + ": " + key + " is given twice; keep one");
-  for (const auto& [key, value] : leaves) setKey(c, path, key, value);
+  for (const auto& [key, value] : leaves) {
+    setKey(c, path, key, value);
+    c.key_origins[key] = "in " + path;
+  }
   return c;
 }
 
@@ -563,13 +566,43 @@ void applyOverrides(ScenarioConfig& c, const std::vector<std::string>& assignmen
     }
     const std::string key = a.substr(0, eq);
     setKey(c, origin, key, value);
+    c.key_origins[key] = origin == "--set" ? "from --set" : "from its " + origin;
     for (const auto& [name, path] : paths)
       if (key == name && !path->empty() && fs::path(*path).is_relative())
         *path = (dir / *path).lexically_normal().string();
   }
 }
 
+void noteChanges(const ScenarioConfig& before, ScenarioConfig& after, const std::string& origin) {
+  ScenarioConfig copy = before;  // fields() takes a configuration it may set
+  const auto was = fields(copy);
+  const auto now = fields(after);
+  for (std::size_t i = 0; i < now.size() && i < was.size(); ++i)
+    if (YAML::Dump(now[i].get()) != YAML::Dump(was[i].get()))
+      after.key_origins[now[i].key] = origin;
+}
+
+namespace {
+void validateValues(const ScenarioConfig& c, Use use);
+}  // namespace
+
 void validate(const ScenarioConfig& c, Use use) {
+  try {
+    validateValues(c, use);
+  } catch (const std::runtime_error& e) {
+    // Each message leads with its key ("controller.mu = 2: ..."): said where that key was set,
+    // so that a value from a file, a --set or a bench case is found where it was written.
+    const std::string what = e.what();
+    const std::string key = what.substr(0, what.find_first_of(" :="));
+    const auto it = c.key_origins.find(key);
+    if (it == c.key_origins.end()) throw;
+    throw std::runtime_error(what + " (" + it->second + ")");
+  }
+}
+
+namespace {
+
+void validateValues(const ScenarioConfig& c, Use use) {
   if (c.mode != "paper" && c.mode != "map" && c.mode != "decoupled")
     throw std::runtime_error("mode = '" + c.mode +
                              "': unknown controller mode (available: paper, decoupled, map)");
@@ -829,6 +862,8 @@ void validate(const ScenarioConfig& c, Use use) {
       outOfRange(key, hz,
                  fmt::format("must be at least 1/{:.0f} Hz (once in the longest run)", kLongest_s));
 }
+
+}  // namespace
 
 std::string resolvePath(const ScenarioConfig& c, const std::string& path) {
   fs::path p(path);

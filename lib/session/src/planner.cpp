@@ -545,6 +545,7 @@ io::ScenarioConfig planForMesh(const std::string& mesh_path, const io::ScenarioC
           "--set object.scale=0.001",
           size);
   }
+  io::noteChanges(base, c, "planned for " + mesh_path + " by --mesh");
   return c;
 }
 

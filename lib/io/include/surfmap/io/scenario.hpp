@@ -3,6 +3,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <map>
 #include <string>
 #include <utility>
 #include <vector>
@@ -106,6 +107,9 @@ struct ScenarioConfig {
   NoiseSwitches noise;
   RatesConfig rates;
   std::string source_path;  // where it was read from (empty: built-in defaults)
+  // Where each key given was set, for validate()'s errors: the file's path, or what applied it
+  // (--set, a bench case's set); a key left at its default is not here. The last setting wins.
+  std::map<std::string, std::string> key_origins;
 };
 
 // Reads a scenario file. Throws std::runtime_error naming the file and the key for a missing or
@@ -123,12 +127,17 @@ ScenarioConfig loadObjectOnly(const std::string& path);
 void applyOverrides(ScenarioConfig& config, const std::vector<std::string>& assignments,
                     const std::string& relative_to = "", const std::string& origin = "--set");
 
+// Records `origin` (as "planned for the mesh") as where each key set differently in `after` than
+// in `before` was set, for validate()'s errors.
+void noteChanges(const ScenarioConfig& before, ScenarioConfig& after, const std::string& origin);
+
 // What a configuration is checked for: a session that runs it, or a replay, which rebuilds the
 // map from a log and runs no controller (a rule on how the controller's keys go together, such as
 // map.max_z_shift_m = 0 under a coverage, is not its to judge: an older run's config.yaml holds
 // what it held).
 enum class Use { Run, Replay };
-// Checks every value's range; throws std::runtime_error naming the key.
+// Checks every value's range; throws std::runtime_error naming the key, and where the key was
+// set ("(in scenarios/x.yaml)", "(from --set)") where it was given rather than left at its default.
 void validate(const ScenarioConfig& config, Use use = Use::Run);
 
 // The effective configuration as YAML that loadScenario reads back to the same values, with
