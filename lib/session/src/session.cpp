@@ -247,6 +247,23 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
                     "or robot.urdf '{}' if its arm was changed (link lengths, joint limits)",
                     home.position_error_m, io::resolvePath(cfg, cfg.robot.urdf)));
   drive.reset(home.q);
+  // Every pass's height, raster included, from the home pose: one the arm cannot hold there was
+  // found only after the run ("the coverage asked for the beam at z 0.38 to 1.30 m, and it met the
+  // surface at z 0.38 to 0.80 m only"), minutes later for a long coverage.
+  for (int k = 0; k < cfg.coverage.passes; ++k)
+    for (const double dz : {-cfg.coverage.raster_amplitude_m, cfg.coverage.raster_amplitude_m}) {
+      const double z = cfg.robot.home_z_m + k * cfg.coverage.z_step_m + dz;
+      if (ik.solve(home.q, robot::ArmKinematics::handFrame(cfg.robot.home_arm, z)).converged)
+        continue;
+      throw std::runtime_error(fmt::format(
+          "coverage pass {} of {} puts the hand at z {:.3f} m (arm frame; robot.home z_b_m {} + {} "
+          "x coverage.z_step_m {}{}), where the arm cannot hold the home pose: use fewer "
+          "coverage.passes or a smaller coverage.z_step_m",
+          k + 1, cfg.coverage.passes, z, cfg.robot.home_z_m, k, cfg.coverage.z_step_m,
+          dz == 0.0 ? std::string()
+                    : fmt::format(" {} coverage.raster_amplitude_m {}", dz < 0.0 ? "-" : "+",
+                                  cfg.coverage.raster_amplitude_m)));
+    }
   robot::Platform platform(cfg.platform);
   platform.reset(cfg.robot.start_world);
   robot::Odometry odometry(cfg.platform);
