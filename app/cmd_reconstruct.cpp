@@ -1,4 +1,5 @@
 // `surfmap reconstruct POINTS`: a mesh from a run's points and normals, saved by extension.
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <iostream>
@@ -43,8 +44,16 @@ void runReconstruct(const ReconstructOptions& opt) {
   // A cloud from elsewhere may come without ray origins: its normals are what a mesh needs.
   mapping::SurfaceMap::LoadOptions from_elsewhere;
   from_elsewhere.origins_optional = true;
-  const mapping::SurfaceMap map = mapping::SurfaceMap::load(opt.points, "", {}, from_elsewhere);
+  mapping::SurfaceMap map = mapping::SurfaceMap::load(opt.points, "", {}, from_elsewhere);
   const long not_finite = map.stats().refused_nonfinite;
+  // A run's cloud without normals (its origins kept): they are estimated as a run estimates them,
+  // from the neighbours within map.normal_radius_m, each turned towards its ray's origin.
+  const std::vector<Eigen::Vector3d> given = map.normals();
+  const bool estimated =
+      map.size() > 0 && std::none_of(given.begin(), given.end(), [](const Eigen::Vector3d& n) {
+        return n.allFinite() && n.norm() > 0.0;
+      });
+  if (estimated) map.estimateNormals();
   if (map.size() == 0 && not_finite > 0)
     throw std::runtime_error("'" + opt.points + "' holds no finite point (" +
                              std::to_string(not_finite) + " placeholders, not a number)");
@@ -53,7 +62,11 @@ void runReconstruct(const ReconstructOptions& opt) {
     throw std::runtime_error("'" + opt.points + "': " + *why + "; --method afsr meshes its ribbon");
   const reconstruction::OrientedPoints oriented = session::orientedPoints(map, dropped);
   if (oriented.points.empty() && dropped > 0)
-    throw std::runtime_error("'" + opt.points + "' has no point with a normal");
+    throw std::runtime_error(
+        "'" + opt.points + "' has no point with a normal" +
+        (estimated ? std::string(" (none in the file, and none could be estimated: too few "
+                                 "neighbours within 2 cm of every point)")
+                   : std::string()));
   // The input first (a missing one is the problem), then the output, before the long part.
   checkMeshOutput(out, opt.output.empty() ? "the mesh beside the points" : "-o", {opt.points},
                   opt.force);
@@ -67,6 +80,7 @@ void runReconstruct(const ReconstructOptions& opt) {
             << reconstruction::methodName(method);
   if (dropped > 0) std::cout << " (" << dropped << " without a normal left out)";
   if (not_finite > 0) std::cout << " (" << not_finite << " not finite, placeholders, left out)";
+  if (estimated) std::cout << " (normals estimated: the file has none)";
   std::cout << ": " << r.mesh.vertices.size() << " vertices, " << r.mesh.faces.size() << " faces, "
             << r.removed_degenerate_faces << " degenerate faces removed, "
             << std::round(r.seconds * 1000.0) / 1000.0 << " s\n";

@@ -1527,6 +1527,41 @@ TEST(Cli, ReconstructTakesACloudFromElsewhere) {
   }
   expectOneLineError("reconstruct '" + (d / "void.pcd").string() + "'",
                      "holds no finite point (3 placeholders, not a number)");
+  // A cell that is not a number is a corrupt file, not a placeholder; nor is an infinite point.
+  {
+    std::string text = readText(d / "meshlab.ply");
+    const std::size_t at = text.find('\n', text.find("end_header") + 11);
+    text.insert(text.find(' ', at + 1) + 1, "abc");
+    std::ofstream(d / "word.ply") << text;
+    std::ofstream(d / "inf.pcd")
+        << "# .PCD v0.7\nVERSION 0.7\nFIELDS x y z normal_x normal_y normal_z\nSIZE 4 4 4 4 4 4\n"
+           "TYPE F F F F F F\nCOUNT 1 1 1 1 1 1\nWIDTH 2\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\n"
+           "POINTS 2\nDATA ascii\n0 0 0 0 0 1\ninf 0 0 0 0 1\n";
+  }
+  expectOneLineError("reconstruct '" + (d / "word.ply").string() + "'", "row 2 of the data: '");
+  expectOneLineError("reconstruct '" + (d / "inf.pcd").string() + "'",
+                     "point 1 is infinite (a coordinate beyond the map's 32-bit floats)");
+  // A run's kind of cloud without its normals (the origins kept): estimated, as a run does.
+  {
+    std::ofstream f(d / "origins.ply");
+    const int n = 2000;
+    f << "ply\nformat ascii 1.0\nelement vertex " << n
+      << "\nproperty float x\nproperty float y\nproperty float z\nproperty float origin_x\n"
+         "property float origin_y\nproperty float origin_z\nend_header\n";
+    for (int i = 0; i < n; ++i) {
+      const double z = 1.0 - 0.3 * (i + 0.5) / n, a = 2.399963 * i;
+      const double u[3] = {std::sqrt(1.0 - z * z) * std::cos(a),
+                           std::sqrt(1.0 - z * z) * std::sin(a), z};
+      f << 0.2 * u[0] << ' ' << 0.2 * u[1] << ' ' << 0.2 * u[2] << ' ' << 0.3 * u[0] << ' '
+        << 0.3 * u[1] << ' ' << 0.3 * u[2] << '\n';
+    }
+  }
+  const Result origins = surfmap("reconstruct '" + (d / "origins.ply").string() + "'");
+  ASSERT_EQ(origins.code, 0) << origins.output;
+  EXPECT_NE(origins.output.find("reconstructed 2000 points with afsr (normals estimated: the file "
+                                "has none)"),
+            std::string::npos)
+      << origins.output;
   expectOneLineError("run --set 'map.initial_points=" + (d / "meshlab.ply").string() + "' --out '" +
                          (d / "run").string() + "'",
                      "no 'origin_x' field: not a surfmap cloud (a session's map needs each "

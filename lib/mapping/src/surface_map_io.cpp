@@ -209,11 +209,21 @@ std::string pointFileProblem(const std::string& path, const std::string& ext) {
     }
     if (!ended) return "";
     text = ascii;
-    if (ascii && exact && items <= 1e9) {
+    if (ascii && items <= 1e9) {
+      // As for a PCD: PCL reads a cell that is not a number as nan (a point's coordinates are
+      // then a placeholder's), so every cell of the data must be one.
       long rows = 0;
-      for (std::string row; std::getline(in, row);)
-        if (row.find_first_not_of(" \t\r") != std::string::npos) ++rows;
-      if (static_cast<double>(rows) > items)
+      for (std::string row; std::getline(in, row);) {
+        if (row.find_first_not_of(" \t\r") == std::string::npos) continue;
+        ++rows;
+        std::istringstream cells(row);
+        for (std::string cell; cells >> cell;) {
+          double v = 0.0;
+          if (!parseDecimal(cell, v))
+            return "row " + std::to_string(rows) + " of the data: '" + cell + "' is not a number";
+        }
+      }
+      if (exact && static_cast<double>(rows) > items)
         return "its data hold " + std::to_string(rows) + " rows, more than the " +
                std::to_string(static_cast<long long>(items)) +
                " its header declares: the header's count is wrong, and the rest would be dropped";
@@ -485,7 +495,7 @@ void loadPoints(const std::string& path, SurfaceMap::Impl& m,
     const MapPoint& q = cloud[i];
     Eigen::Vector3f origin = q.getVector3fMap();
     if (stand_in_origins) {
-      if (!q.getVector3fMap().allFinite()) {
+      if (q.getVector3fMap().array().isNaN().any()) {
         ++skipped;  // an organised cloud's placeholder: no point there
         continue;
       }
@@ -494,8 +504,16 @@ void loadPoints(const std::string& path, SurfaceMap::Impl& m,
     } else {
       origin = Eigen::Vector3f(q.origin_x, q.origin_y, q.origin_z);
     }
+    if (stand_in_origins && !q.getVector3fMap().allFinite())
+      fail(path,
+           "point " + std::to_string(i) +
+               " is infinite (a coordinate beyond the map's 32-bit floats): not a placeholder, "
+               "which is nan");
     if (!q.getVector3fMap().allFinite() || !origin.allFinite())
-      fail(path, "point " + std::to_string(i) + " or its origin is not finite");
+      fail(path, "point " + std::to_string(i) +
+                     " or its origin is not finite (a run's cloud holds measured points only; "
+                     "leave out the origin fields to read it as a cloud from elsewhere, whose "
+                     "nan points are placeholders)");
     // The cloud keeps 32-bit floats, a millimetre apart 8 km out: beyond 10 km a point is not
     // what was measured, and far enough out (1e8 m) it overflows the neighbour index's depth
     // (PCL asserts: the process aborts). insert() keeps a map within +-2^15 voxels of the origin.
