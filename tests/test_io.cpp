@@ -286,13 +286,22 @@ TEST(Scenario, AnErrorSaysWhereItsKeyWasSet) {
   io::applyOverrides(c, {"controller.mu=5"}, "", "set");
   EXPECT_EQ(errorOf([&] { io::validate(c); }),
             "controller.mu = 5: must lie in (0, 1] (from its set)");
+  // A rule on two keys says where each it names was set, the one the user changed included.
+  io::ScenarioConfig two = io::loadScenario(path);
+  io::applyOverrides(two, {"controller.mu=0.5", "sensor.max_range_m=0.05"});
+  EXPECT_NE(errorOf([&] {
+              io::validate(two);
+            }).find("sensor.max_range_m = 0.05 (sensor.max_range_m from --set)"),
+            std::string::npos)
+      << errorOf([&] { io::validate(two); });
   // A rule on two keys is said where the key it names was set.
   io::ScenarioConfig d = io::loadScenario(path);
   io::applyOverrides(d, {"controller.mu=0.5", "mode=map", "coverage.raster_amplitude_m=0.01"});
   io::ScenarioConfig planned = d;
   planned.map_control.max_z_shift_m = 0.0;
   io::noteChanges(d, planned, "planned for it");
-  EXPECT_NE(errorOf([&] { io::validate(planned); }).find("(planned for it)"), std::string::npos)
+  EXPECT_NE(errorOf([&] { io::validate(planned); }).find("(map.max_z_shift_m planned for it; "),
+            std::string::npos)
       << errorOf([&] { io::validate(planned); });
   // Left at its default: nothing to point to.
   io::ScenarioConfig e;

@@ -4,6 +4,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -592,11 +593,34 @@ void validate(const ScenarioConfig& c, Use use) {
   } catch (const std::runtime_error& e) {
     // Each message leads with its key ("controller.mu = 2: ..."): said where that key was set,
     // so that a value from a file, a --set or a bench case is found where it was written.
+    // A rule on two keys names both ("controller.D_g_m = 0.102: must lie inside the sensor's
+    // range window ... sensor.max_range_m = 0.05"), and the one set may be the second: each key
+    // the message names is said with where it was set.
     const std::string what = e.what();
-    const std::string key = what.substr(0, what.find_first_of(" :="));
-    const auto it = c.key_origins.find(key);
-    if (it == c.key_origins.end()) throw;
-    throw std::runtime_error(what + " (" + it->second + ")");
+    const auto keyChar = [](char ch) {
+      return std::isalnum(static_cast<unsigned char>(ch)) || ch == '_' || ch == '.';
+    };
+    std::vector<std::pair<std::size_t, std::string>> named;  // position, "key origin"
+    std::set<std::string> origins;
+    for (const auto& [key, origin] : c.key_origins)
+      for (std::size_t at = what.find(key); at != std::string::npos; at = what.find(key, at + 1)) {
+        const std::size_t end = at + key.size();
+        // A whole key: not part of a longer one, nor followed by a sentence's full stop's letters.
+        if ((at > 0 && keyChar(what[at - 1])) ||
+            (end < what.size() && keyChar(what[end]) &&
+             !(what[end] == '.' && (end + 1 == what.size() || !keyChar(what[end + 1])))))
+          continue;
+        named.emplace_back(at, key + " " + origin);
+        origins.insert(origin);
+        break;
+      }
+    if (named.empty()) throw;
+    std::sort(named.begin(), named.end());
+    if (origins.size() == 1 && named.front().first == 0)
+      throw std::runtime_error(what + " (" + *origins.begin() + ")");
+    std::string where;
+    for (const auto& [at, text] : named) where += (where.empty() ? "" : "; ") + text;
+    throw std::runtime_error(what + " (" + where + ")");
   }
 }
 

@@ -255,14 +255,20 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
       const double z = cfg.robot.home_z_m + k * cfg.coverage.z_step_m + dz;
       if (ik.solve(home.q, robot::ArmKinematics::handFrame(cfg.robot.home_arm, z)).converged)
         continue;
+      // The fix named is the one that brings this height back: the raster's, where the pass's
+      // own height is held.
+      const double pass_z = cfg.robot.home_z_m + k * cfg.coverage.z_step_m;
+      const bool raster =
+          ik.solve(home.q, robot::ArmKinematics::handFrame(cfg.robot.home_arm, pass_z)).converged;
       throw std::runtime_error(fmt::format(
-          "coverage pass {} of {} puts the hand at z {:.3f} m (arm frame; robot.home z_b_m {} + {} "
-          "x coverage.z_step_m {}{}), where the arm cannot hold the home pose: use fewer "
-          "coverage.passes or a smaller coverage.z_step_m",
+          "coverage pass {} of {} puts the hand at z {:.3f} m (arm frame; robot.home z_b_m {:.4g} "
+          "+ {} x coverage.z_step_m {:.4g}{}), where the arm cannot hold the home pose: {}",
           k + 1, cfg.coverage.passes, z, cfg.robot.home_z_m, k, cfg.coverage.z_step_m,
           dz == 0.0 ? std::string()
-                    : fmt::format(" {} coverage.raster_amplitude_m {}", dz < 0.0 ? "-" : "+",
-                                  cfg.coverage.raster_amplitude_m)));
+                    : fmt::format(" {} coverage.raster_amplitude_m {:.4g}", dz < 0.0 ? "-" : "+",
+                                  cfg.coverage.raster_amplitude_m),
+          raster ? "use a smaller coverage.raster_amplitude_m"
+                 : "use fewer coverage.passes or a coverage.z_step_m nearer 0"));
     }
   robot::Platform platform(cfg.platform);
   platform.reset(cfg.robot.start_world);
