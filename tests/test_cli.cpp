@@ -858,12 +858,14 @@ TEST(Cli, ObjectOutOfReachAndSurfaceNeverSeen) {
   // A coverage pass the arm cannot hold, refused before the run rather than found after it.
   expectRunError("--set coverage.passes=4 --set coverage.z_step_m=0.5",
                  "coverage pass 4 of 4 puts the hand at z 1.200 m (arm frame; robot.home z_b_m "
-                 "-0.3 + 3 x coverage.z_step_m 0.5), where the arm cannot hold the home pose");
+                 "-0.3 + 3 x coverage.z_step_m 0.5), where the arm cannot hold the home pose: "
+                 "use fewer coverage.passes or a coverage.z_step_m nearer 0");
   expectRunError(
       "--set coverage.passes=2 --set coverage.z_step_m=0.1 "
       "--set coverage.raster_amplitude_m=0.8",
       "coverage pass 1 of 2 puts the hand at z -1.100 m (arm frame; robot.home z_b_m "
-      "-0.3 + 0 x coverage.z_step_m 0.1 - coverage.raster_amplitude_m 0.8)");
+      "-0.3 + 0 x coverage.z_step_m 0.1 - coverage.raster_amplitude_m 0.8), where the arm "
+      "cannot hold the home pose: use a smaller coverage.raster_amplitude_m");
   expectRunError("--set 'object.position_m=[-1.33, 0.95, 0]' --set duration_s=3",
                  "never saw the surface");
   // A mesh scaled a thousandfold: refused before planning, with the fix (the scale given, not a
