@@ -40,6 +40,7 @@ CLI::Validator wholeNumber(std::uint64_t min, std::uint64_t max) {
         double ignored = 0.0;
         if (!parseDecimal(s, ignored)) return "'" + s + "' is not a number";
         const std::string want = "must be a whole number " + rule + ", got " + s;
+        const std::string given = s;
         // "+3" is 3, as a scenario's `seed: +3` reads (YAML's integers take the sign).
         if (s.size() > 1 && s[0] == '+' &&
             s.find_first_not_of("0123456789", 1) == std::string::npos)
@@ -47,12 +48,12 @@ CLI::Validator wholeNumber(std::uint64_t min, std::uint64_t max) {
         if (s.find_first_not_of("0123456789") != std::string::npos) return want;
         // CLI11 converts "010" as octal (seed 8), as YAML does in a scenario or a bench suite.
         if (s.size() > 1 && s[0] == '0')
-          return "write it without a leading 0 (it would read as octal), got " + s;
+          return "write it without a leading 0 (it would read as octal), got " + given;
         errno = 0;
         const unsigned long long v = std::strtoull(s.c_str(), nullptr, 10);
         if (errno == ERANGE || v > max)
           return "must be a whole number from " + std::to_string(min) + " to " +
-                 std::to_string(max) + ", got " + s;
+                 std::to_string(max) + ", got " + given;
         if (v < min) return want;
         return {};
       },

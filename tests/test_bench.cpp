@@ -239,10 +239,13 @@ TEST(BenchSuite, MissingFileIsAnError) {
 TEST(BenchSuite, TakesEverySeedThatRunTakes) {
   const session::BenchSuite s = session::parseSuite(
       "cases:\n  - {name: a, scenario: ../scenarios/paper_barrel.yaml, seeds: [0, "
-      "18446744073709551615]}\n",
+      "18446744073709551615, +3]}\n",
       kSuiteName);
   ASSERT_EQ(s.cases.size(), 1u);
-  EXPECT_EQ(s.cases[0].seeds, (std::vector<std::uint64_t>{0, 18446744073709551615ull}));
+  EXPECT_EQ(s.cases[0].seeds, (std::vector<std::uint64_t>{0, 18446744073709551615ull, 3}));
+  // A sign before a leading 0 is still said as written.
+  EXPECT_CONTAINS(suiteError("cases:\n  - {name: a, scenario: s.yaml, seeds: [+010]}\n"),
+                  "got '+010' (a leading 0");
 }
 
 TEST(BenchSuite, ABadCaseFailsBeforeAnySimulation) {
@@ -254,6 +257,16 @@ TEST(BenchSuite, ABadCaseFailsBeforeAnySimulation) {
       kSuiteName);
   const std::string e = errorBeforeAnyRun(s);
   EXPECT_CONTAINS(e, "case 'typo': set: unknown key 'controler.mu'");
+  // So does a rate that does not divide the clock, said where it was set (it was found only when
+  // its case ran, and failed that case alone).
+  const session::BenchSuite r = session::parseSuite(
+      "cases:\n"
+      "  - {name: long, scenario: ../scenarios/paper_barrel.yaml, mode: paper}\n"
+      "  - {name: seven, scenario: ../scenarios/box.yaml, set: [controller.rate_hz=7]}\n",
+      kSuiteName);
+  EXPECT_CONTAINS(errorBeforeAnyRun(r),
+                  "case 'seven': controller.rate_hz = 7 Hz does not divide the 300 Hz simulation "
+                  "clock; use 6 or 10 Hz (from its set)");
 }
 
 // A path in a case's `set` is relative to the suite, as its scenario is; and a mesh it names that

@@ -16,6 +16,7 @@
 #include <stdexcept>
 #include <type_traits>
 
+#include "surfmap/control/clock.hpp"
 #include "surfmap/io/nearest.hpp"
 
 namespace surfmap::io {
@@ -885,6 +886,22 @@ void validateValues(const ScenarioConfig& c, Use use) {
     if (hz < 1.0 / kLongest_s)
       outOfRange(key, hz,
                  fmt::format("must be at least 1/{:.0f} Hz (once in the longest run)", kLongest_s));
+  // Each rate a whole divisor of the clock's, checked here rather than when the run starts: a
+  // bench case then fails before any case runs, and the message says where the rate was set.
+  try {
+    const control::Clock clock(c.rates.clock_hz);
+    for (const auto& [key, hz] :
+         {std::pair<const char*, double>{"sensor.rate_hz", c.sensor.rate_hz},
+          {"controller.rate_hz", c.controller.rate_hz},
+          {"ik.rate_hz", c.ik.rate_hz},
+          {"rates.fk_hz", c.rates.fk_hz},
+          {"rates.odometry_hz", c.rates.odometry_hz},
+          {"platform_control.rate_hz", c.platform_control.rate_hz},
+          {"rates.log_hz", c.rates.log_hz}})
+      clock.divisor(hz, key);
+  } catch (const std::invalid_argument& e) {
+    throw std::runtime_error(e.what());
+  }
 }
 
 }  // namespace

@@ -4,6 +4,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
+#include <cctype>
 #include <charconv>
 #include <chrono>
 #include <cmath>
@@ -147,15 +148,20 @@ BenchCase parseCase(const YAML::Node& n, const std::string& where, const fs::pat
       for (const auto& s : oneOrMany(kv.second, at)) {
         // Every seed `run --seed` takes, up to 2^64 - 1; read as decimal digits only, since
         // yaml-cpp would read "010" as octal 8.
-        const std::string text = s.Scalar();
+        // A sign is taken, as `run --seed +3` and a scenario's `seed: +3` take it.
+        const std::string given = s.Scalar();
+        const std::string text = given.size() > 1 && given[0] == '+' &&
+                                         std::isdigit(static_cast<unsigned char>(given[1]))
+                                     ? given.substr(1)
+                                     : given;
         std::uint64_t v = 0;
         const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
         if (ec == std::errc::result_out_of_range)
-          fail(at, "expected a seed below 2^64, got '" + text + "'");
+          fail(at, "expected a seed below 2^64, got '" + given + "'");
         if (text.empty() || ec != std::errc() || end != text.data() + text.size())
-          fail(at, "expected a non-negative integer, got '" + text + "'");
+          fail(at, "expected a non-negative integer, got '" + given + "'");
         if (text.size() > 1 && text[0] == '0')
-          fail(at, "expected a non-negative integer, got '" + text +
+          fail(at, "expected a non-negative integer, got '" + given +
                        "' (a leading 0 reads as octal elsewhere in YAML: write it without)");
         if (std::find(c.seeds.begin(), c.seeds.end(), v) != c.seeds.end())
           fail(at,
