@@ -234,16 +234,29 @@ void runCommand(const RunOptions& o) {
                       "map.initial_octree " + cfg.map_initial_octree + ": ", cfg);
   }
 
-  // Flushed: with stdout in a file, the plan shows before a run of minutes, not after it.
-  if (!o.mesh.empty()) std::cout << session::describePlan(cfg) << plan_notes << std::endl;
+  // Said as the simulation starts, flushed: with stdout in a file, the plan shows before a run of
+  // minutes, not after it; and a run refused before it starts (a coverage pass out of reach, a
+  // starting map that is not one) says so in one line, without a plan it did not carry out.
+  const std::string plan = o.mesh.empty() ? std::string() : session::describePlan(cfg) + plan_notes;
+  auto plan_said = std::make_shared<bool>(plan.empty());
+  const auto sayPlan = [plan, plan_said] {
+    if (*plan_said) return;
+    *plan_said = true;
+    std::cout << plan << std::endl;
+  };
   const std::string stem = io::folderName(cfg.name, "run");
   const std::string out =
       o.out.empty() ? io::uniqueFolder("runs/" + stem + "-seed" + std::to_string(cfg.seed)) : o.out;
   auto bar = std::make_shared<ProgressBar>();
   const std::string text = session::run(
-      cfg, out, o.force, [bar](double f) { (*bar)(f); },
+      cfg, out, o.force,
+      [bar, sayPlan](double f) {
+        sayPlan();
+        (*bar)(f);
+      },
       [bar](const std::string& what) { bar->stage(what); });
   bar.reset();
+  sayPlan();
   // After the run, which may still refuse the map's files: a failed one says only why.
   std::cout << seed_note << text;
 }

@@ -866,6 +866,9 @@ TEST(Cli, ObjectOutOfReachAndSurfaceNeverSeen) {
       "coverage pass 1 of 2 puts the hand at z -1.100 m (arm frame; robot.home z_b_m "
       "-0.3 + 0 x coverage.z_step_m 0.1 - coverage.raster_amplitude_m 0.8), where the arm "
       "cannot hold the home pose: use a smaller coverage.raster_amplitude_m");
+  // With --mesh too, in one line: the plan is said only as the run starts.
+  expectRunError("--mesh meshes/box.ply --set coverage.passes=1000",
+                 "coverage pass 18 of 1000 puts the hand at z 0.990 m");
   expectRunError("--set 'object.position_m=[-1.33, 0.95, 0]' --set duration_s=3",
                  "never saw the surface");
   // A mesh scaled a thousandfold: refused before planning, with the fix (the scale given, not a
