@@ -1040,6 +1040,27 @@ TEST(MeshIo, AGltfWithQuantizedPositionsIsRefused) {
   }
 }
 
+// An OBJ whose mtllib names a folder ("mtllib .") failed as "File read error"; a missing material
+// file was only a warning. Both read, and a real material file beside it still does.
+TEST(MeshIo, AnObjsMaterialLibraryThatIsAFolderIsLeftOut) {
+  const TempDir dir;
+  fs::create_directories(dir.path / "sub");
+  const std::string tetra =
+      "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n";
+  for (const char* lib : {"mtllib .", "mtllib sub\r", "mtllib missing.mtl", "mtllib t.mtl"}) {
+    std::ofstream(dir.path / "t.mtl") << "newmtl a\nKd 1 0 0\n";
+    const std::string path = (dir.path / "t.obj").string();
+    std::ofstream(path) << std::string(lib) << "\n" << tetra;
+    const TriangleMesh m = loadMesh(path);
+    EXPECT_EQ(m.faces.size(), 4u) << lib;
+    EXPECT_EQ(m.vertices.size(), 4u) << lib;
+  }
+  // A face that is wrong is still refused.
+  const std::string bad = (dir.path / "bad.obj").string();
+  std::ofstream(bad) << "mtllib .\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n";
+  EXPECT_THROW(loadMesh(bad), std::runtime_error);
+}
+
 // What assimp's OBJ reader took wrong: a byte order mark lost the first vertex, a vertex of two
 // numbers or with a typo was read as 0 (both then "vertex index out of range"), a weight w divided
 // the position, and a comment after a face was "Invalid face index". Each is named with its line;

@@ -1224,12 +1224,45 @@ std::optional<std::string> lowerCaseStl(const std::string& path) {
   return out;
 }
 
-// importer.ReadFile, or ReadFileFromMemory for an STL that lowerCaseStl() rewrites.
+// An OBJ whose `mtllib` names a folder (`mtllib .`, as some exporters write with no materials):
+// assimp fails to read the folder as a file ("File read error") and gives up on the mesh, while a
+// missing material file it only warns about. Returns the text with such lines left out (surfmap
+// reads positions only), or nothing where the file is read as it is.
+std::optional<std::string> objWithoutFolderMaterials(const std::string& path) {
+  if (extensionOf(path) != ".obj") return std::nullopt;
+  std::ifstream in(path, std::ios::binary);
+  std::string out, line;
+  bool changed = false;
+  while (std::getline(in, line)) {
+    std::istringstream words(line);
+    std::string word, name;
+    words >> word;
+    std::error_code ec;
+    if (word == "mtllib" && std::getline(words >> std::ws, name)) {
+      while (!name.empty() && (name.back() == '\r' || name.back() == ' ')) name.pop_back();
+      if (fs::is_directory(fs::path(path).parent_path() / name, ec)) {
+        changed = true;
+        out += "\n";  // the line numbers of assimp's messages kept
+        continue;
+      }
+    }
+    out += line + "\n";
+  }
+  if (!changed) return std::nullopt;
+  return out;
+}
+
+// importer.ReadFile, or ReadFileFromMemory for an STL that lowerCaseStl() rewrites or an OBJ that
+// objWithoutFolderMaterials() does.
 const aiScene* readScene(Assimp::Importer& importer, const std::string& path, unsigned flags,
                          std::string& buffer) {
   if (std::optional<std::string> text = lowerCaseStl(path)) {
     buffer = std::move(*text);
     return importer.ReadFileFromMemory(buffer.data(), buffer.size(), flags, "stl");
+  }
+  if (std::optional<std::string> text = objWithoutFolderMaterials(path)) {
+    buffer = std::move(*text);
+    return importer.ReadFileFromMemory(buffer.data(), buffer.size(), flags, "obj");
   }
   return importer.ReadFile(path, flags);
 }
