@@ -1474,7 +1474,9 @@ TEST(Cli, ReconstructTakesATinyObjectAndNormalsOfAnyLength) {
 // origins, one of placeholders alone, and a foreign cloud as a session's starting map are refused.
 TEST(Cli, ReconstructTakesACloudFromElsewhere) {
   const fs::path d = scratch("reconstruct-foreign");
-  const auto write = [&](const std::string& name, bool normals, int placeholders) {
+  // A cap of a 0.2 m sphere, with its normals outwards (`with` "normals"), or its ray origins 0.3 m
+  // out ("origins"), or neither (""); a PCD takes normals, and NaN rows as placeholders after it.
+  const auto write = [&](const std::string& name, const std::string& with, int placeholders) {
     std::ofstream f(d / name);
     const int n = 2000;
     const bool pcd = name.size() > 4 && name.substr(name.size() - 4) == ".pcd";
@@ -1486,23 +1488,26 @@ TEST(Cli, ReconstructTakesACloudFromElsewhere) {
     } else {
       f << "ply\nformat ascii 1.0\nelement vertex " << n
         << "\nproperty float x\nproperty float y\nproperty float z\n"
-        << (normals ? "property float nx\nproperty float ny\nproperty float nz\n" : "")
+        << (with == "normals"   ? "property float nx\nproperty float ny\nproperty float nz\n"
+            : with == "origins" ? "property float origin_x\nproperty float origin_y\n"
+                                  "property float origin_z\n"
+                                : "")
         << "end_header\n";
     }
-    // A cap of a 0.2 m sphere, its normals outwards.
+    const double extra = with == "normals" ? 1.0 : with == "origins" ? 0.3 : 0.0;
     for (int i = 0; i < n; ++i) {
       const double z = 1.0 - 0.3 * (i + 0.5) / n, a = 2.399963 * i;
       const double u[3] = {std::sqrt(1.0 - z * z) * std::cos(a),
                            std::sqrt(1.0 - z * z) * std::sin(a), z};
       f << 0.2 * u[0] << ' ' << 0.2 * u[1] << ' ' << 0.2 * u[2];
-      if (normals) f << ' ' << u[0] << ' ' << u[1] << ' ' << u[2];
+      if (extra > 0.0) f << ' ' << extra * u[0] << ' ' << extra * u[1] << ' ' << extra * u[2];
       f << '\n';
     }
     for (int i = 0; i < placeholders; ++i) f << "nan nan nan nan nan nan\n";
   };
-  write("meshlab.ply", true, 0);
-  write("organised.pcd", true, 300);
-  write("bare.ply", false, 0);
+  write("meshlab.ply", "normals", 0);
+  write("organised.pcd", "normals", 300);
+  write("bare.ply", "", 0);
   const Result meshlab = surfmap("reconstruct '" + (d / "meshlab.ply").string() + "'");
   ASSERT_EQ(meshlab.code, 0) << meshlab.output;
   EXPECT_NE(meshlab.output.find("reconstructed 2000 points with afsr"), std::string::npos)
@@ -1547,20 +1552,7 @@ TEST(Cli, ReconstructTakesACloudFromElsewhere) {
   expectOneLineError("reconstruct '" + (d / "inf.pcd").string() + "'",
                      "point 1 is infinite (a coordinate beyond the map's 32-bit floats)");
   // A run's kind of cloud without its normals (the origins kept): estimated, as a run does.
-  {
-    std::ofstream f(d / "origins.ply");
-    const int n = 2000;
-    f << "ply\nformat ascii 1.0\nelement vertex " << n
-      << "\nproperty float x\nproperty float y\nproperty float z\nproperty float origin_x\n"
-         "property float origin_y\nproperty float origin_z\nend_header\n";
-    for (int i = 0; i < n; ++i) {
-      const double z = 1.0 - 0.3 * (i + 0.5) / n, a = 2.399963 * i;
-      const double u[3] = {std::sqrt(1.0 - z * z) * std::cos(a),
-                           std::sqrt(1.0 - z * z) * std::sin(a), z};
-      f << 0.2 * u[0] << ' ' << 0.2 * u[1] << ' ' << 0.2 * u[2] << ' ' << 0.3 * u[0] << ' '
-        << 0.3 * u[1] << ' ' << 0.3 * u[2] << '\n';
-    }
-  }
+  write("origins.ply", "origins", 0);
   const Result origins = surfmap("reconstruct '" + (d / "origins.ply").string() + "'");
   ASSERT_EQ(origins.code, 0) << origins.output;
   EXPECT_NE(origins.output.find("reconstructed 2000 points with afsr (normals estimated: the file "

@@ -875,30 +875,24 @@ void validateValues(const ScenarioConfig& c, Use use) {
   positive("rates.log_hz", c.rates.log_hz);
   // A rate that fires less than once in the longest run is a slipped exponent; below about 6e-7 Hz
   // the clock's "divides" test could no longer tell, and its tick count overflowed an int.
-  for (const auto& [key, hz] : {std::pair<const char*, double>{"rates.clock_hz", c.rates.clock_hz},
-                                {"rates.fk_hz", c.rates.fk_hz},
-                                {"rates.odometry_hz", c.rates.odometry_hz},
-                                {"rates.log_hz", c.rates.log_hz},
-                                {"controller.rate_hz", c.controller.rate_hz},
-                                {"platform_control.rate_hz", c.platform_control.rate_hz},
-                                {"ik.rate_hz", c.ik.rate_hz},
-                                {"sensor.rate_hz", c.sensor.rate_hz}})
-    if (hz < 1.0 / kLongest_s)
-      outOfRange(key, hz,
-                 fmt::format("must be at least 1/{:.0f} Hz (once in the longest run)", kLongest_s));
+  const std::pair<const char*, double> rates[] = {
+      {"sensor.rate_hz", c.sensor.rate_hz},
+      {"controller.rate_hz", c.controller.rate_hz},
+      {"ik.rate_hz", c.ik.rate_hz},
+      {"rates.fk_hz", c.rates.fk_hz},
+      {"rates.odometry_hz", c.rates.odometry_hz},
+      {"platform_control.rate_hz", c.platform_control.rate_hz},
+      {"rates.log_hz", c.rates.log_hz}};
+  const std::string seldom =
+      fmt::format("must be at least 1/{:.0f} Hz (once in the longest run)", kLongest_s);
+  if (c.rates.clock_hz < 1.0 / kLongest_s) outOfRange("rates.clock_hz", c.rates.clock_hz, seldom);
+  for (const auto& [key, hz] : rates)
+    if (hz < 1.0 / kLongest_s) outOfRange(key, hz, seldom);
   // Each rate a whole divisor of the clock's, checked here rather than when the run starts: a
   // bench case then fails before any case runs, and the message says where the rate was set.
   try {
     const control::Clock clock(c.rates.clock_hz);
-    for (const auto& [key, hz] :
-         {std::pair<const char*, double>{"sensor.rate_hz", c.sensor.rate_hz},
-          {"controller.rate_hz", c.controller.rate_hz},
-          {"ik.rate_hz", c.ik.rate_hz},
-          {"rates.fk_hz", c.rates.fk_hz},
-          {"rates.odometry_hz", c.rates.odometry_hz},
-          {"platform_control.rate_hz", c.platform_control.rate_hz},
-          {"rates.log_hz", c.rates.log_hz}})
-      clock.divisor(hz, key);
+    for (const auto& [key, hz] : rates) clock.divisor(hz, key);
   } catch (const std::invalid_argument& e) {
     throw std::runtime_error(e.what());
   }

@@ -669,47 +669,63 @@ std::string contentHint(const std::string& path);
 // A binary STL (a .stl not starting "solid", nor another format's content) holds 84 bytes and 50
 // a triangle; one cut short got assimp's "Failed to determine STL storage representation".
 // Returns where it ends, or "".
-std::string stlTruncation(const std::string& path) {
-  const std::string ext = extensionOf(path);
-  if (ext != ".stl") return "";
+// What a .stl's first bytes say (nothing for another extension, another format's content, or a
+// file shorter than a binary header).
+struct StlHead {
+  bool ascii_start = false;     // "solid" in lower case after spaces: what assimp reads as ASCII
+  bool solid = false;           // "solid" in any case after a byte order mark and any white space
+  bool binary_bytes = false;    // control bytes after the header: a binary STL's floats
+  std::uint32_t triangles = 0;  // the binary header's count
+  std::uintmax_t size = 0;
+  // Text: an ASCII STL whatever its case and start. A size that fits its count is a binary STL
+  // to the reader, whatever its header says.
+  bool text() const { return solid && !binary_bytes && size != 84 + 50ull * triangles; }
+};
+
+std::optional<StlHead> stlHead(const std::string& path) {
+  if (extensionOf(path) != ".stl") return std::nullopt;
   std::ifstream in(path, std::ios::binary);
-  char head[84] = {};
+  char head[500] = {};
   in.read(head, sizeof head);
-  if (in.gcount() < 84 || !contentHint(path).empty()) return "";
+  const auto n = static_cast<std::size_t>(in.gcount());
+  std::error_code ec;
+  StlHead h;
+  h.size = fs::file_size(path, ec);
+  if (n < 84 || ec || !contentHint(path).empty()) return std::nullopt;
   // An ASCII STL starts "solid", after a byte order mark or spaces as assimp allows. Many binary
   // STLs start their 80-byte header with "solid" too: their first 500 bytes hold bytes no text
   // holds (NUL, other control bytes, or above 127 in the floats), where an ASCII STL's do not.
-  std::string_view start(head, sizeof head);
+  std::string_view start(head, 84);
   if (start.substr(0, 3) == "\xEF\xBB\xBF") start.remove_prefix(3);
   // assimp takes spaces before "solid", not line breaks, and "solid" in lower case only.
   std::string_view word = start;
   while (!word.empty() && (word.front() == ' ' || word.front() == '\t')) word.remove_prefix(1);
-  const bool ascii_start = word.substr(0, 5) == "solid";
+  h.ascii_start = word.substr(0, 5) == "solid";
   while (!word.empty() && std::isspace(static_cast<unsigned char>(word.front())))
     word.remove_prefix(1);
   std::string first(word.substr(0, 5));
   std::transform(first.begin(), first.end(), first.begin(),
                  [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  std::ifstream again(path, std::ios::binary);
-  char text[500] = {};
-  again.read(text, sizeof text);
-  const auto n = static_cast<std::size_t>(again.gcount());
+  h.solid = first == "solid";
   // Control bytes (a float's zero bytes) mark binary data; bytes above 127 do not, as an ASCII
   // STL may name its solid in UTF-8 ("solid Würfel").
-  const bool binary = std::any_of(text + 84, text + std::max<std::size_t>(n, 84), [](char c) {
+  h.binary_bytes = std::any_of(head + 84, head + n, [](char c) {
     const auto u = static_cast<unsigned char>(c);
     return u < 32 && u != '\t' && u != '\n' && u != '\r' && u != '\f';
   });
-  std::uint32_t triangles = 0;
-  std::memcpy(&triangles, head + 80, 4);  // little-endian, as the format and assimp read it
-  std::error_code ec;
-  const auto size = fs::file_size(path, ec);
-  if (ec) return "";
-  // A size that fits its count is a binary STL to the reader, whatever its header says.
-  const bool fits = size == 84 + 50ull * triangles;
+  std::memcpy(&h.triangles, head + 80, 4);  // little-endian, as the format and assimp read it
+  return h;
+}
+
+std::string stlTruncation(const std::string& path) {
+  const std::optional<StlHead> h = stlHead(path);
+  if (!h) return "";
+  const std::uintmax_t size = h->size;
+  const std::uint32_t triangles = h->triangles;
+  const bool ascii_start = h->ascii_start;
   // Text the reader would take for binary ("the file ends at triangle 5 of the 1886351212"):
   // readScene() hands it over as lowerCaseStl() writes it.
-  if (!binary && !fits && first == "solid") return "";
+  if (h->text()) return "";
   if (size < 84 + 50ull * triangles)
     return "the file ends at triangle " + std::to_string((size - 84) / 50) + " of the " +
            std::to_string(triangles) + " its header declares: truncated or corrupt";
@@ -1175,7 +1191,8 @@ namespace {
 // file is read as it is (binary, another format, or keywords already in lower case). Written here
 // because assimp has no option for it; the keywords are the format's nine.
 std::optional<std::string> lowerCaseStl(const std::string& path) {
-  if (extensionOf(path) != ".stl" || !contentHint(path).empty()) return std::nullopt;
+  // Judged by its first bytes, so that a binary STL is not read whole here before assimp reads it.
+  if (const std::optional<StlHead> h = stlHead(path); !h || !h->text()) return std::nullopt;
   std::ifstream in(path, std::ios::binary);
   std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   std::size_t start = text.compare(0, 3, "\xEF\xBB\xBF") == 0 ? 3 : 0;
@@ -1185,21 +1202,6 @@ std::optional<std::string> lowerCaseStl(const std::string& path) {
                    [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
     return w;
   };
-  if (lower(text.substr(start, 5)) != "solid") return std::nullopt;
-  // A binary STL may start its header "solid": its data hold control bytes no text holds, and a
-  // size that fits its count is binary to the reader, whatever its header says.
-  if (text.size() >= 84) {
-    std::uint32_t triangles = 0;
-    std::memcpy(&triangles, text.data() + 80, 4);
-    if (text.size() == 84 + 50ull * triangles) return std::nullopt;
-  }
-  const std::size_t probe = std::min<std::size_t>(text.size(), 500);
-  if (std::any_of(text.begin() + static_cast<std::ptrdiff_t>(std::min<std::size_t>(probe, 84)),
-                  text.begin() + static_cast<std::ptrdiff_t>(probe), [](char c) {
-                    const auto u = static_cast<unsigned char>(c);
-                    return u < 32 && u != '\t' && u != '\n' && u != '\r' && u != '\f';
-                  }))
-    return std::nullopt;
   static const std::string kKeywords[] = {"solid",  "facet",   "normal",   "outer",   "loop",
                                           "vertex", "endloop", "endfacet", "endsolid"};
   bool changed = start > 0;
@@ -1230,25 +1232,24 @@ std::optional<std::string> lowerCaseStl(const std::string& path) {
 // reads positions only), or nothing where the file is read as it is.
 std::optional<std::string> objWithoutFolderMaterials(const std::string& path) {
   if (extensionOf(path) != ".obj") return std::nullopt;
-  std::ifstream in(path, std::ios::binary);
-  std::string out, line;
-  bool changed = false;
-  while (std::getline(in, line)) {
-    std::istringstream words(line);
-    std::string word, name;
-    words >> word;
+  // Whether the line names a folder as its material library.
+  const auto folderLibrary = [&](const std::string& line) {
+    const std::size_t at = line.find_first_not_of(" \t");
+    if (at == std::string::npos || line.compare(at, 6, "mtllib") != 0) return false;
+    const std::size_t from = line.find_first_not_of(" \t", at + 6);
+    const std::size_t to = line.find_last_not_of(" \t\r");
+    if (from == std::string::npos || from == at + 6) return false;
     std::error_code ec;
-    if (word == "mtllib" && std::getline(words >> std::ws, name)) {
-      while (!name.empty() && (name.back() == '\r' || name.back() == ' ')) name.pop_back();
-      if (fs::is_directory(fs::path(path).parent_path() / name, ec)) {
-        changed = true;
-        out += "\n";  // the line numbers of assimp's messages kept
-        continue;
-      }
-    }
-    out += line + "\n";
-  }
-  if (!changed) return std::nullopt;
+    return fs::is_directory(fs::path(path).parent_path() / line.substr(from, to + 1 - from), ec);
+  };
+  std::string line;
+  bool found = false;
+  for (std::ifstream in(path, std::ios::binary); !found && std::getline(in, line);)
+    found = folderLibrary(line);
+  if (!found) return std::nullopt;
+  std::string out;
+  for (std::ifstream in(path, std::ios::binary); std::getline(in, line);)
+    out += folderLibrary(line) ? "\n" : line + "\n";  // blank: assimp's line numbers kept
   return out;
 }
 

@@ -251,7 +251,10 @@ RunResult simulate(const io::ScenarioConfig& scenario, const Progress& progress)
   // found only after the run ("the coverage asked for the beam at z 0.38 to 1.30 m, and it met the
   // surface at z 0.38 to 0.80 m only"), minutes later for a long coverage.
   for (int k = 0; k < cfg.coverage.passes; ++k)
-    for (const double dz : {-cfg.coverage.raster_amplitude_m, cfg.coverage.raster_amplitude_m}) {
+    for (const double dz : cfg.coverage.raster_amplitude_m > 0.0
+                               ? std::vector<double>{-cfg.coverage.raster_amplitude_m,
+                                                     cfg.coverage.raster_amplitude_m}
+                               : std::vector<double>{0.0}) {
       const double z = cfg.robot.home_z_m + k * cfg.coverage.z_step_m + dz;
       if (ik.solve(home.q, robot::ArmKinematics::handFrame(cfg.robot.home_arm, z)).converged)
         continue;
